@@ -1,0 +1,36 @@
+"""hullnav: feature-point selection and DOP for monocular relative navigation.
+
+Picks which feature points a monocular camera should use to estimate the relative pose of a
+non-cooperative spacecraft, and says how good that choice is (Ning, Zhang & Wang 2019, and
+beyond).  The numerics live in a header-only C++17 core (``cpp/include/hullnav``); this package is a
+thin layer over it.
+"""
+
+from .errors import (
+    DegenerateGeometryError,
+    HullnavError,
+    InvalidInputError,
+    NotConvergedError,
+    TooFewPointsError,
+    VisibilityError,
+)
+from .model import Camera, Dop, DopBatch, Pose, Projection, dop, jacobian, project
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Camera",
+    "Pose",
+    "Projection",
+    "Dop",
+    "DopBatch",
+    "project",
+    "jacobian",
+    "dop",
+    "HullnavError",
+    "InvalidInputError",
+    "VisibilityError",
+    "TooFewPointsError",
+    "DegenerateGeometryError",
+    "NotConvergedError",
+]

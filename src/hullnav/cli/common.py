@@ -1,0 +1,146 @@
+"""Shared CLI plumbing: the one-line error parser, camera/pose options and CSV input."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import math
+import sys
+
+import numpy as np
+
+#: The paper's Table 1 pose.
+PAPER_POSITION = (0.5, 1.0, 10.0)
+PAPER_ATTITUDE_DEG = (30.0, 10.0, 25.0)
+
+
+class CliError(Exception):
+    """A user error found by the CLI itself (bad file, bad option)."""
+
+
+def fail(message: str, code: int = 2) -> int:
+    print(message.replace("\n", " "), file=sys.stderr)
+    return code
+
+
+class HullnavArgumentParser(argparse.ArgumentParser):
+    """argparse that reports a usage error on one line and exits 2."""
+
+    def error(self, message: str):  # noqa: D401
+        print(f"{self.prog}: error: {message}", file=sys.stderr)
+        sys.exit(2)
+
+
+def float_list(n: int | None = None, name: str = "value"):
+    """argparse type: comma-separated finite floats (exactly n when n is given)."""
+
+    def parse(text: str):
+        try:
+            vals = [float(v) for v in text.split(",")]
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"{name}: expected comma-separated numbers, got {text!r}") from None
+        if n is not None and len(vals) != n:
+            raise argparse.ArgumentTypeError(f"{name}: expected {n} comma-separated numbers, got {text!r}")
+        if not all(math.isfinite(v) for v in vals):
+            raise argparse.ArgumentTypeError(f"{name}: values must be finite, got {text!r}")
+        return vals
+
+    return parse
+
+
+def positive_float(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+    if not (math.isfinite(v) and v > 0):
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
+    return v
+
+
+def positive_int(text: str) -> int:
+    try:
+        v = int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
+    if v <= 0:
+        raise argparse.ArgumentTypeError(f"expected an integer > 0, got {text!r}")
+    return v
+
+
+def index_list(text: str) -> list[int]:
+    try:
+        vals = [int(v) for v in text.split(",") if v.strip() != ""]
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}") from None
+    if not vals:
+        raise argparse.ArgumentTypeError("expected at least one index")
+    return vals
+
+
+def add_camera_pose_options(p: argparse.ArgumentParser) -> None:
+    g = p.add_argument_group("camera (default: the paper's Table 1 camera)")
+    g.add_argument("--focal-mm", type=positive_float, default=3.8, help="focal length, mm (3.8)")
+    g.add_argument("--pixel-um", type=positive_float, default=8.9, help="pixel pitch, um (8.9)")
+    g.add_argument("--width", type=positive_int, default=1280, help="image width, px (1280)")
+    g.add_argument("--height", type=positive_int, default=768, help="image height, px (768)")
+    g = p.add_argument_group("pose (default: the paper's Table 1 pose)")
+    g.add_argument("--position", type=float_list(3, "--position"), default=list(PAPER_POSITION),
+                   metavar="X,Y,Z", help="target origin in the camera frame, m (0.5,1,10)")
+    g.add_argument("--attitude-deg", type=float_list(3, "--attitude-deg"), default=list(PAPER_ATTITUDE_DEG),
+                   metavar="PHI,THETA,PSI", help="the paper's Euler angles, degrees (30,10,25)")
+    p.add_argument("--sigma-px", type=positive_float, default=1.0, help="image noise, px (1)")
+
+
+def camera_pose(args):
+    from ..model import Camera, Pose
+
+    cam = Camera.from_sensor(args.focal_mm, args.pixel_um, args.width, args.height)
+    pose = Pose.from_euler(args.position, args.attitude_deg)
+    return cam, pose
+
+
+def read_points(path: str) -> np.ndarray:
+    """Read POINTS.csv: header ``x,y,z`` (or ``x,y``: a planar target, z = 0), metres."""
+    try:
+        with open(path, newline="", encoding="utf-8") as fh:
+            rows = list(csv.reader(fh))
+    except FileNotFoundError:
+        raise CliError(f"{path}: no such file") from None
+    except IsADirectoryError:
+        raise CliError(f"{path}: is a directory") from None
+    except UnicodeDecodeError:
+        raise CliError(f"{path}: not a text CSV file") from None
+    rows = [r for r in rows if r and any(c.strip() for c in r)]
+    if not rows:
+        raise CliError(f"{path}: empty file (expected a header x,y,z or x,y)")
+    header = [c.strip().lower() for c in rows[0]]
+    if header not in (["x", "y", "z"], ["x", "y"]):
+        raise CliError(f"{path}: header must be 'x,y,z' or 'x,y', got {','.join(rows[0])!r}")
+    ncol = len(header)
+    data = np.zeros((len(rows) - 1, 3))
+    for i, row in enumerate(rows[1:], start=2):
+        if len(row) != ncol:
+            raise CliError(f"{path}: line {i}: expected {ncol} values, got {len(row)}")
+        for j, cell in enumerate(row):
+            try:
+                v = float(cell)
+            except ValueError:
+                raise CliError(f"{path}: line {i}: not a number: {cell.strip()!r}") from None
+            if not math.isfinite(v):
+                raise CliError(f"{path}: line {i}: value is not finite: {cell.strip()!r}")
+            data[i - 2, j] = v
+    if len(data) == 0:
+        raise CliError(f"{path}: no points after the header")
+    return data
+
+
+def visible_points(cam, pose, pts):
+    """Indices of the visible points; points behind the camera are an error."""
+    from ..model import BEHIND_CAMERA, project
+
+    proj = project(cam, pose, pts)
+    behind = np.flatnonzero(proj.status == BEHIND_CAMERA)
+    if behind.size:
+        raise CliError(f"{behind.size} point(s) behind the camera (first: row {behind[0]}); check --position/--attitude-deg")
+    return proj

@@ -1,0 +1,181 @@
+"""The measurement model: camera, pose, projection, Jacobian and DOP (numpy in, numpy out).
+
+All computation happens in the C++ core (``hullnav._core``); this module only normalises inputs.
+Units: image coordinates in pixels from the principal point, positions in metres, angles in
+radians (``Pose.from_euler`` takes degrees for convenience).  DOP is per pixel of image noise.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from . import _core
+from .errors import InvalidInputError, VisibilityError
+
+Camera = _core.Camera
+Pose = _core.Pose
+Dop = _core.Dop
+DopBatch = _core.DopBatch
+
+ATTITUDES = {"euler": 0, "rotvec": 1}
+
+#: Values of :attr:`Projection.status`.
+VISIBLE, OUTSIDE_IMAGE, BEHIND_CAMERA, NOT_FINITE = 0, 1, 2, 3
+
+
+def as_points(points, name: str = "points") -> np.ndarray:
+    """Target-frame points as a C-contiguous float64 (m, 3) array; (m, 2) means z = 0."""
+    if type(points) is np.ndarray and points.dtype == np.float64 and points.ndim == 2 \
+            and points.shape[1] == 3 and points.flags.c_contiguous:
+        return points  # fast path; finiteness is checked in the core
+    try:
+        a = np.asarray(points, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise InvalidInputError(f"{name}: not a numeric array ({exc})") from None
+    if a.ndim != 2 or a.shape[1] not in (2, 3):
+        raise InvalidInputError(f"{name}: expected shape (m, 3) or (m, 2), got {a.shape}")
+    if a.shape[1] == 2:
+        a = np.concatenate([a, np.zeros((a.shape[0], 1))], axis=1)
+    return np.ascontiguousarray(a)
+
+
+def _attitude(attitude: str) -> int:
+    if attitude == "euler":
+        return 0
+    try:
+        return ATTITUDES[attitude]
+    except (KeyError, TypeError):
+        raise InvalidInputError(
+            f"attitude must be one of {sorted(ATTITUDES)}, got {attitude!r}"
+        ) from None
+
+
+def _check(camera, pose) -> None:
+    if type(camera) is Camera and type(pose) is Pose:
+        return
+    if not isinstance(camera, Camera):
+        raise InvalidInputError(f"camera must be a hullnav.Camera, got {type(camera).__name__}")
+    if not isinstance(pose, Pose):
+        raise InvalidInputError(f"pose must be a hullnav.Pose, got {type(pose).__name__}")
+
+
+def _sigma(sigma_px, m: int):
+    """(scalar, array-or-None) for the core."""
+    if type(sigma_px) is float or np.ndim(sigma_px) == 0:
+        try:
+            s = float(sigma_px)
+        except (TypeError, ValueError):
+            raise InvalidInputError(f"sigma_px must be a number or an array, got {sigma_px!r}") from None
+        if not (math.isfinite(s) and s > 0):
+            raise InvalidInputError(f"sigma_px must be finite and > 0, got {s}")
+        return s, None
+    try:
+        a = np.ascontiguousarray(sigma_px, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidInputError("sigma_px: not a numeric array") from None
+    if a.shape != (m,):
+        raise InvalidInputError(f"sigma_px: expected one value per point, shape ({m},), got {a.shape}")
+    return 1.0, a
+
+
+@dataclass(frozen=True)
+class Projection:
+    """Image coordinates of target points and their visibility.
+
+    ``xy`` is (m, 2) in pixels from the principal point; rows of points behind the camera are NaN.
+    ``status`` is per point: 0 visible, 1 outside the image, 2 behind the camera, 3 not finite.
+    """
+
+    xy: np.ndarray
+    status: np.ndarray
+
+    @property
+    def visible(self) -> np.ndarray:
+        """Boolean mask of points in front of the camera and inside the image."""
+        return self.status == VISIBLE
+
+    @property
+    def in_front(self) -> np.ndarray:
+        return (self.status == VISIBLE) | (self.status == OUTSIDE_IMAGE)
+
+    @property
+    def visible_indices(self) -> np.ndarray:
+        return np.flatnonzero(self.visible).astype(np.int64)
+
+    @property
+    def n_visible(self) -> int:
+        return int(np.count_nonzero(self.visible))
+
+    def __len__(self) -> int:
+        return len(self.xy)
+
+
+def project(camera: Camera, pose: Pose, points) -> Projection:
+    """Project target-frame points (m, 3) [m] to the image (m, 2) [px from the principal point]."""
+    _check(camera, pose)
+    pts = as_points(points)
+    _, xy, status = _core.linearise(camera, pose, pts, 0)
+    return Projection(xy=xy, status=status)
+
+
+def jacobian(camera: Camera, pose: Pose, points, *, attitude: str = "euler",
+             only_visible: bool = False) -> np.ndarray:
+    """Analytic Jacobian (m, 2, 6) of the image coordinates w.r.t. (t_x, t_y, t_z, a1, a2, a3).
+
+    The attitude coordinates are the paper's Euler angles (phi, theta, psi) [rad] by default, or a
+    small rotation vector in the camera frame with ``attitude="rotvec"``.  Points behind the
+    camera always raise :class:`VisibilityError`; points outside the image raise too unless
+    ``only_visible=True``, which returns the rows of the visible points only.
+    """
+    _check(camera, pose)
+    pts = as_points(points)
+    H, _, status = _core.linearise(camera, pose, pts, _attitude(attitude))
+    if np.any(status == NOT_FINITE):
+        raise InvalidInputError(f"points are not finite at {np.flatnonzero(status == NOT_FINITE)[:8].tolist()}")
+    if np.any(status == BEHIND_CAMERA):
+        raise VisibilityError(f"points are behind the camera: {np.flatnonzero(status == BEHIND_CAMERA)[:8].tolist()}")
+    if only_visible:
+        return H[status == VISIBLE]
+    if np.any(status == OUTSIDE_IMAGE):
+        raise VisibilityError(
+            f"points are outside the image: {np.flatnonzero(status == OUTSIDE_IMAGE)[:8].tolist()}"
+            " (pass only_visible=True to leave them out)")
+    return H
+
+
+def dop(camera: Camera, pose: Pose, points, subset=None, sigma_px=1.0, *,
+        attitude: str = "euler", only_visible: bool = False, errors: str = "raise"):
+    """Dilution of precision of a point set.
+
+    ``subset``: None (all points), an index array (k,) or a batch of subsets (B, k), which returns
+    a :class:`DopBatch` with arrays ``pdop``, ``adop``, ``gdop`` (B,) and ``covariance`` (B, 6, 6).
+    ``sigma_px``: a scalar (the DOP does not depend on it; the covariance is sigma^2 G) or one value
+    per point, which gives the weighted DOP (G = (H^T W H)^-1, W = diag(1/sigma_i^2)).
+    Geometry that cannot give a pose raises; for a batch, ``errors="mask"`` instead marks such rows
+    invalid (``.valid``) and leaves them NaN.
+    """
+    _check(camera, pose)
+    pts = as_points(points)
+    sigma, sigmas = _sigma(sigma_px, pts.shape[0])
+    att = _attitude(attitude)
+    if subset is None:
+        return _core.dop(camera, pose, pts, None, sigma, sigmas, att, only_visible)
+    try:
+        sub = np.asarray(subset)
+        if sub.size == 0:
+            sub = sub.astype(np.int64)
+        if sub.dtype.kind not in "iu":
+            raise TypeError
+        sub = np.ascontiguousarray(sub, dtype=np.int64)
+    except (TypeError, ValueError):
+        raise InvalidInputError("subset must be an integer array of shape (k,) or (B, k)") from None
+    if sub.ndim == 1:
+        return _core.dop(camera, pose, pts, sub, sigma, sigmas, att, only_visible)
+    if sub.ndim == 2:
+        if errors not in ("raise", "mask"):
+            raise InvalidInputError(f"errors must be 'raise' or 'mask', got {errors!r}")
+        return _core.dop_batch(camera, pose, pts, sub, sigma, sigmas, att, errors == "mask")
+    raise InvalidInputError(f"subset must have shape (k,) or (B, k), got {sub.shape}")
