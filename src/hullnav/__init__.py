@@ -15,6 +15,7 @@ from .errors import (
     VisibilityError,
 )
 from .model import Camera, Dop, DopBatch, Pose, Projection, dop, jacobian, project
+from .select import Selection, methods, select
 
 __version__ = "0.1.0"
 
@@ -27,6 +28,9 @@ __all__ = [
     "project",
     "jacobian",
     "dop",
+    "select",
+    "Selection",
+    "methods",
     "HullnavError",
     "InvalidInputError",
     "VisibilityError",

@@ -1,0 +1,72 @@
+// On-board profile test of the model headers: compiled with -fno-exceptions -Werror and no
+// Python. Reads a scenario on stdin, prints the projection, Jacobian and DOP for Python to
+// compare, and checks that the computation path makes no heap allocation.
+//
+// stdin:  fx fy cx cy width height
+//         tx ty tz phi theta psi        (radians)
+//         m
+//         x y z      (m lines)
+#include <cstdio>
+
+#define EIGEN_RUNTIME_NO_MALLOC
+#include "alloc_guard.hpp"
+#include "hullnav/core.hpp"
+
+using namespace hullnav;
+
+int main() {
+  Camera cam;
+  double tx, ty, tz, phi, theta, psi;
+  long m;
+  if (std::scanf("%lf %lf %lf %lf %lf %lf", &cam.fx, &cam.fy, &cam.cx, &cam.cy, &cam.width, &cam.height) != 6) return 3;
+  if (std::scanf("%lf %lf %lf %lf %lf %lf", &tx, &ty, &tz, &phi, &theta, &psi) != 6) return 3;
+  if (std::scanf("%ld", &m) != 1 || m <= 0 || m > 4096) return 3;
+  static double pts[3 * 4096], H[12 * 4096], xy[2 * 4096];
+  static std::uint8_t vis[4096];
+  for (long i = 0; i < 3 * m; ++i)
+    if (std::scanf("%lf", &pts[i]) != 1) return 3;
+
+  Dop d;
+  Mat6 G;
+  Status s1, s2, s3;
+  long allocs;
+  {
+    NoAllocScope guard;
+    Eigen::internal::set_is_malloc_allowed(false);
+    Pose pose;
+    pose.R = euler_paper(phi, theta, psi);
+    pose.t = Vec3(tx, ty, tz);
+    const Vec3 a(phi, theta, psi);
+    Linearizer lin;
+    s1 = Linearizer::make(cam, pose, Attitude::euler_paper, &a, lin);
+    s2 = linearise_points(lin, pts, m, H, xy, vis);
+    s3 = dop_of_subset(H, nullptr, nullptr, m, m, d, G);
+    Eigen::internal::set_is_malloc_allowed(true);
+    allocs = guard.allocations();
+  }
+  std::printf("status %d %d %d\n", static_cast<int>(s1), static_cast<int>(s2), static_cast<int>(s3));
+  std::printf("allocations %ld\n", allocs);
+  std::printf("dop %.17g %.17g %.17g\n", d.pdop, d.adop, d.gdop);
+  for (long i = 0; i < m; ++i) {
+    std::printf("point %d %.17g %.17g", static_cast<int>(vis[i]), xy[2 * i], xy[2 * i + 1]);
+    for (int j = 0; j < 12; ++j) std::printf(" %.17g", H[12 * i + j]);
+    std::printf("\n");
+  }
+  // Degenerate geometry must come back as a status, not a crash or a NaN.
+  {
+    double line[12] = {0, 0, 0, 0.1, 0, 0, 0.2, 0, 0, 0.3, 0, 0};
+    Pose pose;
+    pose.R = euler_paper(phi, theta, psi);
+    pose.t = Vec3(tx, ty, tz);
+    Linearizer lin;
+    Linearizer::make(cam, pose, Attitude::euler_paper, nullptr, lin);
+    double Hl[48], xyl[8];
+    std::uint8_t vl[4];
+    linearise_points(lin, line, 4, Hl, xyl, vl);
+    Dop dl;
+    Mat6 Gl;
+    std::printf("collinear %d\n", static_cast<int>(dop_of_subset(Hl, nullptr, nullptr, 4, 4, dl, Gl)));
+    std::printf("three %d\n", static_cast<int>(dop_of_subset(H, nullptr, nullptr, 3, m, dl, Gl)));
+  }
+  return 0;
+}

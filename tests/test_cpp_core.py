@@ -1,0 +1,71 @@
+"""The on-board claim: the model headers compile alone (-fno-exceptions -Werror, no Python), make no
+heap allocation on the computation path, agree with the Python extension, and run clean under
+AddressSanitizer and UndefinedBehaviorSanitizer."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+import hullnav
+from cpp_build import ROOT, build, have_compiler, run
+
+pytestmark = pytest.mark.skipif(not have_compiler(), reason="no C++ compiler")
+SRC = ROOT / "tests" / "cpp" / "test_model.cpp"
+
+
+def scenario_text(cam, pos, ang, pts):
+    lines = [f"{cam.fx!r} {cam.fy!r} {cam.cx!r} {cam.cy!r} {cam.width!r} {cam.height!r}",
+             " ".join(repr(float(v)) for v in (*pos, *ang)), str(len(pts))]
+    lines += [" ".join(repr(float(v)) for v in p) for p in pts]
+    return "\n".join(lines) + "\n"
+
+
+def parse(out: str):
+    res = {"points": []}
+    for line in out.splitlines():
+        key, *vals = line.split()
+        if key == "point":
+            res["points"].append([float(v) for v in vals])
+        else:
+            res[key] = [float(v) for v in vals]
+    return res
+
+
+@pytest.fixture(scope="module")
+def exe(tmp_path_factory):
+    return build(SRC, tmp_path_factory.mktemp("cpp"))
+
+
+@pytest.fixture(scope="module")
+def exe_san(tmp_path_factory):
+    return build(SRC, tmp_path_factory.mktemp("cppsan"), sanitize=True)
+
+
+def _check(exe_path):
+    rng = np.random.default_rng([7, 2])
+    cam = hullnav.Camera.paper()
+    pos = [0.5, 1.0, 10.0]
+    ang = np.radians([30.0, 10.0, 25.0])
+    pts = np.c_[rng.uniform(-0.5, 0.5, (30, 2)), np.zeros(30)]
+    res = parse(run(exe_path, input=scenario_text(cam, pos, ang, pts)))
+    assert res["status"] == [0, 0, 0]
+    assert res["allocations"] == [0], "the computation path allocated on the heap"
+    pose = hullnav.Pose.from_euler_rad(pos, ang)
+    d = hullnav.dop(cam, pose, pts)
+    np.testing.assert_allclose(res["dop"], [d.pdop, d.adop, d.gdop], rtol=1e-12)
+    P = np.array(res["points"])
+    proj = hullnav.project(cam, pose, pts)
+    np.testing.assert_array_equal(P[:, 0], proj.status)
+    np.testing.assert_allclose(P[:, 1:3], proj.xy, rtol=1e-13)
+    np.testing.assert_allclose(P[:, 3:].reshape(-1, 2, 6), hullnav.jacobian(cam, pose, pts), rtol=1e-12, atol=1e-12)
+    assert res["collinear"] == [4]  # Status::singular
+    assert res["three"] == [3]      # Status::too_few_points
+
+
+def test_headers_alone_match_python(exe):
+    _check(exe)
+
+
+def test_headers_under_sanitizers(exe_san):
+    _check(exe_san)
