@@ -1,0 +1,180 @@
+// hullnav — best-improvement exchange (swap) local search ("exchange").
+//
+// Start: opt.initial (e.g. the image-plane hull) when given — trimmed to k points by greedy
+// backward elimination when it has more, grown by greedy forward selection when it has fewer —
+// otherwise greedy backward elimination from all points.  A singular start falls back to the
+// backward-greedy start.
+//
+// Each pass evaluates every swap (i out of S, j in S) exactly with two rank-2 steps on the current
+// covariance G (precomputed V_j = G U_j for the k members):
+//     add i:     V_i = G U_i, S_i = I + U_i^T V_i, W_i = V_i S_i^{-1}
+//     remove j:  V' = (G_{+i}) U_j = V_j - W_i (U_i^T V_j),  S' = I - U_j^T V'
+//     phi(S + i - j) = phi(S) + dphi_add(i) + dphi_remove(j | S + i)
+// Candidates i are taken in order of phi(S + i) and skipped once phi(S + i) is no better than the
+// best swap found, since a removal never lowers phi.  The best improving swap is applied, G is
+// re-factorised from scratch (no drift), and the pass repeats until no swap improves phi by more
+// than a relative 1e-12.
+#pragma once
+
+#include <algorithm>
+
+#include "select_greedy.hpp"
+
+namespace hullnav {
+
+inline std::size_t exchange_workspace_ints(std::int64_t n) { return static_cast<std::size_t>(4 * n); }
+inline std::size_t exchange_workspace_doubles(std::int64_t n, std::int64_t k) {
+  return static_cast<std::size_t>(n + 12 * k);
+}
+
+namespace detail {
+
+// Local search from S (k entries, a non-singular subset).  member: n flags.  order: n ints,
+// addv: n doubles, Vs: 12 k doubles of scratch.
+inline Status exchange_from(const SelectProblem& P, std::int64_t* S, std::int64_t k, std::int64_t* member,
+                            std::int64_t* order, double* addv, double* Vs, const Deadline& dl, Mat6& G,
+                            double& phi, std::int64_t& evaluated, std::int64_t& passes) {
+  Status s = evaluate_subset(P, S, k, G, phi);
+  if (s != Status::ok) return s;
+  const Criterion c = P.crit;
+  int r0, r1;
+  crit_block(c, r0, r1);
+  const bool tr = is_trace(c);
+  const std::int64_t max_pass = 50 * k + 100;
+  for (passes = 0; passes < max_pass; ++passes) {
+    if (dl.passed()) return Status::time_limit;
+    // V_j for members
+    for (std::int64_t a = 0; a < k; ++a) {
+      Eigen::Map<Mat62> Vj(Vs + 12 * a);
+      Vj.noalias() = G * point_U(P.U, S[a]);
+    }
+    std::int64_t nc = 0;
+    for (std::int64_t i = 0; i < P.n; ++i) {
+      if (member[i]) continue;
+      Rank2 r;
+      rank2_delta(c, G, point_U(P.U, i), 1.0, r, -1.0);
+      addv[i] = r.dphi;
+      order[nc++] = i;
+    }
+    std::sort(order, order + nc, [&](std::int64_t x, std::int64_t y) { return addv[x] < addv[y]; });
+    const double thresh = 1e-12 * std::max(std::abs(phi), tr ? 0.0 : 1.0);
+    double best = -thresh;  // best change of phi found (must be < -thresh)
+    std::int64_t bi = -1, bj = -1;
+    for (std::int64_t q = 0; q < nc; ++q) {
+      const std::int64_t i = order[q];
+      const double da = addv[i];
+      if (da >= best) break;  // phi(S+i-j) >= phi(S+i) = phi + da
+      const Mat62 Ui = point_U(P.U, i);
+      const Mat62 Vi = G * Ui;
+      Mat2 Si = Mat2::Identity();
+      Si.noalias() += Ui.transpose() * Vi;
+      Mat2 Sii;
+      inv2_pd(Si, Sii, -1.0);
+      const Mat62 Wi = Vi * Sii;
+      for (std::int64_t a = 0; a < k; ++a) {
+        ++evaluated;
+        const Eigen::Map<const Mat62> Vj(Vs + 12 * a);
+        const Mat2 Cij = Ui.transpose() * Vj;
+        const Mat62 Vp = Vj - Wi * Cij;
+        Mat2 Sp = Mat2::Identity();
+        Sp.noalias() -= point_U(P.U, S[a]).transpose() * Vp;
+        Mat2 Spi;
+        double det;
+        if (!inv2_pd(Sp, Spi, 1e-9, &det)) continue;
+        double dr;
+        if (tr) {
+          dr = 0;
+          for (int rr = r0; rr < r1; ++rr) {
+            const double x = Vp(rr, 0), y = Vp(rr, 1);
+            dr += Spi(0, 0) * x * x + 2 * Spi(0, 1) * x * y + Spi(1, 1) * y * y;
+          }
+        } else {
+          dr = -std::log(det);
+        }
+        const double d = da + dr;
+        if (d < best) {
+          best = d;
+          bi = i;
+          bj = a;
+        }
+      }
+    }
+    if (bi < 0) return Status::ok;
+    const std::int64_t out = S[bj];
+    S[bj] = bi;
+    member[out] = 0;
+    member[bi] = 1;
+    Mat6 G2;
+    double phi2;
+    if (evaluate_subset(P, S, k, G2, phi2) != Status::ok || !(phi2 < phi)) {
+      // numerical disagreement: undo and stop
+      S[bj] = out;
+      member[out] = 1;
+      member[bi] = 0;
+      return Status::ok;
+    }
+    G = G2;
+    phi = phi2;
+  }
+  return Status::ok;
+}
+
+// Build a k-point start from opt.initial (trim / grow) or by backward greedy from all points.
+inline Status exchange_start(const SelectProblem& P, std::int64_t k, const SelectOptions& opt, std::int64_t* S,
+                             std::int64_t* member, Mat6& G, double& phi) {
+  for (std::int64_t i = 0; i < P.n; ++i) member[i] = 0;
+  Status s = Status::singular;
+  if (opt.initial && opt.n_initial > 0) {
+    std::int64_t m = 0;
+    for (std::int64_t j = 0; j < opt.n_initial; ++j) {
+      const std::int64_t i = opt.initial[j];
+      if (i < 0 || i >= P.n || member[i]) return Status::invalid_input;
+      member[i] = 1;
+      S[m++] = i;
+    }
+    if (m > k) {
+      s = backward_from(P, S, m, k, G, phi);
+      for (std::int64_t i = 0; i < P.n; ++i) member[i] = 0;
+      for (std::int64_t j = 0; j < k; ++j) member[S[j]] = 1;
+    } else if (m < k) {
+      s = forward_from(P, S, m, k, member, G, phi);
+    } else {
+      s = evaluate_subset(P, S, k, G, phi);
+    }
+    if (s == Status::ok) return s;
+    for (std::int64_t i = 0; i < P.n; ++i) member[i] = 0;
+  }
+  for (std::int64_t i = 0; i < P.n; ++i) S[i] = i;
+  s = backward_from(P, S, P.n, k, G, phi);
+  if (s != Status::ok) return s;
+  for (std::int64_t j = 0; j < k; ++j) member[S[j]] = 1;
+  return Status::ok;
+}
+
+}  // namespace detail
+
+inline Status select_exchange(const SelectProblem& P, std::int64_t k, const SelectOptions& opt, Arena& ws,
+                              SelectResult& R) {
+  Status s = check_problem(P, k, R);
+  if (s != Status::ok) return R.status = s;
+  std::int64_t* S = ws.take_i(static_cast<std::size_t>(P.n));
+  std::int64_t* member = ws.take_i(static_cast<std::size_t>(P.n));
+  std::int64_t* order = ws.take_i(static_cast<std::size_t>(P.n));
+  double* addv = ws.take_d(static_cast<std::size_t>(P.n));
+  double* Vs = ws.take_d(static_cast<std::size_t>(12 * k));
+  if (!S || !member || !order || !addv || !Vs) return R.status = Status::capacity;
+  Mat6 G;
+  s = detail::exchange_start(P, k, opt, S, member, G, R.phi);
+  if (s != Status::ok) return R.status = s;
+  const Deadline dl(opt.time_limit_s);
+  std::int64_t passes = 0;
+  s = detail::exchange_from(P, S, k, member, order, addv, Vs, dl, G, R.phi, R.evaluated, passes);
+  if (s != Status::ok && s != Status::time_limit) return R.status = s;
+  R.nodes = passes;
+  for (std::int64_t j = 0; j < k; ++j) R.idx[j] = S[j];
+  sort_small(R.idx, k);
+  R.k = k;
+  return R.status = s;
+}
+
+}  // namespace hullnav

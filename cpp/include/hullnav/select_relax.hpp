@@ -1,0 +1,331 @@
+// hullnav — the continuous relaxation of subset selection and its rigorous lower bound.
+//
+// Relaxation: minimise f(w) = phi(A(w)), A(w) = sum_i w_i U_i U_i^T, over the capped simplex
+//     0 <= w_i <= 1,  sum_i w_i = k,  w_i = 1 for fixed-in points, w_i = 0 for fixed-out points.
+// Every k-subset is a vertex of this polytope, so min f <= phi(best subset).  f is convex (tr(P A^{-1})
+// and -log det A are convex on positive definite A, and A(w) is linear in w), hence for ANY feasible
+// w with A(w) positive definite and any vertex s,
+//     f(x) >= f(w) + grad f(w)^T (x - w)   for all x    ==>   f* >= f(w) + min_s grad f(w)^T (s - w),
+// the Frank–Wolfe duality bound.  The minimising vertex s takes the m = k - |in| free points with the
+// most negative gradient, so the bound costs one partial sort.  It is valid at every iterate, not just
+// at convergence; the solver below only has to make it tight.  Gradients:
+//     trace criteria:  d f / d w_i = -|| P G U_i ||_F^2      (P: the criterion's rows of G)
+//     logdet:          d f / d w_i = -|| L^{-1} U_i ||_F^2   (A = L L^T)
+//
+// Solver: pairwise Frank–Wolfe (move weight from the free point with the largest gradient that has
+// weight to the one with the smallest gradient that is below 1) with an exact line search along the
+// rank-4 direction (Woodbury: the 1-D function needs only 4x4 matrices), and A re-accumulated from the
+// weights at every iteration (no drift).  Floating-point safety: the bound is reduced by
+// 1e-11 (|f| + sum |g_i| (w_i + s_i)), far above the rounding error of its evaluation.
+#pragma once
+
+#include <algorithm>
+
+#include "select_common.hpp"
+
+namespace hullnav {
+
+struct RelaxWork {
+  double* w = nullptr;            // n: weights (warm start in, solution out)
+  double* g = nullptr;            // n: gradient at w (free points)
+  std::int64_t* state = nullptr;  // n: 0 free, 1 fixed in, 2 fixed out
+  std::int64_t* scratch = nullptr;  // n
+};
+
+struct RelaxResult {
+  double phi = 0;         // f(w) at the returned w
+  double lb = -std::numeric_limits<double>::infinity();       // FW bound at the returned w (safe)
+  double best_lb = -std::numeric_limits<double>::infinity();  // best bound over the iterations (safe)
+  double g_m = 0, g_m1 = 0;  // m-th and (m+1)-th smallest free gradient (for fixing)
+  std::int64_t m = 0;
+  std::int64_t iters = 0;
+  bool singular = false;
+};
+
+namespace detail {
+
+inline bool relax_factor(const SelectProblem& P, const double* w, const std::int64_t* state, Mat6& A, Mat6& G,
+                         double& phi, Mat6& B, int& rb) {
+  A.setZero();
+  for (std::int64_t i = 0; i < P.n; ++i) {
+    const double wi = state[i] == 1 ? 1.0 : (state[i] == 2 ? 0.0 : w[i]);
+    if (wi > 0) add_point(A, P.U, i, wi);
+  }
+  symmetrize_from_upper(A);
+  if (invert_information(A, G, nullptr) != Status::ok) return false;
+  int r0, r1;
+  crit_block(P.crit, r0, r1);
+  if (is_trace(P.crit)) {
+    phi = trace_block(P.crit, G);
+    rb = r1 - r0;
+    B.topRows(rb) = G.middleRows(r0, rb);
+  } else {
+    Eigen::LLT<Mat6> llt(A);
+    if (llt.info() != Eigen::Success) return false;
+    double ld = 0;
+    for (int r = 0; r < 6; ++r) ld += std::log(llt.matrixLLT()(r, r));
+    phi = -2.0 * ld;
+    rb = 6;
+    B = llt.matrixL().solve(Mat6::Identity());
+  }
+  return std::isfinite(phi);
+}
+
+template <int RB>
+inline void relax_gradient(const SelectProblem& P, const std::int64_t* state, const Mat6& B, double* g) {
+  const Eigen::Matrix<double, RB, 6> Bt = B.topRows<RB>();
+  for (std::int64_t i = 0; i < P.n; ++i) {
+    if (state[i] != 0) continue;
+    const Eigen::Matrix<double, RB, 2> X = Bt * point_U(P.U, i);
+    g[i] = -X.squaredNorm();
+  }
+}
+
+// Exact line search for the pairwise direction e_t - e_a, step in [0, gmax].
+inline double relax_line_search(const SelectProblem& P, const Mat6& G, const Mat6& B, int rb, std::int64_t t,
+                                std::int64_t a, double gmax, double d0) {
+  Eigen::Matrix<double, 6, 4> W;
+  W.leftCols<2>() = point_U(P.U, t);
+  W.rightCols<2>() = point_U(P.U, a);
+  const Mat4 C = W.transpose() * G * W;
+  Mat4 T = Mat4::Zero();
+  if (is_trace(P.crit)) {
+    const Eigen::Matrix<double, 6, 4> BW = B * W;  // rows >= rb of B are unused
+    T = BW.topRows(rb).transpose() * BW.topRows(rb);
+  }
+  Mat4 Sig = Mat4::Identity();
+  Sig(2, 2) = Sig(3, 3) = -1.0;
+  const bool tr = is_trace(P.crit);
+  auto deriv = [&](double gm, double& d1, double& d2) -> bool {
+    const Mat4 M = Sig + gm * C;
+    Mat4 X;
+    double det;
+    bool inv;
+    M.computeInverseAndDetWithCheck(X, det, inv, 0.0);
+    if (!inv || !(det > 1e-12) || !X.allFinite()) return false;
+    const Mat4 XC = X * C;
+    if (tr) {
+      const Mat4 XT = X * T;
+      const double tXT = XT.trace();
+      const double tXCXT = (XC * XT).trace();
+      const double tXCXCXT = (XC * XC * XT).trace();
+      d1 = -(tXT - gm * tXCXT);
+      d2 = -(-2.0 * tXCXT + 2.0 * gm * tXCXCXT);
+    } else {
+      d1 = -XC.trace();
+      d2 = (XC * XC).trace();
+    }
+    return std::isfinite(d1) && std::isfinite(d2);
+  };
+  double d1, d2;
+  if (deriv(gmax, d1, d2) && d1 <= 0) return gmax;
+  double lo = 0, hi = gmax;
+  double gm;
+  if (deriv(0.0, d1, d2) && d2 > 0) gm = std::min(std::max(-d1 / d2, 0.0), 0.5 * gmax);
+  else gm = 0.5 * gmax;
+  if (!(gm > 0)) gm = 0.5 * gmax;
+  for (int it = 0; it < 60; ++it) {
+    if (!deriv(gm, d1, d2)) {
+      hi = gm;
+      gm = 0.5 * (lo + hi);
+      continue;
+    }
+    if (d1 < 0) lo = gm;
+    else hi = gm;
+    if (std::abs(d1) <= 1e-13 * std::abs(d0) || hi - lo <= 1e-15 * gmax) break;
+    double gn = d2 > 0 ? gm - d1 / d2 : 0.5 * (lo + hi);
+    if (!(gn > lo && gn < hi)) gn = 0.5 * (lo + hi);
+    gm = gn;
+  }
+  return lo > 0 ? std::max(lo, std::min(gm, hi)) : std::min(gm, hi);
+}
+
+}  // namespace detail
+
+// Put w into the node's polytope (fixed values, free sum m), keeping it sparse: excess is scaled
+// away, a deficit is filled into the free points in order of the current gradient g.  When A(w) would
+// be singular the weights are mixed with the uniform ones (full support).  Returns false when even
+// the uniform weights are singular (then every subset of the node is singular).
+inline bool relax_repair(const SelectProblem& P, std::int64_t m, RelaxWork& W, bool use_g, bool force_uniform) {
+  double cur = 0;
+  std::int64_t nf = 0;
+  for (std::int64_t i = 0; i < P.n; ++i) {
+    if (W.state[i] == 1) W.w[i] = 1.0;
+    else if (W.state[i] == 2) W.w[i] = 0.0;
+    else {
+      W.w[i] = std::min(std::max(W.w[i], 0.0), 1.0);
+      cur += W.w[i];
+      W.scratch[nf++] = i;
+    }
+  }
+  if (nf == 0) return true;
+  if (force_uniform) {
+    for (std::int64_t q = 0; q < nf; ++q) W.w[W.scratch[q]] = static_cast<double>(m) / nf;
+    return true;
+  }
+  if (cur > m) {
+    const double s = m / cur;
+    for (std::int64_t q = 0; q < nf; ++q) W.w[W.scratch[q]] *= s;
+  } else if (cur < m) {
+    double d = m - cur;
+    if (use_g) std::sort(W.scratch, W.scratch + nf, [&](std::int64_t x, std::int64_t y) { return W.g[x] < W.g[y]; });
+    for (std::int64_t q = 0; q < nf && d > 0; ++q) {
+      const std::int64_t i = W.scratch[q];
+      const double add = std::min(1.0 - W.w[i], d);
+      W.w[i] += add;
+      d -= add;
+    }
+  }
+  return true;
+}
+
+// Solve the node relaxation from the warm start in W.w (repaired first).  inc: the incumbent's phi
+// (+inf for none).  Stops when the bound proves f* >= inc (pruning), when converged to rel_tol, after
+// a few iterations once f(w) < inc (pruning impossible), or after max_iter iterations.
+inline void relax_solve(const SelectProblem& P, std::int64_t k, RelaxWork& W, double inc, double prune_slack,
+                        std::int64_t max_iter, double rel_tol, bool use_g, RelaxResult& out) {
+  out = RelaxResult();
+  std::int64_t nin = 0, nf = 0;
+  for (std::int64_t i = 0; i < P.n; ++i) {
+    if (W.state[i] == 1) ++nin;
+    else if (W.state[i] == 0) ++nf;
+  }
+  const std::int64_t m = k - nin;
+  out.m = m;
+  Mat6 A, G, B;
+  double phi;
+  int rb = 6;
+  relax_repair(P, m, W, use_g, false);
+  if (!detail::relax_factor(P, W.w, W.state, A, G, phi, B, rb)) {
+    relax_repair(P, m, W, false, true);
+    if (!detail::relax_factor(P, W.w, W.state, A, G, phi, B, rb)) {
+      out.singular = true;
+      return;
+    }
+  }
+  std::int64_t below = 0;
+  for (std::int64_t it = 0;; ++it) {
+    out.iters = it + 1;
+    if (rb == 3) detail::relax_gradient<3>(P, W.state, B, W.g);
+    else detail::relax_gradient<6>(P, W.state, B, W.g);
+    // LMO: the m smallest free gradients
+    std::int64_t q = 0;
+    double gw = 0, gabs = 0;
+    for (std::int64_t i = 0; i < P.n; ++i)
+      if (W.state[i] == 0) {
+        W.scratch[q++] = i;
+        gw += W.g[i] * W.w[i];
+        gabs += std::abs(W.g[i]) * W.w[i];
+      }
+    double gsel = 0, gm = -std::numeric_limits<double>::infinity(), gm1 = std::numeric_limits<double>::infinity();
+    if (m > 0 && nf > 0) {
+      std::nth_element(W.scratch, W.scratch + (m - 1), W.scratch + nf,
+                       [&](std::int64_t x, std::int64_t y) { return W.g[x] < W.g[y]; });
+      for (std::int64_t r = 0; r < m; ++r) {
+        gsel += W.g[W.scratch[r]];
+        gabs += std::abs(W.g[W.scratch[r]]);
+        gm = std::max(gm, W.g[W.scratch[r]]);
+      }
+      for (std::int64_t r = m; r < nf; ++r) gm1 = std::min(gm1, W.g[W.scratch[r]]);
+    }
+    const double lb = phi + gsel - gw - 1e-11 * (std::abs(phi) + gabs);
+    out.phi = phi;
+    out.lb = lb;
+    out.best_lb = std::max(out.best_lb, lb);
+    out.g_m = gm;
+    out.g_m1 = gm1;
+    if (out.best_lb >= inc - prune_slack) return;
+    if (phi - lb <= rel_tol * std::abs(phi)) return;
+    if (phi < inc - prune_slack && ++below > 4) return;
+    if (it + 1 >= max_iter) return;
+    // pairwise step
+    std::int64_t t = -1, a = -1;
+    for (std::int64_t i = 0; i < P.n; ++i) {
+      if (W.state[i] != 0) continue;
+      if (W.w[i] < 1.0 && (t < 0 || W.g[i] < W.g[t])) t = i;
+      if (W.w[i] > 0.0 && (a < 0 || W.g[i] > W.g[a])) a = i;
+    }
+    if (t < 0 || a < 0 || t == a || !(W.g[t] < W.g[a])) return;  // stationary
+    const double gmax = std::min(1.0 - W.w[t], W.w[a]);
+    const double step = detail::relax_line_search(P, G, B, rb, t, a, gmax, W.g[t] - W.g[a]);
+    if (!(step > 0)) return;
+    if (step >= gmax) {
+      if (1.0 - W.w[t] <= W.w[a]) {
+        W.w[a] -= 1.0 - W.w[t];
+        W.w[t] = 1.0;
+      } else {
+        W.w[t] += W.w[a];
+        W.w[a] = 0.0;
+      }
+    } else {
+      W.w[t] += step;
+      W.w[a] -= step;
+    }
+    Mat6 G2, A2, B2;
+    double phi2;
+    int rb2;
+    if (!detail::relax_factor(P, W.w, W.state, A2, G2, phi2, B2, rb2)) {
+      // numerically singular after the step (should not happen): undo and stop
+      if (step >= gmax) {
+        relax_repair(P, m, W, false, true);
+      } else {
+        W.w[t] -= step;
+        W.w[a] += step;
+      }
+      detail::relax_factor(P, W.w, W.state, A, G, phi, B, rb);
+      return;
+    }
+    A = A2;
+    G = G2;
+    phi = phi2;
+    B = B2;
+    rb = rb2;
+  }
+}
+
+inline std::size_t relax_workspace_doubles(std::int64_t n) { return static_cast<std::size_t>(2 * n); }
+inline std::size_t relax_workspace_ints(std::int64_t n) { return static_cast<std::size_t>(2 * n); }
+
+// method "relaxation": solve the root relaxation (rel_tol, max_iter), round to the k largest
+// weights, and report the rounded subset with the proven bound (R.phi_lower).
+inline Status select_relaxation(const SelectProblem& P, std::int64_t k, const SelectOptions& opt, Arena& ws,
+                                SelectResult& R) {
+  Status s = check_problem(P, k, R);
+  if (s != Status::ok) return R.status = s;
+  RelaxWork W;
+  W.w = ws.take_d(static_cast<std::size_t>(P.n));
+  W.g = ws.take_d(static_cast<std::size_t>(P.n));
+  W.state = ws.take_i(static_cast<std::size_t>(P.n));
+  W.scratch = ws.take_i(static_cast<std::size_t>(P.n));
+  if (!W.w || !W.g || !W.state || !W.scratch) return R.status = Status::capacity;
+  for (std::int64_t i = 0; i < P.n; ++i) {
+    W.state[i] = 0;
+    W.w[i] = static_cast<double>(k) / P.n;
+    W.g[i] = 0;
+  }
+  if (opt.initial && opt.n_initial == k) {  // warm start at a given subset
+    for (std::int64_t i = 0; i < P.n; ++i) W.w[i] = 0;
+    for (std::int64_t j = 0; j < k; ++j) {
+      if (opt.initial[j] < 0 || opt.initial[j] >= P.n) return R.status = Status::invalid_input;
+      W.w[opt.initial[j]] = 1.0;
+    }
+  }
+  RelaxResult rr;
+  const std::int64_t maxit = opt.max_iter > 0 ? opt.max_iter : 2000 + 4 * P.n;
+  relax_solve(P, k, W, std::numeric_limits<double>::infinity(), 0.0, maxit, opt.rel_tol, false, rr);
+  if (rr.singular) return R.status = Status::singular;
+  R.phi_lower = rr.best_lb;
+  R.nodes = rr.iters;
+  // round: the k largest weights
+  for (std::int64_t i = 0; i < P.n; ++i) W.scratch[i] = i;
+  std::nth_element(W.scratch, W.scratch + (k - 1), W.scratch + P.n,
+                   [&](std::int64_t x, std::int64_t y) { return W.w[x] > W.w[y] || (W.w[x] == W.w[y] && W.g[x] < W.g[y]); });
+  for (std::int64_t j = 0; j < k; ++j) R.idx[j] = W.scratch[j];
+  sort_small(R.idx, k);
+  R.k = k;
+  Mat6 G;
+  s = evaluate_subset(P, R.idx, k, G, R.phi);
+  return R.status = s;
+}
+
+}  // namespace hullnav
