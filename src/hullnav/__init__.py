@@ -14,6 +14,7 @@ from .errors import (
     TooFewPointsError,
     VisibilityError,
 )
+from .hull import convex_hull
 from .model import Camera, Dop, DopBatch, Pose, Projection, dop, jacobian, project
 from .select import Selection, methods, select
 
@@ -28,6 +29,7 @@ __all__ = [
     "project",
     "jacobian",
     "dop",
+    "convex_hull",
     "select",
     "Selection",
     "methods",

@@ -1,0 +1,384 @@
+// hullnav — planar convex hulls: Andrew's monotone chain, Graham's scan as the paper describes it,
+// and Chan's algorithm (output-sensitive, and the paper's two-stage variant capped at k vertices).
+//
+// Every input has a defined answer (docs/hull.md):
+//   * the strict hull: points on an edge (or coincident with a vertex) are not vertices;
+//   * coincident points count once, as the smallest input index;
+//   * all points collinear: the two end points; one distinct point: that point; n = 0: empty;
+//   * any NaN or infinite coordinate: Status::invalid_input (nothing is written).
+// Output: indices into the input, counter-clockwise in the given (x, y) coordinates, starting at
+// the vertex with the lowest x (then the lowest y). With a cap k (Chan only) the output is the
+// first k vertices met by the paper's wrap (clockwise in (x, y) from that same start vertex, as
+// its (0, -inf) reference point implies), then listed counter-clockwise from the start vertex.
+//
+// All orientation tests use the exact predicate orient2d (predicates.hpp), so the answer is the
+// exact hull of the given doubles. No heap allocation, no exceptions: the caller passes a
+// workspace sized by hull_workspace_size().
+#pragma once
+
+#include <algorithm>
+#include <cmath>
+#include <cstdint>
+
+#include "predicates.hpp"
+#include "status.hpp"
+
+namespace hullnav {
+
+enum class HullMethod : int { monotone = 0, graham = 1, chan = 2 };
+
+struct HullPoint {
+  double x, y;
+  std::int64_t i;  // index into the caller's input
+};
+
+struct HullWorkspaceSize {
+  std::int64_t points = 0;  // HullPoint elements
+  std::int64_t ints = 0;    // std::int64_t elements
+};
+
+struct HullWorkspace {
+  HullPoint* points = nullptr;
+  std::int64_t n_points = 0;
+  std::int64_t* ints = nullptr;
+  std::int64_t n_ints = 0;
+};
+
+// Workspace needed by convex_hull for n points (k: the Chan cap, or -1 for none).
+inline HullWorkspaceSize hull_workspace_size(std::int64_t n, HullMethod method, std::int64_t k = -1) {
+  HullWorkspaceSize s;
+  if (n < 0) n = 0;
+  switch (method) {
+    case HullMethod::monotone: s.points = 2 * n + 2; break;
+    case HullMethod::graham: s.points = n + 1; break;
+    case HullMethod::chan: {
+      const std::int64_t m = (k > 0) ? k : 4;
+      s.points = n + 1;
+      s.ints = (n + m - 1) / m + 1;
+      break;
+    }
+  }
+  return s;
+}
+
+namespace hull_detail {
+
+inline bool same_xy(const HullPoint& a, const HullPoint& b) { return a.x == b.x && a.y == b.y; }
+
+// (x, y, index) lexicographic order.
+inline bool lex_less(const HullPoint& a, const HullPoint& b) {
+  if (a.x != b.x) return a.x < b.x;
+  if (a.y != b.y) return a.y < b.y;
+  return a.i < b.i;
+}
+
+inline int orient(const HullPoint& a, const HullPoint& b, const HullPoint& c) {
+  return orient2d(a.x, a.y, b.x, b.y, c.x, c.y);
+}
+
+// Copy the input into P, checking finiteness. Returns false on NaN/inf.
+inline bool load(const double* xy, std::int64_t n, std::int64_t rs, std::int64_t cs, HullPoint* P) {
+  bool ok = true;
+  for (std::int64_t j = 0; j < n; ++j) {
+    const double x = xy[j * rs], y = xy[j * rs + cs];
+    ok &= std::isfinite(x) & std::isfinite(y);
+    P[j].x = x;
+    P[j].y = y;
+    P[j].i = j;
+  }
+  return ok;
+}
+
+// Akl-Toussaint: drop points certified strictly inside the polygon of the 8 extreme points in the
+// directions 0, 45, ..., 315 degrees. Such points are interior to the hull, hence never vertices.
+// "Certified": the orientation filter's error bound proves the sign; anything uncertain is kept.
+inline std::int64_t akl_toussaint(HullPoint* P, std::int64_t n) {
+  std::int64_t e[8] = {0, 0, 0, 0, 0, 0, 0, 0};
+  // CCW by direction: min y, max x-y, max x, max x+y, max y, min x-y, min x, min x+y.
+  double v[8] = {P[0].y, P[0].x - P[0].y, P[0].x, P[0].x + P[0].y,
+                 P[0].y, P[0].x - P[0].y, P[0].x, P[0].x + P[0].y};
+  for (std::int64_t j = 1; j < n; ++j) {
+    const double x = P[j].x, y = P[j].y, d = x - y, s = x + y;
+    if (y < v[0]) { v[0] = y; e[0] = j; }
+    if (d > v[1]) { v[1] = d; e[1] = j; }
+    if (x > v[2]) { v[2] = x; e[2] = j; }
+    if (s > v[3]) { v[3] = s; e[3] = j; }
+    if (y > v[4]) { v[4] = y; e[4] = j; }
+    if (d < v[5]) { v[5] = d; e[5] = j; }
+    if (x < v[6]) { v[6] = x; e[6] = j; }
+    if (s < v[7]) { v[7] = s; e[7] = j; }
+  }
+  double ex[8], ey[8], dx[8], dy[8];
+  int m = 0;
+  for (int t = 0; t < 8; ++t) {
+    const HullPoint& p = P[e[t]];
+    if (m > 0 && ex[m - 1] == p.x && ey[m - 1] == p.y) continue;
+    ex[m] = p.x;
+    ey[m] = p.y;
+    ++m;
+  }
+  while (m > 1 && ex[m - 1] == ex[0] && ey[m - 1] == ey[0]) --m;
+  if (m < 3) return n;
+  for (int t = 0; t < m; ++t) {
+    const int u = (t + 1 == m) ? 0 : t + 1;
+    dx[t] = ex[u] - ex[t];
+    dy[t] = ey[u] - ey[t];
+  }
+  for (int t = m; t < 8; ++t) {  // pad with repeats of edge 0 (harmless for an "all edges" test)
+    ex[t] = ex[0]; ey[t] = ey[0]; dx[t] = dx[0]; dy[t] = dy[0];
+  }
+  std::int64_t w = 0;
+  for (std::int64_t j = 0; j < n; ++j) {
+    const double x = P[j].x, y = P[j].y;
+    bool inside = true;
+    for (int t = 0; t < 8; ++t) {
+      const double l = dx[t] * (y - ey[t]);
+      const double r = dy[t] * (x - ex[t]);
+      const double bound = detail::kCcwErrBoundA * (std::fabs(l) + std::fabs(r)) + detail::kUnderflowSlack;
+      inside &= (l - r) > bound;
+    }
+    if (!inside) P[w++] = P[j];
+  }
+  return w;
+}
+
+// Andrew's monotone chain over P[0..n) (any order; sorted in place). Writes the CCW strict hull,
+// starting at the lexicographically smallest point, as HullPoints into C (capacity n + 1).
+inline std::int64_t monotone_chain(HullPoint* P, std::int64_t n, HullPoint* C) {
+  if (n == 0) return 0;
+  std::sort(P, P + n, lex_less);
+  std::int64_t u = 1;  // dedupe coincident points, keeping the smallest index (first after sort)
+  for (std::int64_t j = 1; j < n; ++j)
+    if (!same_xy(P[j], P[u - 1])) P[u++] = P[j];
+  if (u == 1) {
+    C[0] = P[0];
+    return 1;
+  }
+  std::int64_t len = 0;
+  for (std::int64_t j = 0; j < u; ++j) {
+    while (len >= 2 && orient(C[len - 2], C[len - 1], P[j]) <= 0) --len;
+    C[len++] = P[j];
+  }
+  const std::int64_t lower = len + 1;
+  for (std::int64_t j = u - 2; j >= 0; --j) {
+    while (len >= lower && orient(C[len - 2], C[len - 1], P[j]) <= 0) --len;
+    C[len++] = P[j];
+  }
+  return len - 1;  // the last point repeats the first
+}
+
+// Graham's scan as the paper describes it, in place on P[0..n): the hull is left in P[0..h),
+// CCW, starting at p0 = the point with the lowest x (then lowest y, then smallest index).
+//  (1) sort the other points by the angle of p0->p measured from the downward direction (the
+//      direction to the paper's (x0, -inf)), i.e. counter-clockwise about p0; on equal angles keep
+//      only the farthest point; Q = {p0, p1}, q0 = p0, q1 = p1, q2 = p2;
+//  (2) if q0, q1, q2 turn counter-clockwise go to (3), else (4);
+//  (3) push q2; (q0, q1) <- (q1, q2); q2 <- the next point; go to (5);
+//  (4) pop q1; q1 <- q0, q0 <- the point below it in Q; go to (2);
+//  (5) if q2 is p0 (all points used) output Q, else go to (2).
+inline std::int64_t graham_scan(HullPoint* P, std::int64_t n) {
+  if (n == 0) return 0;
+  std::int64_t lo = 0;
+  for (std::int64_t j = 1; j < n; ++j)
+    if (lex_less(P[j], P[lo])) lo = j;
+  std::swap(P[0], P[lo]);
+  const HullPoint p0 = P[0];
+  std::int64_t r = 1;  // drop points coincident with p0 (p0 has the smallest index among them)
+  for (std::int64_t j = 1; j < n; ++j)
+    if (!same_xy(P[j], p0)) P[r++] = P[j];
+  if (r == 1) return 1;
+  // Every remaining point has x > x0, or x = x0 and y > y0: all lie in a half-plane about p0,
+  // where "b is counter-clockwise of a" is a strict weak order.
+  std::sort(P + 1, P + r, [&p0](const HullPoint& a, const HullPoint& b) {
+    const int o = orient(p0, a, b);
+    if (o != 0) return o > 0;
+    // Same ray from p0: farther first (farther = lexicographically larger), then smaller index.
+    if (a.x != b.x) return a.x > b.x;
+    if (a.y != b.y) return a.y > b.y;
+    return a.i < b.i;
+  });
+  std::int64_t m = 2;  // keep the first (farthest, smallest index) point of each ray
+  for (std::int64_t j = 2; j < r; ++j)
+    if (orient(p0, P[m - 1], P[j]) != 0) P[m++] = P[j];
+  if (m == 2) return 2;  // all points on one ray from p0: the two end points
+  std::int64_t top = 1;  // Q = P[0..top]
+  for (std::int64_t j = 2; j < m; ++j) {
+    while (top >= 1 && orient(P[top - 1], P[top], P[j]) <= 0) --top;
+    P[++top] = P[j];
+  }
+  return top + 1;
+}
+
+// ---- Chan's algorithm ------------------------------------------------------------------------
+// The wrap runs clockwise in (x, y) (the paper's: reference point (x0, -inf), largest angle), so
+// it works on group hulls stored clockwise, with the mirrored orientation cw() = -orient().
+
+inline int cw(const HullPoint& a, const HullPoint& b, const HullPoint& c) { return -orient(a, b, c); }
+
+// Is cand a better next wrap vertex from cur than best? (all points must lie on the right of
+// cur -> next; among collinear candidates the farthest; among coincident ones the smallest index)
+inline bool wrap_better(const HullPoint& cur, const HullPoint& best, const HullPoint& cand) {
+  const int o = cw(cur, best, cand);
+  if (o != 0) return o < 0;
+  // cur is a strict hull vertex, so collinear candidates lie on the same ray from cur.
+  if (best.x != cur.x) {
+    if (cand.x != best.x) return (best.x > cur.x) ? cand.x > best.x : cand.x < best.x;
+  } else if (cand.y != best.y) {
+    return (best.y > cur.y) ? cand.y > best.y : cand.y < best.y;
+  }
+  if (cand.x != best.x || cand.y != best.y) return false;
+  return cand.i < best.i;
+}
+
+// Best wrap candidate from cur within one group hull G[0..h) (clockwise); -1 if every point
+// coincides with cur.
+inline std::int64_t wrap_linear(const HullPoint* G, std::int64_t h, const HullPoint& cur) {
+  std::int64_t best = -1;
+  for (std::int64_t j = 0; j < h; ++j) {
+    if (same_xy(G[j], cur)) continue;
+    if (best < 0 || wrap_better(cur, G[best], G[j])) best = j;
+  }
+  return best;
+}
+
+// Tangent from cur to a strictly convex group hull by binary search (O(log h)); the result is
+// certified locally (both neighbours strictly on the inner side, which by convexity makes it the
+// unique tangent vertex), and any zero orientation or failed certificate falls back to the
+// linear scan, so the answer is always exact.
+inline std::int64_t wrap_tangent(const HullPoint* G, std::int64_t h, const HullPoint& p) {
+  if (h <= 4) return wrap_linear(G, h, p);
+  // In the mirrored frame G is counter-clockwise; s(i) = cw(p, g_i, g_{i+1}) > 0 where the angle
+  // seen from p increases. We want q with s(q-1) < 0 < s(q).
+  const int s0 = cw(p, G[0], G[1]);
+  const int sl = cw(p, G[h - 1], G[0]);
+  if (s0 == 0 || sl == 0) return wrap_linear(G, h, p);
+  if (s0 > 0 && sl < 0) return 0;
+  std::int64_t lo = 1, hi = h - 1;  // smallest c in [1, h-1] with P(c) (P(h-1) holds)
+  while (lo < hi) {
+    const std::int64_t c = lo + (hi - lo) / 2;
+    const int sc = cw(p, G[c], G[c + 1]);
+    const int tc = cw(p, G[0], G[c]);
+    if (sc == 0 || tc == 0) return wrap_linear(G, h, p);
+    const bool pred = (s0 > 0) ? (sc > 0 && tc < 0) : (sc > 0 || tc > 0);
+    if (pred) hi = c; else lo = c + 1;
+  }
+  const std::int64_t c = lo;
+  const std::int64_t nx = (c + 1 == h) ? 0 : c + 1;
+  if (cw(p, G[c - 1], G[c]) < 0 && cw(p, G[c], G[nx]) > 0) return c;
+  return wrap_linear(G, h, p);
+}
+
+// One round of Chan's algorithm with groups of m consecutive input points. Writes up to `limit`
+// wrap vertices (clockwise from p0) into out; returns the count, or -1 if the wrap did not close
+// within `limit` vertices and capped == false.
+inline std::int64_t chan_round(const double* xy, std::int64_t n, std::int64_t rs, std::int64_t cs,
+                               std::int64_t m, std::int64_t limit, bool capped, const HullPoint& p0,
+                               HullPoint* P, std::int64_t* cnt, std::int64_t* out) {
+  const std::int64_t groups = (n + m - 1) / m;
+  for (std::int64_t g = 0; g < groups; ++g) {
+    const std::int64_t b = g * m, e = std::min(n, b + m);
+    HullPoint* G = P + b;
+    load(xy + b * rs, e - b, rs, cs, G);
+    for (std::int64_t j = 0; j < e - b; ++j) G[j].i = b + j;
+    const std::int64_t h = graham_scan(G, e - b);
+    std::reverse(G, G + h);  // clockwise
+    cnt[g] = h;
+  }
+  // Locate p0 in its group's hull.
+  std::int64_t gc = p0.i / m, pc = 0;
+  {
+    const HullPoint* G = P + gc * m;
+    while (pc < cnt[gc] && G[pc].i != p0.i) ++pc;
+  }
+  HullPoint cur = p0;
+  std::int64_t count = 0;
+  out[count++] = p0.i;
+  for (;;) {
+    if (capped && count >= limit) return count;
+    std::int64_t bg = -1, bp = -1;
+    for (std::int64_t g = 0; g < groups; ++g) {
+      const HullPoint* G = P + g * m;
+      const std::int64_t h = cnt[g];
+      std::int64_t c;
+      if (g == gc) {
+        if (h == 1) continue;
+        c = (pc + 1 == h) ? 0 : pc + 1;
+      } else {
+        c = wrap_tangent(G, h, cur);
+        if (c < 0) continue;
+      }
+      if (bg < 0 || wrap_better(cur, P[bg * m + bp], G[c])) { bg = g; bp = c; }
+    }
+    if (bg < 0) return count;  // every point coincides with p0
+    const HullPoint& nxt = P[bg * m + bp];
+    if (same_xy(nxt, p0)) return count;  // the wrap closed
+    if (count >= limit) return -1;      // more than `limit` vertices: a bigger m is needed
+    out[count++] = nxt.i;
+    cur = nxt;
+    gc = bg;
+    pc = bp;
+  }
+}
+
+}  // namespace hull_detail
+
+// Convex hull of n points xy[j * row_stride + {0, col_stride}] (element strides).
+//   method: monotone (default; with an Akl-Toussaint prefilter for large n), graham, chan.
+//   k: cap on the number of vertices, chan only (-1: none; the real output-sensitive algorithm).
+//   out: capacity >= n (or >= min(n, k)); count receives the number of vertices.
+inline Status convex_hull(const double* xy, std::int64_t n, HullMethod method, std::int64_t k,
+                          const HullWorkspace& ws, std::int64_t* out, std::int64_t& count,
+                          std::int64_t row_stride = 2, std::int64_t col_stride = 1) {
+  using namespace hull_detail;
+  count = 0;
+  if (n < 0 || (n > 0 && (xy == nullptr || out == nullptr))) return Status::invalid_input;
+  if (k == 0 || k < -1 || (k > 0 && method != HullMethod::chan)) return Status::invalid_input;
+  const HullWorkspaceSize need = hull_workspace_size(n, method, k);
+  if (ws.n_points < need.points || ws.n_ints < need.ints || (need.points && !ws.points) ||
+      (need.ints && !ws.ints))
+    return Status::capacity;
+  if (n == 0) return Status::ok;
+  HullPoint* P = ws.points;
+  if (!load(xy, n, row_stride, col_stride, P)) return Status::invalid_input;
+  switch (method) {
+    case HullMethod::monotone: {
+      std::int64_t u = n;
+      if (n >= 48) u = akl_toussaint(P, n);
+      HullPoint* C = P + n;
+      const std::int64_t h = monotone_chain(P, u, C);
+      for (std::int64_t j = 0; j < h; ++j) out[j] = C[j].i;
+      count = h;
+      return Status::ok;
+    }
+    case HullMethod::graham: {
+      const std::int64_t h = graham_scan(P, n);
+      for (std::int64_t j = 0; j < h; ++j) out[j] = P[j].i;
+      count = h;
+      return Status::ok;
+    }
+    case HullMethod::chan: {
+      HullPoint p0 = P[0];
+      for (std::int64_t j = 1; j < n; ++j)
+        if (lex_less(P[j], p0)) p0 = P[j];
+      std::int64_t h = -1;
+      if (k > 0) {
+        const std::int64_t m = std::min(k, n);
+        h = chan_round(xy, n, row_stride, col_stride, m, k, true, p0, P, ws.ints, out);
+      } else {
+        for (int t = 1; h < 0; ++t) {
+          // m = min(2^(2^t), n): 4, 16, 256, 65536, then n.
+          std::int64_t m = n;
+          if (t <= 5) m = std::min<std::int64_t>(n, std::int64_t{1} << (1 << t));
+          h = chan_round(xy, n, row_stride, col_stride, m, m, false, p0, P, ws.ints, out);
+          if (m == n && h < 0) return Status::not_converged;  // unreachable: the wrap closes
+        }
+      }
+      std::reverse(out + 1, out + h);  // counter-clockwise from p0
+      count = h;
+      return Status::ok;
+    }
+  }
+  return Status::invalid_input;
+}
+
+}  // namespace hullnav
