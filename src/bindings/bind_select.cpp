@@ -20,6 +20,7 @@ struct CoreSelection {
   double phi = 0, phi_lower = -INFINITY;
   std::int64_t nodes = 0, evaluated = 0;
   int status = 0;
+  int start = 0;
 };
 
 enum class Algo { brute, exchange, greedy, optimal, relaxation };
@@ -47,13 +48,14 @@ void register_select(nb::module_& m) {
       .def_ro("phi_lower", &CoreSelection::phi_lower)
       .def_ro("nodes", &CoreSelection::nodes)
       .def_ro("evaluated", &CoreSelection::evaluated)
-      .def_ro("status", &CoreSelection::status);
+      .def_ro("status", &CoreSelection::status)
+      .def_ro("start", &CoreSelection::start);
 
   m.def(
       "select_core",
       [](const std::string& method, CArr<double, 3> H, std::optional<CArr<double, 1>> weights, std::int64_t k,
          int criterion, double time_limit, int threads, int direction, std::optional<CArr<std::int64_t, 1>> initial,
-         std::int64_t max_nodes, std::int64_t max_iter, double rel_tol) {
+         std::int64_t max_nodes, std::int64_t max_iter, double rel_tol, int starts) {
         const Algo algo = algo_from(method);
         const std::int64_t n = static_cast<std::int64_t>(H.shape(0));
         if (H.shape(1) != 2 || H.shape(2) != 6) throw InvalidInput("H must have shape (n, 2, 6)");
@@ -72,6 +74,7 @@ void register_select(nb::module_& m) {
         o.max_nodes = max_nodes > 0 ? max_nodes : o.max_nodes;
         o.max_iter = max_iter;
         o.rel_tol = rel_tol;
+        o.starts = starts;
         std::vector<std::int64_t> init;
         if (initial) {
           init.assign(initial->data(), initial->data() + initial->shape(0));
@@ -111,12 +114,13 @@ void register_select(nb::module_& m) {
         out.nodes = R.nodes;
         out.evaluated = R.evaluated;
         out.status = static_cast<int>(s);
+        out.start = R.start;
         return out;
       },
       nb::arg("method"), nb::arg("H"), nb::arg("weights") = nb::none(), nb::arg("k"), nb::arg("criterion") = 0,
       nb::arg("time_limit") = -1.0, nb::arg("threads") = 0, nb::arg("direction") = -1,
       nb::arg("initial") = nb::none(), nb::arg("max_nodes") = 0, nb::arg("max_iter") = 0,
-      nb::arg("rel_tol") = 1e-7,
+      nb::arg("rel_tol") = 1e-7, nb::arg("starts") = 0,
       "Run a core selection algorithm on Jacobian rows H (n, 2, 6). Returns CoreSelection "
       "(indices, phi = surrogate value, phi_lower = proven bound on the best phi, nodes, evaluated, status).");
 

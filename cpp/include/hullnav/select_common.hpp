@@ -58,6 +58,8 @@ struct SelectOptions {
   int direction = -1;                  // greedy: +1 forward, -1 backward
   const std::int64_t* initial = nullptr;  // exchange/optimal: a start subset (indices), or nullptr
   std::int64_t n_initial = 0;
+  int starts = 0;                      // exchange: bit 1 initial, 2 forward greedy, 4 backward greedy
+                                       // (0: initial when given, else backward greedy)
   std::int64_t refactor_every = 128;   // brute-force: fresh factorisation period
   std::int64_t max_iter = 0;           // relaxation: iterations per node (0: automatic)
   double rel_tol = 1e-7;               // relaxation: stop when (phi - bound) <= rel_tol * phi
@@ -71,6 +73,7 @@ struct SelectResult {
   double phi_lower = -std::numeric_limits<double>::infinity();  // proven lower bound on phi* (or -inf)
   std::int64_t nodes = 0;
   std::int64_t evaluated = 0;   // subsets (brute force) or swaps (exchange) evaluated
+  int start = 0;                // exchange: the start that won (1 initial, 2 forward, 4 backward)
   Status status = Status::ok;
 };
 

@@ -1,9 +1,9 @@
 // hullnav — best-improvement exchange (swap) local search ("exchange").
 //
-// Start: opt.initial (e.g. the image-plane hull) when given — trimmed to k points by greedy
+// Starts (opt.starts, a bit set; the best result wins): 1 = opt.initial (e.g. the image-plane hull) — trimmed to k points by greedy
 // backward elimination when it has more, grown by greedy forward selection when it has fewer —
-// otherwise greedy backward elimination from all points.  A singular start falls back to the
-// backward-greedy start.
+// 2 = greedy forward selection, 4 = greedy backward elimination from all points.  0 means opt.initial
+// when given, else backward.  A singular initial start falls back to the backward-greedy start.
 //
 // Each pass evaluates every swap (i out of S, j in S) exactly with two rank-2 steps on the current
 // covariance G (precomputed V_j = G U_j for the k members):
@@ -24,7 +24,7 @@ namespace hullnav {
 
 inline std::size_t exchange_workspace_ints(std::int64_t n) { return static_cast<std::size_t>(4 * n); }
 inline std::size_t exchange_workspace_doubles(std::int64_t n, std::int64_t k) {
-  return static_cast<std::size_t>(n + 12 * k);
+  return static_cast<std::size_t>(2 * n + 13 * k);
 }
 
 namespace detail {
@@ -32,7 +32,7 @@ namespace detail {
 // Local search from S (k entries, a non-singular subset).  member: n flags.  order: n ints,
 // addv: n doubles, Vs: 12 k doubles of scratch.
 inline Status exchange_from(const SelectProblem& P, std::int64_t* S, std::int64_t k, std::int64_t* member,
-                            std::int64_t* order, double* addv, double* Vs, const Deadline& dl, Mat6& G,
+                            std::int64_t* order, double* addv, double* gv, double* Vs, const Deadline& dl, Mat6& G,
                             double& phi, std::int64_t& evaluated, std::int64_t& passes) {
   Status s = evaluate_subset(P, S, k, G, phi);
   if (s != Status::ok) return s;
@@ -44,16 +44,31 @@ inline Status exchange_from(const SelectProblem& P, std::int64_t* S, std::int64_
   for (passes = 0; passes < max_pass; ++passes) {
     if (dl.passed()) return Status::time_limit;
     // V_j for members
+    // gradient of phi w.r.t. each point's weight: g_p = -||P G U_p||^2 (trace) or -tr(U_p^T G U_p)
+    // (logdet).  By convexity of phi in A, phi(S + i - j) >= phi(S) + g_i - g_j: a rigorous prune.
+    auto grad = [&](const Mat62& U, const Mat62& V) {
+      if (!tr) return -(U.transpose() * V).trace();
+      double t = 0;
+      for (int rr = r0; rr < r1; ++rr) t += V(rr, 0) * V(rr, 0) + V(rr, 1) * V(rr, 1);
+      return -t;
+    };
+    double* gS = Vs + 12 * k;
+    double gmaxS = -std::numeric_limits<double>::infinity();
     for (std::int64_t a = 0; a < k; ++a) {
       Eigen::Map<Mat62> Vj(Vs + 12 * a);
-      Vj.noalias() = G * point_U(P.U, S[a]);
+      const Mat62 Uj = point_U(P.U, S[a]);
+      Vj.noalias() = G * Uj;
+      gS[a] = grad(Uj, Vj);
+      gmaxS = std::max(gmaxS, gS[a]);
     }
     std::int64_t nc = 0;
     for (std::int64_t i = 0; i < P.n; ++i) {
       if (member[i]) continue;
       Rank2 r;
-      rank2_delta(c, G, point_U(P.U, i), 1.0, r, -1.0);
+      const Mat62 Ui = point_U(P.U, i);
+      rank2_delta(c, G, Ui, 1.0, r, -1.0);
       addv[i] = r.dphi;
+      gv[i] = grad(Ui, r.V);
       order[nc++] = i;
     }
     std::sort(order, order + nc, [&](std::int64_t x, std::int64_t y) { return addv[x] < addv[y]; });
@@ -64,6 +79,7 @@ inline Status exchange_from(const SelectProblem& P, std::int64_t* S, std::int64_
       const std::int64_t i = order[q];
       const double da = addv[i];
       if (da >= best) break;  // phi(S+i-j) >= phi(S+i) = phi + da
+      if (gv[i] - gmaxS >= best) continue;  // linear bound for every j
       const Mat62 Ui = point_U(P.U, i);
       const Mat62 Vi = G * Ui;
       Mat2 Si = Mat2::Identity();
@@ -72,6 +88,7 @@ inline Status exchange_from(const SelectProblem& P, std::int64_t* S, std::int64_
       inv2_pd(Si, Sii, -1.0);
       const Mat62 Wi = Vi * Sii;
       for (std::int64_t a = 0; a < k; ++a) {
+        if (gv[i] - gS[a] >= best) continue;
         ++evaluated;
         const Eigen::Map<const Mat62> Vj(Vs + 12 * a);
         const Mat2 Cij = Ui.transpose() * Vj;
@@ -161,20 +178,53 @@ inline Status select_exchange(const SelectProblem& P, std::int64_t k, const Sele
   std::int64_t* member = ws.take_i(static_cast<std::size_t>(P.n));
   std::int64_t* order = ws.take_i(static_cast<std::size_t>(P.n));
   double* addv = ws.take_d(static_cast<std::size_t>(P.n));
-  double* Vs = ws.take_d(static_cast<std::size_t>(12 * k));
-  if (!S || !member || !order || !addv || !Vs) return R.status = Status::capacity;
-  Mat6 G;
-  s = detail::exchange_start(P, k, opt, S, member, G, R.phi);
-  if (s != Status::ok) return R.status = s;
+  double* gv = ws.take_d(static_cast<std::size_t>(P.n));
+  double* Vs = ws.take_d(static_cast<std::size_t>(13 * k));
+  if (!S || !member || !order || !addv || !gv || !Vs) return R.status = Status::capacity;
+  int starts = opt.starts;
+  if (starts == 0) starts = (opt.initial && opt.n_initial > 0) ? 1 : 4;
+  if (!(opt.initial && opt.n_initial > 0)) starts &= ~1;
+  if (starts == 0) starts = 4;
   const Deadline dl(opt.time_limit_s);
-  std::int64_t passes = 0;
-  s = detail::exchange_from(P, S, k, member, order, addv, Vs, dl, G, R.phi, R.evaluated, passes);
-  if (s != Status::ok && s != Status::time_limit) return R.status = s;
-  R.nodes = passes;
-  for (std::int64_t j = 0; j < k; ++j) R.idx[j] = S[j];
+  bool any = false;
+  Status last = Status::singular;
+  R.evaluated = 0;
+  R.phi = std::numeric_limits<double>::infinity();
+  for (int b = 1; b <= 4; b <<= 1) {
+    if (!(starts & b)) continue;
+    SelectOptions so = opt;
+    if (b != 1) so.initial = nullptr, so.n_initial = 0;
+    if (b == 2) {  // forward greedy start
+      for (std::int64_t i = 0; i < P.n; ++i) member[i] = 0;
+      Mat6 G0;
+      double phi0;
+      s = detail::forward_from(P, S, 0, k, member, G0, phi0);
+      if (s != Status::ok) { last = s; continue; }
+    } else {
+      Mat6 G0;
+      double phi0;
+      s = detail::exchange_start(P, k, so, S, member, G0, phi0);
+      if (s != Status::ok) { last = s; continue; }
+    }
+    Mat6 G;
+    double phi;
+    std::int64_t passes = 0;
+    s = detail::exchange_from(P, S, k, member, order, addv, gv, Vs, dl, G, phi, R.evaluated, passes);
+    if (s != Status::ok && s != Status::time_limit) { last = s; continue; }
+    last = s;
+    if (phi < R.phi) {
+      any = true;
+      R.phi = phi;
+      R.nodes = passes;
+      R.start = b;
+      for (std::int64_t j = 0; j < k; ++j) R.idx[j] = S[j];
+    }
+    if (s == Status::time_limit) break;
+  }
+  if (!any) return R.status = last;
   sort_small(R.idx, k);
   R.k = k;
-  return R.status = s;
+  return R.status = (last == Status::time_limit ? Status::time_limit : Status::ok);
 }
 
 }  // namespace hullnav

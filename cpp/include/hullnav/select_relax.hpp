@@ -21,7 +21,7 @@
 
 #include <algorithm>
 
-#include "select_common.hpp"
+#include "select_greedy.hpp"
 
 namespace hullnav {
 
@@ -286,7 +286,8 @@ inline void relax_solve(const SelectProblem& P, std::int64_t k, RelaxWork& W, do
 inline std::size_t relax_workspace_doubles(std::int64_t n) { return static_cast<std::size_t>(2 * n); }
 inline std::size_t relax_workspace_ints(std::int64_t n) { return static_cast<std::size_t>(2 * n); }
 
-// method "relaxation": solve the root relaxation (rel_tol, max_iter), round to the k largest
+// method "relaxation": solve the root relaxation (rel_tol, max_iter) from a greedy-forward vertex (or
+// opt.initial when it has k points), round to the k largest
 // weights, and report the rounded subset with the proven bound (R.phi_lower).
 inline Status select_relaxation(const SelectProblem& P, std::int64_t k, const SelectOptions& opt, Arena& ws,
                                 SelectResult& R) {
@@ -303,12 +304,23 @@ inline Status select_relaxation(const SelectProblem& P, std::int64_t k, const Se
     W.w[i] = static_cast<double>(k) / P.n;
     W.g[i] = 0;
   }
-  if (opt.initial && opt.n_initial == k) {  // warm start at a given subset
-    for (std::int64_t i = 0; i < P.n; ++i) W.w[i] = 0;
+  // warm start at a vertex: the given subset, or greedy forward selection (sparse starts make
+  // pairwise Frank-Wolfe fast; the bound does not depend on the start)
+  for (std::int64_t i = 0; i < P.n; ++i) W.w[i] = 0;
+  if (opt.initial && opt.n_initial == k) {
     for (std::int64_t j = 0; j < k; ++j) {
       if (opt.initial[j] < 0 || opt.initial[j] >= P.n) return R.status = Status::invalid_input;
       W.w[opt.initial[j]] = 1.0;
     }
+  } else {
+    Mat6 G0;
+    double phi0;
+    if (detail::forward_from(P, W.scratch, 0, k, W.state, G0, phi0) == Status::ok) {
+      for (std::int64_t j = 0; j < k; ++j) W.w[W.scratch[j]] = 1.0;
+    } else {
+      for (std::int64_t i = 0; i < P.n; ++i) W.w[i] = static_cast<double>(k) / P.n;
+    }
+    for (std::int64_t i = 0; i < P.n; ++i) W.state[i] = 0;
   }
   RelaxResult rr;
   const std::int64_t maxit = opt.max_iter > 0 ? opt.max_iter : 2000 + 4 * P.n;
