@@ -221,6 +221,15 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
     }
   }
   R.phi = inc;
+  if (limited && !(open_lb > -std::numeric_limits<double>::infinity())) {
+    // stopped before the root was solved: still certify the incumbent with a short root solve
+    undo_to(0);
+    for (std::int64_t i = 0; i < n; ++i) W.w[i] = 0.0;
+    for (std::int64_t j = 0; j < k; ++j) W.w[R.idx[j]] = 1.0;
+    RelaxResult rr;
+    relax_solve(P, k, W, std::numeric_limits<double>::infinity(), 0.0, 100 + n, 1e-6, false, rr);
+    if (!rr.singular) open_lb = rr.best_lb;
+  }
   if (limited) {
     R.phi_lower = std::min(open_lb, inc);
     R.status = Status::time_limit;
