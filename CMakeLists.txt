@@ -16,10 +16,16 @@ execute_process(
 list(APPEND CMAKE_PREFIX_PATH ${HULLNAV_CMEEL_PREFIX})
 find_package(Eigen3 3.3 CONFIG REQUIRED)
 
+# NumPy's C API (bind_hull.cpp creates its small result arrays directly).
+execute_process(
+  COMMAND "${Python_EXECUTABLE}" -c "import numpy; print(numpy.get_include())"
+  OUTPUT_VARIABLE HULLNAV_NUMPY_INCLUDE OUTPUT_STRIP_TRAILING_WHITESPACE)
+
 file(GLOB HULLNAV_BINDINGS CONFIGURE_DEPENDS "${CMAKE_CURRENT_SOURCE_DIR}/src/bindings/*.cpp")
 # NOMINSIZE: nanobind would otherwise build with -Os; the core's numeric loops want -O3.
 nanobind_add_module(_core NB_STATIC NOMINSIZE ${HULLNAV_BINDINGS})
 target_include_directories(_core PRIVATE "${CMAKE_CURRENT_SOURCE_DIR}/cpp/include")
+target_include_directories(_core SYSTEM PRIVATE "${HULLNAV_NUMPY_INCLUDE}")
 target_link_libraries(_core PRIVATE Eigen3::Eigen)
 target_compile_options(_core PRIVATE -O3)
 find_package(Threads REQUIRED)

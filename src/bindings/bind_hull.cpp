@@ -1,75 +1,157 @@
 // Bindings for the convex hull (hullnav/hull.hpp).
+//
+// hullnav.convex_hull is this function itself (no Python wrapper), and it reads and creates NumPy
+// arrays through NumPy's C API: a hull of ten points takes a few hundred nanoseconds, so the
+// per-call overhead of a Python layer and of nb::ndarray export would dominate it.
+#include <cstring>
 #include <vector>
 
 #include "common.hpp"
 #include "hullnav/hull.hpp"
 
+#define NPY_NO_DEPRECATED_API NPY_1_7_API_VERSION
+#include <numpy/arrayobject.h>
+
 namespace hullnav::py {
 
 namespace {
 
-using AnyArr = nb::ndarray<nb::ro, nb::device::cpu>;
+bool numpy_ready() {
+  static const bool ok = [] {
+    if (_import_array() < 0) throw nb::python_error();
+    return true;
+  }();
+  return ok;
+}
 
-// Hull of an (n, 2) float64 array (any strides). Returns None when xy is not a float64 (n, 2)
-// array, so the Python wrapper can convert and retry (keeping the fast path free of conversions).
-nb::object hull_py(nb::handle obj, int method, std::int64_t k) {
-  AnyArr a;
-  if (!nb::try_cast(obj, a, false)) return nb::none();
-  if (a.dtype() != nb::dtype<double>() || a.ndim() != 2 || a.shape(1) != 2) return nb::none();
-  if (method < 0 || method > 2) throw InvalidInput("convex_hull: unknown method");
-  const std::int64_t n = static_cast<std::int64_t>(a.shape(0));
-  const HullMethod hm = static_cast<HullMethod>(method);
+HullMethod parse_method(nb::handle method) {
+  const char* s = nullptr;
+  if (PyUnicode_Check(method.ptr())) s = PyUnicode_AsUTF8(method.ptr());
+  if (s) {
+    if (std::strcmp(s, "monotone") == 0) return HullMethod::monotone;
+    if (std::strcmp(s, "graham") == 0) return HullMethod::graham;
+    if (std::strcmp(s, "chan") == 0) return HullMethod::chan;
+  }
+  PyErr_Clear();
+  throw InvalidInput("convex_hull: method must be one of monotone, graham, chan; got " +
+                     std::string(nb::repr(method).c_str()));
+}
+
+std::int64_t parse_k(nb::handle k, HullMethod m) {
+  if (k.is_none()) return -1;
+  if (PyBool_Check(k.ptr()) || !PyIndex_Check(k.ptr()))
+    throw InvalidInput("convex_hull: k must be a positive integer or None, got " +
+                       std::string(nb::repr(k).c_str()));
+  nb::object idx = nb::steal(PyNumber_Index(k.ptr()));
+  if (!idx.is_valid()) throw nb::python_error();
+  int overflow = 0;
+  long long v = PyLong_AsLongLongAndOverflow(idx.ptr(), &overflow);
+  if (overflow > 0) v = (1LL << 62);
+  if (overflow < 0 || v < 1)
+    throw InvalidInput("convex_hull: k must be a positive integer or None, got " +
+                       std::string(nb::repr(k).c_str()));
+  if (m != HullMethod::chan)
+    throw InvalidInput("convex_hull: k (a cap on the vertex count) applies to method='chan' only");
+  return static_cast<std::int64_t>(v);
+}
+
+// A float64 (n, 2) array with 8-byte-aligned strides, or a converted copy (owned by `keep`).
+PyArrayObject* as_xy(nb::handle obj, nb::object& keep) {
+  if (PyArray_CheckExact(obj.ptr())) {
+    PyArrayObject* a = reinterpret_cast<PyArrayObject*>(obj.ptr());
+    if (PyArray_TYPE(a) == NPY_DOUBLE && PyArray_NDIM(a) == 2 && PyArray_DIM(a, 1) == 2 &&
+        PyArray_ISALIGNED(a) && PyArray_STRIDE(a, 0) % 8 == 0 && PyArray_STRIDE(a, 1) % 8 == 0)
+      return a;
+  }
+  PyObject* c = PyArray_FromAny(obj.ptr(), PyArray_DescrFromType(NPY_DOUBLE), 0, 0,
+                                NPY_ARRAY_CARRAY_RO, nullptr);
+  if (!c) {
+    std::string why;
+    {
+      nb::python_error e;  // fetches and clears the NumPy error
+      why = nb::borrow<nb::str>(nb::str(e.value())).c_str();
+    }
+    throw InvalidInput("convex_hull: xy must be an (n, 2) array of numbers (" + why + ")");
+  }
+  keep = nb::steal(c);
+  PyArrayObject* a = reinterpret_cast<PyArrayObject*>(c);
+  if (PyArray_NDIM(a) == 1 && PyArray_DIM(a, 0) == 0) {
+    npy_intp dims[2] = {0, 2};
+    keep = nb::steal(PyArray_SimpleNew(2, dims, NPY_DOUBLE));
+    return reinterpret_cast<PyArrayObject*>(keep.ptr());
+  }
+  if (PyArray_NDIM(a) != 2 || PyArray_DIM(a, 1) != 2) {
+    std::string shape = "(";
+    for (int i = 0; i < PyArray_NDIM(a); ++i)
+      shape += (i ? ", " : "") + std::to_string(PyArray_DIM(a, i));
+    if (PyArray_NDIM(a) == 1) shape += ",";
+    throw InvalidInput("convex_hull: xy must have shape (n, 2), got " + shape + ")");
+  }
+  return a;
+}
+
+nb::object hull_py(nb::handle xy, nb::handle method, nb::handle k_) {
+  numpy_ready();
+  const HullMethod hm = parse_method(method);
+  const std::int64_t k = parse_k(k_, hm);
+  nb::object keep;
+  PyArrayObject* a = as_xy(xy, keep);
+  const std::int64_t n = static_cast<std::int64_t>(PyArray_DIM(a, 0));
   const HullWorkspaceSize need = hull_workspace_size(n, hm, k);
 
-  constexpr std::int64_t kSmall = 128;
+  constexpr std::int64_t kSmall = 64;
   HullPoint small_pts[2 * kSmall + 2];
   std::int64_t small_ints[kSmall + 1];
-  std::int64_t small_out[kSmall];
-  thread_local std::vector<HullPoint> big_pts;
-  thread_local std::vector<std::int64_t> big_ints, big_out;
+  static thread_local std::vector<HullPoint> big_pts;
+  static thread_local std::vector<std::int64_t> big_ints;
   HullWorkspace ws;
-  std::int64_t* out;
-  if (n <= kSmall) {
-    ws.points = small_pts;
-    ws.n_points = 2 * kSmall + 2;
-    ws.ints = small_ints;
-    ws.n_ints = kSmall + 1;
-    out = small_out;
+  if (need.points <= 2 * kSmall + 2 && need.ints <= kSmall + 1) {
+    ws = {small_pts, 2 * kSmall + 2, small_ints, kSmall + 1};
   } else {
     if (static_cast<std::int64_t>(big_pts.size()) < need.points) big_pts.resize(need.points);
     if (static_cast<std::int64_t>(big_ints.size()) < need.ints + 1) big_ints.resize(need.ints + 1);
+    ws = {big_pts.data(), static_cast<std::int64_t>(big_pts.size()), big_ints.data(),
+          static_cast<std::int64_t>(big_ints.size())};
+  }
+  std::int64_t small_out[kSmall];
+  static thread_local std::vector<std::int64_t> big_out;
+  std::int64_t* out = small_out;
+  if (n > kSmall) {
     if (static_cast<std::int64_t>(big_out.size()) < n) big_out.resize(n);
-    ws.points = big_pts.data();
-    ws.n_points = static_cast<std::int64_t>(big_pts.size());
-    ws.ints = big_ints.data();
-    ws.n_ints = static_cast<std::int64_t>(big_ints.size());
     out = big_out.data();
   }
   std::int64_t count = 0;
-  const Status s = convex_hull(static_cast<const double*>(a.data()), n, hm, k, ws, out, count,
-                               a.stride(0), a.stride(1));
-  if (s == Status::invalid_input) {
-    if (k == 0 || k < -1 || (k > 0 && hm != HullMethod::chan))
-      throw InvalidInput("convex_hull: k must be a positive integer (method='chan' only) or None");
-    throw InvalidInput("convex_hull: coordinates must be finite (found NaN or inf)");
-  }
+  const Status s = convex_hull(static_cast<const double*>(PyArray_DATA(a)), n, hm, k, ws, out, count,
+                               PyArray_STRIDE(a, 0) / 8, PyArray_STRIDE(a, 1) / 8);
+  if (s == Status::invalid_input) throw InvalidInput("convex_hull: coordinates must be finite (found NaN or inf)");
   check(s, "convex_hull");
-  std::int64_t* d;
-  auto res = new_array<std::int64_t>({static_cast<size_t>(count)}, d);
-  for (std::int64_t j = 0; j < count; ++j) d[j] = out[j];
-  return nb::cast(res, nb::rv_policy::move);
-}
-
-int orient_py(double ax, double ay, double bx, double by, double cx, double cy) {
-  return orient2d(ax, ay, bx, by, cx, cy);
+  npy_intp dim = static_cast<npy_intp>(count);
+  nb::object res = nb::steal(PyArray_SimpleNew(1, &dim, NPY_INT64));
+  if (!res.is_valid()) throw nb::python_error();
+  std::memcpy(PyArray_DATA(reinterpret_cast<PyArrayObject*>(res.ptr())), out,
+              static_cast<size_t>(count) * sizeof(std::int64_t));
+  return res;
 }
 
 }  // namespace
 
 void register_hull(nb::module_& m) {
-  m.def("convex_hull", &hull_py, nb::arg("xy"), nb::arg("method") = 0, nb::arg("k") = -1,
-        "Convex hull indices (int64, CCW) of an (n, 2) float64 array; None if xy is not one.");
-  m.def("orient2d", &orient_py, "Exact sign of the orientation of (a, b, c): +1 CCW, -1 CW, 0.");
+  m.def("convex_hull", &hull_py, nb::arg("xy").none(), nb::arg("method").none() = "monotone", nb::arg("k").none() = nb::none(),
+        R"(Indices (int64) of the strict convex hull of the points xy (shape (n, 2)), counter-clockwise,
+starting at the vertex with the lowest x (then the lowest y).
+
+method: "monotone" (Andrew's monotone chain, the default and fastest), "graham" (Graham's scan as
+the paper describes it) or "chan" (Chan's algorithm; with k, the paper's two-stage variant: groups
+of at most k points, Graham's scan in each, then a wrap over the group hulls from the lowest-x
+point that stops after k vertices). k applies to "chan" only.
+
+Defined answers for every input: points on an edge are not vertices; coincident points count once
+(the smallest index); all points collinear -> the two end points; one or two distinct points ->
+those points; no points -> empty. Orientation tests are exact. Raises InvalidInputError for NaN or
+inf coordinates, a bad shape, an unknown method or a bad k.)");
+  m.def("orient2d", [](double ax, double ay, double bx, double by, double cx, double cy) {
+          return orient2d(ax, ay, bx, by, cx, cy);
+        }, "Exact sign of the orientation of (a, b, c): +1 counter-clockwise, -1 clockwise, 0 collinear.");
   m.def("orient2d_exact",
         [](double ax, double ay, double bx, double by, double cx, double cy) {
           return orient2d_exact(ax, ay, bx, by, cx, cy);

@@ -63,6 +63,8 @@ inline HullWorkspaceSize hull_workspace_size(std::int64_t n, HullMethod method, 
 
 namespace hull_detail {
 
+constexpr std::int64_t kAklMin = 24;  // prefilter from this many points on
+
 inline bool same_xy(const HullPoint& a, const HullPoint& b) { return a.x == b.x && a.y == b.y; }
 
 // (x, y, index) lexicographic order.
@@ -89,16 +91,30 @@ inline bool load(const double* xy, std::int64_t n, std::int64_t rs, std::int64_t
   return ok;
 }
 
-// Akl-Toussaint: drop points certified strictly inside the polygon of the 8 extreme points in the
-// directions 0, 45, ..., 315 degrees. Such points are interior to the hull, hence never vertices.
-// "Certified": the orientation filter's error bound proves the sign; anything uncertain is kept.
-inline std::int64_t akl_toussaint(HullPoint* P, std::int64_t n) {
+// Load with the Akl-Toussaint prefilter: points certified strictly inside the polygon of the 8
+// extreme points in the directions 0, 45, ..., 315 degrees are interior to the hull, hence never
+// vertices, and are not copied. "Certified": the orientation's sign is proven by a floating-point
+// error bound (each edge's bound is precomputed from the bounding box: Shewchuk's ccwerrboundA
+// applied to the largest products the box allows); uncertain points are kept. Points strictly
+// inside an axis-aligned box whose corners are certified inside every edge are dropped with four
+// comparisons. A point strictly left of every edge of a closed polygon over input points lies
+// strictly inside their convex hull (the angles seen from it would otherwise increase all the way
+// round), so no vertex is ever dropped, whatever the rounding in choosing the extremes.
+// Returns the number of points written to P, or -1 on a NaN/inf coordinate.
+inline std::int64_t load_filtered(const double* xy, std::int64_t n, std::int64_t rs, std::int64_t cs,
+                                  HullPoint* P) {
+  // Pass 1: finiteness and the extremes, in CCW order of direction:
+  // min y, max x-y, max x, max x+y, max y, min x-y, min x, min x+y.
   std::int64_t e[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-  // CCW by direction: min y, max x-y, max x, max x+y, max y, min x-y, min x, min x+y.
-  double v[8] = {P[0].y, P[0].x - P[0].y, P[0].x, P[0].x + P[0].y,
-                 P[0].y, P[0].x - P[0].y, P[0].x, P[0].x + P[0].y};
-  for (std::int64_t j = 1; j < n; ++j) {
-    const double x = P[j].x, y = P[j].y, d = x - y, s = x + y;
+  double v[8];
+  {
+    const double x = xy[0], y = xy[cs];
+    v[0] = y; v[1] = x - y; v[2] = x; v[3] = x + y; v[4] = y; v[5] = x - y; v[6] = x; v[7] = x + y;
+  }
+  bool finite = true;
+  for (std::int64_t j = 0; j < n; ++j) {
+    const double x = xy[j * rs], y = xy[j * rs + cs], d = x - y, s = x + y;
+    finite &= std::isfinite(x) & std::isfinite(y);
     if (y < v[0]) { v[0] = y; e[0] = j; }
     if (d > v[1]) { v[1] = d; e[1] = j; }
     if (x > v[2]) { v[2] = x; e[2] = j; }
@@ -108,36 +124,55 @@ inline std::int64_t akl_toussaint(HullPoint* P, std::int64_t n) {
     if (x < v[6]) { v[6] = x; e[6] = j; }
     if (s < v[7]) { v[7] = s; e[7] = j; }
   }
-  double ex[8], ey[8], dx[8], dy[8];
+  if (!finite) return -1;
+  double px[8], py[8];
+  for (int t = 0; t < 8; ++t) { px[t] = xy[e[t] * rs]; py[t] = xy[e[t] * rs + cs]; }
+  double ex[8], ey[8], dx[8], dy[8], mg[8];
   int m = 0;
   for (int t = 0; t < 8; ++t) {
-    const HullPoint& p = P[e[t]];
-    if (m > 0 && ex[m - 1] == p.x && ey[m - 1] == p.y) continue;
-    ex[m] = p.x;
-    ey[m] = p.y;
-    ++m;
+    if (m > 0 && ex[m - 1] == px[t] && ey[m - 1] == py[t]) continue;
+    ex[m] = px[t]; ey[m] = py[t]; ++m;
   }
   while (m > 1 && ex[m - 1] == ex[0] && ey[m - 1] == ey[0]) --m;
-  if (m < 3) return n;
+  std::int64_t w = 0;
+  if (m < 3) {
+    for (std::int64_t j = 0; j < n; ++j) { P[w].x = xy[j * rs]; P[w].y = xy[j * rs + cs]; P[w].i = j; ++w; }
+    return w;
+  }
+  const double sx = v[2] - v[6], sy = v[4] - v[0];  // bounding box size
+  const double A = 1.001 * detail::kCcwErrBoundA;
   for (int t = 0; t < m; ++t) {
     const int u = (t + 1 == m) ? 0 : t + 1;
     dx[t] = ex[u] - ex[t];
     dy[t] = ey[u] - ey[t];
+    // |dx (y - ey)| + |dy (x - ex)| <= |dx| sy + |dy| sx (up to rounding, covered by 1.001 A).
+    mg[t] = A * (std::fabs(dx[t]) * sy + std::fabs(dy[t]) * sx) + detail::kUnderflowSlack;
   }
   for (int t = m; t < 8; ++t) {  // pad with repeats of edge 0 (harmless for an "all edges" test)
-    ex[t] = ex[0]; ey[t] = ey[0]; dx[t] = dx[0]; dy[t] = dy[0];
+    ex[t] = ex[0]; ey[t] = ey[0]; dx[t] = dx[0]; dy[t] = dy[0]; mg[t] = mg[0];
   }
-  std::int64_t w = 0;
+  auto inside = [&](double x, double y) {
+    bool in = true;
+    for (int t = 0; t < 8; ++t) in &= (dx[t] * (y - ey[t]) - dy[t] * (x - ex[t])) > mg[t];
+    return in;
+  };
+  // Inner box: right of the three left extremes, left of the three right ones, etc. If the closed
+  // box lies in every closed edge half-plane (exact test of its corners), the open box lies in
+  // every open one (the interior of a finite intersection is the intersection of the interiors).
+  double bl = std::max(px[5], std::max(px[6], px[7])), br = std::min(px[1], std::min(px[2], px[3]));
+  double bb = std::max(py[7], std::max(py[0], py[1])), bt = std::min(py[3], std::min(py[4], py[5]));
+  bool box = bl < br && bb < bt;
+  for (int t = 0; t < m && box; ++t) {
+    const int u = (t + 1 == m) ? 0 : t + 1;
+    box = orient2d(ex[t], ey[t], ex[u], ey[u], bl, bb) >= 0 && orient2d(ex[t], ey[t], ex[u], ey[u], br, bb) >= 0 &&
+          orient2d(ex[t], ey[t], ex[u], ey[u], br, bt) >= 0 && orient2d(ex[t], ey[t], ex[u], ey[u], bl, bt) >= 0;
+  }
+  if (!box) bl = br = bb = bt = 0.0;  // empty box
   for (std::int64_t j = 0; j < n; ++j) {
-    const double x = P[j].x, y = P[j].y;
-    bool inside = true;
-    for (int t = 0; t < 8; ++t) {
-      const double l = dx[t] * (y - ey[t]);
-      const double r = dy[t] * (x - ex[t]);
-      const double bound = detail::kCcwErrBoundA * (std::fabs(l) + std::fabs(r)) + detail::kUnderflowSlack;
-      inside &= (l - r) > bound;
-    }
-    if (!inside) P[w++] = P[j];
+    const double x = xy[j * rs], y = xy[j * rs + cs];
+    if (x > bl && x < br && y > bb && y < bt) continue;
+    if (inside(x, y)) continue;
+    P[w].x = x; P[w].y = y; P[w].i = j; ++w;
   }
   return w;
 }
@@ -339,11 +374,16 @@ inline Status convex_hull(const double* xy, std::int64_t n, HullMethod method, s
     return Status::capacity;
   if (n == 0) return Status::ok;
   HullPoint* P = ws.points;
-  if (!load(xy, n, row_stride, col_stride, P)) return Status::invalid_input;
+  if (method != HullMethod::monotone && !load(xy, n, row_stride, col_stride, P)) return Status::invalid_input;
   switch (method) {
     case HullMethod::monotone: {
       std::int64_t u = n;
-      if (n >= 48) u = akl_toussaint(P, n);
+      if (n >= kAklMin) {
+        u = load_filtered(xy, n, row_stride, col_stride, P);
+        if (u < 0) return Status::invalid_input;
+      } else if (!load(xy, n, row_stride, col_stride, P)) {
+        return Status::invalid_input;
+      }
       HullPoint* C = P + n;
       const std::int64_t h = monotone_chain(P, u, C);
       for (std::int64_t j = 0; j < h; ++j) out[j] = C[j].i;
