@@ -59,6 +59,9 @@ def _check(exe_path):
     np.testing.assert_array_equal(P[:, 0], proj.status)
     np.testing.assert_allclose(P[:, 1:3], proj.xy, rtol=1e-13)
     np.testing.assert_allclose(P[:, 3:].reshape(-1, 2, 6), hullnav.jacobian(cam, pose, pts), rtol=1e-12, atol=1e-12)
+    assert res["estimate"][0] == 0
+    np.testing.assert_allclose(res["estimate"][1:4], pos, atol=1e-8)
+    assert res["estimate"][4] < 1e-6
     assert res["collinear"] == [4]  # Status::singular
     assert res["three"] == [3]      # Status::too_few_points
 

@@ -62,5 +62,6 @@ nb::ndarray<nb::numpy, T> new_array(std::initializer_list<size_t> shape, T*& dat
 
 // Registration hooks, one per binding file (each defined in its own .cpp).
 void register_model(nb::module_& m);
+void register_estimate(nb::module_& m);
 
 }  // namespace hullnav::py

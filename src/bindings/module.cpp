@@ -11,4 +11,5 @@ NB_MODULE(_core, m) {
   static nb::exception<Degenerate> e4(m, "DegenerateGeometryError", base.ptr());
   static nb::exception<NotConverged> e5(m, "NotConvergedError", base.ptr());
   register_model(m);
+  register_estimate(m);
 }

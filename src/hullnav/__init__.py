@@ -16,6 +16,7 @@ from .errors import (
 )
 from .model import Camera, Dop, DopBatch, Pose, Projection, dop, jacobian, project
 from .select import Selection, methods, select
+from .estimate import PoseEstimate, estimate_pose
 
 __version__ = "0.1.0"
 
@@ -29,6 +30,8 @@ __all__ = [
     "jacobian",
     "dop",
     "select",
+    "estimate_pose",
+    "PoseEstimate",
     "Selection",
     "methods",
     "HullnavError",

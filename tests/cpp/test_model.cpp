@@ -11,6 +11,7 @@
 #define EIGEN_RUNTIME_NO_MALLOC
 #include "alloc_guard.hpp"
 #include "hullnav/core.hpp"
+#include "hullnav/estimate.hpp"
 
 using namespace hullnav;
 
@@ -28,7 +29,8 @@ int main() {
 
   Dop d;
   Mat6 G;
-  Status s1, s2, s3;
+  Status s1, s2, s3, s4;
+  Estimate est;
   long allocs;
   {
     NoAllocScope guard;
@@ -41,11 +43,18 @@ int main() {
     s1 = Linearizer::make(cam, pose, Attitude::euler_paper, &a, lin);
     s2 = linearise_points(lin, pts, m, H, xy, vis);
     s3 = dop_of_subset(H, nullptr, nullptr, m, m, d, G);
+    // pose estimation from the (noise-free) projections, cold start, both planar candidates
+    static double work[4 * 4096];
+    EstimateOptions opt;
+    Estimate second;
+    s4 = estimate_pose(cam, pts, xy, nullptr, m, false, opt, est, &second, work);
     Eigen::internal::set_is_malloc_allowed(true);
     allocs = guard.allocations();
   }
   std::printf("status %d %d %d\n", static_cast<int>(s1), static_cast<int>(s2), static_cast<int>(s3));
   std::printf("allocations %ld\n", allocs);
+  std::printf("estimate %d %.17g %.17g %.17g %.17g\n", static_cast<int>(s4), est.pose.t(0), est.pose.t(1),
+              est.pose.t(2), est.rms);
   std::printf("dop %.17g %.17g %.17g\n", d.pdop, d.adop, d.gdop);
   for (long i = 0; i < m; ++i) {
     std::printf("point %d %.17g %.17g", static_cast<int>(vis[i]), xy[2 * i], xy[2 * i + 1]);

@@ -1,0 +1,372 @@
+// hullnav — pose estimation from 2-D/3-D correspondences on the paper's model.
+//
+// Initialisation without a guess:
+//   * planar targets (all points on one plane, any plane): normalised DLT homography
+//     (Hartley normalisation, 9x9 normal equations) decomposed as H ~ [r1 r2 t];
+//   * general targets (>= 6 points): normalised DLT of the 3x4 projection [R | t] (12x12 normal
+//     equations), R made orthonormal by SVD.
+// Refinement: Levenberg–Marquardt on the reprojection error with the analytic Jacobian, the
+// attitude updated multiplicatively (C <- exp([da]x) C, the rotvec chart of model.hpp), so the
+// iteration has no gimbal lock; the covariance is then reported in the caller's chart.
+// The planar two-fold ambiguity: the second candidate starts from the first with the plane
+// normal mirrored about the line of sight, and is refined the same way.
+//
+// Everything uses fixed-size Eigen types: no heap allocation, no exceptions.
+#pragma once
+
+#include <Eigen/Eigenvalues>
+#include <Eigen/SVD>
+#include <cmath>
+#include <cstdint>
+
+#include "dop.hpp"
+#include "model.hpp"
+
+namespace hullnav {
+
+struct EstimateOptions {
+  int max_iterations = 50;
+  double tolerance = 1e-12;        // relative step / cost change that ends the iteration
+  Attitude covariance_chart = Attitude::euler_paper;
+};
+
+struct Estimate {
+  Pose pose;
+  Mat6 G = Mat6::Zero();           // (H^T W H)^{-1} at the solution, in covariance_chart
+  double rms = 0.0;                // reprojection RMS over all coordinates, px
+  double cost = 0.0;               // sum of weighted squared residuals
+  int iterations = 0;
+  bool converged = false;
+};
+
+inline Mat3 rodrigues(const Vec3& w) {
+  const double th = w.norm();
+  const Mat3 K = skew(w);
+  if (th < 1e-12) return Mat3::Identity() + K + 0.5 * K * K;
+  return Mat3::Identity() + (std::sin(th) / th) * K + ((1.0 - std::cos(th)) / (th * th)) * K * K;
+}
+
+inline Mat3 nearest_rotation(const Mat3& M) {
+  Eigen::JacobiSVD<Mat3> svd(M, Eigen::ComputeFullU | Eigen::ComputeFullV);
+  Mat3 U = svd.matrixU(), V = svd.matrixV();
+  Mat3 R = U * V.transpose();
+  if (R.determinant() < 0) {
+    U.col(2) *= -1.0;
+    R = U * V.transpose();
+  }
+  return R;
+}
+
+// Plane fit: centroid c and an orthonormal frame B (columns e1, e2, n). planar == true when the
+// points' spread along n is below tol times their spread in the plane.
+inline void plane_frame(const double* P, std::int64_t m, Vec3& c, Mat3& B, bool& planar,
+                        double tol = 1e-6) {
+  c.setZero();
+  for (std::int64_t i = 0; i < m; ++i) c += Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]);
+  c /= static_cast<double>(m);
+  Mat3 S = Mat3::Zero();
+  for (std::int64_t i = 0; i < m; ++i) {
+    const Vec3 d = Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]) - c;
+    S += d * d.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Mat3> es(S);
+  const Vec3 ev = es.eigenvalues();  // ascending
+  B.col(0) = es.eigenvectors().col(2);
+  B.col(1) = es.eigenvectors().col(1);
+  B.col(2) = B.col(0).cross(B.col(1));
+  planar = ev(0) <= tol * tol * ev(2) || ev(2) == 0.0;
+}
+
+// Planar initialisation. Q: local plane coordinates (m x 2), uv: normalised image coordinates.
+inline Status init_homography(const double* Q, const double* uv, std::int64_t m, Mat3& R, Vec3& t) {
+  if (m < 4) return Status::too_few_points;
+  // Hartley normalisation of both point sets.
+  Vec2 cq = Vec2::Zero(), cu = Vec2::Zero();
+  for (std::int64_t i = 0; i < m; ++i) {
+    cq += Vec2(Q[2 * i], Q[2 * i + 1]);
+    cu += Vec2(uv[2 * i], uv[2 * i + 1]);
+  }
+  cq /= double(m);
+  cu /= double(m);
+  double sq = 0, su = 0;
+  for (std::int64_t i = 0; i < m; ++i) {
+    sq += (Vec2(Q[2 * i], Q[2 * i + 1]) - cq).norm();
+    su += (Vec2(uv[2 * i], uv[2 * i + 1]) - cu).norm();
+  }
+  if (!(sq > 0) || !(su > 0)) return Status::singular;
+  sq = std::sqrt(2.0) * double(m) / sq;
+  su = std::sqrt(2.0) * double(m) / su;
+  Eigen::Matrix<double, 9, 9> AtA = Eigen::Matrix<double, 9, 9>::Zero();
+  for (std::int64_t i = 0; i < m; ++i) {
+    const double X = sq * (Q[2 * i] - cq(0)), Y = sq * (Q[2 * i + 1] - cq(1));
+    const double u = su * (uv[2 * i] - cu(0)), v = su * (uv[2 * i + 1] - cu(1));
+    Eigen::Matrix<double, 9, 1> a, b;
+    a << X, Y, 1, 0, 0, 0, -u * X, -u * Y, -u;
+    b << 0, 0, 0, X, Y, 1, -v * X, -v * Y, -v;
+    AtA.noalias() += a * a.transpose() + b * b.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 9, 9>> es(AtA);
+  if (es.info() != Eigen::Success) return Status::singular;
+  const double e0 = es.eigenvalues()(0), e1 = es.eigenvalues()(1);
+  if (!(e1 > 1e-12 * es.eigenvalues()(8)) || !(e0 < e1)) return Status::singular;
+  const Eigen::Matrix<double, 9, 1> h = es.eigenvectors().col(0);
+  Mat3 Hn;
+  Hn << h(0), h(1), h(2), h(3), h(4), h(5), h(6), h(7), h(8);
+  Mat3 Tq, Tu_inv;
+  Tq << sq, 0, -sq * cq(0), 0, sq, -sq * cq(1), 0, 0, 1;
+  Tu_inv << 1 / su, 0, cu(0), 0, 1 / su, cu(1), 0, 0, 1;
+  Mat3 H = Tu_inv * Hn * Tq;
+  const double n1 = H.col(0).norm(), n2 = H.col(1).norm();
+  if (!(n1 > 0) || !(n2 > 0)) return Status::singular;
+  double lam = 2.0 / (n1 + n2);
+  if (H(2, 2) * lam < 0) lam = -lam;  // the plane origin's depth t_z must be positive
+  const Vec3 r1 = lam * H.col(0), r2 = lam * H.col(1);
+  Mat3 M;
+  M.col(0) = r1;
+  M.col(1) = r2;
+  M.col(2) = r1.cross(r2);
+  R = nearest_rotation(M);
+  t = lam * H.col(2);
+  return R.allFinite() && t.allFinite() ? Status::ok : Status::singular;
+}
+
+// General initialisation: DLT of [R | t] from >= 6 non-coplanar points.
+inline Status init_dlt(const double* P, const double* uv, std::int64_t m, Mat3& R, Vec3& t) {
+  if (m < 6) return Status::too_few_points;
+  Vec3 c = Vec3::Zero();
+  Vec2 cu = Vec2::Zero();
+  for (std::int64_t i = 0; i < m; ++i) {
+    c += Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]);
+    cu += Vec2(uv[2 * i], uv[2 * i + 1]);
+  }
+  c /= double(m);
+  cu /= double(m);
+  double s3 = 0, su = 0;
+  for (std::int64_t i = 0; i < m; ++i) {
+    s3 += (Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]) - c).norm();
+    su += (Vec2(uv[2 * i], uv[2 * i + 1]) - cu).norm();
+  }
+  if (!(s3 > 0) || !(su > 0)) return Status::singular;
+  s3 = std::sqrt(3.0) * double(m) / s3;
+  su = std::sqrt(2.0) * double(m) / su;
+  using Mat12 = Eigen::Matrix<double, 12, 12>;
+  using Vec12 = Eigen::Matrix<double, 12, 1>;
+  Mat12 AtA = Mat12::Zero();
+  for (std::int64_t i = 0; i < m; ++i) {
+    const double X = s3 * (P[3 * i] - c(0)), Y = s3 * (P[3 * i + 1] - c(1)), Z = s3 * (P[3 * i + 2] - c(2));
+    const double u = su * (uv[2 * i] - cu(0)), v = su * (uv[2 * i + 1] - cu(1));
+    Vec12 a, b;
+    a << X, Y, Z, 1, 0, 0, 0, 0, -u * X, -u * Y, -u * Z, -u;
+    b << 0, 0, 0, 0, X, Y, Z, 1, -v * X, -v * Y, -v * Z, -v;
+    AtA.noalias() += a * a.transpose() + b * b.transpose();
+  }
+  Eigen::SelfAdjointEigenSolver<Mat12> es(AtA);
+  if (es.info() != Eigen::Success) return Status::singular;
+  if (!(es.eigenvalues()(1) > 1e-12 * es.eigenvalues()(11))) return Status::singular;
+  const Vec12 p = es.eigenvectors().col(0);
+  Eigen::Matrix<double, 3, 4> Pn;
+  Pn << p(0), p(1), p(2), p(3), p(4), p(5), p(6), p(7), p(8), p(9), p(10), p(11);
+  Eigen::Matrix<double, 4, 4> T3 = Eigen::Matrix<double, 4, 4>::Identity();
+  T3.topLeftCorner<3, 3>() *= s3;
+  T3.topRightCorner<3, 1>() = -s3 * c;
+  Mat3 Tu_inv;
+  Tu_inv << 1 / su, 0, cu(0), 0, 1 / su, cu(1), 0, 0, 1;
+  Eigen::Matrix<double, 3, 4> Pm = Tu_inv * Pn * T3;
+  Mat3 M = Pm.leftCols<3>();
+  double det = M.determinant();
+  if (!std::isfinite(det) || det == 0.0) return Status::singular;
+  if (det < 0) {
+    Pm = -Pm;
+    M = -M;
+  }
+  const double scale = std::cbrt(std::abs(M.determinant()));
+  R = nearest_rotation(M / scale);
+  t = Pm.col(3) / scale;
+  return R.allFinite() && t.allFinite() ? Status::ok : Status::singular;
+}
+
+// Weighted reprojection cost at (R, t). Returns behind_camera if a point has z_c <= 0.
+inline Status reprojection_cost(const Camera& cam, const Mat3& R, const Vec3& t, const double* P,
+                                const double* xy, const double* w, std::int64_t m, double& cost) {
+  cost = 0.0;
+  for (std::int64_t i = 0; i < m; ++i) {
+    const Vec3 s = R * Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]) + t;
+    if (!(s(2) > 0.0)) return Status::behind_camera;
+    const double ex = xy[2 * i] - cam.fx * s(0) / s(2), ey = xy[2 * i + 1] - cam.fy * s(1) / s(2);
+    cost += (w ? w[i] : 1.0) * (ex * ex + ey * ey);
+  }
+  return Status::ok;
+}
+
+// Levenberg–Marquardt refinement from (R, t) in `out.pose`.
+inline Status refine_pose(const Camera& cam, const double* P, const double* xy, const double* w,
+                          std::int64_t m, const EstimateOptions& opt, Estimate& out) {
+  Mat3 R = out.pose.R;
+  Vec3 t = out.pose.t;
+  double cost;
+  Status s = reprojection_cost(cam, R, t, P, xy, w, m, cost);
+  if (s != Status::ok) return s;
+  double lambda = 1e-3;
+  out.converged = false;
+  int it = 0;
+  for (; it < opt.max_iterations; ++it) {
+    Pose pose;
+    pose.R = R;
+    pose.t = t;
+    Linearizer lin;
+    s = Linearizer::make(cam, pose, Attitude::rotvec_camera, nullptr, lin);
+    if (s != Status::ok) return s;
+    Mat6 A = Mat6::Zero();
+    Vec6 g = Vec6::Zero();
+    for (std::int64_t i = 0; i < m; ++i) {
+      Mat26 J;
+      Vec2 q;
+      if (lin.jacobian(Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]), J, q) != Status::ok)
+        return Status::behind_camera;
+      const double wi = w ? w[i] : 1.0;
+      const Vec2 r(xy[2 * i] - q(0), xy[2 * i + 1] - q(1));
+      A.noalias() += wi * J.transpose() * J;
+      g.noalias() += wi * J.transpose() * r;
+    }
+    bool improved = false;
+    for (int tries = 0; tries < 12 && !improved; ++tries) {
+      Mat6 Ad = A;
+      for (int k = 0; k < 6; ++k) Ad(k, k) += lambda * (A(k, k) > 0 ? A(k, k) : 1.0);
+      Eigen::LDLT<Mat6> ldlt(Ad);
+      if (ldlt.info() != Eigen::Success) return Status::singular;
+      const Vec6 dx = ldlt.solve(g);
+      if (!dx.allFinite()) return Status::singular;
+      const Mat3 Rn = rodrigues(dx.tail<3>()) * R;
+      const Vec3 tn = t + dx.head<3>();
+      double cn;
+      if (reprojection_cost(cam, Rn, tn, P, xy, w, m, cn) == Status::ok && cn <= cost) {
+        const double dcost = cost - cn;
+        const double step = dx.head<3>().norm() / (1.0 + t.norm()) + dx.tail<3>().norm();
+        R = nearest_rotation(Rn);
+        t = tn;
+        cost = cn;
+        lambda = lambda * 0.2 > 1e-12 ? lambda * 0.2 : 1e-12;
+        improved = true;
+        if (step < opt.tolerance * 1e3 || dcost <= opt.tolerance * (cost + 1e-300)) {
+          out.converged = true;
+        }
+      } else {
+        lambda *= 10.0;
+      }
+    }
+    if (!improved) {
+      // No descent direction left: at a minimum to within rounding.
+      out.converged = true;
+    }
+    if (out.converged) {
+      ++it;
+      break;
+    }
+  }
+  out.iterations = it;
+  out.pose.R = R;
+  out.pose.t = t;
+  out.cost = cost;
+  out.rms = std::sqrt(cost / (2.0 * double(m)));
+  // covariance at the solution in the requested chart
+  Pose pose;
+  pose.R = R;
+  pose.t = t;
+  Linearizer lin;
+  s = Linearizer::make(cam, pose, opt.covariance_chart, nullptr, lin);
+  if (s != Status::ok) return s;
+  Mat6 A = Mat6::Zero();
+  for (std::int64_t i = 0; i < m; ++i) {
+    Mat26 J;
+    Vec2 q;
+    if (lin.jacobian(Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]), J, q) != Status::ok) return Status::behind_camera;
+    A.noalias() += (w ? w[i] : 1.0) * J.transpose() * J;
+  }
+  s = invert_information(A, out.G);
+  if (s != Status::ok) return s;
+  return out.converged ? Status::ok : Status::not_converged;
+}
+
+// Second candidate of the planar two-fold ambiguity: mirror the plane normal about the line of
+// sight to the plane's centroid and rotate the pose about that centroid accordingly.
+inline void planar_flip(const Pose& p, const Vec3& centroid, const Vec3& normal_t, Pose& q) {
+  const Vec3 cc = p.R * centroid + p.t;  // centroid in the camera frame
+  const Vec3 l = cc.normalized();
+  const Vec3 n = p.R * normal_t;
+  const Vec3 n2 = 2.0 * n.dot(l) * l - n;
+  Vec3 axis = n.cross(n2);
+  const double sa = axis.norm(), ca = n.dot(n2);
+  Mat3 Rot = Mat3::Identity();
+  if (sa > 1e-12) Rot = rodrigues(axis / sa * std::atan2(sa, ca));
+  q.R = Rot * p.R;
+  q.t = cc - q.R * centroid;
+}
+
+// Full estimate: initialise (unless `use_initial`), refine; for planar targets optionally also
+// the second candidate. P: target points (m x 3), xy: image points, px from the principal point.
+inline Status estimate_pose(const Camera& cam, const double* P, const double* xy, const double* w,
+                            std::int64_t m, bool use_initial, const EstimateOptions& opt,
+                            Estimate& best, Estimate* second, double* work /* 4*m doubles */) {
+  if (m < 4) return Status::too_few_points;
+  for (std::int64_t i = 0; i < 3 * m; ++i)
+    if (!std::isfinite(P[i])) return Status::invalid_input;
+  for (std::int64_t i = 0; i < 2 * m; ++i)
+    if (!std::isfinite(xy[i])) return Status::invalid_input;
+  Vec3 c;
+  Mat3 B;
+  bool planar;
+  plane_frame(P, m, c, B, planar);
+  if (!use_initial) {
+    double* uv = work;
+    for (std::int64_t i = 0; i < m; ++i) {
+      uv[2 * i] = xy[2 * i] / cam.fx;
+      uv[2 * i + 1] = xy[2 * i + 1] / cam.fy;
+    }
+    Mat3 R;
+    Vec3 t;
+    Status s;
+    if (planar) {
+      double* Q = work + 2 * m;
+      for (std::int64_t i = 0; i < m; ++i) {
+        const Vec3 d = B.transpose() * (Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]) - c);
+        Q[2 * i] = d(0);
+        Q[2 * i + 1] = d(1);
+      }
+      Mat3 Rl;
+      Vec3 tl;
+      s = init_homography(Q, uv, m, Rl, tl);
+      // local frame -> target frame: S^c = Rl B^T (S^t - c) + tl
+      R = Rl * B.transpose();
+      if (R.determinant() < 0) return Status::singular;
+      t = tl - R * c;
+    } else {
+      s = init_dlt(P, uv, m, R, t);
+    }
+    if (s != Status::ok) return s;
+    best.pose.R = R;
+    best.pose.t = t;
+  }
+  Status s = refine_pose(cam, P, xy, w, m, opt, best);
+  if (s != Status::ok && s != Status::not_converged) return s;
+  // For a planar target without an initial pose always try the mirrored candidate: the
+  // homography start can fall in the basin of the wrong one of the two-fold ambiguity.
+  Estimate local;
+  if (planar && !second && !use_initial) second = &local;
+  if (planar && second) {
+    Pose q;
+    planar_flip(best.pose, c, B.col(2), q);
+    second->pose = q;
+    const Status s2 = refine_pose(cam, P, xy, w, m, opt, *second);
+    if (s2 == Status::ok && second->cost < best.cost) {
+      const Estimate tmp = best;
+      best = *second;
+      *second = tmp;
+    } else if (s2 != Status::ok && s2 != Status::not_converged) {
+      second->converged = false;
+      second->iterations = -1;  // no second candidate
+    }
+  }
+  return s;
+}
+
+}  // namespace hullnav

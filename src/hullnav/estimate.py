@@ -1,0 +1,47 @@
+"""Pose estimation from the selected points (numpy in, numpy out; the solver is in the C++ core).
+
+``estimate_pose(camera, points, image_xy)`` initialises without a guess (planar targets: a
+normalised DLT homography; general targets with >= 6 points: a normalised DLT of [R | t]) or from
+``initial``, then runs Levenberg–Marquardt on the paper's projection model with the analytic
+Jacobian.  See docs/validation.md.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from . import _core
+from .errors import InvalidInputError
+from .model import Camera, Pose, _attitude, _sigma, as_points
+
+PoseEstimate = _core.PoseEstimate
+
+
+def estimate_pose(camera: Camera, points, image_xy, initial: Pose | None = None, sigma_px=1.0, *,
+                  attitude: str = "euler", both: bool = False, max_iterations: int = 50):
+    """Estimate the pose from target points (m, 3) [m] and their image points (m, 2) [px from the
+    principal point, as ``hullnav.project`` returns them].
+
+    Returns a :class:`PoseEstimate` (``.pose``, ``.covariance``, ``.reprojection_rms``,
+    ``.iterations``, ``.converged``).  ``both=True`` returns a list with the planar target's two
+    candidates of the two-fold ambiguity (best first; one item if the second does not exist).
+    Too few points, degenerate geometry or a failure to converge raise a :class:`HullnavError`.
+    """
+    if not isinstance(camera, Camera):
+        raise InvalidInputError(f"camera must be a hullnav.Camera, got {type(camera).__name__}")
+    if initial is not None and not isinstance(initial, Pose):
+        raise InvalidInputError(f"initial must be a hullnav.Pose or None, got {type(initial).__name__}")
+    pts = as_points(points)
+    try:
+        xy = np.ascontiguousarray(image_xy, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidInputError("image_xy: not a numeric array") from None
+    if xy.ndim != 2 or xy.shape != (len(pts), 2):
+        raise InvalidInputError(f"image_xy must have shape ({len(pts)}, 2), got {xy.shape}")
+    if not np.isfinite(pts).all() or not np.isfinite(xy).all():
+        raise InvalidInputError("points and image_xy must be finite (no NaN or inf)")
+    if not isinstance(max_iterations, (int, np.integer)) or max_iterations < 1:
+        raise InvalidInputError("max_iterations must be a positive integer")
+    s, sa = _sigma(sigma_px, len(pts))
+    res = _core.estimate_pose(camera, pts, xy, initial, s, sa, _attitude(attitude), both, int(max_iterations))
+    return res if both else res[0]
