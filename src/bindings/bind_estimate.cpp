@@ -88,7 +88,8 @@ void register_estimate(nb::module_& m) {
         if (s == Status::not_converged)
           throw NotConverged("pose estimation did not converge in " + std::to_string(max_iterations) + " iterations");
         if (s == Status::behind_camera)
-          throw Degenerate("pose estimation failed: the solution puts points behind the camera");
+          throw Degenerate("pose estimation failed: no pose with every point in front of the camera fits these "
+                           "correspondences (near-degenerate geometry or inconsistent matches)");
         check(s, "pose estimation");
         std::vector<PyEstimate> out;
         out.push_back(to_py(best, sigma, sigmas.has_value()));
