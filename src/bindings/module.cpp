@@ -12,4 +12,5 @@ NB_MODULE(_core, m) {
   static nb::exception<NotConverged> e5(m, "NotConvergedError", base.ptr());
   register_model(m);
   register_estimate(m);
+  register_hull(m);
 }
