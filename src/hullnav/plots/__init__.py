@@ -1,0 +1,5 @@
+"""Figures (matplotlib, Agg backend). The numeric modules never import this package."""
+
+import matplotlib
+
+matplotlib.use("Agg")
