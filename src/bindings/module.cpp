@@ -12,5 +12,6 @@ NB_MODULE(_core, m) {
   static nb::exception<NotConverged> e5(m, "NotConvergedError", base.ptr());
   register_model(m);
   register_select(m);
+  register_estimate(m);
   register_hull(m);
 }
