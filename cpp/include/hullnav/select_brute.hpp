@@ -186,9 +186,9 @@ inline Status select_brute_force(const SelectProblem& P, std::int64_t k, const S
   if (T == 1) {
     detail::brute_range(P, k, opt, dl, &stop, ranges[0]);
   } else {
-    std::thread th[kMaxBruteThreads];
+    std::thread th[kMaxBruteThreads];  // hullnav: allocation-ok (setup only; threads == 1 never gets here)
     for (int t = 1; t < T; ++t)
-      th[t] = std::thread([&, t] { detail::brute_range(P, k, opt, dl, &stop, ranges[t]); });
+      th[t] = std::thread([&, t] { detail::brute_range(P, k, opt, dl, &stop, ranges[t]); });  // hullnav: allocation-ok
     detail::brute_range(P, k, opt, dl, &stop, ranges[0]);
     for (int t = 1; t < T; ++t) th[t].join();
   }
