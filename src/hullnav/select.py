@@ -157,6 +157,8 @@ def make_problem(camera, pose, points, criterion="pdop", sigma_px=1.0, attitude=
         raise InvalidInputError(f"points are not finite (NaN or inf) at rows {np.flatnonzero(status == 3)[:8].tolist()}")
     vis = np.flatnonzero(status == VISIBLE).astype(np.int64)
     _, sig = _sigma(sigma_px, len(pts))
+    if sig is not None and not (np.all(np.isfinite(sig)) and np.all(sig > 0)):
+        raise InvalidInputError("sigma_px must be finite and > 0 for every point")
     w = None if sig is None else np.ascontiguousarray(1.0 / sig[vis] ** 2)
     prob = Problem(camera=camera, pose=pose, points=np.ascontiguousarray(pts[vis]), xy=np.ascontiguousarray(xy[vis]),
                    H=np.ascontiguousarray(H[vis]), weights=w, criterion=criterion,
