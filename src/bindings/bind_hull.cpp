@@ -102,8 +102,17 @@ nb::object hull_py(nb::handle xy, nb::handle method, nb::handle k_) {
   constexpr std::int64_t kSmall = 64;
   HullPoint small_pts[2 * kSmall + 2];
   std::int64_t small_ints[kSmall + 1];
-  static thread_local std::vector<HullPoint> big_pts;
-  static thread_local std::vector<std::int64_t> big_ints;
+  // Medium sizes reuse per-thread buffers; very large ones get buffers freed after the call, so
+  // a single huge hull does not pin its workspace for the life of the thread.
+  constexpr std::int64_t kKeep = std::int64_t{1} << 17;
+  static thread_local std::vector<HullPoint> keep_pts;
+  static thread_local std::vector<std::int64_t> keep_ints, keep_out;
+  std::vector<HullPoint> tmp_pts;
+  std::vector<std::int64_t> tmp_ints, tmp_out;
+  const bool reuse = n <= kKeep;
+  std::vector<HullPoint>& big_pts = reuse ? keep_pts : tmp_pts;
+  std::vector<std::int64_t>& big_ints = reuse ? keep_ints : tmp_ints;
+  std::vector<std::int64_t>& big_out = reuse ? keep_out : tmp_out;
   HullWorkspace ws;
   if (need.points <= 2 * kSmall + 2 && need.ints <= kSmall + 1) {
     ws = {small_pts, 2 * kSmall + 2, small_ints, kSmall + 1};
@@ -114,7 +123,6 @@ nb::object hull_py(nb::handle xy, nb::handle method, nb::handle k_) {
           static_cast<std::int64_t>(big_ints.size())};
   }
   std::int64_t small_out[kSmall];
-  static thread_local std::vector<std::int64_t> big_out;
   std::int64_t* out = small_out;
   if (n > kSmall) {
     if (static_cast<std::int64_t>(big_out.size()) < n) big_out.resize(n);
