@@ -21,7 +21,7 @@ from .model import Camera, Pose, dop, project
 from .select import methods as registered_methods
 from .select import select
 
-DEFAULT_METHODS = ("hull", "exchange", "all")
+DEFAULT_METHODS = ("hull", "exchange", "exchange:gdop", "all")
 
 
 @dataclass(frozen=True)
@@ -47,10 +47,16 @@ class Scenario:
         return Pose.from_euler(list(self.position), list(self.attitude_deg))
 
 
+def _split(spec: str) -> tuple[str, str]:
+    """'method' or 'method:criterion' (e.g. 'exchange:gdop')."""
+    name, _, crit = spec.partition(":")
+    return name, crit or "pdop"
+
+
 def available_methods(requested) -> list[str]:
     have = registered_methods()
-    out = [m for m in requested if m in have]
-    missing = [m for m in requested if m not in have]
+    out = [m for m in requested if _split(m)[0] in have]
+    missing = [m for m in requested if _split(m)[0] not in have]
     if missing and not out:
         raise InvalidInputError(f"no such selection method(s): {', '.join(missing)}")
     return out
@@ -78,7 +84,8 @@ def run_trial(sc: Scenario, methods, trial_id: int, experiment_id: int, seed: in
     for m in methods:
         rec = {"ok": False}
         try:
-            sel = select(cam, pose, pts, method=m, sigma_px=sc.sigma_px)
+            name, crit = _split(m)
+            sel = select(cam, pose, pts, method=name, criterion=crit, sigma_px=sc.sigma_px)
             idx = sel.indices
             xy = xy_true[idx] + noise[idx]
             t0 = time.perf_counter()

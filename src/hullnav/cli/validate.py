@@ -26,7 +26,9 @@ def add_parser(sub) -> None:
     p.add_argument("--sigma-px", type=positive_float, default=0.5, help="image noise, px (0.5)")
     p.add_argument("--trials", type=positive_int, default=5000, help="trials of the main experiment (5000)")
     p.add_argument("--sweep-trials", type=positive_int, default=500, help="trials per sweep point (500)")
-    p.add_argument("--methods", default="hull,exchange,all", help="comma-separated selection methods")
+    p.add_argument("--methods", default="hull,exchange,exchange:gdop,all",
+                   help="comma-separated selection methods, each optionally METHOD:CRITERION "
+                        "(default hull,exchange,exchange:gdop,all)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="out/validate", help="output folder (out/validate)")
     p.add_argument("--quiet", action="store_true")
