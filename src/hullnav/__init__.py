@@ -18,6 +18,8 @@ from .hull import convex_hull
 from .model import Camera, Dop, DopBatch, Pose, Projection, dop, jacobian, project
 from .select import Selection, methods, select
 from .estimate import PoseEstimate, estimate_pose
+from .robust import Consensus, reject_outliers
+from .pipeline import ImagePose, pose_from_image, select_from_image
 
 __version__ = "0.1.0"
 
@@ -34,6 +36,11 @@ __all__ = [
     "select",
     "estimate_pose",
     "PoseEstimate",
+    "reject_outliers",
+    "Consensus",
+    "select_from_image",
+    "pose_from_image",
+    "ImagePose",
     "Selection",
     "methods",
     "HullnavError",

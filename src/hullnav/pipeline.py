@@ -1,0 +1,176 @@
+"""From measured correspondences to a pose: outlier rejection, selection, estimation.
+
+:func:`hullnav.select` projects the target points at a known pose, which is what a study of the
+geometry needs.  A real system knows only the *measured* image coordinates of the matched features
+and their target-frame coordinates.  This module selects from those:
+
+* :func:`select_from_image` computes the convex hull (and every other geometric method) on the
+  measured image points, and linearises the DOP-aware methods (``exchange``, ``greedy``,
+  ``optimal``, ...) at an estimated pose (``pose=``, e.g. the consensus pose or a tracking filter's
+  prediction; estimated from the candidate points when not given).
+* :func:`pose_from_image` is the whole chain: :func:`hullnav.reject_outliers` (RANSAC/MSAC), then
+  :func:`select_from_image` among the inliers, then :func:`hullnav.estimate_pose` from the
+  selected points only.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from . import _core
+from .errors import InvalidInputError, TooFewPointsError
+from .estimate import PoseEstimate, estimate_pose
+from .model import BEHIND_CAMERA, NOT_FINITE, Camera, Pose, _attitude, _sigma
+from .robust import Consensus, _check_inputs, reject_outliers
+from .select import _METHODS, Problem, Selection, _gap, _load_builtin, certificate, criterion_value, min_points
+
+
+def _candidates(inliers, m: int) -> np.ndarray:
+    if inliers is None:
+        return np.arange(m, dtype=np.int64)
+    if isinstance(inliers, Consensus):
+        inliers = inliers.mask
+    a = np.asarray(inliers)
+    if a.dtype == bool:
+        if a.shape != (m,):
+            raise InvalidInputError(f"inliers: a boolean mask must have shape ({m},), got {a.shape}")
+        return np.flatnonzero(a).astype(np.int64)
+    if a.dtype.kind not in "iu" or a.ndim != 1:
+        raise InvalidInputError("inliers must be a boolean mask, an index array or a Consensus")
+    if a.size and (a.min() < 0 or a.max() >= m):
+        raise InvalidInputError(f"inliers: index out of range for {m} correspondences")
+    if len(np.unique(a)) != len(a):
+        raise InvalidInputError("inliers: duplicate index")
+    return a.astype(np.int64)
+
+
+def select_from_image(camera: Camera, points, image_xy, method: str = "hull", k: int | None = None,
+                      criterion: str = "pdop", *, pose: Pose | None = None, inliers=None, sigma_px=1.0,
+                      attitude: str = "euler", certify: bool = False, time_limit: float | None = None,
+                      seed: int | None = None, **options) -> Selection:
+    """Select k of the measured correspondences with ``method``.
+
+    ``points`` (m, 3) target-frame metres, ``image_xy`` (m, 2) *measured* pixels from the principal
+    point.  ``inliers`` (a boolean mask, an index array or a :class:`Consensus`) restricts the
+    candidates; ``None`` means all of them.  The hull-based methods work on the measured image points;
+    the Jacobian rows (for the DOP-aware methods and for the reported DOP) are evaluated at ``pose``,
+    or, when it is None, at the pose estimated from the candidates.  Candidates that this pose puts
+    behind the camera are dropped.  Returns a :class:`Selection` whose ``indices`` index the input
+    rows and whose DOP is evaluated at that pose; ``extra["n_candidates"]`` counts the candidates.
+    """
+    _load_builtin()
+    if method not in _METHODS:
+        raise InvalidInputError(f"unknown method {method!r}; choose from {', '.join(sorted(_METHODS))}")
+    if criterion not in ("pdop", "adop", "gdop", "logdet"):
+        raise InvalidInputError(f"criterion must be one of pdop, adop, gdop, logdet; got {criterion!r}")
+    if pose is not None and not isinstance(pose, Pose):
+        raise InvalidInputError(f"pose must be a hullnav.Pose or None, got {type(pose).__name__}")
+    pts, xy = _check_inputs(camera, points, image_xy)
+    m = len(pts)
+    cand = _candidates(inliers, m)
+    need = min_points(bool(np.all(pts[:, 2] == 0.0)))
+    if len(cand) < need:
+        raise TooFewPointsError(f"need at least {need} candidate correspondences, got {len(cand)} of {m}")
+    if pose is None:
+        pose = estimate_pose(camera, pts[cand], xy[cand], sigma_px=1.0).pose
+    att = _attitude(attitude)
+    H, _, status = _core.linearise(camera, pose, np.ascontiguousarray(pts[cand]), att)
+    keep = (status != BEHIND_CAMERA) & (status != NOT_FINITE)
+    vis = cand[keep]
+    if time_limit is not None:
+        options["time_limit"] = float(time_limit)
+    if seed is not None:
+        options["seed"] = seed
+    options["certify"] = certify
+    _, sig = _sigma(sigma_px, m)
+    w = None if sig is None else np.ascontiguousarray(1.0 / sig[vis] ** 2)
+    prob = Problem(camera=camera, pose=pose, points=np.ascontiguousarray(pts[vis]), xy=np.ascontiguousarray(xy[vis]),
+                   H=np.ascontiguousarray(H[keep]), weights=w, criterion=criterion,
+                   planar=bool(np.all(pts[vis, 2] == 0.0)), attitude=att, options=options)
+    need = min_points(prob.planar)
+    if prob.n < need:
+        raise TooFewPointsError(f"need at least {need} candidates in front of the camera, got {prob.n} of {m}")
+    if k is None:
+        kk = len(prob.hull()) if method != "all" else prob.n
+        kk = max(kk, need) if method not in ("hull", "chan") else kk
+    else:
+        if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
+            raise InvalidInputError(f"k must be an integer or None, got {k!r}")
+        kk = int(k)
+        if kk < need:
+            raise InvalidInputError(f"k must be at least {need} to fix a pose, got {kk}")
+        kk = min(kk, prob.n)   # fewer candidates than asked for: take them all
+    t0 = time.perf_counter()
+    res = _METHODS[method](prob, kk)
+    seconds = time.perf_counter() - t0
+    sel = vis[np.asarray(res.indices, dtype=np.int64)]
+    if len(sel) < need:
+        raise TooFewPointsError(f"method {method!r} selected {len(sel)} points; a pose needs at least {need}")
+    sig_s, sig_a = _sigma(sigma_px, m)
+    d = _core.dop(camera, pose, pts, np.ascontiguousarray(sel), sig_s, sig_a, att, True)
+    value = criterion_value(criterion, d)
+    lb, gap = res.lower_bound, None
+    if certify and lb is None:
+        lb = certificate(prob, len(sel))
+    if lb is not None:
+        gap = _gap(criterion, value, lb)
+    extra = dict(res.extra)
+    extra["n_candidates"] = int(len(cand))
+    return Selection(indices=sel, k=len(sel), method=method, criterion=criterion, pdop=d.pdop, adop=d.adop,
+                     gdop=d.gdop, value=value, seconds=seconds, n_points=m, n_visible=prob.n, lower_bound=lb,
+                     gap=gap, nodes=res.nodes, status=res.status, extra=extra)
+
+
+@dataclass(frozen=True)
+class ImagePose:
+    """The result of :func:`pose_from_image`."""
+
+    pose: Pose                       # estimated from the selected correspondences
+    estimate: PoseEstimate           # .covariance, .reprojection_rms, ...
+    selection: Selection             # indices into the input correspondences
+    consensus: Consensus | None      # None when robust=False
+    linearised_at: Pose              # the pose the selection was linearised at
+    seconds: dict = field(default_factory=dict)   # "reject", "select", "estimate", "total"
+
+    @property
+    def inlier_mask(self) -> np.ndarray:
+        if self.consensus is None:
+            return np.ones(self.selection.n_points, bool)
+        return self.consensus.mask
+
+
+def pose_from_image(camera: Camera, points, image_xy, method: str = "hull", k: int | None = None,
+                    criterion: str = "pdop", *, robust: bool = True, initial: Pose | None = None,
+                    sigma_px=1.0, threshold_px: float = 3.0, seed: int = 0, ransac: dict | None = None,
+                    **options) -> ImagePose:
+    """The whole chain from measured correspondences to a pose.
+
+    1. ``robust=True``: :func:`reject_outliers` (``threshold_px``, ``seed`` and the keyword
+       arguments in ``ransac``); the consensus pose is where the selection is linearised unless
+       ``initial`` (a prior, e.g. a tracking filter's prediction) is given.
+    2. :func:`select_from_image` among the inliers (all correspondences when ``robust=False``).
+    3. :func:`estimate_pose` from the selected correspondences only, started from ``initial`` (or
+       cold, from the core's DLT initialisation, when ``initial`` is None).
+    """
+    t0 = time.perf_counter()
+    pts, xy = _check_inputs(camera, points, image_xy)
+    cons = None
+    if robust:
+        cons = reject_outliers(camera, pts, xy, threshold_px=threshold_px, seed=seed, **(ransac or {}))
+    t1 = time.perf_counter()
+    lin = initial if initial is not None else (cons.pose if cons is not None else None)
+    if lin is None:
+        lin = estimate_pose(camera, pts if cons is None else pts[cons.mask],
+                            xy if cons is None else xy[cons.mask]).pose
+    sel = select_from_image(camera, pts, xy, method, k, criterion, pose=lin, inliers=cons, sigma_px=sigma_px,
+                            **options)
+    t2 = time.perf_counter()
+    idx = sel.indices
+    sig = sigma_px if np.ndim(sigma_px) == 0 else np.asarray(sigma_px)[idx]
+    est = estimate_pose(camera, pts[idx], xy[idx], initial=initial, sigma_px=sig)
+    t3 = time.perf_counter()
+    return ImagePose(pose=est.pose, estimate=est, selection=sel, consensus=cons, linearised_at=lin,
+                     seconds={"reject": t1 - t0, "select": t2 - t1, "estimate": t3 - t2, "total": t3 - t0})

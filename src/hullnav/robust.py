@@ -1,0 +1,232 @@
+"""Outlier rejection for feature correspondences (RANSAC/MSAC with a deterministic sampler).
+
+Feature matchers produce mismatches, and the convex hull picks the extreme image points first, which
+is exactly where mismatches tend to sit.  :func:`reject_outliers` finds the correspondences that
+agree with one pose before anything is selected:
+
+1. **Hypotheses** from minimal samples, drawn from ``numpy.random.default_rng([seed, 0x52414E53])``
+   (so the same input and seed give the same answer):
+
+   * planar targets (every z = 0): a 4-point homography (DLT) target plane -> normalised image;
+   * general targets: a 6-point DLT of the 3x4 projection matrix.
+
+   Samples with (nearly) collinear target or image triples, or with points on both sides of the
+   camera (a homography or projection that puts some sample point behind the camera), are skipped.
+   Hypotheses are generated and scored in vectorised batches.
+2. **Scoring**: MSAC, the truncated quadratic cost sum(min(r^2, T^2)) over all correspondences, with
+   r the reprojection residual in pixels and T = ``threshold_px``.  The number of iterations adapts
+   to the inlier ratio (``confidence``), between ``min_iterations`` and ``max_iterations``.
+3. **Local optimisation**: the pose is estimated by the core's estimator (``estimate_pose``: DLT
+   initialisation + Levenberg-Marquardt on the real projection model) from the best hypothesis'
+   inliers, every correspondence is re-classified by its residual under that pose, and this repeats
+   until the inlier set stops changing (at most ``refine`` rounds).
+
+The hypothesis models are small linear-algebra helpers for this search only; the pose comes from the
+core.  Degenerate input raises a :class:`HullnavError`; fewer consistent correspondences than a pose
+needs raises :class:`TooFewPointsError`.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass
+
+import numpy as np
+
+from .errors import HullnavError, InvalidInputError, TooFewPointsError
+from .estimate import estimate_pose
+from .model import Camera, Pose, as_points, project
+
+_SEED_TAG = 0x52414E53  # "RANS": separates this generator's stream from other uses of the same seed
+
+
+@dataclass(frozen=True)
+class Consensus:
+    """The result of :func:`reject_outliers`."""
+
+    mask: np.ndarray            # (m,) bool: True for inliers
+    pose: Pose | None           # pose estimated from the inliers (None if refine=0)
+    model: str                  # "homography" or "dlt"
+    iterations: int             # hypotheses drawn
+    threshold_px: float
+    rms_px: float               # RMS reprojection residual of the inliers under ``pose`` (per coordinate)
+    seconds: float
+
+    @property
+    def inliers(self) -> np.ndarray:
+        return np.flatnonzero(self.mask).astype(np.int64)
+
+    @property
+    def outliers(self) -> np.ndarray:
+        return np.flatnonzero(~self.mask).astype(np.int64)
+
+    @property
+    def n_inliers(self) -> int:
+        return int(np.count_nonzero(self.mask))
+
+    def as_dict(self) -> dict:
+        return {"n_points": int(len(self.mask)), "n_inliers": self.n_inliers, "model": self.model,
+                "iterations": self.iterations, "threshold_px": self.threshold_px, "rms_px": self.rms_px,
+                "seconds": self.seconds}
+
+
+def _check_inputs(camera, points, image_xy):
+    if not isinstance(camera, Camera):
+        raise InvalidInputError(f"camera must be a hullnav.Camera, got {type(camera).__name__}")
+    pts = as_points(points)
+    try:
+        xy = np.ascontiguousarray(image_xy, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidInputError("image_xy: not a numeric array") from None
+    if xy.ndim != 2 or xy.shape != (len(pts), 2):
+        raise InvalidInputError(f"image_xy must have shape ({len(pts)}, 2), got {xy.shape}")
+    if not np.isfinite(pts).all() or not np.isfinite(xy).all():
+        raise InvalidInputError("points and image_xy must be finite (no NaN or inf)")
+    return pts, xy
+
+
+def _tri_area(a, b, c):
+    return np.abs((b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0]))
+
+
+def _homographies(X, u):
+    """Batch 4-point DLT. X, u: (B, 4, 2) plane and normalised image points -> (B, 3, 3)."""
+    B = X.shape[0]
+    A = np.zeros((B, 8, 9))
+    x, y = X[..., 0], X[..., 1]
+    up, vp = u[..., 0], u[..., 1]
+    A[:, 0::2, 0], A[:, 0::2, 1], A[:, 0::2, 2] = x, y, 1.0
+    A[:, 0::2, 6], A[:, 0::2, 7], A[:, 0::2, 8] = -up * x, -up * y, -up
+    A[:, 1::2, 3], A[:, 1::2, 4], A[:, 1::2, 5] = x, y, 1.0
+    A[:, 1::2, 6], A[:, 1::2, 7], A[:, 1::2, 8] = -vp * x, -vp * y, -vp
+    _, s, vt = np.linalg.svd(A)
+    ok = s[:, -1] > 1e-10 * s[:, 0]  # rank 8 (the 9th singular value is exactly zero for a 8x9 matrix)
+    return vt[:, -1, :].reshape(B, 3, 3), ok
+
+
+def _projections(X, u):
+    """Batch 6-point DLT. X: (B, 6, 3), u: (B, 6, 2) -> (B, 3, 4) projection matrices."""
+    B = X.shape[0]
+    Xh = np.concatenate([X, np.ones(X.shape[:2] + (1,))], axis=2)
+    A = np.zeros((B, 12, 12))
+    A[:, 0::2, 0:4] = Xh
+    A[:, 0::2, 8:12] = -u[..., 0:1] * Xh
+    A[:, 1::2, 4:8] = Xh
+    A[:, 1::2, 8:12] = -u[..., 1:2] * Xh
+    _, s, vt = np.linalg.svd(A)
+    ok = s[:, -2] > 1e-8 * s[:, 0]   # a unique null vector: the sample is not degenerate
+    return vt[:, -1, :].reshape(B, 3, 4), ok
+
+
+def reject_outliers(camera: Camera, points, image_xy, *, model: str = "auto", threshold_px: float = 3.0,
+                    confidence: float = 0.999, min_iterations: int = 50, max_iterations: int = 5000,
+                    refine: int = 5, seed: int = 0, batch: int = 128) -> Consensus:
+    """Find the correspondences consistent with one pose (RANSAC/MSAC; see the module docstring).
+
+    ``points`` (m, 3) target-frame metres (or (m, 2): z = 0), ``image_xy`` (m, 2) measured pixels
+    from the principal point.  ``model``: "auto" (homography if every z = 0, else "dlt"),
+    "homography" (planar targets only) or "dlt".  Returns a :class:`Consensus`.
+    """
+    t_start = time.perf_counter()
+    pts, xy = _check_inputs(camera, points, image_xy)
+    m = len(pts)
+    planar_pts = bool(np.all(pts[:, 2] == 0.0))
+    if model == "auto":
+        model = "homography" if planar_pts else "dlt"
+    if model not in ("homography", "dlt"):
+        raise InvalidInputError(f"model must be 'auto', 'homography' or 'dlt', got {model!r}")
+    if model == "homography" and not planar_pts:
+        raise InvalidInputError("model='homography' needs a planar target (every point with z = 0)")
+    if not (math.isfinite(threshold_px) and threshold_px > 0):
+        raise InvalidInputError(f"threshold_px must be finite and > 0, got {threshold_px}")
+    if not (0.0 < confidence < 1.0):
+        raise InvalidInputError(f"confidence must be in (0, 1), got {confidence}")
+    for name, v in (("min_iterations", min_iterations), ("max_iterations", max_iterations), ("batch", batch)):
+        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
+            raise InvalidInputError(f"{name} must be a positive integer, got {v!r}")
+    s_min = 4 if model == "homography" else 6
+    if m < s_min:
+        raise TooFewPointsError(f"need at least {s_min} correspondences for model {model!r}, got {m}")
+
+    fx, fy = camera.fx, camera.fy
+    u = xy / np.array([fx, fy])                       # normalised image coordinates
+    T2 = threshold_px**2
+    # Scale for the degeneracy tests: a sample triangle must have at least this fraction of the
+    # bounding-box area (about 1e-4 of it).
+    def bbox_area(a):
+        ext = a.max(0) - a.min(0)
+        return max(float(ext[0] * ext[1]), float(max(ext) ** 2) * 1e-6, 1e-300)
+
+    area_X, area_u = bbox_area(pts[:, :2]), bbox_area(u)
+    rng = np.random.default_rng([int(seed), _SEED_TAG])
+    best_cost, best_mask = np.inf, None
+    drawn, needed = 0, max_iterations
+    Xh = np.concatenate([pts, np.ones((m, 1))], axis=1)   # (m, 4)
+    while drawn < min(needed, max_iterations) or drawn < min_iterations:
+        B = int(min(batch, max(max_iterations - drawn, 1)))
+        # Minimal samples without replacement: argsort of uniform keys, first s columns.
+        samp = np.argsort(rng.random((B, m)), axis=1)[:, :s_min]
+        drawn += B
+        if model == "homography":
+            Xs, us = pts[samp, :2], u[samp]
+            good = np.ones(B, bool)
+            for a, b, c in ((0, 1, 2), (0, 1, 3), (0, 2, 3), (1, 2, 3)):
+                good &= _tri_area(Xs[:, a], Xs[:, b], Xs[:, c]) > 1e-4 * area_X
+                good &= _tri_area(us[:, a], us[:, b], us[:, c]) > 1e-4 * area_u
+            Hm, ok = _homographies(Xs, us)
+            good &= ok
+            P = np.concatenate([Hm[:, :, :2], np.zeros((B, 3, 1)), Hm[:, :, 2:]], axis=2)  # as 3x4 on (x, y, 0, 1)
+        else:
+            Xs, us = pts[samp], u[samp]
+            P, good = _projections(Xs, us)
+        # Chirality: every sample point in front of the camera (fix the sign by the first point).
+        ws = np.einsum("bij,bsj->bsi", P, Xh[samp])[..., 2]
+        sign = np.sign(ws[:, :1])
+        sign[sign == 0] = 1.0
+        P = P * sign[:, :, None]
+        good &= np.all(ws * sign > 0, axis=1)
+        if not good.any():
+            continue
+        P = P[good]
+        proj = np.einsum("bij,mj->bmi", P, Xh)           # (b, m, 3)
+        w = proj[..., 2]
+        front = w > 0
+        wsafe = np.where(front, w, 1.0)
+        r2 = ((proj[..., 0] / wsafe - u[:, 0]) * fx) ** 2 + ((proj[..., 1] / wsafe - u[:, 1]) * fy) ** 2
+        r2 = np.where(front, r2, np.inf)
+        cost = np.minimum(r2, T2).sum(axis=1)
+        j = int(np.argmin(cost))
+        if cost[j] < best_cost:
+            best_cost, best_mask = float(cost[j]), r2[j] < T2
+            w_in = best_mask.mean()
+            if w_in >= 1.0:
+                needed = 0
+            elif w_in > 0:
+                denom = math.log1p(-(w_in**s_min)) if w_in**s_min < 1 else -np.inf
+                needed = int(math.ceil(math.log(1 - confidence) / denom)) if denom < 0 else max_iterations
+    if best_mask is None or best_mask.sum() < s_min:
+        raise TooFewPointsError(f"no {s_min} correspondences agree on a pose within {threshold_px:g} px "
+                                f"({drawn} hypotheses drawn, {m} correspondences)")
+
+    mask, pose, rms = best_mask, None, float("nan")
+    need = 4 if planar_pts else 6
+    for _ in range(int(refine)):
+        if mask.sum() < need:
+            break
+        try:
+            est = estimate_pose(camera, pts[mask], xy[mask], initial=pose)
+        except HullnavError:
+            break
+        pr = project(camera, est.pose, pts)
+        r2 = np.sum((pr.xy - xy) ** 2, axis=1)
+        new = np.isfinite(r2) & (r2 < T2)
+        pose, rms = est.pose, float(est.reprojection_rms)
+        if np.array_equal(new, mask) or new.sum() < need:
+            break
+        mask = new
+    if pose is not None:
+        r2 = np.sum((project(camera, pose, pts[mask]).xy - xy[mask]) ** 2, axis=1)
+        rms = float(np.sqrt(np.mean(r2) / 2))
+    return Consensus(mask=np.asarray(mask, bool), pose=pose, model=model, iterations=int(drawn),
+                     threshold_px=float(threshold_px), rms_px=rms, seconds=time.perf_counter() - t_start)
