@@ -152,8 +152,11 @@ def pose_from_image(camera: Camera, points, image_xy, method: str = "hull", k: i
        arguments in ``ransac``); the consensus pose is where the selection is linearised unless
        ``initial`` (a prior, e.g. a tracking filter's prediction) is given.
     2. :func:`select_from_image` among the inliers (all correspondences when ``robust=False``).
-    3. :func:`estimate_pose` from the selected correspondences only, started from ``initial`` (or
-       cold, from the core's DLT initialisation, when ``initial`` is None).
+    3. :func:`estimate_pose` from the selected correspondences only, started from the pose the
+       selection was linearised at (``initial``, else the consensus pose).  Starting there rather
+       than cold matters on planar targets: a small, DOP-optimal subset can make the two branches of
+       the planar two-fold ambiguity almost equally good, and a cold start then picks the wrong one
+       (docs/pipeline.md).  ``robust=False`` without ``initial`` starts cold.
     """
     t0 = time.perf_counter()
     pts, xy = _check_inputs(camera, points, image_xy)
@@ -170,7 +173,8 @@ def pose_from_image(camera: Camera, points, image_xy, method: str = "hull", k: i
     t2 = time.perf_counter()
     idx = sel.indices
     sig = sigma_px if np.ndim(sigma_px) == 0 else np.asarray(sigma_px)[idx]
-    est = estimate_pose(camera, pts[idx], xy[idx], initial=initial, sigma_px=sig)
+    start = initial if initial is not None else (cons.pose if cons is not None else None)
+    est = estimate_pose(camera, pts[idx], xy[idx], initial=start, sigma_px=sig)
     t3 = time.perf_counter()
     return ImagePose(pose=est.pose, estimate=est, selection=sel, consensus=cons, linearised_at=lin,
                      seconds={"reject": t1 - t0, "select": t2 - t1, "estimate": t3 - t2, "total": t3 - t0})

@@ -34,7 +34,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import HullnavError, InvalidInputError, TooFewPointsError
+from .errors import DegenerateGeometryError, HullnavError, InvalidInputError, TooFewPointsError
 from .estimate import estimate_pose
 from .model import Camera, Pose, as_points, project
 
@@ -121,12 +121,16 @@ def _projections(X, u):
 
 def reject_outliers(camera: Camera, points, image_xy, *, model: str = "auto", threshold_px: float = 3.0,
                     confidence: float = 0.999, min_iterations: int = 50, max_iterations: int = 5000,
-                    refine: int = 5, seed: int = 0, batch: int = 128) -> Consensus:
+                    refine: int = 5, min_inliers: int | None = None, seed: int = 0,
+                    batch: int = 128) -> Consensus:
     """Find the correspondences consistent with one pose (RANSAC/MSAC; see the module docstring).
 
     ``points`` (m, 3) target-frame metres (or (m, 2): z = 0), ``image_xy`` (m, 2) measured pixels
     from the principal point.  ``model``: "auto" (homography if every z = 0, else "dlt"),
-    "homography" (planar targets only) or "dlt".  Returns a :class:`Consensus`.
+    "homography" (planar targets only) or "dlt" (needs points that are not coplanar).
+    ``min_inliers`` (default: the minimal sample + 2, i.e. 6 for a homography, 8 for the DLT) is the
+    least support a consensus must have: a minimal sample always fits itself.  Returns a
+    :class:`Consensus`.
     """
     t_start = time.perf_counter()
     pts, xy = _check_inputs(camera, points, image_xy)
@@ -148,6 +152,14 @@ def reject_outliers(camera: Camera, points, image_xy, *, model: str = "auto", th
     s_min = 4 if model == "homography" else 6
     if m < s_min:
         raise TooFewPointsError(f"need at least {s_min} correspondences for model {model!r}, got {m}")
+    if model == "dlt":
+        sv = np.linalg.svd(pts - pts.mean(0), compute_uv=False)
+        if sv[2] <= 1e-9 * sv[0]:
+            raise DegenerateGeometryError("model='dlt' needs target points that are not coplanar "
+                                          "(a planar target in its z = 0 plane takes model='homography')")
+    need_in = s_min + 2 if min_inliers is None else int(min_inliers)
+    if need_in < s_min:
+        raise InvalidInputError(f"min_inliers must be at least {s_min} for model {model!r}, got {need_in}")
 
     fx, fy = camera.fx, camera.fy
     u = xy / np.array([fx, fy])                       # normalised image coordinates
@@ -205,12 +217,12 @@ def reject_outliers(camera: Camera, points, image_xy, *, model: str = "auto", th
             elif w_in > 0:
                 denom = math.log1p(-(w_in**s_min)) if w_in**s_min < 1 else -np.inf
                 needed = int(math.ceil(math.log(1 - confidence) / denom)) if denom < 0 else max_iterations
-    if best_mask is None or best_mask.sum() < s_min:
+    if best_mask is None or best_mask.sum() < need_in:
         raise TooFewPointsError(f"no {s_min} correspondences agree on a pose within {threshold_px:g} px "
                                 f"({drawn} hypotheses drawn, {m} correspondences)")
 
     mask, pose, rms = best_mask, None, float("nan")
-    need = 4 if planar_pts else 6
+    need = max(need_in, 4 if planar_pts else 6)
     for _ in range(int(refine)):
         if mask.sum() < need:
             break

@@ -1,0 +1,127 @@
+"""The image-to-pose demo: render a textured plate, match features, reject outliers, select, estimate.
+
+Numbers only (the figure is drawn by ``hullnav.plots.pipeline``; the command line is
+``hullnav demo``).  Needs the ``vision`` extra.
+
+Why this pose: the paper's Table 1 camera (1280 x 768 px, f = 426.97 px) sees a 1 m plate at the
+paper's 10 m range as a 43 px square, far too small for a feature detector.  The demo puts the
+plate at 2.5 m (about 170 px across; ORB still finds a few hundred matches on ``astronaut``) with
+the plate tilted by (20, -15, 10) degrees so that perspective matters.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from .errors import InvalidInputError
+from .estimate import estimate_pose
+from .model import Camera, Pose, dop, project
+from .pipeline import pose_from_image
+
+
+@dataclass(frozen=True)
+class DemoConfig:
+    position: tuple = (0.2, -0.1, 2.5)       # m, target origin in the camera frame
+    attitude_deg: tuple = (20.0, -15.0, 10.0)
+    plate_m: float = 1.0
+    texture: str = "astronaut"
+    detector: str = "orb"
+    n_features: int = 2000
+    ratio: float = 0.85
+    method: str = "hull"
+    k: int | None = None
+    threshold_px: float = 3.0
+    noise_dn: float = 1.0
+    supersample: int = 3
+    seed: int = 0
+    focal_mm: float = 3.8
+    pixel_um: float = 8.9
+    width: int = 1280
+    height: int = 768
+
+    def camera(self) -> Camera:
+        return Camera.from_sensor(self.focal_mm, self.pixel_um, self.width, self.height)
+
+    def pose(self) -> Pose:
+        return Pose.from_euler(list(self.position), list(self.attitude_deg))
+
+
+def rotation_error_deg(a: Pose, b: Pose) -> float:
+    """Angle of the rotation between two attitudes, degrees."""
+    R = np.asarray(a.rotation) @ np.asarray(b.rotation).T
+    return float(np.degrees(np.arccos(np.clip((np.trace(R) - 1) / 2, -1.0, 1.0))))
+
+
+def pose_dict(p: Pose) -> dict:
+    return {"position": [float(v) for v in p.position], "attitude_deg": [float(v) for v in p.euler_deg]}
+
+
+def run_demo(cfg: DemoConfig = DemoConfig()) -> tuple[dict, dict]:
+    """Run the demo. Returns (summary for demo.json, arrays for the figure)."""
+    from . import vision as V
+
+    if cfg.plate_m <= 0:
+        raise InvalidInputError("plate size must be > 0")
+    cam, truth = cfg.camera(), cfg.pose()
+    t0 = time.perf_counter()
+    tex = V.texture(cfg.texture)
+    img = V.render_plate(cam, truth, tex, cfg.plate_m, supersample=cfg.supersample, noise_dn=cfg.noise_dn,
+                         rng=np.random.default_rng([cfg.seed, 1]))
+    t1 = time.perf_counter()
+    uv_t, uv_i, info = V.match_features(tex, img, cfg.detector, cfg.n_features, cfg.ratio)
+    t2 = time.perf_counter()
+    pts = V.texture_to_target(uv_t, tex.shape, cfg.plate_m)
+    xy = V.image_to_hullnav(cam, uv_i)
+    if len(pts) < 8:
+        raise InvalidInputError(f"only {len(pts)} feature matches: move the plate closer or use another texture")
+    res = pose_from_image(cam, pts, xy, cfg.method, cfg.k, threshold_px=cfg.threshold_px, seed=cfg.seed)
+    t3 = time.perf_counter()
+    inl = res.consensus.mask
+    # For comparison: the estimate from every inlier (what selection saves).
+    t_all = time.perf_counter()
+    est_all = estimate_pose(cam, pts[inl], xy[inl])
+    t_all = time.perf_counter() - t_all
+    t_sel = time.perf_counter()
+    estimate_pose(cam, pts[res.selection.indices], xy[res.selection.indices])
+    t_sel = time.perf_counter() - t_sel
+    # How far the matches really are from where the true pose puts them (ground truth for the figure).
+    r_true = np.linalg.norm(project(cam, truth, pts).xy - xy, axis=1)
+    sigma = float(res.consensus.rms_px)
+    d_true = dop(cam, truth, pts, subset=res.selection.indices, only_visible=True)
+    d_all = dop(cam, truth, pts, subset=np.flatnonzero(inl), only_visible=True)
+    est = res.pose
+    summary = {
+        "config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(cfg).items()},
+        "camera": {"fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy, "width": cam.width, "height": cam.height},
+        "true": pose_dict(truth),
+        "estimated": pose_dict(est),
+        "estimated_all_inliers": pose_dict(est_all.pose),
+        "position_error_m": float(np.linalg.norm(est.position - truth.position)),
+        "attitude_error_deg": rotation_error_deg(est, truth),
+        "position_error_all_inliers_m": float(np.linalg.norm(est_all.pose.position - truth.position)),
+        "attitude_error_all_inliers_deg": rotation_error_deg(est_all.pose, truth),
+        "n_features": int(len(pts)),
+        "n_inliers": int(inl.sum()),
+        "n_selected": int(res.selection.k),
+        "n_true_outliers": int(np.sum(r_true > cfg.threshold_px)),
+        "n_true_outliers_kept": int(np.sum(inl & (r_true > cfg.threshold_px))),
+        "method": cfg.method,
+        "dop": {"pdop": res.selection.pdop, "adop": res.selection.adop, "gdop": res.selection.gdop,
+                "at": "the consensus pose", "units": {"pdop": "m/px", "adop": "rad/px"}},
+        "dop_true_pose": {"pdop": d_true.pdop, "adop": d_true.adop, "gdop": d_true.gdop},
+        "dop_all_inliers": {"pdop": d_all.pdop, "adop": d_all.adop, "gdop": d_all.gdop},
+        "sigma_px": sigma,
+        "predicted_position_sigma_m": sigma * res.selection.pdop,
+        "predicted_attitude_sigma_deg": float(np.degrees(sigma * res.selection.adop)),
+        "reprojection_rms_px": float(res.estimate.reprojection_rms),
+        "matching": info,
+        "ransac": res.consensus.as_dict(),
+        "seconds": {"render": t1 - t0, "match": t2 - t1, "pipeline": t3 - t2, **res.seconds,
+                    "estimate_selected_cold": t_sel, "estimate_all_inliers_cold": t_all},
+    }
+    arrays = {"image": img, "xy": xy, "inliers": inl, "selected": res.selection.indices, "camera": cam,
+              "true": truth, "estimated": est, "plate_m": cfg.plate_m, "tex_shape": tex.shape}
+    return summary, arrays

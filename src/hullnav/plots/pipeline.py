@@ -1,0 +1,110 @@
+"""Figures of ``hullnav demo`` and ``hullnav approach``."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import matplotlib.pyplot as plt
+import numpy as np
+
+import hullnav.plots  # noqa: F401  (sets the Agg backend)
+
+COLORS = {"hull": "C0", "chan": "C9", "exchange": "C1", "greedy": "C2", "optimal": "C3", "all": "C7",
+          "random": "C5", "max-area": "C4", "relaxation": "C6", "brute-force": "C8"}
+
+
+def _save(fig, path: Path, dpi=110) -> str:
+    fig.tight_layout()
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path.name
+
+
+def demo_figure(arrays: dict, summary: dict, path: Path) -> str:
+    """demo.png: the rendered view (cropped to the plate), the matches (inliers, rejected
+    outliers), the convex hull of the inliers, the selected points and the target axes reprojected
+    at the estimated pose (solid) and the true pose (dashed)."""
+    from ..hull import convex_hull
+    from ..model import project
+
+    img, xy, inl, sel = arrays["image"], arrays["xy"], arrays["inliers"], arrays["selected"]
+    cam, truth, est, s = arrays["camera"], arrays["true"], arrays["estimated"], arrays["plate_m"]
+    off = np.array([cam.cx - 0.5, cam.cy - 0.5])      # hullnav coordinates -> OpenCV pixel centres
+    uv = xy + off
+    h, w = arrays["tex_shape"][:2]
+    half = np.array([s / 2, s * h / w / 2])
+    corners = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]]) * np.r_[half, 0]
+    cuv = project(cam, truth, corners).xy + off
+    lo, hi = cuv.min(0) - 45, cuv.max(0) + 45
+    lo = np.maximum(lo, 0)
+    hi = np.minimum(hi, [cam.width, cam.height])
+    fig, ax = plt.subplots(figsize=(8, 8 * (hi[1] - lo[1]) / (hi[0] - lo[0]) + 0.6))
+    ax.imshow(img, cmap="gray", vmin=0, vmax=255, interpolation="nearest")
+    ax.plot(uv[inl, 0], uv[inl, 1], ".", color="lime", ms=3, label=f"inliers ({int(inl.sum())})")
+    ax.plot(uv[~inl, 0], uv[~inl, 1], "x", color="red", ms=5, mew=1.2, label=f"rejected outliers ({int((~inl).sum())})")
+    hi_idx = np.flatnonzero(inl)[convex_hull(xy[inl])]
+    loop = np.r_[hi_idx, hi_idx[:1]]
+    ax.plot(uv[loop, 0], uv[loop, 1], "-", color="cyan", lw=1.2, label=f"hull of the inliers ({len(hi_idx)})")
+    ax.plot(uv[sel, 0], uv[sel, 1], "o", mfc="none", mec="yellow", ms=11, mew=1.8,
+            label=f"selected ({len(sel)}, {summary['method']})")
+    L = 0.4 * s
+    axes = np.array([[0, 0, 0], [L, 0, 0], [0, L, 0], [0, 0, -L]])
+    for pose, ls, lab in ((est, "-", "estimated"), (truth, "--", "true")):
+        a = project(cam, pose, axes).xy + off
+        for j, c in zip(range(1, 4), ("red", "lime", "dodgerblue")):
+            ax.plot([a[0, 0], a[j, 0]], [a[0, 1], a[j, 1]], ls, color=c, lw=2.2 if ls == "-" else 1.3,
+                    label=(f"target axes x, y, −z ({lab})" if j == 1 else None))
+    ax.set_xlim(lo[0], hi[0])
+    ax.set_ylim(hi[1], lo[1])
+    ax.set_xlabel("u (px)")
+    ax.set_ylabel("v (px)")
+    ax.set_title(f"{summary['n_features']} matches, {summary['n_inliers']} inliers, {summary['n_selected']} selected; "
+                 f"error {100 * summary['position_error_m']:.1f} cm, {summary['attitude_error_deg']:.2f}°\n"
+                 f"(crop of the {int(cam.width)}×{int(cam.height)} frame; plate at {truth.position[2]:.1f} m)", fontsize=10)
+    ax.legend(loc="lower left", fontsize=7, framealpha=0.7)
+    return _save(fig, path)
+
+
+def approach_figures(res: dict, out: Path) -> list[str]:
+    out.mkdir(parents=True, exist_ok=True)
+    rng_m = np.array(res["range_m"])
+    methods = res["methods"]
+    sigma = res["config"]["sigma_px"]
+    names = []
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4.2), sharex=True)
+    for m in methods:
+        r = res["per_method"][m]
+        c = COLORS.get(m)
+        for ax, key, pred, scale in ((axs[0], "rms_position_m", "predicted_position_m", 1.0),
+                                     (axs[1], "rms_attitude_rad", "predicted_attitude_rad", 180 / np.pi)):
+            ax.plot(rng_m, np.array(r[key], float) * scale, "-", color=c, lw=1.6, label=f"{m} (measured)")
+            ax.plot(rng_m, np.array(r[pred], float) * scale, ":", color=c, lw=1.6, label=f"{m} (σ·DOP)")
+    axs[0].set_ylabel("RMS position error (m)")
+    axs[1].set_ylabel("RMS attitude error (deg)")
+    for ax in axs:
+        ax.set_xlabel("range (m)")
+        ax.set_yscale("log")
+        ax.invert_xaxis()
+        ax.grid(alpha=0.3, which="both")
+    axs[0].set_title(f"position error; σ = {sigma} px, {res['config']['outlier_fraction']:.0%} mismatches")
+    axs[1].set_title(f"attitude error ({res['config']['trials']} noise draws per frame)")
+    axs[1].legend(fontsize=7, ncol=2)
+    names.append(_save(fig, out / "approach_error.png"))
+
+    fig, axs = plt.subplots(1, 2, figsize=(11, 4.2), sharex=True)
+    for m in methods:
+        r = res["per_method"][m]
+        axs[0].plot(rng_m, np.array(r["estimate_seconds"]) * 1e6, "-", color=COLORS.get(m), label=m)
+        axs[1].plot(rng_m, r["k"], "-", color=COLORS.get(m), label=m)
+    axs[0].set_ylabel(f"estimator time (µs; start: {res['config']['init']})")
+    axs[0].set_yscale("log")
+    axs[1].set_ylabel("points used k")
+    for ax in axs:
+        ax.set_xlabel("range (m)")
+        ax.invert_xaxis()
+        ax.grid(alpha=0.3, which="both")
+    axs[0].set_title("pose-estimator time from the selected points")
+    axs[1].set_title(f"selected points (of {res['config']['n_points']} features)")
+    axs[0].legend(fontsize=8)
+    names.append(_save(fig, out / "approach_time.png"))
+    return names
