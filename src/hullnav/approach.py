@@ -11,7 +11,9 @@ ambiguity by residual; ``init="tracking"``: the previous frame's estimate).  Eac
 
 Recorded per frame and method: RMS position / attitude error against the truth and the prediction
 sigma * DOP (DOP of the selected subset at the true pose), the number of points used, the estimator
-time (fastest of ``repeats`` calls, median over the trials), the selection time, and the gross errors
+time (fastest of ``repeats`` calls, median over the trials), the selection time (``select_seconds``: the whole
+:func:`select_from_image` call, linearisation and DOP evaluation included; ``method_seconds``: the
+method alone, ``Selection.seconds``), and the gross errors
 (an error beyond 6 predicted standard deviations on any axis, e.g. the wrong branch of the planar
 ambiguity).  Numbers only; figures in ``hullnav.plots.pipeline``.
 """
@@ -112,7 +114,7 @@ def run_approach(cfg: ApproachConfig = ApproachConfig(), methods=DEFAULT_METHODS
     cam, pts = cfg.camera(), target_points(cfg)
     ranges = cfg.ranges()
     keys = ("rms_position_m", "predicted_position_m", "rms_attitude_rad", "predicted_attitude_rad", "k",
-            "estimate_seconds", "select_seconds", "failures", "outliers_selected", "gross_errors")
+            "estimate_seconds", "select_seconds", "method_seconds", "failures", "outliers_selected", "gross_errors")
     per = {m: {k: [] for k in keys} for m in methods}
     ransac = {"seconds": [], "n_visible": [], "n_inliers": [], "missed_outliers": [], "rejected_inliers": []}
     prev = {m: [None] * cfg.trials for m in methods}
@@ -120,7 +122,7 @@ def run_approach(cfg: ApproachConfig = ApproachConfig(), methods=DEFAULT_METHODS
     for f in range(cfg.frames):
         pose = cfg.pose(f)
         truth = np.r_[pose.position, pose.euler_rad]
-        acc = {m: {"e": [], "pv": [], "ea": [], "av": [], "k": [], "ts": [], "tsel": [], "fail": 0, "bad": 0, "gross": 0}
+        acc = {m: {"e": [], "pv": [], "ea": [], "av": [], "k": [], "ts": [], "tsel": [], "tm": [], "fail": 0, "bad": 0, "gross": 0}
                for m in methods}
         rs = {"t": [], "nv": [], "ni": [], "miss": [], "rej": []}
         for trial in range(cfg.trials):
@@ -170,6 +172,7 @@ def run_approach(cfg: ApproachConfig = ApproachConfig(), methods=DEFAULT_METHODS
                 a["ts"].append(float(np.min(times)))
                 a["gross"] += int(np.any(np.abs(err) > 6 * np.sqrt(cov)))
                 a["tsel"].append(tsel)
+                a["tm"].append(sel.seconds)
                 a["bad"] += int(np.sum(bad[idx]))
         for m in methods:
             a, r = acc[m], per[m]
@@ -182,6 +185,7 @@ def run_approach(cfg: ApproachConfig = ApproachConfig(), methods=DEFAULT_METHODS
             r["k"].append(float(np.mean(a["k"])) if ok else nan)
             r["estimate_seconds"].append(float(np.median(a["ts"])) if ok else nan)
             r["select_seconds"].append(float(np.median(a["tsel"])) if ok else nan)
+            r["method_seconds"].append(float(np.median(a["tm"])) if ok else nan)
             r["failures"].append(int(a["fail"]))
             r["outliers_selected"].append(int(a["bad"]))
             r["gross_errors"].append(int(a["gross"]))
@@ -205,6 +209,7 @@ def run_approach(cfg: ApproachConfig = ApproachConfig(), methods=DEFAULT_METHODS
              "position_error_m_at_end": float(pe[-1]), "attitude_error_deg_at_end": float(np.degrees(ae[-1])),
              "position_error_m_at_start": float(pe[0]), "attitude_error_deg_at_start": float(np.degrees(ae[0])),
              "estimate_seconds_total": float(np.nansum(ts)), "select_seconds_total": float(np.nansum(tsel)),
+             "method_seconds_total": float(np.nansum(r["method_seconds"])),
              "failures": int(np.sum(r["failures"])), "outliers_selected": int(np.sum(r["outliers_selected"])),
              "gross_errors": int(np.sum(r["gross_errors"])), "trials": int(cfg.frames * cfg.trials)}
         if base is not None:
@@ -212,6 +217,8 @@ def run_approach(cfg: ApproachConfig = ApproachConfig(), methods=DEFAULT_METHODS
             s["estimate_time_vs_all"] = float(s["estimate_seconds_total"] / tb)
             s["select_plus_estimate_vs_all"] = float((s["estimate_seconds_total"] + s["select_seconds_total"])
                                                      / (tb + np.nansum(base["select_seconds"])))
+            s["method_plus_estimate_vs_all"] = float((s["estimate_seconds_total"] + s["method_seconds_total"])
+                                                     / (tb + np.nansum(base["method_seconds"])))
             s["position_error_vs_all"] = float(np.nanmedian(pe / np.array(base["rms_position_m"])))
         summary[m] = s
     return {"config": asdict(cfg), "methods": methods, "range_m": [float(v) for v in ranges],

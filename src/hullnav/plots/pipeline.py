@@ -94,7 +94,10 @@ def approach_figures(res: dict, out: Path) -> list[str]:
     fig, axs = plt.subplots(1, 2, figsize=(11, 4.2), sharex=True)
     for m in methods:
         r = res["per_method"][m]
-        axs[0].plot(rng_m, np.array(r["estimate_seconds"]) * 1e6, "-", color=COLORS.get(m), label=m)
+        te = np.array(r["estimate_seconds"]) * 1e6
+        axs[0].plot(rng_m, te, "-", color=COLORS.get(m), label=f"{m}: estimator")
+        axs[0].plot(rng_m, te + np.array(r["method_seconds"]) * 1e6, "--", color=COLORS.get(m), lw=1,
+                    label=f"{m}: + selection")
         axs[1].plot(rng_m, r["k"], "-", color=COLORS.get(m), label=m)
     axs[0].set_ylabel(f"estimator time (µs; start: {res['config']['init']})")
     axs[0].set_yscale("log")
@@ -103,8 +106,8 @@ def approach_figures(res: dict, out: Path) -> list[str]:
         ax.set_xlabel("range (m)")
         ax.invert_xaxis()
         ax.grid(alpha=0.3, which="both")
-    axs[0].set_title("pose-estimator time from the selected points")
-    axs[1].set_title(f"selected points (of {res['config']['n_points']} features)")
-    axs[0].legend(fontsize=8)
+    axs[0].set_title("pose-estimator time from the selected points (dashed: + selection method)")
+    axs[1].set_title(f"points used (of {res['config']['n_points']} features; every method but 'all' takes k = hull size)", fontsize=10)
+    axs[0].legend(fontsize=7, ncol=2)
     names.append(_save(fig, out / "approach_time.png"))
     return names
