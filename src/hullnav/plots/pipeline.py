@@ -106,7 +106,7 @@ def approach_figures(res: dict, out: Path) -> list[str]:
         ax.set_xlabel("range (m)")
         ax.invert_xaxis()
         ax.grid(alpha=0.3, which="both")
-    axs[0].set_title("pose-estimator time from the selected points (dashed: + selection method)")
+    axs[0].set_title("estimator time from the selected points (dashed: + selection method)", fontsize=10)
     axs[1].set_title(f"points used (of {res['config']['n_points']} features; every method but 'all' takes k = hull size)", fontsize=10)
     axs[0].legend(fontsize=7, ncol=2)
     names.append(_save(fig, out / "approach_time.png"))
