@@ -165,7 +165,7 @@ def test_approach_runs_and_is_deterministic():
     b = run_approach(cfg, ("hull", "exchange", "all"))
     for r in (a, b):
         for m in r["per_method"].values():
-            m.pop("estimate_seconds"), m.pop("select_seconds")
+            m.pop("estimate_seconds"), m.pop("select_seconds"), m.pop("method_seconds")
         r.pop("summary"), r.pop("seconds_total"), r["ransac"].pop("seconds")
     assert json.dumps(a, sort_keys=True) == json.dumps(b, sort_keys=True)
     pm = a["per_method"]
