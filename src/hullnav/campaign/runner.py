@@ -1,0 +1,111 @@
+"""Run a campaign: find the missing trials, hand them to an executor in chunks, store the rows in
+atomic batches (whole trials only), report progress."""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+from .config import ConfigError, expand
+from .executors import Chunk, Dask, InProcess, ProcessPool, default_workers
+from .progress import Progress
+from .store import Store
+
+DEFAULT_DB = "results.sqlite"
+
+
+def plan(cfg: dict, done: dict[int, set[int]], workers: int, max_chunk: int = 20) -> list[Chunk]:
+    """Chunks of the missing trials.  The chunking never changes a number (each trial has its own
+    generator); it only balances the load: about 8 chunks per worker, expensive cells first."""
+    exps = expand(cfg)
+    missing = []
+    for e in exps:
+        have = done.get(e.id, set())
+        ts = [t for t in range(cfg["trials"]) if t not in have]
+        if ts:
+            missing.append((e, ts))
+    total = sum(len(ts) for _, ts in missing)
+    if not total:
+        return []
+    size = max(1, min(max_chunk, math.ceil(total / (8 * max(1, workers)))))
+    chunks = []
+    for e, ts in missing:
+        d = e.as_dict()
+        for i in range(0, len(ts), size):
+            chunks.append(Chunk(d, ts[i:i + size]))
+    # expensive first (a rough proxy: points x methods), then by id: better load balance at the end
+    chunks.sort(key=lambda c: (-c.exp["n"] * len(c.exp["methods"]), c.exp["id"], c.trials[0]))
+    return chunks
+
+
+def make_executor(workers: int | None = None, scheduler=None):
+    if scheduler is not None:
+        return Dask(scheduler)
+    w = default_workers() if workers is None else int(workers)
+    if w < 1:
+        raise ConfigError(f"--workers must be >= 1, got {w}")
+    return InProcess() if w == 1 else ProcessPool(w)
+
+
+def run(cfg: dict, out, *, resume: bool = False, workers: int | None = None, scheduler=None,
+        progress: str | None = None, commit_seconds: float = 5.0, commit_rows: int = 5000,
+        db_name: str = DEFAULT_DB, stream=None) -> dict:
+    """Run (or resume) the campaign ``cfg`` into directory ``out``; returns a small run summary.
+
+    Rows are committed in batches of whole trials, at least every ``commit_seconds`` or
+    ``commit_rows`` rows; a kill loses at most the uncommitted batch, which ``resume`` reruns.
+    """
+    from .. import __version__
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    store = Store(out / db_name)
+    try:
+        exps = expand(cfg)
+        store.init_config(cfg, exps, resume=resume, version=__version__)
+        done = store.done_trials()
+        ntotal = len(exps) * cfg["trials"]
+        already = sum(len(v) for v in done.values())
+        executor = make_executor(workers, scheduler)
+        chunks = plan(cfg, done, executor.workers)
+        todo = sum(len(c.trials) for c in chunks)
+        prog = Progress(todo, already=already, mode=progress, stream=stream)
+        run_id = store.start_run(executor.name, executor.workers, todo)
+        buf: list[tuple] = []
+        state = {"last": time.monotonic(), "trials": 0, "errors": 0}
+
+        def flush():
+            if buf:
+                store.write(buf)
+                buf.clear()
+                store.update_run(run_id, state["trials"])
+            state["last"] = time.monotonic()
+
+        def on_done(chunk, rows):
+            buf.extend(rows)
+            state["trials"] += len(chunk.trials)
+            state["errors"] += sum(1 for r in rows if r[3] != "ok")
+            prog.update(len(chunk.trials))
+            if len(buf) >= commit_rows or time.monotonic() - state["last"] >= commit_seconds:
+                flush()
+
+        t0 = time.monotonic()
+        status = "interrupted"
+        try:
+            executor.run(cfg, chunks, on_done)
+            status = "complete"
+        finally:
+            flush()  # whatever arrived is whole trials: keep it (Ctrl-C included)
+            store.update_run(run_id, state["trials"], status)
+            if hasattr(executor, "close"):
+                executor.close()
+        wall = time.monotonic() - t0
+        prog.close(f"campaign: {state['trials']} trials in {wall:.1f} s on {executor.workers} "
+                   f"worker(s) ({executor.name}); {already + state['trials']}/{ntotal} done"
+                   + (f"; {state['errors']} failed method rows recorded" if state["errors"] else ""))
+        return {"trials_run": state["trials"], "trials_total": ntotal, "already": already,
+                "wall_seconds": wall, "workers": executor.workers, "executor": executor.name,
+                "error_rows": state["errors"], "store": str(out / db_name)}
+    finally:
+        store.close()

@@ -1,0 +1,199 @@
+"""What a worker runs: a chunk of trials of one experiment.
+
+A *trial function* ``fn(cfg, exp, trial, rng) -> list[dict]`` returns one dict per method (keys
+from :data:`store.COLUMNS` plus ``method``); ``rng`` is ``default_rng([trial, exp["id"], cfg["seed"]])``.
+The built-in one, :func:`selection_trial`, draws the target points and the pose and calls
+:func:`hullnav.select` for every method of the experiment.  Everything here is a pure function of
+(config, experiment, trial) — nothing depends on which process runs it or in what order.
+"""
+
+from __future__ import annotations
+
+import importlib
+import json
+import math
+import os
+import time
+import traceback
+import zlib
+
+import numpy as np
+
+from .store import COLUMNS
+
+_FN_CACHE: dict[str, object] = {}
+_CAMERA_CACHE: dict[tuple, object] = {}
+
+
+def trial_rng(trial: int, experiment_id: int, root_seed: int) -> np.random.Generator:
+    """The generator of one trial (NumPy's documented pattern for independent streams)."""
+    return np.random.default_rng([int(trial), int(experiment_id), int(root_seed)])
+
+
+def resolve(path: str):
+    fn = _FN_CACHE.get(path)
+    if fn is None:
+        mod, _, name = path.partition(":")
+        obj = importlib.import_module(mod)
+        for part in name.split("."):
+            obj = getattr(obj, part)
+        fn = _FN_CACHE[path] = obj
+    return fn
+
+
+def _row(exp_id: int, trial: int, d: dict) -> tuple:
+    extra = d.get("extra")
+    ind = d.get("indices")
+    vals = []
+    for c in COLUMNS:
+        v = d.get(c)
+        if c == "extra":
+            v = json.dumps(extra, sort_keys=True, default=str) if extra else None
+        elif c == "indices":
+            v = None if ind is None else json.dumps([int(i) for i in ind])
+        elif isinstance(v, (np.floating, np.integer)):
+            v = v.item()
+        if isinstance(v, float) and not math.isfinite(v):
+            v = None if math.isnan(v) else v
+        vals.append(v)
+    return (int(exp_id), int(trial), str(d["method"]), *vals)
+
+
+def run_chunk(cfg: dict, exp: dict, trials: list[int]) -> list[tuple]:
+    """Run trials of one experiment; return their store rows (every method of every trial).
+
+    A trial function that raises is recorded as an error row for each of the experiment's
+    methods (with the exception text), so no trial is ever lost.
+    """
+    fn = resolve(cfg["trial"])
+    rows: list[tuple] = []
+    for t in trials:
+        rng = trial_rng(t, exp["id"], cfg["seed"])
+        try:
+            out = fn(cfg, exp, t, rng)
+        except Exception as exc:  # noqa: BLE001 - recorded, not lost
+            msg = f"{type(exc).__name__}: {exc}"
+            out = [{"method": m, "status": "error", "error": msg} for m in exp["methods"]]
+        for d in out:
+            rows.append(_row(exp["id"], t, d))
+    return rows
+
+
+# --------------------------------------------------------------------------------------------
+# the built-in trial: random planar points, hullnav.select per method
+
+
+def camera_of(cfg: dict):
+    from ..model import Camera
+
+    c = cfg["camera"]
+    key = (c["focal_mm"], c["pixel_um"], c["width"], c["height"])
+    cam = _CAMERA_CACHE.get(key)
+    if cam is None:
+        cam = _CAMERA_CACHE[key] = Camera.from_sensor(*key)
+    return cam
+
+
+def draw_points(cfg: dict, n: int, rng: np.random.Generator) -> np.ndarray:
+    """n points uniform on the target rectangle (z = 0), centred on target.center_m."""
+    w, h = cfg["target"]["size_m"]
+    cx, cy = cfg["target"]["center_m"]
+    u = rng.random((n, 2))
+    pts = np.zeros((n, 3))
+    pts[:, 0] = cx + (u[:, 0] - 0.5) * w
+    pts[:, 1] = cy + (u[:, 1] - 0.5) * h
+    return pts
+
+
+def draw_pose(exp: dict, rng: np.random.Generator) -> list[float]:
+    """The trial's (tx, ty, tz, phi, theta, psi) [m, deg]; a [lo, hi] component is drawn uniformly
+    (after the points, in that order)."""
+    out = []
+    for c in list(exp["position"]) + list(exp["attitude_deg"]):
+        if isinstance(c, (list, tuple)):
+            out.append(float(rng.uniform(c[0], c[1])))
+        else:
+            out.append(float(c))
+    return out
+
+
+def method_seed(trial: int, exp_id: int, root_seed: int, label: str) -> int:
+    """A per-(trial, method) seed for randomised methods, independent of the other methods."""
+    ss = np.random.SeedSequence([int(trial), int(exp_id), int(root_seed), zlib.crc32(label.encode())])
+    return int(ss.generate_state(1)[0])
+
+
+def selection_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator) -> list[dict]:
+    from ..errors import HullnavError
+    from ..model import Pose
+    from ..select import select
+
+    cam = camera_of(cfg)
+    pts = draw_points(cfg, exp["n"], rng)
+    pose6 = draw_pose(exp, rng)
+    pose = Pose.from_euler(pose6[:3], pose6[3:])
+    posed = dict(zip(("tx", "ty", "tz", "phi", "theta", "psi"), pose6))
+    sigma = cfg["camera"]["sigma_px"]
+    chosen: dict[str, np.ndarray | None] = {}
+    out = []
+    for label in exp["methods"]:
+        m = cfg["methods"][label]
+        row = {"method": label, **posed}
+        src = m["from"]
+        if src is not None and chosen.get(src) is None:
+            row.update(status="error", error=f"skipped: method {src!r} (its 'from') failed in this trial")
+            chosen[label] = None
+            out.append(row)
+            continue
+        cand = np.arange(exp["n"], dtype=np.int64) if src is None else chosen[src]
+        try:
+            s = select(cam, pose, pts[cand], method=m["method"], k=m["k"], criterion=m["criterion"],
+                       sigma_px=sigma, time_limit=m["time_limit"],
+                       seed=method_seed(trial, exp["id"], cfg["seed"], label), **m["options"])
+        except HullnavError as exc:
+            row.update(status="error", error=f"{type(exc).__name__}: {exc}")
+            chosen[label] = None
+        except Exception as exc:  # noqa: BLE001 - a bug in a method: recorded with its traceback tail
+            tb = traceback.format_exc(limit=3).strip().splitlines()[-1]
+            row.update(status="error", error=f"{type(exc).__name__}: {exc} [{tb}]")
+            chosen[label] = None
+        else:
+            idx = cand[s.indices]
+            chosen[label] = idx
+            row.update(status="ok", k=s.k, n_visible=s.n_visible, pdop=s.pdop, adop=s.adop, gdop=s.gdop,
+                       value=s.value, seconds=s.seconds, lower_bound=s.lower_bound, gap=s.gap, nodes=s.nodes,
+                       search_status=s.status, indices=idx, extra=s.extra or None)
+        out.append(row)
+    return out
+
+
+# --------------------------------------------------------------------------------------------
+# a synthetic trial for tests and engine benchmarks (no geometry)
+
+
+def synthetic_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator) -> list[dict]:
+    """Numbers drawn from the trial's generator; method options steer it for tests:
+    ``sleep`` (seconds per trial), ``fail_every`` (record an error on trials t % N == 0),
+    ``crash_file`` + ``crash_trial`` (the first process to reach that trial creates the file and
+    dies with os._exit — a dead worker)."""
+    out = []
+    for label in exp["methods"]:
+        o = cfg["methods"][label]["options"]
+        if "crash_file" in o and trial == o.get("crash_trial", 0):
+            try:
+                fd = os.open(o["crash_file"], os.O_CREAT | os.O_EXCL | os.O_WRONLY)
+            except FileExistsError:
+                pass
+            else:
+                os.close(fd)
+                os._exit(17)
+        if o.get("sleep"):
+            time.sleep(float(o["sleep"]))
+        x = rng.random(3)
+        if o.get("fail_every") and trial % int(o["fail_every"]) == 0:
+            out.append({"method": label, "status": "error", "error": f"synthetic failure at trial {trial}"})
+            continue
+        out.append({"method": label, "status": "ok", "k": int(exp["n"]), "n_visible": int(exp["n"]),
+                    "pdop": float(x[0]), "adop": float(x[1]), "gdop": float(x[2]), "value": float(x[0]),
+                    "seconds": 1e-6})
+    return out
