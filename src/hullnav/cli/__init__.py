@@ -13,7 +13,7 @@ import sys
 from .common import CliError, HullnavArgumentParser, fail
 
 #: Sub-command modules, in the order ``hullnav --help`` lists them.
-COMMANDS = ["dop"]
+COMMANDS = ["dop", "reproduce", "campaign"]
 
 
 def build_parser() -> HullnavArgumentParser:
