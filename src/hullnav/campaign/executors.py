@@ -176,7 +176,7 @@ class Dask:
 
     name = "dask"
 
-    def __init__(self, scheduler, max_attempts: int = 3):
+    def __init__(self, scheduler, max_attempts: int = 3, timeout: float = 10.0):
         try:
             from distributed import Client
         except ImportError:
@@ -189,7 +189,7 @@ class Dask:
         else:
             addr = getattr(scheduler, "scheduler_address", scheduler)
             try:
-                self.client = Client(addr, timeout=30)
+                self.client = Client(addr, timeout=timeout)
             except OSError as exc:
                 from .config import ConfigError
 

@@ -39,9 +39,9 @@ def plan(cfg: dict, done: dict[int, set[int]], workers: int, max_chunk: int = 20
     return chunks
 
 
-def make_executor(workers: int | None = None, scheduler=None):
+def make_executor(workers: int | None = None, scheduler=None, connect_timeout: float = 10.0):
     if scheduler is not None:
-        return Dask(scheduler)
+        return Dask(scheduler, timeout=connect_timeout)
     w = default_workers() if workers is None else int(workers)
     if w < 1:
         raise ConfigError(f"--workers must be >= 1, got {w}")
@@ -50,7 +50,7 @@ def make_executor(workers: int | None = None, scheduler=None):
 
 def run(cfg: dict, out, *, resume: bool = False, workers: int | None = None, scheduler=None,
         progress: str | None = None, commit_seconds: float = 5.0, commit_rows: int = 5000,
-        db_name: str = DEFAULT_DB, stream=None) -> dict:
+        db_name: str = DEFAULT_DB, stream=None, connect_timeout: float = 10.0) -> dict:
     """Run (or resume) the campaign ``cfg`` into directory ``out``; returns a small run summary.
 
     Rows are committed in batches of whole trials, at least every ``commit_seconds`` or
@@ -59,6 +59,7 @@ def run(cfg: dict, out, *, resume: bool = False, workers: int | None = None, sch
     from .. import __version__
 
     out = Path(out)
+    executor = make_executor(workers, scheduler, connect_timeout)
     out.mkdir(parents=True, exist_ok=True)
     store = Store(out / db_name)
     try:
@@ -67,7 +68,6 @@ def run(cfg: dict, out, *, resume: bool = False, workers: int | None = None, sch
         done = store.done_trials()
         ntotal = len(exps) * cfg["trials"]
         already = sum(len(v) for v in done.values())
-        executor = make_executor(workers, scheduler)
         chunks = plan(cfg, done, executor.workers)
         todo = sum(len(c.trials) for c in chunks)
         prog = Progress(todo, already=already, mode=progress, stream=stream)
@@ -98,8 +98,6 @@ def run(cfg: dict, out, *, resume: bool = False, workers: int | None = None, sch
         finally:
             flush()  # whatever arrived is whole trials: keep it (Ctrl-C included)
             store.update_run(run_id, state["trials"], status)
-            if hasattr(executor, "close"):
-                executor.close()
         wall = time.monotonic() - t0
         prog.close(f"campaign: {state['trials']} trials in {wall:.1f} s on {executor.workers} "
                    f"worker(s) ({executor.name}); {already + state['trials']}/{ntotal} done"
@@ -109,3 +107,5 @@ def run(cfg: dict, out, *, resume: bool = False, workers: int | None = None, sch
                 "error_rows": state["errors"], "store": str(out / db_name)}
     finally:
         store.close()
+        if hasattr(executor, "close"):
+            executor.close()

@@ -96,7 +96,7 @@ class Store:
         """
         old = self.config()
         if old is not None:
-            if not resume:
+            if not resume and not (not self.has_results() and config_hash(old) == config_hash(cfg)):
                 raise ConfigError(f"{self.path} already holds a campaign; pass --resume to continue it, "
                                   "or choose another --out")
             if config_hash(old) != config_hash(cfg):
