@@ -108,7 +108,10 @@ def test_experiment_ids_depend_on_parameters_only():
     assert len({e.id for e in b}) == len(b)
     # the id is the documented hash of the key
     e = a[0]
-    assert e.id == config.experiment_id(config.experiment_key(e.n, e.position, e.attitude_deg))
+    assert e.id == config.experiment_id(config.experiment_key(e.n, e.position, e.attitude_deg, e.target))
+    # a grid's own target makes other experiments
+    c = config.expand(syn_cfg(grid=[{"points": [8], "methods": ["a"], "target": {"center_m": [0.5, 0.5]}}]))
+    assert c[0].target == {"size_m": [1.0, 1.0], "center_m": [0.5, 0.5]} and c[0].id not in {x.id for x in a}
 
 
 def test_trial_rng_is_numpys_pattern():

@@ -7,7 +7,8 @@ methods of one trial see the same random points, so paired ratios (hull vs optim
 
 Identifiers (documented in docs/campaigns.md):
 
-* an experiment's *key* is the canonical JSON of ``{"attitude_deg": ..., "n": ..., "position": ...}``
+* an experiment's *key* is the canonical JSON of
+  ``{"attitude_deg": ..., "n": ..., "position": ..., "target": {"center_m": ..., "size_m": ...}}``
   (the pose specification as written, each component a number or a ``[lo, hi]`` range);
 * its *id* is the first 63 bits of the SHA-256 of the key.  The id depends only on the experiment's
   parameters, never on its position in the config, so reordering grids or adding point counts does
@@ -173,10 +174,10 @@ def _norm_method(label: str, d) -> dict:
     return m
 
 
-def _norm_grid(i: int, d, methods: dict) -> dict:
+def _norm_grid(i: int, d, methods: dict, target: dict) -> dict:
     key = f"grid[{i}]"
     d = _table(d, key)
-    _unknown(d, ("name", "points", "methods", "position", "attitude_deg", "sweep"), key)
+    _unknown(d, ("name", "points", "methods", "position", "attitude_deg", "sweep", "target"), key)
     name = _str(d.get("name", f"grid{i}"), f"{key}.name")
     key = f"grid[{i}] ({name})"
     if "points" not in d:
@@ -215,7 +216,14 @@ def _norm_grid(i: int, d, methods: dict) -> dict:
             if not isinstance(vals, list) or not vals:
                 raise ConfigError(f"{key}.sweep.{p}: expected a non-empty list of numbers, got {vals!r}")
             sw[p] = [_num(v, f"{key}.sweep.{p}[{j}]") for j, v in enumerate(vals)]
-    return {"name": name, "points": pts, "methods": list(ml), "position": pos, "attitude_deg": att, "sweep": sw}
+    tgt = target
+    if "target" in d:
+        try:
+            tgt = _norm_target({**target, **_table(d["target"], f"{key}.target")})
+        except ConfigError as exc:
+            raise ConfigError(f"{key}.{exc}") from None
+    return {"name": name, "points": pts, "methods": list(ml), "position": pos, "attitude_deg": att, "sweep": sw,
+            "target": tgt}
 
 
 def normalise(raw: dict) -> dict:
@@ -256,7 +264,7 @@ def normalise(raw: dict) -> dict:
         grids = [grids]
     if not isinstance(grids, list) or not grids:
         raise ConfigError("grid: expected one or more [[grid]] tables")
-    cfg["grid"] = [_norm_grid(i, g, methods) for i, g in enumerate(grids)]
+    cfg["grid"] = [_norm_grid(i, g, methods, cfg["target"]) for i, g in enumerate(grids)]
     names = [g["name"] for g in cfg["grid"]]
     if len(set(names)) != len(names):
         raise ConfigError(f"grid: duplicate grid name {next(n for n in names if names.count(n) > 1)!r}")
@@ -327,16 +335,18 @@ class Experiment:
     n: int
     position: tuple           # each a float or a (lo, hi) tuple
     attitude_deg: tuple
+    target: dict              # {"size_m": [w, h], "center_m": [x, y]}
     methods: tuple            # labels, dependencies first
     memberships: tuple = field(default=())   # ((grid, sweep param or None, value or None), ...)
 
     def as_dict(self) -> dict:
         return {"id": self.id, "key": self.key, "n": self.n, "position": list(self.position),
-                "attitude_deg": list(self.attitude_deg), "methods": list(self.methods)}
+                "attitude_deg": list(self.attitude_deg), "target": self.target, "methods": list(self.methods)}
 
 
-def experiment_key(n: int, position, attitude_deg) -> str:
-    return canonical({"attitude_deg": list(attitude_deg), "n": int(n), "position": list(position)})
+def experiment_key(n: int, position, attitude_deg, target: dict) -> str:
+    return canonical({"attitude_deg": list(attitude_deg), "n": int(n), "position": list(position),
+                      "target": target})
 
 
 def experiment_id(key: str) -> int:
@@ -367,9 +377,10 @@ def expand(cfg: dict) -> list[Experiment]:
     for g in cfg["grid"]:
         for pos, att, sp, sv in _scenarios(g):
             for n in g["points"]:
-                key = experiment_key(n, pos, att)
+                key = experiment_key(n, pos, att, g["target"])
                 eid = experiment_id(key)
-                c = cells.setdefault(eid, {"key": key, "n": n, "pos": pos, "att": att, "methods": set(), "mem": []})
+                c = cells.setdefault(eid, {"key": key, "n": n, "pos": pos, "att": att, "target": g["target"],
+                                           "methods": set(), "mem": []})
                 if c["key"] != key:  # pragma: no cover - a 63-bit collision
                     raise ConfigError(f"experiment id collision between {c['key']} and {key}")
                 c["methods"].update(g["methods"])
@@ -378,7 +389,7 @@ def expand(cfg: dict) -> list[Experiment]:
     for eid, c in cells.items():
         labels = _dependency_order([m for m in order if m in c["methods"]], cfg["methods"])
         out.append(Experiment(id=eid, key=c["key"], n=c["n"], position=_freeze(c["pos"]),
-                              attitude_deg=_freeze(c["att"]), methods=tuple(labels),
+                              attitude_deg=_freeze(c["att"]), target=c["target"], methods=tuple(labels),
                               memberships=tuple(c["mem"])))
     out.sort(key=lambda e: e.id)
     return out

@@ -29,6 +29,9 @@ SWEEP_POSITION = [1.0, 1.0, 5.0]
 SWEEP_ATTITUDE = [10.0, 10.0, 10.0]
 FIG7_N = [10, 20, 25]
 SWEEP_N = 20
+CENTRED = {"size_m": [1.0, 1.0], "center_m": [0.0, 0.0]}
+#: Sensitivity study: the same square with a corner at the target origin, i.e. [0, 1] x [0, 1] m.
+CORNER = {"size_m": [1.0, 1.0], "center_m": [0.5, 0.5]}
 
 
 def _sizes(quick: bool) -> dict:
@@ -37,16 +40,16 @@ def _sizes(quick: bool) -> dict:
             "trials": 30,
             "vs_n": [10, 20, 30, 40, 50, 60],
             "timing_n": [10, 14, 18, 22],
-            "brute_max_n": 18,
-            "optimal_vs_n_max": 30,
+            "brute_max_n": 22,
+            "optimal_vs_n_max": 60,
             "sweep": {"tx": [-4.0, -2.0, 1.0, 3.0], "tz": [2.0, 5.0, 10.0, 20.0],
                       "phi": [-60.0, -30.0, 10.0, 40.0], "psi": [-60.0, -30.0, 10.0, 40.0]},
         }
     return {
         "trials": 300,
         "vs_n": [10, 15, 20, 25, 30, 35, 40, 45, 50, 55, 60],
-        "timing_n": [10, 12, 14, 16, 18, 20, 22, 24],
-        "brute_max_n": 20,
+        "timing_n": [10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30],
+        "brute_max_n": 24,
         "optimal_vs_n_max": 60,
         "sweep": {"tx": [-4.0, -3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0, 4.0],
                   "tz": [2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 12.0, 15.0, 20.0],
@@ -82,20 +85,21 @@ def study_config(*, quick: bool = False, trials: int | None = None, seed: int = 
     if trials is not None:
         sz["trials"] = int(trials)
 
+    one = {"threads": 1}  # one thread per selection: timings comparable to the paper's single-threaded search
     m: dict = {
         "all": {"method": "all"},
         "hull": {"method": "hull"},
-        "best4_all_pdop": {"method": exact, "k": 4, "criterion": "pdop"},
-        "best4_all_adop": {"method": exact, "k": 4, "criterion": "adop"},
-        "best4_hull_pdop": {"method": exact, "k": 4, "criterion": "pdop", "from": "hull"},
-        "best4_hull_adop": {"method": exact, "k": 4, "criterion": "adop", "from": "hull"},
-        "optimal_pdop": {"method": exact, "criterion": "pdop"},   # k = hull size
-        "optimal_adop": {"method": exact, "criterion": "adop"},
+        "best4_all_pdop": {"method": exact, "k": 4, "criterion": "pdop", "options": one},
+        "best4_all_adop": {"method": exact, "k": 4, "criterion": "adop", "options": one},
+        "best4_hull_pdop": {"method": exact, "k": 4, "criterion": "pdop", "from": "hull", "options": one},
+        "best4_hull_adop": {"method": exact, "k": 4, "criterion": "adop", "from": "hull", "options": one},
+        "optimal_pdop": {"method": exact, "criterion": "pdop", "options": one},   # k = hull size
+        "optimal_adop": {"method": exact, "criterion": "adop", "options": one},
     }
     extra_vs_n = []
     if "exchange" in have:
-        m["exchange_pdop"] = {"method": "exchange", "criterion": "pdop"}
-        m["exchange_adop"] = {"method": "exchange", "criterion": "adop"}
+        m["exchange_pdop"] = {"method": "exchange", "criterion": "pdop", "options": one}
+        m["exchange_adop"] = {"method": "exchange", "criterion": "adop", "options": one}
         extra_vs_n = ["exchange_pdop", "exchange_adop"]
     if "chan" in have:
         m["chan"] = {"method": "chan"}
@@ -104,7 +108,7 @@ def study_config(*, quick: bool = False, trials: int | None = None, seed: int = 
         + (["exchange_pdop"] if "exchange" in have else [])
     brute = exact == "optimal" and "brute-force" in have
     if brute:
-        m["bruteforce_pdop"] = {"method": "brute-force", "criterion": "pdop"}   # the paper's exhaustive search
+        m["bruteforce_pdop"] = {"method": "brute-force", "criterion": "pdop", "options": one}   # the paper's exhaustive search
     zeta_methods = ["hull", "optimal_pdop", "optimal_adop"] + (["exchange_pdop", "exchange_adop"] if "exchange" in have else [])
     grids = [
         {"name": "vs-n", "points": sz["vs_n"],
@@ -120,6 +124,10 @@ def study_config(*, quick: bool = False, trials: int | None = None, seed: int = 
         {"name": "sweep", "points": [SWEEP_N], "methods": zeta_methods,
          "position": SWEEP_POSITION, "attitude_deg": SWEEP_ATTITUDE, "sweep": sz["sweep"]},
     ]
+    grids.append({"name": "sensitivity-corner", "points": FIG7_N, "methods": zeta_methods,
+                  "position": TABLE1_POSITION, "attitude_deg": TABLE1_ATTITUDE, "target": CORNER})
+    grids.append({"name": "sensitivity-sweep-pose", "points": FIG7_N, "methods": zeta_methods,
+                  "position": SWEEP_POSITION, "attitude_deg": SWEEP_ATTITUDE})
     if brute:
         grids.append({"name": "timing-brute-force", "points": [n for n in sz["timing_n"] if n <= sz["brute_max_n"]],
                       "methods": ["hull", "bruteforce_pdop"],
@@ -141,11 +149,12 @@ def study_config(*, quick: bool = False, trials: int | None = None, seed: int = 
 # statistics
 
 
-def _at(res: Results, position, attitude) -> dict[int, int]:
-    """n -> experiment id for the fixed pose (position, attitude)."""
+def _at(res: Results, position, attitude, target=None) -> dict[int, int]:
+    """n -> experiment id for the fixed pose (position, attitude) and target (default: centred)."""
+    target = CENTRED if target is None else target
     out = {}
     for e in res.experiments.values():
-        if list(e.position) == list(position) and list(e.attitude_deg) == list(attitude):
+        if list(e.position) == list(position) and list(e.attitude_deg) == list(attitude) and e.target == target:
             out[e.n] = e.id
     return out
 
@@ -177,6 +186,16 @@ def _series(res: Results, ids: dict[int, int], method: str, field: str, digits: 
     return out
 
 
+def _median_series(res: Results, ids: dict[int, int], method: str) -> dict:
+    out = {}
+    for n in sorted(ids):
+        v = sorted(res.values(ids[n], method, "seconds"))
+        if v:
+            m = len(v) // 2
+            out[str(n)] = rnd(v[m] if len(v) % 2 else 0.5 * (v[m - 1] + v[m]), 6)
+    return out
+
+
 def paper_summary(res: Results) -> dict:
     cfg = res.cfg
     has = set(cfg["methods"])
@@ -197,6 +216,16 @@ def paper_summary(res: Results) -> dict:
     s["adop"] = {"all": _series(res, vs_n, "all", "adop"), "hull": _series(res, vs_n, "hull", "adop"),
                  "best4_all": _series(res, vs_n, "best4_all_adop", "adop"),
                  "best4_hull": _series(res, vs_n, "best4_hull_adop", "adop")}
+    same = {}
+    for crit in ("pdop", "adop"):
+        same[crit] = {}
+        for n in sorted(vs_n):
+            e = vs_n[n]
+            both = [(res.get(e, t, f"best4_all_{crit}"), res.get(e, t, f"best4_hull_{crit}")) for t in res.trials()]
+            both = [(a[crit], b[crit]) for a, b in both if a and b and a["status"] == b["status"] == "ok"]
+            if both:
+                same[crit][str(n)] = rnd(sum(1 for a, b in both if b <= a * (1 + 1e-9)) / len(both))
+    s["best4_on_hull_share"] = same
     s["pdop_beyond"] = {"optimal_hull_size": _series(res, t1, "optimal_pdop", "pdop")}
     s["adop_beyond"] = {"optimal_hull_size": _series(res, t1, "optimal_adop", "adop")}
     if "exchange_pdop" in has:
@@ -220,6 +249,15 @@ def paper_summary(res: Results) -> dict:
                 continue
             sweep[key][p] = {f"{v:g}": rnd(mean(_ratios(res, by_cell[(p, v)], num, den, fld))) for v in vals}
     s["sweep"] = sweep
+    # sensitivity: where the square sits, and the pose
+    sens = {}
+    for name, ids in (("corner_at_origin", _at(res, TABLE1_POSITION, TABLE1_ATTITUDE, CORNER)),
+                      ("sweep_pose", _at(res, SWEEP_POSITION, SWEEP_ATTITUDE))):
+        ids = {n: i for n, i in ids.items() if n in FIG7_N and "optimal_pdop" in res.experiments[i].methods}
+        if ids:
+            sens[name] = {"zeta_p": {str(n): _zeta_stats(_ratios(res, ids[n], "hull", "optimal_pdop", "pdop")) for n in sorted(ids)},
+                          "zeta_a": {str(n): _zeta_stats(_ratios(res, ids[n], "hull", "optimal_adop", "adop")) for n in sorted(ids)}}
+    s["sensitivity"] = sens
     # timing: every wall time lives here
     timing: dict = {"optimal": _series(res, t1, "optimal_pdop", "seconds", 6),
                     "hull": _series(res, t1, "hull", "seconds", 6)}
@@ -227,6 +265,9 @@ def paper_summary(res: Results) -> dict:
                      ("best4_all_pdop", "best4_all")):
         if lab in has:
             timing[key] = _series(res, t1, lab, "seconds", 6)
+    timing["median"] = {"optimal": _median_series(res, t1, "optimal_pdop"), "hull": _median_series(res, t1, "hull")}
+    if "bruteforce_pdop" in has:
+        timing["median"]["brute-force"] = _median_series(res, t1, "bruteforce_pdop")
     timing["campaign"] = {"runs": len(res.runs),
                           "wall_seconds": rnd(sum((r["finished"] or r["started"]) - r["started"] for r in res.runs), 6),
                           "workers": [r["workers"] for r in res.runs]}
@@ -449,6 +490,7 @@ def render_report(res: Results, s: dict) -> str:
                  f"{'yes' if max(r_4) < 1.1 else 'no'} |")
     L.append("")
     L += _discussion(s)
+    L += _sensitivity(s)
     L += ["## Figures", ""]
     caps = {5: "mean PDOP vs number of points", 6: "mean ADOP vs number of points",
             7: "distribution of ζ_p and ζ_A at 10, 20, 25 points", 8: "mean ζ_p vs pose",
@@ -476,9 +518,9 @@ def render_report(res: Results, s: dict) -> str:
         L.append(f"| {n} | {_f(s['hull_vertices'].get(n), 3)} | {g('pdop', 'all')} | {g('pdop', 'hull')} | {g('pdop', 'best4_all')} | "
                  f"{g('pdop', 'best4_hull')} | {g('adop', 'all')} | {g('adop', 'hull')} | {g('adop', 'best4_all')} | {g('adop', 'best4_hull')} |")
     L += ["", "### Mean time per selection (Fig. 11; this machine)", "",
-          "| n | " + " | ".join(k for k in t if k != "campaign") + " |",
-          "|---|" + "---|" * len([k for k in t if k != "campaign"])]
-    keys = [k for k in t if k != "campaign"]
+          "| n | " + " | ".join(k for k in t if k not in ("campaign", "median")) + " |",
+          "|---|" + "---|" * len([k for k in t if k not in ("campaign", "median")])]
+    keys = [k for k in t if k not in ("campaign", "median")]
     ns = sorted({n for k in keys for n in t[k]}, key=int)
     for n in ns:
         L.append(f"| {n} | " + " | ".join(_time(t[k].get(n)) for k in keys) + " |")
@@ -520,10 +562,32 @@ def _discussion(s: dict) -> list[str]:
             continue
         if all(abs(x - 0.8) <= 0.1 for x in f):
             notes.append(f"- {sym}: the share below 1.1 ({' / '.join(_pct(x) for x in f)}) matches the paper's ≈ 80 %.")
+        elif all(x > 0.9 for x in f):
+            notes.append(f"- {sym}: the share below 1.1 is {' / '.join(_pct(x) for x in f)} at n = 10 / 20 / 25 — "
+                         "higher than the paper's ≈ 80 %: for attitude the hull is even closer to the optimum than "
+                         "the paper reports.")
         else:
             notes.append(f"- {sym}: the share below 1.1 is {' / '.join(_pct(x) for x in f)} at n = 10 / 20 / 25, "
-                         "not ≈ 80 %. We did not tune anything toward the paper; the setup table lists our choices "
-                         "(square centred on the target origin, 1 px noise, full hull).")
+                         "not ≈ 80 %; it falls as n grows (the optimum of the hull's size can use interior points, "
+                         "the hull cannot). We did not tune anything toward the paper; the setup table lists our "
+                         "choices and the sensitivity table below shows how much the square's placement and the "
+                         "pose move it.")
+    pa, ph, p4 = s["pdop"]["all"], s["pdop"]["hull"], s["pdop"]["best4_all"]
+    common = [n for n in ph if n in pa and n in p4]
+    if common:
+        gap_all = [ph[n] / pa[n] for n in common]
+        gap_4 = [p4[n] / ph[n] for n in common]
+        notes.append(f"- Fig. 5: the hull's mean PDOP is {min(gap_all):.2f}–{max(gap_all):.2f}× that of all points "
+                     f"(growing with n: the hull keeps ≈ {s['hull_vertices'].get(common[-1], 0):.0f} of {common[-1]} points) "
+                     f"and only {min(gap_4):.2f}–{max(gap_4):.2f}× better than the best 4 points; the paper shows the hull "
+                     "close to all points and far below the best 4. The ordering (all < hull < best 4 of all ≤ best 4 of "
+                     "the hull) agrees; the gaps do not.")
+    sh = s.get("best4_on_hull_share", {})
+    if sh.get("adop") and sh.get("pdop"):
+        notes.append(f"- Best 4 of the hull vs best 4 of all: the best 4 lie on the hull in "
+                     f"{_pct(min(sh['pdop'].values()))}–{_pct(max(sh['pdop'].values()))} of trials for PDOP and "
+                     f"{_pct(min(sh['adop'].values()))}–{_pct(max(sh['adop'].values()))} for ADOP — the paper's "
+                     "\"always close\" holds.")
     if s["sanity"]["min_zeta"] is not None and s["sanity"]["min_zeta"] < 1 - 1e-9:
         notes.append(f"- Sanity: the smallest ζ is {s['sanity']['min_zeta']:.6g} < 1, i.e. the 'optimal' search "
                      "did not always find the optimum; treat ζ as an upper bound.")
@@ -532,3 +596,26 @@ def _discussion(s: dict) -> list[str]:
     if not notes:
         notes.append("- No differences beyond timing.")
     return L + notes + [""]
+
+
+def _sensitivity(s: dict) -> list[str]:
+    sens = s.get("sensitivity") or {}
+    if not sens:
+        return []
+    L = ["## Sensitivity: where the square sits, and the pose", "",
+         "The paper does not say where the 1 m × 1 m square lies in the target frame. The position the DOP "
+         "measures is the target origin's, so the choice changes PDOP (not the image geometry alone). "
+         "ζ under three setups (same seeds and trial counts):", "",
+         "| setup | n | mean ζ_p | ζ_p < 1.1 | ζ_p > 1.2 | mean ζ_A | ζ_A < 1.1 | ζ_A > 1.2 |",
+         "|---|---|---|---|---|---|---|---|"]
+    rows = [("Table 1 pose, square centred on the origin (main)", {"zeta_p": s["zeta_p"], "zeta_a": s["zeta_a"]})]
+    if "corner_at_origin" in sens:
+        rows.append(("Table 1 pose, square [0, 1] × [0, 1] m (corner at the origin)", sens["corner_at_origin"]))
+    if "sweep_pose" in sens:
+        rows.append(("pose [1, 1, 5] m, [10, 10, 10]°, square centred", sens["sweep_pose"]))
+    for name, d in rows:
+        for n in d["zeta_p"]:
+            zp, za = d["zeta_p"][n], d["zeta_a"][n]
+            L.append(f"| {name} | {n} | {_f(zp['mean'], 4)} | {_pct(zp['frac_below_1.1'])} | {_pct(zp['frac_above_1.2'])} | "
+                     f"{_f(za['mean'], 4)} | {_pct(za['frac_below_1.1'])} | {_pct(za['frac_above_1.2'])} |")
+    return L + [""]

@@ -94,10 +94,10 @@ def camera_of(cfg: dict):
     return cam
 
 
-def draw_points(cfg: dict, n: int, rng: np.random.Generator) -> np.ndarray:
-    """n points uniform on the target rectangle (z = 0), centred on target.center_m."""
-    w, h = cfg["target"]["size_m"]
-    cx, cy = cfg["target"]["center_m"]
+def draw_points(target: dict, n: int, rng: np.random.Generator) -> np.ndarray:
+    """n points uniform on the target rectangle (z = 0) of size size_m centred on center_m."""
+    w, h = target["size_m"]
+    cx, cy = target["center_m"]
     u = rng.random((n, 2))
     pts = np.zeros((n, 3))
     pts[:, 0] = cx + (u[:, 0] - 0.5) * w
@@ -129,7 +129,7 @@ def selection_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator) 
     from ..select import select
 
     cam = camera_of(cfg)
-    pts = draw_points(cfg, exp["n"], rng)
+    pts = draw_points(exp["target"], exp["n"], rng)
     pose6 = draw_pose(exp, rng)
     pose = Pose.from_euler(pose6[:3], pose6[3:])
     posed = dict(zip(("tx", "ty", "tz", "phi", "theta", "psi"), pose6))
