@@ -456,9 +456,10 @@ def render_report(res: Results, s: dict) -> str:
           "| claim (paper) | paper | ours | agrees? |", "|---|---|---|---|"]
     for key, sym in (("zeta_p", "ζ_p"), ("zeta_a", "ζ_A")):
         fr = [s[key][str(n)]["frac_below_1.1"] for n in FIG7_N]
-        ok = all(f is not None and abs(f - 0.8) <= 0.1 for f in fr)
+        verdict = " / ".join("–" if f is None else ("yes" if abs(f - 0.8) <= 0.1 else ("higher" if f > 0.8 else "no"))
+                             for f in fr)
         L.append(f"| share of {sym} < 1.1 at n = 10 / 20 / 25 (Fig. 7) | ≈ 80 % | "
-                 f"{' / '.join(_pct(f) for f in fr)} | {'yes' if ok else 'no — see below'} |")
+                 f"{' / '.join(_pct(f) for f in fr)} | {verdict} |")
         hi = [s[key][str(n)]["frac_above_1.2"] for n in FIG7_N]
         L.append(f"| share of {sym} > 1.2 at n = 10 / 20 / 25 | \"very low\" | {' / '.join(_pct(f) for f in hi)} | "
                  f"{'yes' if all(h is not None and h <= 0.1 for h in hi) else 'no — see below'} |")
@@ -524,6 +525,10 @@ def render_report(res: Results, s: dict) -> str:
     ns = sorted({n for k in keys for n in t[k]}, key=int)
     for n in ns:
         L.append(f"| {n} | " + " | ".join(_time(t[k].get(n)) for k in keys) + " |")
+    med = t.get("median", {})
+    if med:
+        L += ["", "Medians (robust to the occasional descheduled call on a shared machine): "
+              + "; ".join(f"{k} " + ", ".join(f"{n}: {_time(v)}" for n, v in med[k].items()) for k in med) + "."]
     L += ["", "## Setup and the choices the paper leaves open", "",
           "| item | paper | here |", "|---|---|---|",
           "| camera | Table 1: 3.8 mm, 8.9 µm × 8.9 µm, 1280 × 768 | the same (`Camera.paper()`); principal point at the image centre |",
