@@ -17,6 +17,7 @@ from .errors import (
 from .hull import convex_hull
 from .model import Camera, Dop, DopBatch, Pose, Projection, dop, jacobian, project
 from .select import Selection, methods, select
+from .estimate import PoseEstimate, estimate_pose
 
 __version__ = "0.1.0"
 
@@ -31,6 +32,8 @@ __all__ = [
     "dop",
     "convex_hull",
     "select",
+    "estimate_pose",
+    "PoseEstimate",
     "Selection",
     "methods",
     "HullnavError",
