@@ -301,8 +301,8 @@ def figures(s: dict, out: Path) -> None:
         fig, ax = plt.subplots(figsize=(6.4, 4.4))
         _lines(ax, s[key]["all"], "all points")
         _lines(ax, s[key]["hull"], "convex hull (paper)")
-        _lines(ax, s[key]["best4_all"], "best 4 of all points")
-        _lines(ax, s[key]["best4_hull"], "best 4 of the hull")
+        _lines(ax, s[key]["best4_all"], "best 4 of all points", lw=3, alpha=0.6)
+        _lines(ax, s[key]["best4_hull"], "best 4 of the hull", ls="--")
         b = s[f"{key}_beyond"]
         _lines(ax, b.get("optimal_hull_size", {}), "optimal, hull's size (ours)", ls="--")
         _lines(ax, b.get("exchange_hull_size", {}), "exchange, hull's size (ours)", ls=":")
