@@ -17,6 +17,22 @@ from .model import Camera, Pose, _attitude, _sigma, as_points
 PoseEstimate = _core.PoseEstimate
 
 
+def check_correspondences(camera, points, image_xy) -> tuple[np.ndarray, np.ndarray]:
+    """Validate a camera and m target points (m, 3) with their image points (m, 2)."""
+    if not isinstance(camera, Camera):
+        raise InvalidInputError(f"camera must be a hullnav.Camera, got {type(camera).__name__}")
+    pts = as_points(points)
+    try:
+        xy = np.ascontiguousarray(image_xy, dtype=np.float64)
+    except (TypeError, ValueError):
+        raise InvalidInputError("image_xy: not a numeric array") from None
+    if xy.ndim != 2 or xy.shape != (len(pts), 2):
+        raise InvalidInputError(f"image_xy must have shape ({len(pts)}, 2), got {xy.shape}")
+    if not np.isfinite(pts).all() or not np.isfinite(xy).all():
+        raise InvalidInputError("points and image_xy must be finite (no NaN or inf)")
+    return pts, xy
+
+
 def estimate_pose(camera: Camera, points, image_xy, initial: Pose | None = None, sigma_px=1.0, *,
                   attitude: str = "euler", both: bool = False, max_iterations: int = 50):
     """Estimate the pose from target points (m, 3) [m] and their image points (m, 2) [px from the
@@ -27,19 +43,9 @@ def estimate_pose(camera: Camera, points, image_xy, initial: Pose | None = None,
     candidates of the two-fold ambiguity (best first; one item if the second does not exist).
     Too few points, degenerate geometry or a failure to converge raise a :class:`HullnavError`.
     """
-    if not isinstance(camera, Camera):
-        raise InvalidInputError(f"camera must be a hullnav.Camera, got {type(camera).__name__}")
+    pts, xy = check_correspondences(camera, points, image_xy)
     if initial is not None and not isinstance(initial, Pose):
         raise InvalidInputError(f"initial must be a hullnav.Pose or None, got {type(initial).__name__}")
-    pts = as_points(points)
-    try:
-        xy = np.ascontiguousarray(image_xy, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InvalidInputError("image_xy: not a numeric array") from None
-    if xy.ndim != 2 or xy.shape != (len(pts), 2):
-        raise InvalidInputError(f"image_xy must have shape ({len(pts)}, 2), got {xy.shape}")
-    if not np.isfinite(pts).all() or not np.isfinite(xy).all():
-        raise InvalidInputError("points and image_xy must be finite (no NaN or inf)")
     if not isinstance(max_iterations, (int, np.integer)) or max_iterations < 1:
         raise InvalidInputError("max_iterations must be a positive integer")
     s, sa = _sigma(sigma_px, len(pts))

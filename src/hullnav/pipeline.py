@@ -25,7 +25,7 @@ from .errors import InvalidInputError, TooFewPointsError
 from .estimate import PoseEstimate, estimate_pose
 from .model import BEHIND_CAMERA, NOT_FINITE, Camera, Pose, _attitude, _sigma
 from .robust import Consensus, _check_inputs, reject_outliers
-from .select import _METHODS, Problem, Selection, _gap, _load_builtin, certificate, criterion_value, min_points
+from .select import CRITERIA, Problem, Selection, check_method, method_options, min_points, solve
 
 
 def _candidates(inliers, m: int) -> np.ndarray:
@@ -61,11 +61,9 @@ def select_from_image(camera: Camera, points, image_xy, method: str = "hull", k:
     behind the camera are dropped.  Returns a :class:`Selection` whose ``indices`` index the input
     rows and whose DOP is evaluated at that pose; ``extra["n_candidates"]`` counts the candidates.
     """
-    _load_builtin()
-    if method not in _METHODS:
-        raise InvalidInputError(f"unknown method {method!r}; choose from {', '.join(sorted(_METHODS))}")
-    if criterion not in ("pdop", "adop", "gdop", "logdet"):
-        raise InvalidInputError(f"criterion must be one of pdop, adop, gdop, logdet; got {criterion!r}")
+    check_method(method)
+    if criterion not in CRITERIA:
+        raise InvalidInputError(f"criterion must be one of {', '.join(CRITERIA)}; got {criterion!r}")
     if pose is not None and not isinstance(pose, Pose):
         raise InvalidInputError(f"pose must be a hullnav.Pose or None, got {type(pose).__name__}")
     pts, xy = _check_inputs(camera, points, image_xy)
@@ -80,48 +78,14 @@ def select_from_image(camera: Camera, points, image_xy, method: str = "hull", k:
     H, _, status = _core.linearise(camera, pose, np.ascontiguousarray(pts[cand]), att)
     keep = (status != BEHIND_CAMERA) & (status != NOT_FINITE)
     vis = cand[keep]
-    if time_limit is not None:
-        options["time_limit"] = float(time_limit)
-    if seed is not None:
-        options["seed"] = seed
-    options["certify"] = certify
+    options = method_options(options, time_limit, seed, certify)
     _, sig = _sigma(sigma_px, m)
     w = None if sig is None else np.ascontiguousarray(1.0 / sig[vis] ** 2)
     prob = Problem(camera=camera, pose=pose, points=np.ascontiguousarray(pts[vis]), xy=np.ascontiguousarray(xy[vis]),
                    H=np.ascontiguousarray(H[keep]), weights=w, criterion=criterion,
                    planar=bool(np.all(pts[vis, 2] == 0.0)), attitude=att, options=options)
-    need = min_points(prob.planar)
-    if prob.n < need:
-        raise TooFewPointsError(f"need at least {need} candidates in front of the camera, got {prob.n} of {m}")
-    if k is None:
-        kk = len(prob.hull()) if method != "all" else prob.n
-        kk = max(kk, need) if method not in ("hull", "chan") else kk
-    else:
-        if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
-            raise InvalidInputError(f"k must be an integer or None, got {k!r}")
-        kk = int(k)
-        if kk < need:
-            raise InvalidInputError(f"k must be at least {need} to fix a pose, got {kk}")
-        kk = min(kk, prob.n)   # fewer candidates than asked for: take them all
-    t0 = time.perf_counter()
-    res = _METHODS[method](prob, kk)
-    seconds = time.perf_counter() - t0
-    sel = vis[np.asarray(res.indices, dtype=np.int64)]
-    if len(sel) < need:
-        raise TooFewPointsError(f"method {method!r} selected {len(sel)} points; a pose needs at least {need}")
-    sig_s, sig_a = _sigma(sigma_px, m)
-    d = _core.dop(camera, pose, pts, np.ascontiguousarray(sel), sig_s, sig_a, att, True)
-    value = criterion_value(criterion, d)
-    lb, gap = res.lower_bound, None
-    if certify and lb is None:
-        lb = certificate(prob, len(sel))
-    if lb is not None:
-        gap = _gap(criterion, value, lb)
-    extra = dict(res.extra)
-    extra["n_candidates"] = int(len(cand))
-    return Selection(indices=sel, k=len(sel), method=method, criterion=criterion, pdop=d.pdop, adop=d.adop,
-                     gdop=d.gdop, value=value, seconds=seconds, n_points=m, n_visible=prob.n, lower_bound=lb,
-                     gap=gap, nodes=res.nodes, status=res.status, extra=extra)
+    return solve(prob, vis, m, method, k, pts, sigma_px, certify, clamp_k=True,
+                 what="candidates in front of the camera", extra={"n_candidates": int(len(cand))})
 
 
 @dataclass(frozen=True)

@@ -35,8 +35,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .errors import DegenerateGeometryError, HullnavError, InvalidInputError, TooFewPointsError
-from .estimate import estimate_pose
-from .model import Camera, Pose, as_points, project
+from .estimate import check_correspondences, estimate_pose
+from .model import Camera, Pose, project
 
 _SEED_TAG = 0x52414E53  # "RANS": separates this generator's stream from other uses of the same seed
 
@@ -71,19 +71,7 @@ class Consensus:
                 "seconds": self.seconds}
 
 
-def _check_inputs(camera, points, image_xy):
-    if not isinstance(camera, Camera):
-        raise InvalidInputError(f"camera must be a hullnav.Camera, got {type(camera).__name__}")
-    pts = as_points(points)
-    try:
-        xy = np.ascontiguousarray(image_xy, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InvalidInputError("image_xy: not a numeric array") from None
-    if xy.ndim != 2 or xy.shape != (len(pts), 2):
-        raise InvalidInputError(f"image_xy must have shape ({len(pts)}, 2), got {xy.shape}")
-    if not np.isfinite(pts).all() or not np.isfinite(xy).all():
-        raise InvalidInputError("points and image_xy must be finite (no NaN or inf)")
-    return pts, xy
+_check_inputs = check_correspondences
 
 
 def _tri_area(a, b, c):

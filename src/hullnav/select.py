@@ -175,18 +175,38 @@ def select(camera: Camera, pose: Pose, points, method: str = "hull", k: int | No
     ``k=None`` means the number of vertices of the image-plane convex hull of the visible points.
     See :func:`methods` for the methods and docs/selection.md for each one's preconditions.
     """
+    check_method(method)
+    options = method_options(options, time_limit, seed, certify)
+    prob, vis, m = make_problem(camera, pose, points, criterion, sigma_px, attitude, **options)
+    return solve(prob, vis, m, method, k, as_points(points), sigma_px, certify)
+
+
+def check_method(method: str) -> None:
     _load_builtin()
     if method not in _METHODS:
         raise InvalidInputError(f"unknown method {method!r}; choose from {', '.join(sorted(_METHODS))}")
+
+
+def method_options(options: dict, time_limit, seed, certify) -> dict:
+    options = dict(options)
     if time_limit is not None:
         options["time_limit"] = float(time_limit)
     if seed is not None:
         options["seed"] = seed
     options["certify"] = certify
-    prob, vis, m = make_problem(camera, pose, points, criterion, sigma_px, attitude, **options)
+    return options
+
+
+def solve(prob: Problem, vis: np.ndarray, m: int, method: str, k, points: np.ndarray, sigma_px, certify: bool,
+          *, clamp_k: bool = False, what: str = "visible points", extra: dict | None = None) -> Selection:
+    """Resolve k, run ``method`` on ``prob`` and evaluate the selection in the core.
+
+    ``vis`` maps the problem's points to input rows; ``points`` are all m input points. ``clamp_k``:
+    a k above the number of candidates takes them all instead of raising.
+    """
     need = min_points(prob.planar)
     if prob.n < need:
-        raise TooFewPointsError(f"need at least {need} visible points, got {prob.n} of {m}")
+        raise TooFewPointsError(f"need at least {need} {what}, got {prob.n} of {m}")
     if k is None:
         kk = len(prob.hull()) if method != "all" else prob.n
         kk = max(kk, need) if method not in ("hull", "chan") else kk
@@ -197,27 +217,27 @@ def select(camera: Camera, pose: Pose, points, method: str = "hull", k: int | No
         if kk < need:
             raise InvalidInputError(f"k must be at least {need} to fix a pose, got {kk}")
         if kk > prob.n:
-            raise InvalidInputError(f"k = {kk} exceeds the number of visible points ({prob.n})")
+            if not clamp_k:
+                raise InvalidInputError(f"k = {kk} exceeds the number of {what} ({prob.n})")
+            kk = prob.n
     t0 = time.perf_counter()
     res = _METHODS[method](prob, kk)
     seconds = time.perf_counter() - t0
-    idx = np.asarray(res.indices, dtype=np.int64)
-    sel = vis[idx]
+    sel = vis[np.asarray(res.indices, dtype=np.int64)]
     if len(sel) < need:
         raise TooFewPointsError(
             f"method {method!r} selected {len(sel)} points; a pose needs at least {need}")
     sig_s, sig_a = _sigma(sigma_px, m)
-    d = _core.dop(camera, pose, as_points(points), np.ascontiguousarray(sel), sig_s, sig_a, prob.attitude, False)
-    value = criterion_value(criterion, d)
-    lb = res.lower_bound
-    gap = None
+    d = _core.dop(prob.camera, prob.pose, points, np.ascontiguousarray(sel), sig_s, sig_a, prob.attitude, True)
+    value = criterion_value(prob.criterion, d)
+    lb, gap = res.lower_bound, None
     if certify and lb is None:
         lb = certificate(prob, len(sel))
     if lb is not None:
-        gap = _gap(criterion, value, lb)
-    return Selection(indices=sel, k=len(sel), method=method, criterion=criterion, pdop=d.pdop, adop=d.adop,
+        gap = _gap(prob.criterion, value, lb)
+    return Selection(indices=sel, k=len(sel), method=method, criterion=prob.criterion, pdop=d.pdop, adop=d.adop,
                      gdop=d.gdop, value=value, seconds=seconds, n_points=m, n_visible=prob.n, lower_bound=lb,
-                     gap=gap, nodes=res.nodes, status=res.status, extra=res.extra)
+                     gap=gap, nodes=res.nodes, status=res.status, extra={**res.extra, **(extra or {})})
 
 
 def _gap(criterion: str, value: float, lb: float) -> float:
