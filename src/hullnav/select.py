@@ -235,6 +235,8 @@ def solve(prob: Problem, vis: np.ndarray, m: int, method: str, k, points: np.nda
         lb = certificate(prob, len(sel))
     if lb is not None:
         gap = _gap(prob.criterion, value, lb)
+        if -1e-9 < gap < 0.0:   # bound and value agree to rounding: the search closed the gap
+            lb, gap = value, 0.0
     return Selection(indices=sel, k=len(sel), method=method, criterion=prob.criterion, pdop=d.pdop, adop=d.adop,
                      gdop=d.gdop, value=value, seconds=seconds, n_points=m, n_visible=prob.n, lower_bound=lb,
                      gap=gap, nodes=res.nodes, status=res.status, extra={**res.extra, **(extra or {})})
