@@ -132,8 +132,15 @@ def min_points(planar: bool) -> int:
     return 4 if planar else 6
 
 
+_LOADED = False
+
+
 def _load_builtin() -> None:
-    # Importing the method modules registers them.
+    # Importing the method modules registers them (once).
+    global _LOADED
+    if _LOADED:
+        return
+    _LOADED = True
     from . import _methods_basic  # noqa: F401
     try:
         from . import _methods_hull  # noqa: F401
@@ -155,14 +162,19 @@ def make_problem(camera, pose, points, criterion="pdop", sigma_px=1.0, attitude=
     H, xy, status = _core.linearise(camera, pose, pts, att)
     if np.any(status == 3):
         raise InvalidInputError(f"points are not finite (NaN or inf) at rows {np.flatnonzero(status == 3)[:8].tolist()}")
-    vis = np.flatnonzero(status == VISIBLE).astype(np.int64)
+    ok = status == VISIBLE
+    all_visible = bool(ok.all())
+    vis = np.arange(len(pts), dtype=np.int64) if all_visible else np.flatnonzero(ok).astype(np.int64)
     _, sig = _sigma(sigma_px, len(pts))
     if sig is not None and not (np.all(np.isfinite(sig)) and np.all(sig > 0)):
         raise InvalidInputError("sigma_px must be finite and > 0 for every point")
     w = None if sig is None else np.ascontiguousarray(1.0 / sig[vis] ** 2)
-    prob = Problem(camera=camera, pose=pose, points=np.ascontiguousarray(pts[vis]), xy=np.ascontiguousarray(xy[vis]),
-                   H=np.ascontiguousarray(H[vis]), weights=w, criterion=criterion,
-                   planar=bool(np.all(pts[:, 2] == 0.0)), attitude=att, options=options)
+    if all_visible:  # the common case: no copies
+        vp, vxy, vH = pts, xy, H
+    else:
+        vp, vxy, vH = np.ascontiguousarray(pts[vis]), np.ascontiguousarray(xy[vis]), np.ascontiguousarray(H[vis])
+    prob = Problem(camera=camera, pose=pose, points=vp, xy=vxy, H=vH, weights=w, criterion=criterion,
+                   planar=not pts[:, 2].any(), attitude=att, options=options)
     return prob, vis, len(pts)
 
 
@@ -227,8 +239,9 @@ def solve(prob: Problem, vis: np.ndarray, m: int, method: str, k, points: np.nda
     if len(sel) < need:
         raise TooFewPointsError(
             f"method {method!r} selected {len(sel)} points; a pose needs at least {need}")
-    sig_s, sig_a = _sigma(sigma_px, m)
-    d = _core.dop(prob.camera, prob.pose, points, np.ascontiguousarray(sel), sig_s, sig_a, prob.attitude, True)
+    # DOP of the selected rows, from the Jacobian rows the method saw (no second linearisation).
+    sig_s, _ = _sigma(sigma_px, m)
+    d = _core.dop_rows(prob.H, np.ascontiguousarray(res.indices, dtype=np.int64), sig_s, prob.weights)
     value = criterion_value(prob.criterion, d)
     lb, gap = res.lower_bound, None
     if certify and lb is None:
