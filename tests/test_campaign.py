@@ -114,6 +114,40 @@ def test_experiment_ids_depend_on_parameters_only():
     assert c[0].target == {"size_m": [1.0, 1.0], "center_m": [0.5, 0.5]} and c[0].id not in {x.id for x in a}
 
 
+def test_target_depth_and_grid_trials():
+    from hullnav.campaign.trial import draw_points
+
+    a = config.expand(syn_cfg())
+    # depth 0 (or absent) is the planar target: same keys, same ids, same points
+    z = config.expand(syn_cfg(target={"depth_m": 0.0}))
+    assert [e.id for e in z] == [e.id for e in a] and all("depth_m" not in e.target for e in z)
+    d = config.expand(syn_cfg(grid=[{"points": [8], "methods": ["a"], "target": {"depth_m": 0.5}}]))
+    assert d[0].target["depth_m"] == 0.5 and d[0].id not in {e.id for e in a}
+    flat = draw_points(a[0].target, 8, np.random.default_rng(3))
+    deep = draw_points(d[0].target, 8, np.random.default_rng(3))
+    assert np.array_equal(flat[:, :2], deep[:, :2]) and not flat[:, 2].any()
+    assert np.all(np.abs(deep[:, 2]) <= 0.25) and np.ptp(deep[:, 2]) > 0
+    with pytest.raises(ConfigError, match="target.depth_m"):
+        syn_cfg(target={"depth_m": -1})
+    # a grid's own trial count: its experiments (and only those) get it, with their own ids
+    g = syn_cfg(grid=[{"name": "g", "points": [8], "methods": ["a"]},
+                      {"name": "h", "points": [8], "methods": ["b"], "trials": 3}])
+    ex = {e.memberships[0][0]: e for e in config.expand(g)}
+    assert ex["g"].trials == 12 and ex["h"].trials == 3 and ex["g"].id != ex["h"].id
+    assert config.n_tasks(g) == 15 and "trials" not in g["grid"][0]
+    with pytest.raises(ConfigError, match=r"grid\[0\].*trials"):
+        syn_cfg(grid=[{"points": [8], "methods": ["a"], "trials": 0}])
+
+
+def test_grid_trials_run_and_resume(tmp_path):
+    g = syn_cfg(grid=[{"name": "g", "points": [8], "methods": ["a"]},
+                      {"name": "h", "points": [8], "methods": ["b"], "trials": 3}])
+    info = campaign.run(g, tmp_path, workers=1, progress="quiet")
+    assert info["trials_total"] == info["trials_run"] == 15
+    assert len(rows(tmp_path)) == 15
+    assert campaign.run(g, tmp_path, resume=True, workers=1, progress="quiet")["trials_run"] == 0
+
+
 def test_trial_rng_is_numpys_pattern():
     g = campaign.trial_rng(3, 12345, 7)
     assert np.array_equal(g.random(4), np.random.default_rng([3, 12345, 7]).random(4))

@@ -134,15 +134,21 @@ def _norm_target(d) -> dict:
     if d is None:
         d = {}
     d = _table(d, "target")
-    _unknown(d, ("size_m", "center_m"), "target")
+    _unknown(d, ("size_m", "center_m", "depth_m"), "target")
     size = d.get("size_m", [1.0, 1.0])
     center = d.get("center_m", [0.0, 0.0])
     if not isinstance(size, list) or len(size) != 2:
         raise ConfigError(f"target.size_m: expected [width, height] in metres, got {size!r}")
     if not isinstance(center, list) or len(center) != 2:
         raise ConfigError(f"target.center_m: expected [x, y] in metres, got {center!r}")
-    return {"size_m": [_num(s, f"target.size_m[{i}]", positive=True) for i, s in enumerate(size)],
-            "center_m": [_num(c, f"target.center_m[{i}]") for i, c in enumerate(center)]}
+    out = {"size_m": [_num(s, f"target.size_m[{i}]", positive=True) for i, s in enumerate(size)],
+           "center_m": [_num(c, f"target.center_m[{i}]") for i, c in enumerate(center)]}
+    # depth extent along the target's z axis (points uniform in [-d/2, d/2]); only recorded when > 0,
+    # so planar targets keep their keys (and experiment ids) unchanged
+    depth = _num(d.get("depth_m", 0.0), "target.depth_m", nonneg=True)
+    if depth > 0:
+        out["depth_m"] = depth
+    return out
 
 
 def _norm_method(label: str, d) -> dict:
@@ -177,7 +183,7 @@ def _norm_method(label: str, d) -> dict:
 def _norm_grid(i: int, d, methods: dict, target: dict) -> dict:
     key = f"grid[{i}]"
     d = _table(d, key)
-    _unknown(d, ("name", "points", "methods", "position", "attitude_deg", "sweep", "target"), key)
+    _unknown(d, ("name", "points", "methods", "position", "attitude_deg", "sweep", "target", "trials"), key)
     name = _str(d.get("name", f"grid{i}"), f"{key}.name")
     key = f"grid[{i}] ({name})"
     if "points" not in d:
@@ -222,8 +228,11 @@ def _norm_grid(i: int, d, methods: dict, target: dict) -> dict:
             tgt = _norm_target({**target, **_table(d["target"], f"{key}.target")})
         except ConfigError as exc:
             raise ConfigError(f"{key}.{exc}") from None
-    return {"name": name, "points": pts, "methods": list(ml), "position": pos, "attitude_deg": att, "sweep": sw,
-            "target": tgt}
+    out = {"name": name, "points": pts, "methods": list(ml), "position": pos, "attitude_deg": att, "sweep": sw,
+           "target": tgt}
+    if "trials" in d:  # recorded only when given: a grid's own trial count is part of its experiments' keys
+        out["trials"] = _int(d["trials"], f"{key}.trials", minimum=1)
+    return out
 
 
 def normalise(raw: dict) -> dict:
@@ -335,18 +344,24 @@ class Experiment:
     n: int
     position: tuple           # each a float or a (lo, hi) tuple
     attitude_deg: tuple
-    target: dict              # {"size_m": [w, h], "center_m": [x, y]}
+    target: dict              # {"size_m": [w, h], "center_m": [x, y]} (+ "depth_m" when > 0)
     methods: tuple            # labels, dependencies first
     memberships: tuple = field(default=())   # ((grid, sweep param or None, value or None), ...)
+    trials: int = 0           # trials of this experiment (the campaign's, or its grid's own `trials`)
 
     def as_dict(self) -> dict:
         return {"id": self.id, "key": self.key, "n": self.n, "position": list(self.position),
-                "attitude_deg": list(self.attitude_deg), "target": self.target, "methods": list(self.methods)}
+                "attitude_deg": list(self.attitude_deg), "target": self.target, "methods": list(self.methods),
+                "trials": self.trials}
 
 
-def experiment_key(n: int, position, attitude_deg, target: dict) -> str:
-    return canonical({"attitude_deg": list(attitude_deg), "n": int(n), "position": list(position),
-                      "target": target})
+def experiment_key(n: int, position, attitude_deg, target: dict, trials: int | None = None) -> str:
+    """The canonical key; ``trials`` only for a grid that sets its own trial count (so every
+    experiment of a campaign without per-grid counts keeps the key it always had)."""
+    d = {"attitude_deg": list(attitude_deg), "n": int(n), "position": list(position), "target": target}
+    if trials is not None:
+        d["trials"] = int(trials)
+    return canonical(d)
 
 
 def experiment_id(key: str) -> int:
@@ -377,10 +392,10 @@ def expand(cfg: dict) -> list[Experiment]:
     for g in cfg["grid"]:
         for pos, att, sp, sv in _scenarios(g):
             for n in g["points"]:
-                key = experiment_key(n, pos, att, g["target"])
+                key = experiment_key(n, pos, att, g["target"], g.get("trials"))
                 eid = experiment_id(key)
                 c = cells.setdefault(eid, {"key": key, "n": n, "pos": pos, "att": att, "target": g["target"],
-                                           "methods": set(), "mem": []})
+                                           "trials": g.get("trials", cfg["trials"]), "methods": set(), "mem": []})
                 if c["key"] != key:  # pragma: no cover - a 63-bit collision
                     raise ConfigError(f"experiment id collision between {c['key']} and {key}")
                 c["methods"].update(g["methods"])
@@ -390,7 +405,7 @@ def expand(cfg: dict) -> list[Experiment]:
         labels = _dependency_order([m for m in order if m in c["methods"]], cfg["methods"])
         out.append(Experiment(id=eid, key=c["key"], n=c["n"], position=_freeze(c["pos"]),
                               attitude_deg=_freeze(c["att"]), target=c["target"], methods=tuple(labels),
-                              memberships=tuple(c["mem"])))
+                              memberships=tuple(c["mem"]), trials=int(c["trials"])))
     out.sort(key=lambda e: e.id)
     return out
 
@@ -412,4 +427,4 @@ def _dependency_order(labels: list[str], methods: dict) -> list[str]:
 
 
 def n_tasks(cfg: dict) -> int:
-    return len(expand(cfg)) * cfg["trials"]
+    return sum(e.trials for e in expand(cfg))

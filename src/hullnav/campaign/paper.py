@@ -161,7 +161,7 @@ def _at(res: Results, position, attitude, target=None) -> dict[int, int]:
 
 def _ratios(res: Results, eid: int, num: str, den: str, field: str) -> list[float]:
     out = []
-    for t in res.trials():
+    for t in res.trials(eid):
         a, b = res.get(eid, t, num), res.get(eid, t, den)
         if a and b and a["status"] == "ok" and b["status"] == "ok" and a[field] and b[field]:
             out.append(a[field] / b[field])
@@ -221,7 +221,7 @@ def paper_summary(res: Results) -> dict:
         same[crit] = {}
         for n in sorted(vs_n):
             e = vs_n[n]
-            both = [(res.get(e, t, f"best4_all_{crit}"), res.get(e, t, f"best4_hull_{crit}")) for t in res.trials()]
+            both = [(res.get(e, t, f"best4_all_{crit}"), res.get(e, t, f"best4_hull_{crit}")) for t in res.trials(e)]
             both = [(a[crit], b[crit]) for a, b in both if a and b and a["status"] == b["status"] == "ok"]
             if both:
                 same[crit][str(n)] = rnd(sum(1 for a, b in both if b <= a * (1 + 1e-9)) / len(both))

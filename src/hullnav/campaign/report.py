@@ -35,13 +35,14 @@ class Results:
     def get(self, eid: int, trial: int, method: str):
         return self.rows.get((eid, trial, method))
 
-    def trials(self):
-        return range(self.cfg["trials"])
+    def trials(self, eid: int | None = None):
+        """The trial numbers of an experiment (default: the campaign's trial count)."""
+        return range(self.cfg["trials"] if eid is None else self.experiments[eid].trials)
 
     def values(self, eid: int, method: str, field: str) -> list[float]:
         """The field of every ok row of a method in an experiment, in trial order."""
         out = []
-        for t in self.trials():
+        for t in self.trials(eid):
             r = self.rows.get((eid, t, method))
             if r is not None and r["status"] == "ok" and r[field] is not None:
                 out.append(float(r[field]))
@@ -49,7 +50,7 @@ class Results:
 
     def counts(self, eid: int, method: str) -> tuple[int, int]:
         ok = err = 0
-        for t in self.trials():
+        for t in self.trials(eid):
             r = self.rows.get((eid, t, method))
             if r is None:
                 continue

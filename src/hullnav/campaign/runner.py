@@ -22,7 +22,7 @@ def plan(cfg: dict, done: dict[int, set[int]], workers: int, max_chunk: int = 20
     missing = []
     for e in exps:
         have = done.get(e.id, set())
-        ts = [t for t in range(cfg["trials"]) if t not in have]
+        ts = [t for t in range(e.trials) if t not in have]
         if ts:
             missing.append((e, ts))
     total = sum(len(ts) for _, ts in missing)
@@ -66,7 +66,7 @@ def run(cfg: dict, out, *, resume: bool = False, workers: int | None = None, sch
         exps = expand(cfg)
         store.init_config(cfg, exps, resume=resume, version=__version__)
         done = store.done_trials()
-        ntotal = len(exps) * cfg["trials"]
+        ntotal = sum(e.trials for e in exps)
         already = sum(len(v) for v in done.values())
         chunks = plan(cfg, done, executor.workers)
         todo = sum(len(c.trials) for c in chunks)

@@ -95,13 +95,18 @@ def camera_of(cfg: dict):
 
 
 def draw_points(target: dict, n: int, rng: np.random.Generator) -> np.ndarray:
-    """n points uniform on the target rectangle (z = 0) of size size_m centred on center_m."""
+    """n points uniform on the target rectangle of size size_m centred on center_m, on the plane
+    z = 0 — or, with ``depth_m`` > 0, uniform in z over [-depth_m/2, depth_m/2] (drawn after x, y,
+    so a planar target draws exactly what it always did)."""
     w, h = target["size_m"]
     cx, cy = target["center_m"]
     u = rng.random((n, 2))
     pts = np.zeros((n, 3))
     pts[:, 0] = cx + (u[:, 0] - 0.5) * w
     pts[:, 1] = cy + (u[:, 1] - 0.5) * h
+    depth = float(target.get("depth_m", 0.0))
+    if depth > 0:
+        pts[:, 2] = (rng.random(n) - 0.5) * depth
     return pts
 
 

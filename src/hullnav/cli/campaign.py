@@ -68,9 +68,10 @@ def _check(args) -> int:
 
     cfg = load(args.config)
     exps = expand(cfg)
-    rows = sum(len(e.methods) for e in exps) * cfg["trials"]
-    print(f"{args.config}: ok — {len(exps)} experiments x {cfg['trials']} trials = "
-          f"{len(exps) * cfg['trials']} trials, {rows} result rows")
+    rows = sum(len(e.methods) * e.trials for e in exps)
+    trials = sum(e.trials for e in exps)
+    per = f"{cfg['trials']} trials" if all(e.trials == cfg["trials"] for e in exps) else "their grids' trials"
+    print(f"{args.config}: ok — {len(exps)} experiments x {per} = {trials} trials, {rows} result rows")
     return 0
 
 

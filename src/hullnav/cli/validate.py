@@ -7,6 +7,7 @@ import sys
 import time
 from pathlib import Path
 
+from ._campaign_opts import add_exec_options, progress_mode
 from .common import CliError, float_list, positive_float, positive_int
 
 SCENARIOS = {
@@ -18,7 +19,9 @@ SCENARIOS = {
 def add_parser(sub) -> None:
     p = sub.add_parser("validate", help="Monte Carlo: measured pose error vs sigma*DOP",
                        description="Select with each method, add Gaussian pixel noise, estimate the pose and compare the "
-                                   "error with the DOP prediction; sweeps noise, range and target depth.")
+                                   "error with the DOP prediction; sweeps noise, range and target depth. Runs as a "
+                                   "resumable campaign (results.sqlite in --out; --resume, --workers, --scheduler) and "
+                                   "writes summary.json and the figures.")
     p.add_argument("--scenario", choices=sorted(SCENARIOS), default="paper", help="base pose (default: paper Table 1)")
     p.add_argument("--position", type=float_list(3, "--position"), metavar="X,Y,Z", help="override the position, m")
     p.add_argument("--attitude-deg", type=float_list(3, "--attitude-deg"), metavar="PHI,THETA,PSI")
@@ -30,8 +33,9 @@ def add_parser(sub) -> None:
                    help="comma-separated selection methods, each optionally METHOD:CRITERION "
                         "(default hull,exchange,exchange:gdop,all)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", default="out/validate", help="output folder (out/validate)")
-    p.add_argument("--quiet", action="store_true")
+    p.add_argument("--out", default="out/validate", help="output folder (out/validate): results.sqlite, "
+                                                         "summary.json, figures")
+    add_exec_options(p)
     p.set_defaults(func=run)
 
 
@@ -43,11 +47,21 @@ def run(args) -> int:
                   n_points=args.points, sigma_px=args.sigma_px)
     if args.points < 4:
         raise CliError("--points must be at least 4")
+    if args.seed < 0:
+        raise CliError("--seed must be >= 0")
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
+    if not methods:
+        raise CliError("--methods: no method given")
     out = Path(args.out)
     t0 = time.perf_counter()
-    log = None if args.quiet else (lambda s: print(f"[validate] {s}", file=sys.stderr, flush=True))
-    res = validate(sc, methods, trials=args.trials, seed=args.seed, sweep_trials=args.sweep_trials, progress=log)
+    try:
+        res = validate(sc, methods, trials=args.trials, seed=args.seed, sweep_trials=args.sweep_trials, out=out,
+                       resume=args.resume, workers=args.workers, scheduler=args.scheduler,
+                       progress=progress_mode(args), commit_seconds=args.commit_seconds)
+    except KeyboardInterrupt:
+        print(f"hullnav validate: interrupted; the finished trials are stored in {out}/results.sqlite — "
+              "continue with the same arguments and --resume", file=sys.stderr)
+        return 130
     res["timing"]["total_seconds"] = time.perf_counter() - t0
     from ..plots.validation import figures
 
