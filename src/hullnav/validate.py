@@ -200,7 +200,8 @@ def _stats(recs: list[tuple], trials: int, failures: int, spec: str) -> dict:
         nan = float("nan")
         out.update(mean_k=0.0, rms_position_m=nan, predicted_position_m=nan, position_ratio=nan,
                    rms_attitude_rad=nan, predicted_attitude_rad=nan, attitude_ratio=nan,
-                   axis_std=[nan] * 6, axis_predicted=[nan] * 6, outliers=0, mean_estimator_seconds=nan)
+                   axis_std=[nan] * 6, axis_predicted=[nan] * 6, outliers=0, mean_estimator_seconds=nan,
+                   median_estimator_seconds=nan)
         return out
     E = np.array([r[2] for r in recs])
     V = np.array([r[3] for r in recs])
@@ -213,7 +214,8 @@ def _stats(recs: list[tuple], trials: int, failures: int, spec: str) -> dict:
                axis_std=[float(v) for v in np.sqrt(np.mean(E**2, 0))],
                axis_predicted=[float(v) for v in np.sqrt(np.mean(V, 0))],
                outliers=int(np.sum(np.any(z > 6, axis=1))),
-               mean_estimator_seconds=math.fsum(r[1] for r in recs) / len(recs))
+               mean_estimator_seconds=math.fsum(r[1] for r in recs) / len(recs),
+               median_estimator_seconds=float(np.median([r[1] for r in recs])))
     return out
 
 
@@ -293,7 +295,10 @@ def summarise(store, sc: Scenario | None = None) -> dict:
     for init in inits:
         labs = [lab for lab in grids["main"]["methods"] if M[lab]["options"]["init"] == init]
         main[init] = by_spec(main_e, labs)
+    # wall times: only here (the mean is sensitive to preemption on a shared machine; the median is not)
     res["timing"]["estimator_seconds"] = {m: s["mean_estimator_seconds"] for m, s in main.get("truth", {}).items()}
+    res["timing"]["estimator_median_seconds"] = {init: {m: s["median_estimator_seconds"] for m, s in d.items()}
+                                                 for init, d in main.items()}
     res["timing"]["runs"] = [{"executor": r["executor"], "workers": r["workers"], "trials": r["done"],
                               "status": r["status"],
                               "seconds": None if r["finished"] is None else r["finished"] - r["started"]}
@@ -301,6 +306,7 @@ def summarise(store, sc: Scenario | None = None) -> dict:
     for d in main.values():
         for s in d.values():
             s.pop("mean_estimator_seconds", None)
+            s.pop("median_estimator_seconds", None)
     res["main"] = main
 
     def pick(d, keys):

@@ -69,9 +69,9 @@ def run(args) -> int:
     res["figures"] = figures(res, out)
     (out / "summary.json").write_text(json.dumps(res, indent=1))
     if not args.quiet:
-        print(f"{'method':10s} {'k':>5s} {'pos meas/pred':>14s} {'att meas/pred':>14s} {'outliers':>8s}  (tracking start)")
+        print(f"{'method':14s} {'k':>5s} {'pos meas/pred':>14s} {'att meas/pred':>14s} {'outliers':>8s}  (tracking start)")
         for m in res["methods"]:
             s = res["main"]["truth"][m]
-            print(f"{m:10s} {s['mean_k']:5.1f} {s['position_ratio']:14.3f} {s['attitude_ratio']:14.3f} {s['outliers']:8d}")
+            print(f"{m:14s} {s['mean_k']:5.1f} {s['position_ratio']:14.3f} {s['attitude_ratio']:14.3f} {s['outliers']:8d}")
         print(f"wrote {out}/summary.json and {len(res['figures'])} figures")
     return 0

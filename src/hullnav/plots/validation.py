@@ -89,14 +89,24 @@ def figures(res: dict, out: Path) -> list[str]:
     axs[0].legend(fontsize=8)
     names.append(_save(fig, out / "validation_range.png"))
 
-    # 5. estimator time
-    fig, ax = plt.subplots(figsize=(6, 4))
-    ts = res["timing"]["estimator_seconds"]
-    ax.bar(methods, [ts[m] * 1e6 for m in methods])
+    # 5. estimator time (median per frame: robust to preemption on a shared machine)
+    fig, ax = plt.subplots(figsize=(7, 4))
+    med = res["timing"].get("estimator_median_seconds")
+    if med is None:  # an older summary: the tracking-start mean only
+        med = {"truth": res["timing"]["estimator_seconds"]}
+    starts = [s for s in ("truth", "cold") if s in med]
+    w = 0.8 / len(starts)
+    for j, st in enumerate(starts):
+        xs = np.arange(len(methods)) + (j - (len(starts) - 1) / 2) * w
+        ax.bar(xs, [med[st][m] * 1e6 for m in methods], w,
+               label={"truth": "tracking start", "cold": "cold start"}[st])
     for i, m in enumerate(methods):
-        ax.text(i, ts[m] * 1e6, f"k={res['main']['truth'][m]['mean_k']:.1f}", ha="center", va="bottom")
-    ax.set_ylabel("estimate_pose time per frame (µs)")
+        top = max(med[st][m] for st in starts) * 1e6
+        ax.text(i, top, f"k={res['main']['truth'][m]['mean_k']:.1f}", ha="center", va="bottom")
+    ax.set_xticks(np.arange(len(methods)), methods)
+    ax.set_ylabel("estimate_pose time per frame, median (µs)")
     ax.set_title("estimator time on the selected subset")
+    ax.legend(fontsize=8)
     names.append(_save(fig, out / "validation_time.png"))
 
     # 6. non-coplanar targets
