@@ -19,6 +19,7 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdint>
+#include <cstring>
 
 #include "predicates.hpp"
 #include "status.hpp"
@@ -177,11 +178,62 @@ inline std::int64_t load_filtered(const double* xy, std::int64_t n, std::int64_t
   return w;
 }
 
+// An unsigned key whose order is the order of the doubles (-0.0 and +0.0 map to the same key).
+inline std::uint64_t order_key(double v) {
+  v += 0.0;  // -0.0 -> +0.0
+  std::uint64_t u;
+  std::memcpy(&u, &v, sizeof u);
+  return (u & 0x8000000000000000ull) ? ~u : (u | 0x8000000000000000ull);
+}
+
+constexpr std::int64_t kRadixMin = 512;  // radix sort from this many points on (measured crossover)
+
+// Sort P[0..n) in lex_less order: a stable LSD radix sort on x (one histogram pass for all eight
+// digits, digits shared by every key skipped), then runs of equal x ordered by (y, index).
+// T: scratch for n points. No allocation: the histograms live on the stack (8 KiB).
+inline void sort_lex(HullPoint* P, std::int64_t n, HullPoint* T) {
+  if (n < kRadixMin || n > 0x7fffffff) {
+    std::sort(P, P + n, lex_less);
+    return;
+  }
+  std::uint32_t hist[8][256] = {};
+  for (std::int64_t j = 0; j < n; ++j) {
+    const std::uint64_t k = order_key(P[j].x);
+    for (int b = 0; b < 8; ++b) ++hist[b][(k >> (8 * b)) & 255u];
+  }
+  HullPoint* src = P;
+  HullPoint* dst = T;
+  const std::uint64_t k0 = order_key(P[0].x);
+  for (int b = 0; b < 8; ++b) {
+    const unsigned sh = 8u * static_cast<unsigned>(b);
+    if (hist[b][(k0 >> sh) & 255u] == static_cast<std::uint32_t>(n)) continue;  // one digit value
+    std::uint32_t off[256];
+    std::uint32_t acc = 0;
+    for (int d = 0; d < 256; ++d) {
+      off[d] = acc;
+      acc += hist[b][d];
+    }
+    for (std::int64_t j = 0; j < n; ++j) dst[off[(order_key(src[j].x) >> sh) & 255u]++] = src[j];
+    HullPoint* t = src;
+    src = dst;
+    dst = t;
+  }
+  if (src != P)
+    for (std::int64_t j = 0; j < n; ++j) P[j] = src[j];
+  for (std::int64_t j = 0; j < n;) {  // ties in x: by (y, index)
+    std::int64_t e = j + 1;
+    while (e < n && P[e].x == P[j].x) ++e;
+    if (e - j > 1) std::sort(P + j, P + e, lex_less);
+    j = e;
+  }
+}
+
 // Andrew's monotone chain over P[0..n) (any order; sorted in place). Writes the CCW strict hull,
-// starting at the lexicographically smallest point, as HullPoints into C (capacity n + 1).
+// starting at the lexicographically smallest point, as HullPoints into C (capacity n + 1; also
+// the sort's scratch).
 inline std::int64_t monotone_chain(HullPoint* P, std::int64_t n, HullPoint* C) {
   if (n == 0) return 0;
-  std::sort(P, P + n, lex_less);
+  sort_lex(P, n, C);
   std::int64_t u = 1;  // dedupe coincident points, keeping the smallest index (first after sort)
   for (std::int64_t j = 1; j < n; ++j)
     if (!same_xy(P[j], P[u - 1])) P[u++] = P[j];
