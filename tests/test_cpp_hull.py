@@ -25,6 +25,9 @@ def point_sets():
         (rng.normal(size=(300, 2)), 7),
         (rng.integers(0, 4, (80, 2)).astype(float), 3),
         (np.c_[np.cos(np.linspace(0, 2 * np.pi, 100, endpoint=False)), np.sin(np.linspace(0, 2 * np.pi, 100, endpoint=False))], 9),
+        # >= 512 points in convex position with x ties: the radix-sort path
+        (np.c_[np.round(np.cos(np.linspace(0, 2 * np.pi, 1500, endpoint=False)), 2),
+               np.sin(np.linspace(0, 2 * np.pi, 1500, endpoint=False))], 11),
     ]
     return sets
 

@@ -316,3 +316,22 @@ def test_million_random_points():
 def test_package_exports():
     assert hullnav.convex_hull is convex_hull
     assert "convex_hull" in hullnav.__all__
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_radix_sort_path_with_ties(seed):
+    """>= 512 surviving points take the radix-sorted monotone chain: x ties (x rounded to a coarse
+    grid), exact duplicates and -0.0 / +0.0 must give the same hull as Graham's angle sort."""
+    rng = np.random.default_rng(seed)
+    n = 3000
+    t = rng.uniform(0, 2 * np.pi, n)
+    xy = np.c_[np.round(np.cos(t), 2), np.sin(t)]
+    xy = np.r_[xy, xy[:50], [[-0.0, 1.0], [0.0, 1.0], [0.0, -1.0], [-0.0, -1.0]]]
+    rng.shuffle(xy)
+    h = convex_hull(xy)
+    np.testing.assert_array_equal(h, convex_hull(xy, "graham"))
+    assert len(set(map(tuple, xy[h]))) == len(h)                 # coincident points reported once
+    for i in h:                                                    # ... as the smallest index
+        same = np.flatnonzero((xy[:, 0] == xy[i, 0]) & (xy[:, 1] == xy[i, 1]))
+        assert i == same.min()
+    check_hull(xy[:400], convex_hull(xy[:400]))
