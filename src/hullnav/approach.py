@@ -27,7 +27,7 @@ import numpy as np
 
 from .errors import HullnavError, InvalidInputError
 from .estimate import estimate_pose
-from .model import Camera, Pose, dop, project
+from .model import Camera, Pose, SensorCamera, dop, project
 from .pipeline import select_from_image
 from .robust import reject_outliers
 from .validate import available_methods
@@ -37,7 +37,7 @@ INITS = ("consensus", "cold", "tracking")
 
 
 @dataclass(frozen=True)
-class ApproachConfig:
+class ApproachConfig(SensorCamera):
     start_m: float = 20.0
     end_m: float = 2.0
     frames: int = 40
@@ -59,9 +59,6 @@ class ApproachConfig:
     pixel_um: float = 8.9
     width: int = 1280
     height: int = 768
-
-    def camera(self) -> Camera:
-        return Camera.from_sensor(self.focal_mm, self.pixel_um, self.width, self.height)
 
     def ranges(self) -> np.ndarray:
         return np.geomspace(self.start_m, self.end_m, self.frames)

@@ -18,12 +18,12 @@ import numpy as np
 
 from .errors import InvalidInputError
 from .estimate import estimate_pose
-from .model import Camera, Pose, dop, project
+from .model import Pose, SensorCamera, dop, project
 from .pipeline import pose_from_image
 
 
 @dataclass(frozen=True)
-class DemoConfig:
+class DemoConfig(SensorCamera):
     position: tuple = (0.2, -0.1, 2.5)       # m, target origin in the camera frame
     attitude_deg: tuple = (20.0, -15.0, 10.0)
     plate_m: float = 1.0
@@ -41,9 +41,6 @@ class DemoConfig:
     pixel_um: float = 8.9
     width: int = 1280
     height: int = 768
-
-    def camera(self) -> Camera:
-        return Camera.from_sensor(self.focal_mm, self.pixel_um, self.width, self.height)
 
     def pose(self) -> Pose:
         return Pose.from_euler(list(self.position), list(self.attitude_deg))
