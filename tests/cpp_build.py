@@ -46,6 +46,18 @@ def build(source: Path, out_dir: Path, sanitize: bool = False, extra: list[str] 
     return exe
 
 
+def program_fixture(source: Path):
+    """A module-scoped pytest fixture: `source` built twice, with the on-board flags and again under
+    AddressSanitizer + UndefinedBehaviorSanitizer (test ids `plain` and `sanitizers`)."""
+    import pytest
+
+    @pytest.fixture(scope="module", params=[False, True], ids=["plain", "sanitizers"])
+    def exe(request, tmp_path_factory):
+        return build(source, tmp_path_factory.mktemp(source.stem), sanitize=request.param)
+
+    return exe
+
+
 def run(exe: Path, *args: str, input: str | None = None) -> str:
     env = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:abort_on_error=1", UBSAN_OPTIONS="print_stacktrace=1")
     res = subprocess.run([str(exe), *args], capture_output=True, text=True, input=input, env=env, timeout=300)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import hullnav
-from cpp_build import ROOT, build, have_compiler, run
+from cpp_build import ROOT, have_compiler, program_fixture, run
 
 pytestmark = pytest.mark.skipif(not have_compiler(), reason="no C++ compiler")
 SRC = ROOT / "tests" / "cpp" / "test_model.cpp"
@@ -32,14 +32,7 @@ def parse(out: str):
     return res
 
 
-@pytest.fixture(scope="module")
-def exe(tmp_path_factory):
-    return build(SRC, tmp_path_factory.mktemp("cpp"))
-
-
-@pytest.fixture(scope="module")
-def exe_san(tmp_path_factory):
-    return build(SRC, tmp_path_factory.mktemp("cppsan"), sanitize=True)
+exe = program_fixture(SRC)
 
 
 def _check(exe_path):
@@ -69,6 +62,3 @@ def _check(exe_path):
 def test_headers_alone_match_python(exe):
     _check(exe)
 
-
-def test_headers_under_sanitizers(exe_san):
-    _check(exe_san)

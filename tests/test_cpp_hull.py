@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import hullnav
-from cpp_build import ROOT, build, have_compiler, run
+from cpp_build import ROOT, have_compiler, program_fixture, run
 
 pytestmark = pytest.mark.skipif(not have_compiler(), reason="no C++ compiler")
 SRC = ROOT / "tests" / "cpp" / "test_hull.cpp"
@@ -62,19 +62,9 @@ def _check(exe):
     assert out[pos].split() == ["orient", "0", "-1", "1", "1", "0"]
 
 
-@pytest.fixture(scope="module")
-def exe(tmp_path_factory):
-    return build(SRC, tmp_path_factory.mktemp("cpphull"))
-
-
-@pytest.fixture(scope="module")
-def exe_san(tmp_path_factory):
-    return build(SRC, tmp_path_factory.mktemp("cpphullsan"), sanitize=True)
+exe = program_fixture(SRC)
 
 
 def test_hull_headers_alone_match_python(exe):
     _check(exe)
 
-
-def test_hull_headers_under_sanitizers(exe_san):
-    _check(exe_san)

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 import hullnav
-from cpp_build import ROOT, build, have_compiler, run
+from cpp_build import ROOT, have_compiler, program_fixture, run
 
 pytestmark = pytest.mark.skipif(not have_compiler(), reason="no C++ compiler")
 SRC = ROOT / "tests" / "cpp" / "test_select.cpp"
@@ -66,19 +66,9 @@ def check(exe):
         assert abs(v - best) <= 1e-9 * max(1.0, abs(best))
 
 
-@pytest.fixture(scope="module")
-def exe(tmp_path_factory):
-    return build(SRC, tmp_path_factory.mktemp("cppsel"))
-
-
-@pytest.fixture(scope="module")
-def exe_san(tmp_path_factory):
-    return build(SRC, tmp_path_factory.mktemp("cppselsan"), sanitize=True)
+exe = program_fixture(SRC)
 
 
 def test_select_headers_alone(exe):
     check(exe)
 
-
-def test_select_headers_under_sanitizers(exe_san):
-    check(exe_san)
