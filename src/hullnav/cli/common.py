@@ -144,3 +144,10 @@ def visible_points(cam, pose, pts):
     if behind.size:
         raise CliError(f"{behind.size} point(s) behind the camera (first: row {behind[0]}); check --position/--attitude-deg")
     return proj
+
+
+def print_dop_lines(d) -> None:
+    """The PDOP / ADOP / GDOP lines of the human-readable output (anything with .pdop .adop .gdop)."""
+    print(f"PDOP     {d.pdop:.6g} m/px")
+    print(f"ADOP     {d.adop:.6g} rad/px  ({np.degrees(d.adop):.6g} deg/px)")
+    print(f"GDOP     {d.gdop:.6g}")

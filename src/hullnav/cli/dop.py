@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 
-from .common import CliError, add_camera_pose_options, camera_pose, index_list, read_points, visible_points
+from .common import print_dop_lines, CliError, add_camera_pose_options, camera_pose, index_list, read_points, visible_points
 
 
 def add_parser(sub) -> None:
@@ -59,9 +59,7 @@ def run(args) -> int:
         print(json.dumps(res))
     else:
         print(f"points   {res['n_points']} ({res['n_visible']} visible, {res['n_used']} used)")
-        print(f"PDOP     {d.pdop:.6g} m/px")
-        print(f"ADOP     {d.adop:.6g} rad/px  ({np.degrees(d.adop):.6g} deg/px)")
-        print(f"GDOP     {d.gdop:.6g}")
+        print_dop_lines(d)
         print(f"sigma    {args.sigma_px:g} px -> position {d.position_sigma:.6g} m, "
               f"attitude {np.degrees(d.attitude_sigma):.6g} deg (1-sigma, trace)")
     return 0

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from .common import CliError, add_camera_pose_options, camera_pose, positive_float, read_points, visible_points
+from .common import print_dop_lines, CliError, add_camera_pose_options, camera_pose, positive_float, read_points, visible_points
 
 
 def _method_names() -> list[str]:
@@ -75,9 +75,7 @@ def run(args) -> int:
         print(f"method   {sel.method} (criterion {sel.criterion})")
         print(f"points   {sel.n_points} ({sel.n_visible} visible); hull {len(hull)} vertices")
         print(f"selected k = {sel.k}: {', '.join(str(int(i)) for i in sel.indices)}")
-        print(f"PDOP     {sel.pdop:.6g} m/px")
-        print(f"ADOP     {sel.adop:.6g} rad/px  ({np.degrees(sel.adop):.6g} deg/px)")
-        print(f"GDOP     {sel.gdop:.6g}")
+        print_dop_lines(sel)
         if sel.lower_bound is not None:
             print(f"bound    {sel.lower_bound:.6g} (gap {sel.gap:.3g})")
         print(f"time     {sel.seconds * 1e3:.3f} ms" + (f"  [{sel.status}]" if sel.status != "ok" else ""))
