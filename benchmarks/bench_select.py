@@ -17,8 +17,6 @@ import time
 import numpy as np
 
 import hullnav
-from hullnav import _core
-from hullnav.select import make_problem
 
 CAM = hullnav.Camera.paper()
 POSE = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30.0, 10.0, 25.0])
@@ -98,12 +96,12 @@ def main():
     print()
     rng = np.random.default_rng([8, 2019])
     pts = np.c_[rng.uniform(-0.5, 0.5, (30, 2)), np.zeros(30)]
-    prob, _, _ = make_problem(CAM, POSE, pts)
     for threads in (1, 2):
         t0 = time.perf_counter()
-        r = _core.select_core("brute-force", prob.H, None, 8, 0, -1.0, threads)
+        r = hullnav.select(CAM, POSE, pts, "brute-force", 8, threads=threads)
         dt = time.perf_counter() - t0
-        print(f"brute force n=30 k=8, {threads} thread(s): {r.evaluated} subsets in {dt:.3f} s = {r.evaluated / dt:.3g} subsets/s")
+        ev = r.extra["evaluated"]
+        print(f"brute force n=30 k=8, {threads} thread(s): {ev} subsets in {dt:.3f} s = {ev / dt:.3g} subsets/s")
 
 
 def fmt(t):

@@ -20,13 +20,10 @@ def test_onboard_example_matches_python(tmp_path):
         r = rows[method]
         pdop, adop = float(r[0]), float(r[1])
         idx = np.array(r[2:], dtype=np.int64)
-        s = hullnav.select(cam, pose, pts, method=method)
-        assert pdop == pytest.approx(s.pdop, rel=1e-9)
-        assert adop == pytest.approx(s.adop, rel=1e-9)
-        if method == "hull":
-            np.testing.assert_array_equal(idx, s.indices)
-        else:
-            assert sorted(idx.tolist()) == sorted(s.indices.tolist())
+        s = hullnav.select(cam, pose, pts, method=method, time_limit=0.05 if method == "optimal" else None)
+        assert pdop == pytest.approx(s.pdop, rel=1e-12)   # the same engine on both sides
+        assert adop == pytest.approx(s.adop, rel=1e-12)
+        np.testing.assert_array_equal(idx, s.indices)
 
 
 def test_quickstart_runs():

@@ -11,7 +11,6 @@ import pytest
 
 import hullnav
 from hullnav import _core
-from hullnav.select import make_problem
 
 CAM = hullnav.Camera.paper()
 POSE = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30.0, 10.0, 25.0])
@@ -132,9 +131,9 @@ def test_greedy_and_maxarea():
         m = hullnav.select(CAM, POSE, pts, "max-area", k)
         assert set(m.indices) <= set(hull.indices)
         # exact: compare with every k-subset of the hull vertices
-        prob, vis, _ = make_problem(CAM, POSE, pts)
-        hv = prob.hull()
-        xy = prob.xy[hv]
+        xy_all = hullnav.project(CAM, POSE, pts).xy
+        hv = hullnav.convex_hull(xy_all)
+        xy = xy_all[hv]
         best = 0.0
         for c in itertools.combinations(range(len(hv)), k):
             p = xy[list(c)]
@@ -182,14 +181,24 @@ def test_bad_inputs():
         hullnav.select(CAM, POSE, scene(2, 200), "brute-force", 12)  # C(200, 12): refused
     with pytest.raises(hullnav.InvalidInputError):
         hullnav.select(CAM, POSE, pts, "optimal", 6, sigma_px=np.r_[np.ones(11), np.nan])
-    H = np.zeros((5, 2, 6))
-    H[0, 0, 0] = np.nan
-    with pytest.raises(hullnav.InvalidInputError):
-        _core.select_core("optimal", H, None, 4)
-    with pytest.raises(hullnav.InvalidInputError):
-        _core.select_core("optimal", np.zeros((5, 2, 6)), None, 9)
-    with pytest.raises(hullnav.DegenerateGeometryError):       # all-zero Jacobian: singular
-        _core.select_core("exchange", np.zeros((8, 2, 6)), None, 4)
+    bad = pts.copy()
+    bad[3, 1] = np.nan
+    with pytest.raises(hullnav.InvalidInputError, match="row 3"):
+        hullnav.select(CAM, POSE, bad, "optimal", 4)
+    with pytest.raises(hullnav.InvalidInputError, match="unknown option.*time_limt"):
+        hullnav.select(CAM, POSE, pts, "optimal", 4, time_limt=0.001)   # a misspelt option is refused
+    for tl in (0, -1, float("nan"), float("inf")):
+        with pytest.raises(hullnav.InvalidInputError, match="time_limit"):
+            hullnav.select(CAM, POSE, pts, "optimal", 4, time_limit=tl)
+    for seed in (-1, 2 ** 64, 1.5):
+        with pytest.raises(hullnav.InvalidInputError, match="seed"):
+            hullnav.select(CAM, POSE, pts, "random", 4, seed=seed)
+    with pytest.raises(hullnav.InvalidInputError, match="k must be at least 4"):
+        hullnav.select(CAM, POSE, pts, "exchange", 0)
+    with pytest.raises(hullnav.InvalidInputError, match="k must be an integer"):
+        hullnav.select(CAM, POSE, pts, "exchange", 4.0)
+    with pytest.raises(hullnav.InvalidInputError, match="unknown method"):
+        hullnav.select(CAM, POSE, pts, "hul")
 
 
 def test_collinear_points_are_handled():

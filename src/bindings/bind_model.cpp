@@ -309,28 +309,6 @@ void register_model(nb::module_& m) {
       nb::arg("sigma") = 1.0, nb::arg("sigmas") = nb::none(), nb::arg("attitude") = 0,
       nb::arg("only_visible") = false);
 
-  m.def(
-      "dop_rows",
-      [](CArr<double, 3> H, CArr<std::int64_t, 1> idx, double sigma, std::optional<CArr<double, 1>> weights) {
-        // DOP of the rows idx of already-linearised points (H: n x 2 x 6), e.g. a selection's.
-        const std::int64_t n = static_cast<std::int64_t>(H.shape(0));
-        if (H.shape(1) != 2 || H.shape(2) != 6) throw InvalidInput("H must have shape (n, 2, 6)");
-        if (weights && static_cast<std::int64_t>(weights->shape(0)) != n) throw InvalidInput("weights: one per row");
-        DopResult r;
-        r.n_points = n;
-        r.sigma = sigma;
-        r.weighted = weights.has_value();
-        const std::int64_t k = static_cast<std::int64_t>(idx.shape(0));
-        r.used.assign(idx.data(), idx.data() + k);
-        const Status s = dop_of_subset(H.data(), weights ? weights->data() : nullptr, idx.data(), k, n, r.dop, r.G);
-        if (s == Status::too_few_points)
-          throw TooFewPoints("need at least 4 usable points for a pose, got " + std::to_string(k));
-        check(s, "DOP");
-        r.cov = r.weighted ? r.G : Mat6(sigma * sigma * r.G);
-        return r;
-      },
-      nb::arg("H"), nb::arg("idx"), nb::arg("sigma") = 1.0, nb::arg("weights") = nb::none());
-
   nb::class_<DopBatch>(m, "DopBatch", "DOP of B subsets of size k (arrays of shape (B,)).")
       .def_prop_ro("pdop", [](const DopBatch& b) { return vec_to_np(b.pdop, {(size_t)b.B}); }, nb::rv_policy::move)
       .def_prop_ro("adop", [](const DopBatch& b) { return vec_to_np(b.adop, {(size_t)b.B}); }, nb::rv_policy::move)

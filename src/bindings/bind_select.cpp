@@ -1,7 +1,8 @@
-// Bindings for the DOP-aware selection algorithms (cpp/include/hullnav/select*.hpp).
+// Bindings for the selection engine (cpp/include/hullnav/engine.hpp): one call, hullnav._core.select,
+// returns a Selection.  The binding converts arguments, owns the workspace (per-thread buffers) and
+// turns a refused call into one clear Python exception; every decision is the engine's.
 #include <nanobind/stl/optional.h>
 #include <nanobind/stl/string.h>
-#include <nanobind/stl/tuple.h>
 
 #include <cmath>
 #include <optional>
@@ -9,120 +10,337 @@
 #include <vector>
 
 #include "common.hpp"
-#include "hullnav/select.hpp"
+#include "hullnav/engine.hpp"
+#include "model_glue.hpp"
 
 namespace hullnav::py {
 
 namespace {
 
-struct CoreSelection {
-  std::vector<std::int64_t> idx;
-  double phi = 0, phi_lower = -INFINITY;
-  std::int64_t nodes = 0, evaluated = 0;
-  int status = 0;
-  int start = 0;
+const char* criterion_name(Criterion c) {
+  switch (c) {
+    case Criterion::pdop: return "pdop";
+    case Criterion::adop: return "adop";
+    case Criterion::gdop: return "gdop";
+    case Criterion::logdet: return "logdet";
+  }
+  return "?";
+}
+
+const char* start_name(int s) {
+  switch (s) {
+    case 1: return "hull";
+    case 2: return "forward";
+    case 4: return "backward";
+  }
+  return "?";
+}
+
+// The Python-visible result of a selection (read-only).
+struct PySelection {
+  nb::object indices;
+  SelectOutput o;
+  Method method = Method::hull;
+  Criterion criterion = Criterion::pdop;
+  int direction = -1;
+  std::int64_t subsets = 0;
+  nb::dict extra;
 };
 
-enum class Algo { brute, exchange, greedy, optimal, relaxation };
-
-Algo algo_from(const std::string& s) {
-  if (s == "brute-force") return Algo::brute;
-  if (s == "exchange") return Algo::exchange;
-  if (s == "greedy") return Algo::greedy;
-  if (s == "optimal") return Algo::optimal;
-  if (s == "relaxation") return Algo::relaxation;
-  throw InvalidInput("unknown core selection algorithm '" + s + "'");
+std::string num(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.6g", v);
+  return b;
 }
+
+[[noreturn]] void refuse(const SelectOutput& o, const SelectSettings& s, std::int64_t user_k, bool measured,
+                         double time_limit) {
+  const std::string what = measured ? "candidates in front of the camera" : "visible points";
+  const std::string meth = std::string("method '") + method_name(s.method) + "'";
+  switch (o.reason) {
+    case SelectReason::k_below_minimum:
+      throw InvalidInput("k must be at least " + std::to_string(o.need) + " to fix a pose, got " +
+                         std::to_string(user_k));
+    case SelectReason::k_above_candidates:
+      throw InvalidInput("k = " + std::to_string(user_k) + " exceeds the number of " + what + " (" +
+                         std::to_string(o.n_candidates) + ")");
+    case SelectReason::bad_time_limit:
+      throw InvalidInput("time_limit must be a finite number of seconds > 0 (or None for no limit), got " +
+                         num(time_limit));
+    case SelectReason::bad_gap_tol:
+      throw InvalidInput("gap_tol must be a finite number >= 0, got " + num(s.gap_tol));
+    case SelectReason::bad_option:
+      throw InvalidInput(
+          "invalid selection option: threads >= 0, max_nodes >= 0, 0 < rel_tol < 1, max_iter >= 0, "
+          "both_below >= 0, max_subsets >= 1 are required");
+    case SelectReason::points_not_finite:
+      throw InvalidInput("points are not finite (NaN or inf) at row " + std::to_string(o.reason_index));
+    case SelectReason::image_not_finite:
+      throw InvalidInput("image_xy is not finite (NaN or inf) at row " + std::to_string(o.reason_index));
+    case SelectReason::bad_sigma:
+      throw InvalidInput("sigma_px must be finite and > 0 for every point (bad at row " +
+                         std::to_string(o.reason_index) + ")");
+    case SelectReason::bad_candidate:
+      throw InvalidInput("candidates: index out of range or repeated at position " + std::to_string(o.reason_index));
+    case SelectReason::bad_pose: throw InvalidInput("camera or pose is not valid (finite values, f > 0)");
+    case SelectReason::gimbal_lock:
+      throw Degenerate("the Euler attitude is at gimbal lock (theta = +-90 deg): its Jacobian is singular; "
+                       "use attitude='rotvec'");
+    case SelectReason::too_few_candidates:
+      throw TooFewPoints("need at least " + std::to_string(o.need) + " " + what + ", got " +
+                         std::to_string(o.n_candidates) + " of " + std::to_string(o.n_points));
+    case SelectReason::too_many_subsets:
+      throw InvalidInput("brute-force: C(n, k) exceeds max_subsets = " + num(s.max_subsets) +
+                         " subsets; use method='optimal', or pass time_limit or a larger max_subsets");
+    case SelectReason::selection_too_small:
+      throw TooFewPoints(meth + " selected fewer points than a pose needs (" + std::to_string(o.need) +
+                         "); the hull has " + std::to_string(o.hull_size) + " vertices");
+    case SelectReason::singular_selection:
+      throw Degenerate(meth + ": the selected points cannot give a pose (H^T H is numerically singular)");
+    case SelectReason::method_failed: raise(o.status, meth);
+    default: raise(o.status, "select");
+  }
+}
+
+nb::object to_opt(bool has, double v) { return has ? nb::object(nb::float_(v)) : nb::object(nb::none()); }
 
 }  // namespace
 
 void register_select(nb::module_& m) {
-  nb::class_<CoreSelection>(m, "CoreSelection")
-      .def_prop_ro("indices", [](const CoreSelection& c) {
-        std::int64_t* d;
-        auto a = new_array<std::int64_t>({c.idx.size()}, d);
-        std::copy(c.idx.begin(), c.idx.end(), d);
-        return a;
-      }, nb::rv_policy::move)
-      .def_ro("phi", &CoreSelection::phi)
-      .def_ro("phi_lower", &CoreSelection::phi_lower)
-      .def_ro("nodes", &CoreSelection::nodes)
-      .def_ro("evaluated", &CoreSelection::evaluated)
-      .def_ro("status", &CoreSelection::status)
-      .def_ro("start", &CoreSelection::start);
+  nb::enum_<Method>(m, "Method", "Selection methods of the core engine (hullnav::Method).")
+      .value("hull", Method::hull)
+      .value("chan", Method::chan)
+      .value("max_area", Method::max_area)
+      .value("greedy", Method::greedy)
+      .value("exchange", Method::exchange)
+      .value("relaxation", Method::relaxation)
+      .value("optimal", Method::optimal)
+      .value("brute_force", Method::brute_force)
+      .value("random", Method::random)
+      .value("all", Method::all);
+  nb::enum_<Criterion>(m, "Criterion", "Selection criteria (hullnav::Criterion).")
+      .value("pdop", Criterion::pdop)
+      .value("adop", Criterion::adop)
+      .value("gdop", Criterion::gdop)
+      .value("logdet", Criterion::logdet);
+  nb::enum_<ExchangeStart>(m, "ExchangeStart", "Exchange/optimal start policy (hullnav::ExchangeStart).")
+      .value("auto", ExchangeStart::auto_)
+      .value("hull", ExchangeStart::hull)
+      .value("forward", ExchangeStart::forward)
+      .value("backward", ExchangeStart::backward);
+
+  nb::class_<PySelection>(m, "Selection", "A selected subset and how good it is (returned by hullnav.select).")
+      .def_prop_ro("indices", [](const PySelection& s) { return s.indices; },
+                   "int64 indices into the input points (counter-clockwise for hull/chan, else ascending)")
+      .def_prop_ro("k", [](const PySelection& s) { return s.o.k; })
+      .def_prop_ro("method", [](const PySelection& s) { return std::string(method_name(s.method)); })
+      .def_prop_ro("criterion", [](const PySelection& s) { return std::string(criterion_name(s.criterion)); })
+      .def_prop_ro("pdop", [](const PySelection& s) { return s.o.pdop; }, "PDOP (m/px)")
+      .def_prop_ro("adop", [](const PySelection& s) { return s.o.adop; }, "ADOP (rad/px)")
+      .def_prop_ro("gdop", [](const PySelection& s) { return s.o.gdop; })
+      .def_prop_ro("value", [](const PySelection& s) { return s.o.value; },
+                   "the criterion's value (PDOP, ADOP, GDOP, or log det G for logdet)")
+      .def_prop_ro("seconds", [](const PySelection& s) { return s.o.seconds; },
+                   "wall time of the method in the core (not of the DOP evaluation)")
+      .def_prop_ro("n_points", [](const PySelection& s) { return s.o.n_points; })
+      .def_prop_ro("n_visible", [](const PySelection& s) { return s.o.n_candidates; },
+                   "candidates the method chose from (visible points, or candidates in front of the camera)")
+      .def_prop_ro("hull_size", [](const PySelection& s) -> std::optional<std::int64_t> {
+        if (s.o.hull_size < 0) return std::nullopt;
+        return s.o.hull_size;
+      })
+      .def_prop_ro("lower_bound", [](const PySelection& s) { return to_opt(s.o.has_bound, s.o.lower_bound); },
+                   "proven lower bound on the best value of any k-subset, or None")
+      .def_prop_ro("gap", [](const PySelection& s) { return to_opt(s.o.has_bound, s.o.gap); },
+                   "value / lower_bound - 1 (log det: value - lower_bound): a proven bound on the excess, or None")
+      .def_prop_ro("proven_optimal", [](const PySelection& s) { return s.o.proven_optimal; })
+      .def_prop_ro("nodes", [](const PySelection& s) -> std::optional<std::int64_t> {
+        if (s.o.nodes < 0) return std::nullopt;
+        return s.o.nodes;
+      })
+      .def_prop_ro("status", [](const PySelection& s) {
+        return std::string(s.o.status == Status::time_limit ? "time_limit" : "ok");
+      }, "'ok', or 'time_limit' when a limit stopped the search (the result is still valid)")
+      .def_prop_ro("extra", [](const PySelection& s) { return s.extra; }, "method-specific details (a dict)")
+      .def("as_dict", [](const PySelection& s) {
+        nb::dict d;
+        d["k"] = s.o.k;
+        d["method"] = method_name(s.method);
+        d["criterion"] = criterion_name(s.criterion);
+        d["pdop"] = s.o.pdop;
+        d["adop"] = s.o.adop;
+        d["gdop"] = s.o.gdop;
+        d["value"] = s.o.value;
+        d["seconds"] = s.o.seconds;
+        d["n_points"] = s.o.n_points;
+        d["n_visible"] = s.o.n_candidates;
+        d["lower_bound"] = to_opt(s.o.has_bound, s.o.lower_bound);
+        d["gap"] = to_opt(s.o.has_bound, s.o.gap);
+        d["nodes"] = s.o.nodes < 0 ? nb::object(nb::none()) : nb::object(nb::int_(s.o.nodes));
+        d["status"] = s.o.status == Status::time_limit ? "time_limit" : "ok";
+        d["proven_optimal"] = s.o.proven_optimal;
+        nb::list idx;
+        const std::int64_t* p = static_cast<const std::int64_t*>(
+            nb::cast<nb::ndarray<const std::int64_t, nb::ndim<1>>>(s.indices).data());
+        for (std::int64_t j = 0; j < s.o.k; ++j) idx.append(p[j]);
+        d["indices"] = idx;
+        for (auto kv : s.extra) d[kv.first] = kv.second;
+        return d;
+      }, "a JSON-ready dict of the result")
+      .def("__repr__", [](const PySelection& s) {
+        return std::string("Selection(method='") + method_name(s.method) + "', k=" + std::to_string(s.o.k) +
+               ", " + criterion_name(s.criterion) + "=" + num(s.o.value) +
+               (s.o.has_bound ? ", gap=" + num(s.o.gap) : std::string()) + ")";
+      });
 
   m.def(
-      "select_core",
-      [](const std::string& method, CArr<double, 3> H, std::optional<CArr<double, 1>> weights, std::int64_t k,
-         int criterion, double time_limit, int threads, int direction, std::optional<CArr<std::int64_t, 1>> initial,
-         std::int64_t max_nodes, std::int64_t max_iter, double rel_tol, int starts) {
-        const Algo algo = algo_from(method);
-        const std::int64_t n = static_cast<std::int64_t>(H.shape(0));
-        if (H.shape(1) != 2 || H.shape(2) != 6) throw InvalidInput("H must have shape (n, 2, 6)");
-        if (weights && static_cast<std::int64_t>(weights->shape(0)) != n)
-          throw InvalidInput("weights: need one per point");
-        if (criterion < 0 || criterion > 3) throw InvalidInput("criterion must be 0..3");
-        if (k < 1 || k > n) throw InvalidInput("k must be in 1..n (n = " + std::to_string(n) + "), got " + std::to_string(k));
-        std::vector<double> U(12 * static_cast<size_t>(n));
-        check(make_weighted_rows(H.data(), weights ? weights->data() : nullptr, n, U.data()),
-              "Jacobian rows and weights must be finite (weights > 0)");
-        SelectProblem P{U.data(), n, static_cast<Criterion>(criterion)};
-        SelectOptions o;
-        o.time_limit_s = time_limit;
-        o.threads = threads;
-        o.direction = direction;
-        o.max_nodes = max_nodes > 0 ? max_nodes : o.max_nodes;
-        o.max_iter = max_iter;
-        o.rel_tol = rel_tol;
-        o.starts = starts;
-        std::vector<std::int64_t> init;
-        if (initial) {
-          init.assign(initial->data(), initial->data() + initial->shape(0));
-          for (std::int64_t i : init)
-            if (i < 0 || i >= n) throw InvalidInput("initial subset index out of range");
-          o.initial = init.data();
-          o.n_initial = static_cast<std::int64_t>(init.size());
+      "select",
+      [](const Camera& cam, const PoseEx& pose, CArr<double, 2> pts, Method method, nb::handle k_, Criterion crit,
+         std::optional<CArr<double, 1>> sigma, int attitude, bool certify, double time_limit, double gap_tol,
+         std::uint64_t seed, int threads, ExchangeStart start, std::int64_t both_below, int direction,
+         std::int64_t max_nodes, double max_subsets, double rel_tol, std::int64_t max_iter,
+         std::optional<CArr<double, 2>> image_xy, std::optional<CArr<std::int64_t, 1>> candidates, bool clamp_k) {
+        const std::int64_t m_ = static_cast<std::int64_t>(pts.shape(0));
+        if (pts.shape(1) != 3) throw InvalidInput("points must have shape (m, 3)");
+        if (sigma && static_cast<std::int64_t>(sigma->shape(0)) != m_)
+          throw InvalidInput("sigma_px: expected one value per point, shape (" + std::to_string(m_) + ",)");
+        if (image_xy && (static_cast<std::int64_t>(image_xy->shape(0)) != m_ || image_xy->shape(1) != 2))
+          throw InvalidInput("image_xy must have shape (" + std::to_string(m_) + ", 2)");
+        if (attitude != 0 && attitude != 1) throw InvalidInput("attitude must be 'euler' or 'rotvec'");
+        std::int64_t user_k = 0;
+        SelectSettings s;
+        if (!k_.is_none()) {
+          if (PyBool_Check(k_.ptr()) || !PyIndex_Check(k_.ptr()))
+            throw InvalidInput("k must be an integer or None, got " + std::string(nb::repr(k_).c_str()));
+          nb::object idx = nb::steal(PyNumber_Index(k_.ptr()));
+          if (!idx.is_valid()) throw nb::python_error();
+          int overflow = 0;
+          long long v = PyLong_AsLongLongAndOverflow(idx.ptr(), &overflow);
+          if (overflow > 0) v = (1LL << 62);
+          if (overflow < 0) v = -(1LL << 62);
+          user_k = v;
+          s.k = v;
+          if (v <= 0) s.k = 1;  // below the minimum: the engine says so (k = 0 would mean the hull size)
         }
-        int T = threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency());
-        if (T < 1) T = 1;
-        if (T > kMaxBruteThreads) T = kMaxBruteThreads;
-        o.threads = T;
-        if (algo == Algo::brute && binom_sat(n, k) >= (std::int64_t(1) << 62))
-          throw InvalidInput("brute-force: C(n, k) is too large to enumerate");
-        std::vector<double> wd(optimal_workspace_doubles(n, k) + relax_workspace_doubles(n) + 64);
-        std::vector<std::int64_t> wi(optimal_workspace_ints(n, k) + brute_force_workspace_ints(k, T) +
-                                     greedy_workspace_ints(n) + 64);
-        Arena A{wd.data(), wd.size(), 0, wi.data(), wi.size(), 0};
-        CoreSelection out;
-        out.idx.assign(static_cast<size_t>(k), -1);
-        SelectResult R;
-        R.idx = out.idx.data();
-        Status s;
-        {
-          nb::gil_scoped_release release;
-          switch (algo) {
-            case Algo::brute: s = select_brute_force(P, k, o, A, R); break;
-            case Algo::exchange: s = select_exchange(P, k, o, A, R); break;
-            case Algo::greedy: s = select_greedy(P, k, o, A, R); break;
-            case Algo::optimal: s = select_optimal(P, k, o, A, R); break;
-            default: s = select_relaxation(P, k, o, A, R); break;
+        s.method = method;
+        s.criterion = crit;
+        s.attitude = attitude == 0 ? Attitude::euler_paper : Attitude::rotvec_camera;
+        s.certify = certify;
+        s.clamp_k = clamp_k;
+        s.time_limit_s = time_limit;
+        s.gap_tol = gap_tol;
+        s.seed = seed;
+        s.threads = threads;
+        s.start = start;
+        s.both_below = both_below;
+        s.direction = direction;
+        s.max_nodes = max_nodes;
+        s.max_subsets = max_subsets;
+        s.rel_tol = rel_tol;
+        s.max_iter = max_iter;
+        SelectInput in;
+        in.camera = cam;
+        in.pose = pose.pose;
+        if (pose.has_angles) in.euler = pose.angles.data();
+        in.points = pts.data();
+        in.m = m_;
+        in.sigma_px = sigma ? sigma->data() : nullptr;
+        in.image_xy = image_xy ? image_xy->data() : nullptr;
+        if (candidates) {
+          in.candidates = candidates->data();
+          in.n_candidates = static_cast<std::int64_t>(candidates->shape(0));
+          if (in.n_candidates == 0) {
+            static const std::int64_t none = -1;  // an empty list: no candidates at all
+            in.candidates = &none;
           }
         }
-        if (s != Status::ok && s != Status::time_limit) raise(s, method);
-        out.phi = R.phi;
-        out.phi_lower = R.phi_lower;
-        out.nodes = R.nodes;
-        out.evaluated = R.evaluated;
-        out.status = static_cast<int>(s);
-        out.start = R.start;
-        return out;
+        // workspace: per-thread buffers, grown as needed (released after a very large call)
+        const SelectWorkspaceSize need = select_workspace_size(s, m_);
+        static thread_local std::vector<double> wd;
+        static thread_local std::vector<std::int64_t> wi;
+        static thread_local std::vector<HullPoint> wh;
+        if (wd.size() < need.doubles) wd.resize(need.doubles);
+        if (wi.size() < need.ints) wi.resize(need.ints);
+        if (wh.size() < need.hull_points) wh.resize(need.hull_points);
+        SelectWorkspace ws{wd.data(), wd.size(), wi.data(), wi.size(), wh.data(), wh.size()};
+        static thread_local std::vector<std::int64_t> wout;
+        if (wout.size() < static_cast<size_t>(m_) + 1) wout.resize(static_cast<size_t>(m_) + 1);
+        std::int64_t* idx = wout.data();
+        PySelection res;
+        res.o.indices = idx;
+        const bool slow = method == Method::exchange || method == Method::optimal || method == Method::brute_force ||
+                          method == Method::relaxation || method == Method::greedy || certify;
+        Status st;
+        if (slow) {
+          nb::gil_scoped_release release;
+          st = hullnav::select(in, s, ws, res.o);
+        } else {
+          st = hullnav::select(in, s, ws, res.o);
+        }
+        if (st != Status::ok && st != Status::time_limit) refuse(res.o, s, user_k, in.image_xy != nullptr, time_limit);
+        // the result array: the first k entries
+        {
+          std::int64_t* d;
+          auto a = new_array<std::int64_t>({static_cast<size_t>(res.o.k)}, d);
+          std::copy(idx, idx + res.o.k, d);
+          res.indices = nb::cast(a);
+        }
+        if (need.doubles > (std::size_t(1) << 22)) {  // do not pin a huge workspace to the thread
+          std::vector<double>().swap(wd);
+          std::vector<std::int64_t>().swap(wi);
+          std::vector<HullPoint>().swap(wh);
+          std::vector<std::int64_t>().swap(wout);
+        }
+        res.method = method;
+        res.criterion = crit;
+        res.direction = direction;
+        nb::dict& e = res.extra;
+        switch (method) {
+          case Method::hull:
+            e["hull_size"] = res.o.hull_size;
+            if (res.o.capped) e["capped"] = true;
+            break;
+          case Method::chan: e["capped"] = res.o.capped; break;
+          case Method::max_area:
+            e["hull_size"] = res.o.hull_size;
+            if (res.o.grown) e["grown"] = true;
+            else e["area_px2"] = res.o.area_px2;
+            break;
+          case Method::exchange:
+            e["phi"] = res.o.phi;
+            e["evaluated"] = res.o.evaluated;
+            e["start"] = start_name(res.o.start);
+            e["passes"] = res.o.iterations;
+            break;
+          case Method::optimal:
+            e["phi"] = res.o.phi;
+            e["evaluated"] = res.o.evaluated;
+            break;
+          case Method::brute_force:
+            e["phi"] = res.o.phi;
+            e["evaluated"] = res.o.evaluated;
+            e["subsets"] = binom_sat(res.o.n_candidates, res.o.k);
+            break;
+          case Method::relaxation:
+            e["phi"] = res.o.phi;
+            e["evaluated"] = res.o.evaluated;
+            e["iterations"] = res.o.iterations;
+            break;
+          case Method::greedy:
+            e["phi"] = res.o.phi;
+            e["evaluated"] = res.o.evaluated;
+            e["direction"] = direction > 0 ? "forward" : "backward";
+            break;
+          default: break;
+        }
+        return res;
       },
-      nb::arg("method"), nb::arg("H"), nb::arg("weights") = nb::none(), nb::arg("k"), nb::arg("criterion") = 0,
-      nb::arg("time_limit") = -1.0, nb::arg("threads") = 0, nb::arg("direction") = -1,
-      nb::arg("initial") = nb::none(), nb::arg("max_nodes") = 0, nb::arg("max_iter") = 0,
-      nb::arg("rel_tol") = 1e-7, nb::arg("starts") = 0,
-      "Run a core selection algorithm on Jacobian rows H (n, 2, 6). Returns CoreSelection "
-      "(indices, phi = surrogate value, phi_lower = proven bound on the best phi, nodes, evaluated, status).");
+      nb::arg("camera"), nb::arg("pose"), nb::arg("points"), nb::arg("method"), nb::arg("k").none(),
+      nb::arg("criterion"), nb::arg("sigma").none(), nb::arg("attitude"), nb::arg("certify"), nb::arg("time_limit"),
+      nb::arg("gap_tol"), nb::arg("seed"), nb::arg("threads"), nb::arg("start"), nb::arg("both_below"),
+      nb::arg("direction"), nb::arg("max_nodes"), nb::arg("max_subsets"), nb::arg("rel_tol"), nb::arg("max_iter"),
+      nb::arg("image_xy").none(), nb::arg("candidates").none(), nb::arg("clamp_k"),
+      "The selection engine (hullnav::select): use hullnav.select / hullnav.select_from_image.");
 
   m.def(
       "max_area_kgon",

@@ -23,9 +23,9 @@ import numpy as np
 from . import _core
 from .errors import InvalidInputError, TooFewPointsError
 from .estimate import PoseEstimate, estimate_pose
-from .model import BEHIND_CAMERA, NOT_FINITE, Camera, Pose, _attitude, _sigma
+from .model import Camera, Pose
 from .robust import Consensus, _check_inputs, reject_outliers
-from .select import CRITERIA, Problem, Selection, check_method, method_options, min_points, solve
+from .select import Selection, engine_args, min_points
 
 
 def _candidates(inliers, m: int) -> np.ndarray:
@@ -50,42 +50,37 @@ def _candidates(inliers, m: int) -> np.ndarray:
 def select_from_image(camera: Camera, points, image_xy, method: str = "hull", k: int | None = None,
                       criterion: str = "pdop", *, pose: Pose | None = None, inliers=None, sigma_px=1.0,
                       attitude: str = "euler", certify: bool = False, time_limit: float | None = None,
-                      seed: int | None = None, **options) -> Selection:
-    """Select k of the measured correspondences with ``method``.
+                      gap_tol: float = 1e-4, seed: int | None = None, threads: int | None = None,
+                      start: str = "auto", both_below: int = 40, direction: str = "backward",
+                      max_nodes: int | None = None, max_subsets: float = 2e9, rel_tol: float = 1e-7,
+                      max_iter: int | None = None, **unknown) -> Selection:
+    """Select k of the measured correspondences with ``method`` (one call into the C++ engine).
 
     ``points`` (m, 3) target-frame metres, ``image_xy`` (m, 2) *measured* pixels from the principal
     point.  ``inliers`` (a boolean mask, an index array or a :class:`Consensus`) restricts the
     candidates; ``None`` means all of them.  The hull-based methods work on the measured image points;
     the Jacobian rows (for the DOP-aware methods and for the reported DOP) are evaluated at ``pose``,
     or, when it is None, at the pose estimated from the candidates.  Candidates that this pose puts
-    behind the camera are dropped.  Returns a :class:`Selection` whose ``indices`` index the input
-    rows and whose DOP is evaluated at that pose; ``extra["n_candidates"]`` counts the candidates.
+    behind the camera are dropped; a k above the candidates takes them all.  Returns a
+    :class:`Selection` whose ``indices`` index the input rows and whose DOP is evaluated at that pose;
+    ``extra["n_candidates"]`` counts the candidates.  The options are :func:`hullnav.select`'s.
     """
-    check_method(method)
-    if criterion not in CRITERIA:
-        raise InvalidInputError(f"criterion must be one of {', '.join(CRITERIA)}; got {criterion!r}")
     if pose is not None and not isinstance(pose, Pose):
         raise InvalidInputError(f"pose must be a hullnav.Pose or None, got {type(pose).__name__}")
     pts, xy = _check_inputs(camera, points, image_xy)
     m = len(pts)
     cand = _candidates(inliers, m)
+    args = engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit, gap_tol, seed, threads,
+                       start, both_below, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown,
+                       "select_from_image")
     need = min_points(bool(np.all(pts[:, 2] == 0.0)))
     if len(cand) < need:
         raise TooFewPointsError(f"need at least {need} candidate correspondences, got {len(cand)} of {m}")
     if pose is None:
         pose = estimate_pose(camera, pts[cand], xy[cand], sigma_px=1.0).pose
-    att = _attitude(attitude)
-    H, _, status = _core.linearise(camera, pose, np.ascontiguousarray(pts[cand]), att)
-    keep = (status != BEHIND_CAMERA) & (status != NOT_FINITE)
-    vis = cand[keep]
-    options = method_options(options, time_limit, seed, certify)
-    _, sig = _sigma(sigma_px, m)
-    w = None if sig is None else np.ascontiguousarray(1.0 / sig[vis] ** 2)
-    prob = Problem(camera=camera, pose=pose, points=np.ascontiguousarray(pts[vis]), xy=np.ascontiguousarray(xy[vis]),
-                   H=np.ascontiguousarray(H[keep]), weights=w, criterion=criterion,
-                   planar=bool(np.all(pts[vis, 2] == 0.0)), attitude=att, options=options)
-    return solve(prob, vis, m, method, k, pts, sigma_px, certify, clamp_k=True,
-                 what="candidates in front of the camera", extra={"n_candidates": int(len(cand))})
+    sel = _core.select(camera, pose, pts, *args, xy, cand, True)
+    sel.extra["n_candidates"] = int(len(cand))
+    return sel
 
 
 @dataclass(frozen=True)

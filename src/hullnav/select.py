@@ -1,269 +1,206 @@
-"""Feature-point selection: one entry point, ``select``, and a registry of methods.
+"""Feature-point selection: ``select`` is one call into the C++ selection engine.
 
-Every method has the same signature and return convention (as PoseLib's solvers do): it receives a
-:class:`Problem` (the visible points, their image coordinates and Jacobian rows, the criterion) and
-the subset size ``k`` (already resolved: ``k=None`` means the size of the image-plane convex hull,
-the paper's convention) and returns a :class:`MethodResult` with indices *into the visible set*.
-``select`` maps them back to input indices, evaluates PDOP/ADOP/GDOP in the core and times the call.
-
-Methods register themselves with :func:`register`; each documents its preconditions.
+The whole selection policy — visibility, planarity, ``k=None`` as the hull size, the 4/6-point
+minimum, every method and the exchange start policy, the final DOP, the certificate — is the core's
+``hullnav::select`` (cpp/include/hullnav/engine.hpp), the same function a flight program calls.
+This module only checks and converts the arguments and returns the engine's :class:`Selection`.
 """
 
 from __future__ import annotations
 
-import time
-from dataclasses import dataclass, field
-from typing import Callable
+import math
+import secrets
 
 import numpy as np
 
 from . import _core
-from .errors import InvalidInputError, TooFewPointsError
-from .model import VISIBLE, Camera, Pose, _attitude, _check, _sigma, as_points
+from .errors import InvalidInputError
+from .model import Camera, Pose, _check, as_points
+
+Selection = _core.Selection
+Method = _core.Method
+Criterion = _core.Criterion
+ExchangeStart = _core.ExchangeStart
 
 CRITERIA = ("pdop", "adop", "gdop", "logdet")
 
-
-@dataclass
-class Problem:
-    """What a selection method sees. All arrays are over the *visible* points only."""
-
-    camera: Camera
-    pose: Pose
-    points: np.ndarray          # (n, 3) visible target-frame points
-    xy: np.ndarray              # (n, 2) image coordinates, px from the principal point
-    H: np.ndarray               # (n, 2, 6) Jacobian rows
-    weights: np.ndarray | None  # (n,) 1/sigma_i^2, or None for unit weights
-    criterion: str
-    planar: bool                # all target points at z = 0 (the paper's assumption)
-    attitude: int = 0
-    options: dict = field(default_factory=dict)
-    _hull: np.ndarray | None = None
-
-    @property
-    def n(self) -> int:
-        return len(self.xy)
-
-    def hull(self) -> np.ndarray:
-        """Counter-clockwise strict convex hull of the visible image points (indices into them)."""
-        if self._hull is None:
-            from .hull import convex_hull
-
-            self._hull = convex_hull(self.xy)
-        return self._hull
-
-
-@dataclass
-class MethodResult:
-    indices: np.ndarray                  # into the visible set
-    lower_bound: float | None = None     # proven lower bound on the best criterion value of size k
-    nodes: int | None = None
-    status: str = "ok"                   # "ok", or "time_limit" when a limit stopped the search
-    extra: dict = field(default_factory=dict)
-
-
-@dataclass(frozen=True)
-class Selection:
-    """A selected subset and how good it is."""
-
-    indices: np.ndarray        # int64 indices into the input points
-    k: int
-    method: str
-    criterion: str
-    pdop: float                # m/px
-    adop: float                # rad/px
-    gdop: float
-    value: float               # the criterion's value for this subset
-    seconds: float             # wall time of the selection (not of the DOP evaluation)
-    n_points: int
-    n_visible: int
-    lower_bound: float | None = None
-    gap: float | None = None   # value / lower_bound - 1 (a proven bound on the relative excess)
-    nodes: int | None = None
-    status: str = "ok"
-    extra: dict = field(default_factory=dict)
-
-    def as_dict(self) -> dict:
-        d = {k: getattr(self, k) for k in ("k", "method", "criterion", "pdop", "adop", "gdop", "value",
-                                             "seconds", "n_points", "n_visible", "lower_bound", "gap",
-                                             "nodes", "status")}
-        d["indices"] = [int(i) for i in self.indices]
-        d.update(self.extra)
-        return d
-
-
-MethodFn = Callable[[Problem, int], MethodResult]
-_METHODS: dict[str, MethodFn] = {}
-_DOCS: dict[str, str] = {}
-
-
-def register(name: str, doc: str = ""):
-    """Decorator: register a selection method under ``name``."""
-
-    def deco(fn: MethodFn) -> MethodFn:
-        _METHODS[name] = fn
-        _DOCS[name] = doc or (fn.__doc__ or "").strip().splitlines()[0]
-        return fn
-
-    return deco
+_METHOD = {
+    "hull": Method.hull, "chan": Method.chan, "max-area": Method.max_area, "greedy": Method.greedy,
+    "exchange": Method.exchange, "relaxation": Method.relaxation, "optimal": Method.optimal,
+    "brute-force": Method.brute_force, "random": Method.random, "all": Method.all,
+}
+_DOCS = {
+    "hull": "convex hull of the visible image points (the paper's selection); k caps it by the paper's wrap",
+    "chan": "the paper's two-stage Chan/Graham hull, stopped after k vertices",
+    "max-area": "largest-area k-gon among the hull vertices (the exact capped hull)",
+    "greedy": "greedy backward elimination (or direction='forward' selection) with rank-2 updates",
+    "exchange": "best-improvement swap search with rank-2 updates from the hull / greedy starts (recommended)",
+    "relaxation": "continuous relaxation (Frank-Wolfe bound), rounded to the k largest weights",
+    "optimal": "exact branch and bound on the continuous relaxation (certified; gap_tol, time_limit)",
+    "brute-force": "every k-subset in revolving-door order with rank-2 updates, multithreaded",
+    "random": "k visible points drawn uniformly without replacement (a baseline; seed)",
+    "all": "every visible point (k is ignored unless given)",
+}
+_CRIT = {"pdop": Criterion.pdop, "adop": Criterion.adop, "gdop": Criterion.gdop, "logdet": Criterion.logdet}
+_START = {"auto": ExchangeStart.auto, "hull": ExchangeStart.hull, "forward": ExchangeStart.forward,
+          "backward": ExchangeStart.backward, "greedy": ExchangeStart.backward}
+_DIRECTION = {"backward": -1, "forward": 1}
+_ATT = {"euler": 0, "rotvec": 1}
+OPTIONS = ("sigma_px", "attitude", "certify", "time_limit", "gap_tol", "seed", "threads", "start", "both_below",
+           "direction", "max_nodes", "max_subsets", "rel_tol", "max_iter")
 
 
 def methods() -> dict[str, str]:
-    """The registered methods and a one-line description of each."""
-    _load_builtin()
+    """The selection methods and a one-line description of each."""
     return dict(_DOCS)
 
 
-def criterion_value(criterion: str, d) -> float:
-    """The criterion's value from a Dop (logdet: log det of the covariance G; smaller is better)."""
-    if criterion == "pdop":
-        return d.pdop
-    if criterion == "adop":
-        return d.adop
-    if criterion == "gdop":
-        return d.gdop
-    sign, ld = np.linalg.slogdet(d.G)
-    return float(ld)
-
-
 def min_points(planar: bool) -> int:
-    """Smallest subset a method may return: 4 on a planar target, 6 otherwise (as issue #4 asks:
-    with 6 general points the pose is also fixed without the P4P ambiguities)."""
+    """Smallest subset a method may return: 4 on a planar target, 6 otherwise (the engine's rule)."""
     return 4 if planar else 6
 
 
-_LOADED = False
+def check_method(method) -> None:
+    if method not in _METHOD:
+        raise InvalidInputError(f"unknown method {method!r}; choose from {', '.join(sorted(_METHOD))}")
 
 
-def _load_builtin() -> None:
-    # Importing the method modules registers them (once).
-    global _LOADED
-    if _LOADED:
-        return
-    _LOADED = True
-    from . import _methods_basic  # noqa: F401
+def _lookup(table: dict, value, what: str):
     try:
-        from . import _methods_hull  # noqa: F401
-    except ImportError:  # pragma: no cover - during development of the hull module
-        pass
-    try:
-        from . import _methods_dop  # noqa: F401
-    except ImportError:  # pragma: no cover
-        pass
+        return table[value]
+    except (KeyError, TypeError):
+        raise InvalidInputError(f"{what} must be one of {', '.join(table)}; got {value!r}") from None
 
 
-def make_problem(camera, pose, points, criterion="pdop", sigma_px=1.0, attitude="euler", **options) -> tuple[Problem, np.ndarray, int]:
-    """Project and linearise; returns (problem, visible input indices, number of input points)."""
-    _check(camera, pose)
-    pts = as_points(points)
-    if criterion not in CRITERIA:
-        raise InvalidInputError(f"criterion must be one of {', '.join(CRITERIA)}; got {criterion!r}")
-    att = _attitude(attitude)
-    H, xy, status = _core.linearise(camera, pose, pts, att)
-    if np.any(status == 3):
-        raise InvalidInputError(f"points are not finite (NaN or inf) at rows {np.flatnonzero(status == 3)[:8].tolist()}")
-    ok = status == VISIBLE
-    all_visible = bool(ok.all())
-    vis = np.arange(len(pts), dtype=np.int64) if all_visible else np.flatnonzero(ok).astype(np.int64)
-    _, sig = _sigma(sigma_px, len(pts))
-    if sig is not None and not (np.all(np.isfinite(sig)) and np.all(sig > 0)):
-        raise InvalidInputError("sigma_px must be finite and > 0 for every point")
-    w = None if sig is None else np.ascontiguousarray(1.0 / sig[vis] ** 2)
-    if all_visible:  # the common case: no copies
-        vp, vxy, vH = pts, xy, H
+def _num(value, what: str, kind=float):
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise InvalidInputError(f"{what} must be a real number, got {value!r}")
+    if kind is int:
+        if isinstance(value, (float, np.floating)):
+            raise InvalidInputError(f"{what} must be an integer, got {value!r}")
+        return int(value)
+    return float(value)
+
+
+def _sigma_arg(sigma_px, m: int):
+    """None for a scalar sigma (the DOP does not depend on it), else a float64 (m,) array."""
+    if type(sigma_px) is float or type(sigma_px) is int:
+        s = float(sigma_px)
+    elif np.ndim(sigma_px) == 0:
+        s = _num(sigma_px if not isinstance(sigma_px, np.ndarray) else sigma_px.item(), "sigma_px")
     else:
-        vp, vxy, vH = np.ascontiguousarray(pts[vis]), np.ascontiguousarray(xy[vis]), np.ascontiguousarray(H[vis])
-    prob = Problem(camera=camera, pose=pose, points=vp, xy=vxy, H=vH, weights=w, criterion=criterion,
-                   planar=not pts[:, 2].any(), attitude=att, options=options)
-    return prob, vis, len(pts)
+        if np.iscomplexobj(sigma_px):
+            raise InvalidInputError("sigma_px must be real, got a complex array")
+        try:
+            a = np.ascontiguousarray(sigma_px, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise InvalidInputError("sigma_px: not a numeric array") from None
+        if a.shape != (m,):
+            raise InvalidInputError(f"sigma_px: expected one value per point, shape ({m},), got {a.shape}")
+        return a
+    if not (math.isfinite(s) and s > 0):
+        raise InvalidInputError(f"sigma_px must be finite and > 0, got {s}")
+    return None
+
+
+_SETTINGS_CACHE: dict = {}
+
+
+def engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit, gap_tol, seed, threads, start,
+                both_below, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown: dict, who: str) -> tuple:
+    """Check and convert the selection arguments for the engine (shared by select and select_from_image).
+
+    Returns the engine's positional arguments from ``method`` on (k is passed through: the engine
+    checks it).  Settings already seen are converted once (a small cache), so a repeated call costs
+    one dictionary lookup here."""
+    if not unknown and time_limit is None and seed is None and (type(sigma_px) is float or type(sigma_px) is int):
+        key = (method, criterion, attitude, certify, gap_tol, threads, start, both_below, direction, max_nodes,
+               max_subsets, rel_tol, max_iter)
+        try:
+            t = _SETTINGS_CACHE.get(key)
+        except TypeError:   # an unhashable argument: the full check says what is wrong
+            t = None
+        if t is not None and sigma_px > 0 and sigma_px != math.inf:
+            return (t[0], k, *t[1])
+        r = _engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit, gap_tol, seed, threads,
+                         start, both_below, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown, who)
+        if r[0] is not Method.random and len(_SETTINGS_CACHE) < 256:
+            _SETTINGS_CACHE[key] = (r[0], r[2:])
+        return r
+    return _engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit, gap_tol, seed, threads,
+                        start, both_below, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown, who)
+
+
+def _engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit, gap_tol, seed, threads, start,
+                 both_below, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown: dict, who: str) -> tuple:
+    if unknown:
+        raise InvalidInputError(f"{who}: unknown option(s) {', '.join(sorted(unknown))}; "
+                                f"valid options: {', '.join(OPTIONS)}")
+    meth = _METHOD.get(method) if type(method) is str else None
+    if meth is None:
+        check_method(method)
+    crit = _CRIT.get(criterion) if type(criterion) is str else None
+    if crit is None:
+        raise InvalidInputError(f"criterion must be one of {', '.join(CRITERIA)}; got {criterion!r}")
+    att = _ATT.get(attitude) if type(attitude) is str else None
+    if att is None:
+        raise InvalidInputError(f"attitude must be one of {sorted(_ATT)}, got {attitude!r}")
+    if time_limit is None:
+        tl = math.inf
+    else:
+        tl = _num(time_limit, "time_limit")
+        if not (math.isfinite(tl) and tl > 0):
+            raise InvalidInputError(f"time_limit must be a finite number of seconds > 0 (or None for no limit), "
+                                    f"got {time_limit!r}")
+    if type(gap_tol) is not float:
+        gap_tol = _num(gap_tol, "gap_tol")
+    if seed is None:
+        sd = secrets.randbits(64) if meth is Method.random else 0
+    else:
+        sd = _num(seed, "seed", int)
+        if not 0 <= sd < 2 ** 64:
+            raise InvalidInputError(f"seed must be an integer in [0, 2**64), got {seed!r}")
+    th = 0 if threads is None else _num(threads, "threads", int)
+    if not 0 <= th <= 1024:
+        raise InvalidInputError(f"threads must be None (all cores) or an integer in 0..1024, got {threads!r}")
+    st = _START[start] if start == "auto" else _lookup(_START, start, "start")
+    dirn = -1 if direction == "backward" else _lookup(_DIRECTION, direction, "direction")
+    ints = []
+    for name, v in (("both_below", both_below), ("max_nodes", max_nodes), ("max_iter", max_iter)):
+        v = 0 if v is None else _num(v, name, int)
+        if not 0 <= v < 2 ** 62:
+            raise InvalidInputError(f"{name} must be an integer >= 0, got {v!r}")
+        ints.append(v)
+    return (meth, k, crit, _sigma_arg(sigma_px, m), att, bool(certify), tl, gap_tol, sd, th, st, ints[0], dirn,
+            ints[1], _num(max_subsets, "max_subsets"), _num(rel_tol, "rel_tol"), ints[2])
 
 
 def select(camera: Camera, pose: Pose, points, method: str = "hull", k: int | None = None,
            criterion: str = "pdop", *, sigma_px=1.0, attitude: str = "euler", certify: bool = False,
-           time_limit: float | None = None, seed: int | None = None, **options) -> Selection:
-    """Select k of the visible feature points with ``method``.
+           time_limit: float | None = None, gap_tol: float = 1e-4, seed: int | None = None,
+           threads: int | None = None, start: str = "auto", both_below: int = 40, direction: str = "backward",
+           max_nodes: int | None = None, max_subsets: float = 2e9, rel_tol: float = 1e-7,
+           max_iter: int | None = None, **unknown) -> Selection:
+    """Select k of the visible feature points with ``method`` (one call into the C++ engine).
 
     Points behind the camera or outside the image are never selected (they are not visible).
-    ``k=None`` means the number of vertices of the image-plane convex hull of the visible points.
-    See :func:`methods` for the methods and docs/selection.md for each one's preconditions.
+    ``k=None`` means the number of vertices of the image-plane convex hull of the visible points
+    (raised to the 4 (planar) or 6 points a pose needs for the DOP-aware methods).
+    ``criterion``: pdop, adop, gdop or logdet, weighted by ``sigma_px`` when it is per point.
+    ``certify``: add a proven lower bound on the best k-subset (``.lower_bound``, ``.gap``).
+    ``time_limit`` (s, finite > 0, or None): bounds optimal, brute-force and exchange; a stopped
+    search returns its best subset with status "time_limit".  ``gap_tol``: optimal stops once the
+    proven relative gap is at most this (0: exact).  ``seed``: random.  ``threads``: brute-force
+    (None: all cores).  ``start``: exchange/optimal starts ("auto", "hull", "forward", "backward");
+    ``both_below``: with "auto", backward greedy too when n <= it.  ``direction``: greedy.
+    ``max_nodes``: optimal.  ``max_subsets``: brute-force refuses more subsets without a time limit.
+    ``rel_tol``, ``max_iter``: relaxation and certificate.  Unknown options are refused.
+    See :func:`methods` and docs/selection.md.
     """
-    check_method(method)
-    options = method_options(options, time_limit, seed, certify)
-    prob, vis, m = make_problem(camera, pose, points, criterion, sigma_px, attitude, **options)
-    return solve(prob, vis, m, method, k, as_points(points), sigma_px, certify)
-
-
-def check_method(method: str) -> None:
-    _load_builtin()
-    if method not in _METHODS:
-        raise InvalidInputError(f"unknown method {method!r}; choose from {', '.join(sorted(_METHODS))}")
-
-
-def method_options(options: dict, time_limit, seed, certify) -> dict:
-    options = dict(options)
-    if time_limit is not None:
-        options["time_limit"] = float(time_limit)
-    if seed is not None:
-        options["seed"] = seed
-    options["certify"] = certify
-    return options
-
-
-def solve(prob: Problem, vis: np.ndarray, m: int, method: str, k, points: np.ndarray, sigma_px, certify: bool,
-          *, clamp_k: bool = False, what: str = "visible points", extra: dict | None = None) -> Selection:
-    """Resolve k, run ``method`` on ``prob`` and evaluate the selection in the core.
-
-    ``vis`` maps the problem's points to input rows; ``points`` are all m input points. ``clamp_k``:
-    a k above the number of candidates takes them all instead of raising.
-    """
-    need = min_points(prob.planar)
-    if prob.n < need:
-        raise TooFewPointsError(f"need at least {need} {what}, got {prob.n} of {m}")
-    if k is None:
-        kk = len(prob.hull()) if method != "all" else prob.n
-        kk = max(kk, need) if method not in ("hull", "chan") else kk
-    else:
-        if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
-            raise InvalidInputError(f"k must be an integer or None, got {k!r}")
-        kk = int(k)
-        if kk < need:
-            raise InvalidInputError(f"k must be at least {need} to fix a pose, got {kk}")
-        if kk > prob.n:
-            if not clamp_k:
-                raise InvalidInputError(f"k = {kk} exceeds the number of {what} ({prob.n})")
-            kk = prob.n
-    t0 = time.perf_counter()
-    res = _METHODS[method](prob, kk)
-    seconds = time.perf_counter() - t0
-    sel = vis[np.asarray(res.indices, dtype=np.int64)]
-    if len(sel) < need:
-        raise TooFewPointsError(
-            f"method {method!r} selected {len(sel)} points; a pose needs at least {need}")
-    # DOP of the selected rows, from the Jacobian rows the method saw (no second linearisation).
-    sig_s, _ = _sigma(sigma_px, m)
-    d = _core.dop_rows(prob.H, np.ascontiguousarray(res.indices, dtype=np.int64), sig_s, prob.weights)
-    value = criterion_value(prob.criterion, d)
-    lb, gap = res.lower_bound, None
-    if certify and lb is None:
-        lb = certificate(prob, len(sel))
-    if lb is not None:
-        gap = _gap(prob.criterion, value, lb)
-        if -1e-9 < gap < 0.0:   # bound and value agree to rounding: the search closed the gap
-            lb, gap = value, 0.0
-    return Selection(indices=sel, k=len(sel), method=method, criterion=prob.criterion, pdop=d.pdop, adop=d.adop,
-                     gdop=d.gdop, value=value, seconds=seconds, n_points=m, n_visible=prob.n, lower_bound=lb,
-                     gap=gap, nodes=res.nodes, status=res.status, extra={**res.extra, **(extra or {})})
-
-
-def _gap(criterion: str, value: float, lb: float) -> float:
-    if criterion == "logdet":
-        return float(value - lb)           # additive for log det
-    return float(value / lb - 1.0) if lb > 0 else float("inf")
-
-
-def certificate(prob: Problem, k: int) -> float:
-    """A proven lower bound on the best criterion value over all k-subsets (see _methods_dop)."""
-    _load_builtin()
-    from . import _methods_dop
-
-    return _methods_dop.lower_bound(prob, k)
+    if type(camera) is not Camera or type(pose) is not Pose:
+        _check(camera, pose)
+    pts = as_points(points)
+    a = engine_args(method, k, criterion, sigma_px, pts.shape[0], attitude, certify, time_limit, gap_tol, seed,
+                    threads, start, both_below, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown,
+                    "select")
+    return _core.select(camera, pose, pts, *a, None, None, False)

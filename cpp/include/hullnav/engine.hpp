@@ -1,0 +1,586 @@
+// hullnav — the selection engine: one entry point for every selection method.
+//
+//     Status hullnav::select(const SelectInput&, const SelectSettings&, SelectWorkspace&, SelectOutput&)
+//
+// This is the whole selection policy, shared by flight software and by the Python package
+// (hullnav.select and hullnav.select_from_image call it once, through one binding):
+//
+//   1. validate the settings (method, criterion, k, time limit, gap tolerance, options);
+//   2. project and linearise every point at the pose; classify it: not finite (an error), behind the
+//      camera, outside the image, visible.  Candidates are the visible points (with measured image
+//      coordinates: every point in front of the camera), optionally restricted to a caller's list;
+//   3. planar target = every input point has z == 0 exactly; a pose then needs >= 4 points, else >= 6;
+//   4. resolve k: 0 means the number of vertices of the image-plane convex hull of the candidates
+//      (the paper's convention; raised to the minimum for the DOP-aware methods, all candidates for
+//      "all"); a k below the minimum or above the candidates is refused (or clamped, clamp_k);
+//   5. run the method on the candidates (hull, chan, max-area, greedy, exchange with its start
+//      policy, relaxation, optimal, brute-force, random, all) and time it;
+//   6. evaluate the selection's DOP from the same rows; with certify, add the relaxation's proven
+//      lower bound and the gap.
+//
+// Never throws, never allocates: every buffer comes from the caller's SelectWorkspace, sized by
+// select_workspace_size().  Brute force with threads > 1 starts threads (the only method that may);
+// a thread that cannot start is reported as Status::thread_error, never thrown.
+#pragma once
+
+#include <cstdint>
+#include <limits>
+
+#include "hull.hpp"
+#include "model.hpp"
+#include "select.hpp"
+
+namespace hullnav {
+
+enum class Method : int {
+  hull = 0,         // the paper's selection: the image-plane convex hull (k caps it by the paper's wrap)
+  chan = 1,         // the paper's two-stage Chan/Graham hull, stopped after k vertices
+  max_area = 2,     // the largest-area k-gon among the hull vertices
+  greedy = 3,       // greedy backward elimination (or forward selection) with rank-2 updates
+  exchange = 4,     // best-improvement swaps from the hull / greedy starts (recommended)
+  relaxation = 5,   // the continuous relaxation rounded to the k largest weights, with its bound
+  optimal = 6,      // exact branch and bound (certified; gap_tol, time_limit)
+  brute_force = 7,  // every k-subset, revolving-door order, rank-2 updates, threads
+  random = 8,       // k candidates uniformly without replacement (a baseline; seed)
+  all = 9,          // every candidate (or the first k)
+};
+constexpr int kMethodCount = 10;
+
+inline const char* method_name(Method m) {
+  switch (m) {
+    case Method::hull: return "hull";
+    case Method::chan: return "chan";
+    case Method::max_area: return "max-area";
+    case Method::greedy: return "greedy";
+    case Method::exchange: return "exchange";
+    case Method::relaxation: return "relaxation";
+    case Method::optimal: return "optimal";
+    case Method::brute_force: return "brute-force";
+    case Method::random: return "random";
+    case Method::all: return "all";
+  }
+  return "?";
+}
+
+// Exchange / optimal start policy.  auto_: the hull (trimmed or grown to k) and greedy forward
+// selection, plus greedy backward elimination when n <= both_below; the best local optimum wins.
+enum class ExchangeStart : int { auto_ = 0, hull = 1, forward = 2, backward = 3 };
+
+// Why a call was refused (SelectOutput::reason), so that a caller can say exactly what is wrong.
+enum class SelectReason : int {
+  none = 0,
+  bad_method,          // method out of range
+  bad_criterion,       // criterion out of range
+  bad_attitude,        // attitude out of range
+  bad_k,               // k < 0
+  k_below_minimum,     // k < 4 (planar) or 6
+  k_above_candidates,  // k > number of candidates (and not clamp_k)
+  bad_time_limit,      // time_limit_s not +inf and not finite > 0
+  bad_gap_tol,         // gap_tol not finite >= 0
+  bad_option,          // threads < 0, max_nodes < 0, rel_tol, max_iter, both_below, max_subsets, start, direction
+  bad_input,           // null pointers / negative m
+  points_not_finite,   // reason_index: the first such row
+  image_not_finite,    // a measured image coordinate is not finite (reason_index: the row)
+  bad_sigma,           // sigma_px not finite > 0 (reason_index: the row)
+  bad_candidate,       // a candidate index out of range or repeated (reason_index: its position)
+  bad_pose,            // pose or camera not finite / invalid
+  gimbal_lock,         // Euler attitude at theta = +-90 deg: use Attitude::rotvec_camera
+  too_few_candidates,  // fewer candidates than a pose needs
+  too_many_subsets,    // brute force: C(n, k) > max_subsets and no time limit
+  selection_too_small, // the method returned fewer points than a pose needs (e.g. a triangular hull)
+  singular_selection,  // the selection's H^T H is numerically singular
+  capacity,            // the workspace is too small
+  method_failed,       // the method itself failed (status says how)
+};
+
+constexpr double kNoTimeLimit = std::numeric_limits<double>::infinity();
+
+struct SelectSettings {
+  Method method = Method::exchange;
+  std::int64_t k = 0;                   // 0: the hull size (the paper's convention)
+  Criterion criterion = Criterion::pdop;
+  Attitude attitude = Attitude::euler_paper;
+  bool certify = false;                 // add the relaxation's lower bound on the best k-subset
+  bool clamp_k = false;                 // a k above the candidates takes them all instead of failing
+  double time_limit_s = kNoTimeLimit;   // +inf: none; else finite > 0 (optimal, brute-force, exchange, ...)
+  double gap_tol = 1e-4;                // optimal: stop when the proven relative gap <= gap_tol (0: exact)
+  std::uint64_t seed = 0;               // random
+  int threads = 1;                      // brute-force: 0 = hardware concurrency; 1 never starts a thread
+  ExchangeStart start = ExchangeStart::auto_;  // exchange / optimal
+  std::int64_t both_below = 40;         // exchange auto start: also backward greedy when n <= both_below
+  int direction = -1;                   // greedy: -1 backward elimination, +1 forward selection
+  std::int64_t max_nodes = 0;           // optimal: node limit (0: the default, 1e7)
+  double max_subsets = 2e9;             // brute-force: refuse more subsets unless a time limit is set
+  double rel_tol = 1e-7;                // relaxation / certify: relative convergence of the bound
+  std::int64_t max_iter = 0;            // relaxation: iterations (0: automatic)
+};
+
+// The problem: target-frame points (m x 3, metres) seen by `camera` at `pose`.
+struct SelectInput {
+  Camera camera;
+  Pose pose;
+  const double* euler = nullptr;        // optional (phi, theta, psi) the pose was built from (rad)
+  const double* points = nullptr;       // m x 3, row-major
+  std::int64_t m = 0;
+  const double* sigma_px = nullptr;     // m per-point image noise (px), or nullptr: unit weights
+  // Measured image coordinates (m x 2, px from the principal point), or nullptr.  When given, the
+  // hull-based methods use them instead of the projections, and every point in front of the camera
+  // is a candidate (the measurement exists even where the pose puts the point off the image).
+  const double* image_xy = nullptr;
+  const std::int64_t* candidates = nullptr;  // optional restriction to these input rows
+  std::int64_t n_candidates = 0;
+};
+
+struct SelectWorkspaceSize {
+  std::size_t doubles = 0, ints = 0, hull_points = 0;
+};
+
+struct SelectWorkspace {
+  double* d = nullptr;
+  std::size_t nd = 0;
+  std::int64_t* i = nullptr;
+  std::size_t ni = 0;
+  HullPoint* hp = nullptr;
+  std::size_t nhp = 0;
+};
+
+// What a selection achieved.  indices (capacity m, caller-provided) receive input row numbers:
+// counter-clockwise for hull/chan, ascending otherwise.  visibility (optional, m) receives each
+// point's Visibility.
+struct SelectOutput {
+  std::int64_t* indices = nullptr;
+  std::uint8_t* visibility = nullptr;
+  std::int64_t k = 0;
+  double value = 0;                     // the criterion's value (PDOP, ADOP, GDOP or log det G)
+  double pdop = 0, adop = 0, gdop = 0;  // per pixel of noise (weighted when sigma_px is given)
+  double phi = 0;                       // the surrogate the methods minimise (value^2, or log det G)
+  bool has_bound = false;
+  double lower_bound = 0;               // proven lower bound on the best value of size k (has_bound)
+  double gap = 0;                       // value / lower_bound - 1 (log det: value - lower_bound)
+  bool proven_optimal = false;          // optimal/brute-force: exact (gap_tol = 0 or the gap closed)
+  std::int64_t nodes = -1;              // optimal: nodes; brute-force: 0; -1: not applicable
+  std::int64_t evaluated = 0;           // subsets (brute force) or swaps (exchange) evaluated
+  std::int64_t iterations = 0;          // exchange passes / relaxation iterations
+  int start = 0;                        // exchange/optimal: the start that won (1 hull, 2 forward, 4 backward)
+  std::int64_t n_points = 0, n_candidates = 0, hull_size = -1;
+  bool capped = false;                  // hull/chan: fewer vertices than the hull kept (the paper's cap)
+  bool grown = false;                   // max-area: k > hull size, grown by greedy forward selection
+  double area_px2 = 0;                  // max-area: the k-gon's area
+  double seconds = 0;                   // wall time of the method (not of the DOP evaluation)
+  Status status = Status::ok;           // ok, time_limit (result valid), or the error
+  SelectReason reason = SelectReason::none;
+  std::int64_t reason_index = -1;       // the offending row / position, where one applies
+  std::int64_t need = 4;                // the minimum subset size (4 planar, 6 otherwise)
+};
+
+namespace engine_detail {
+
+inline std::int64_t clamp_k_max(std::int64_t m, std::int64_t k) { return (k <= 0 || k > m) ? m : k; }
+
+inline int resolve_threads(int threads) {
+  int T = threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency());
+  if (T < 1) T = 1;
+  if (T > kMaxBruteThreads) T = kMaxBruteThreads;
+  return T;
+}
+
+// Method arena (after the engine's own buffers): enough for any algorithm, its exchange incumbent,
+// and a certify relaxation (run after the method, in the same memory).
+inline void method_arena(std::int64_t n, std::int64_t k, int T, std::size_t& nd, std::size_t& ni) {
+  nd = optimal_workspace_doubles(n, k) + relax_workspace_doubles(n) + max_area_workspace_doubles(n, k) + 64;
+  ni = optimal_workspace_ints(n, k) + brute_force_workspace_ints(k, T) + greedy_workspace_ints(n) +
+       max_area_workspace_ints(n, k) + 2 * static_cast<std::size_t>(n) + 64;
+}
+
+}  // namespace engine_detail
+
+// Workspace for a call with m input points.  k: the settings' k (0, the hull size, sizes for the
+// worst case k = m).  Depends on settings.threads (brute force) only through the thread count.
+inline SelectWorkspaceSize select_workspace_size(const SelectSettings& s, std::int64_t m) {
+  SelectWorkspaceSize w;
+  if (m < 0) m = 0;
+  const std::int64_t k = engine_detail::clamp_k_max(m, s.k);
+  const int T = s.method == Method::brute_force ? engine_detail::resolve_threads(s.threads) : 1;
+  std::size_t nd, ni;
+  engine_detail::method_arena(m, k, T, nd, ni);
+  const std::size_t M = static_cast<std::size_t>(m);
+  w.doubles = 12 * M + 2 * M + 2 * M + nd;  // rows, image coordinates, hull coordinates, method arena
+  // hull points: the monotone chain's (the largest); hull ints: Chan's groups for any cap k >= 1
+  w.hull_points = static_cast<std::size_t>(hull_workspace_size(m, HullMethod::monotone).points);
+  w.ints = 4 * M + (M + 2) + ni;  // map, hull, selection, flags, Chan's groups, method arena
+  return w;
+}
+
+namespace engine_detail {
+
+inline Status fail(SelectOutput& out, Status s, SelectReason r, std::int64_t index = -1) {
+  out.status = s;
+  out.reason = r;
+  out.reason_index = index;
+  return s;
+}
+
+inline bool finite_pos(double v) { return v > 0 && v <= std::numeric_limits<double>::max(); }
+
+inline Status check_settings(const SelectSettings& s, SelectOutput& out) {
+  const int mi = static_cast<int>(s.method);
+  if (mi < 0 || mi >= kMethodCount) return fail(out, Status::invalid_input, SelectReason::bad_method);
+  const int ci = static_cast<int>(s.criterion);
+  if (ci < 0 || ci > 3) return fail(out, Status::invalid_input, SelectReason::bad_criterion);
+  const int ai = static_cast<int>(s.attitude);
+  if (ai < 0 || ai > 1) return fail(out, Status::invalid_input, SelectReason::bad_attitude);
+  if (s.k < 0) return fail(out, Status::invalid_input, SelectReason::bad_k);
+  if (!(s.time_limit_s == kNoTimeLimit || finite_pos(s.time_limit_s)))
+    return fail(out, Status::invalid_input, SelectReason::bad_time_limit);
+  if (!(s.gap_tol >= 0 && s.gap_tol <= std::numeric_limits<double>::max()))
+    return fail(out, Status::invalid_input, SelectReason::bad_gap_tol);
+  const int st = static_cast<int>(s.start);
+  if (s.threads < 0 || s.max_nodes < 0 || !(s.rel_tol > 0 && s.rel_tol < 1) || s.max_iter < 0 ||
+      s.both_below < 0 || !(s.max_subsets >= 1) || st < 0 || st > 3 || (s.direction != 1 && s.direction != -1))
+    return fail(out, Status::invalid_input, SelectReason::bad_option);
+  return Status::ok;
+}
+
+// splitmix64: a small, well-mixed generator for the random baseline (deterministic per seed).
+inline std::uint64_t splitmix64(std::uint64_t& x) {
+  std::uint64_t z = (x += 0x9E3779B97F4A7C15ull);
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
+  return z ^ (z >> 31);
+}
+
+// Uniform integer in [0, n) without modulo bias (Lemire's rejection).
+inline std::uint64_t uniform_below(std::uint64_t& state, std::uint64_t n) {
+  const std::uint64_t lim = (~std::uint64_t{0} - n + 1) % n;  // 2^64 mod n
+  for (;;) {
+    const std::uint64_t r = splitmix64(state);
+    if (r >= lim) return r % n;
+  }
+}
+
+inline double seconds_since(std::chrono::steady_clock::time_point t0) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+}  // namespace engine_detail
+
+inline Status select(const SelectInput& in, const SelectSettings& set, SelectWorkspace& ws, SelectOutput& out) {
+  using namespace engine_detail;
+  const std::int64_t m = in.m;
+  out.status = Status::ok;
+  out.reason = SelectReason::none;
+  out.reason_index = -1;
+  out.k = 0;
+  out.has_bound = false;
+  out.proven_optimal = false;
+  out.nodes = -1;
+  out.evaluated = 0;
+  out.iterations = 0;
+  out.start = 0;
+  out.hull_size = -1;
+  out.capped = out.grown = false;
+  out.area_px2 = 0;
+  out.seconds = 0;
+  out.n_points = m;
+  out.n_candidates = 0;
+  Status s = check_settings(set, out);
+  if (s != Status::ok) return s;
+  if (m < 0 || (m > 0 && (!in.points || !out.indices)) || (in.n_candidates < 0) ||
+      (in.n_candidates > 0 && !in.candidates))
+    return fail(out, Status::invalid_input, SelectReason::bad_input);
+
+  // ---- workspace ---------------------------------------------------------------------------
+  const SelectWorkspaceSize need_ws = select_workspace_size(set, m);
+  if (ws.nd < need_ws.doubles || ws.ni < need_ws.ints || ws.nhp < need_ws.hull_points ||
+      (need_ws.doubles && !ws.d) || (need_ws.ints && !ws.i) || (need_ws.hull_points && !ws.hp))
+    return fail(out, Status::capacity, SelectReason::capacity);
+  const std::size_t M = static_cast<std::size_t>(m);
+  double* U = ws.d;                 // 12 m: rows (then compacted, weighted, candidates first)
+  double* xy = U + 12 * M;          // 2 m: image coordinates (compacted)
+  double* hxy = xy + 2 * M;         // 2 m: hull vertex coordinates (max-area)
+  std::int64_t* map = ws.i;         // m: candidate -> input row; first: per-point state
+  std::int64_t* hull = map + M;     // m: hull of the candidates (candidate indices)
+  std::int64_t* sel = hull + M;     // m: the selection (candidate indices)
+  std::int64_t* flag = sel + M;     // m: scratch flags
+  std::int64_t* hull_ints = flag + M;
+  const std::size_t n_hull_ints = M + 2;
+  Arena A{hxy + 2 * M, ws.nd - 16 * M, 0, hull_ints + n_hull_ints, ws.ni - 4 * M - n_hull_ints, 0};
+  HullWorkspace hws{ws.hp, static_cast<std::int64_t>(ws.nhp), hull_ints, static_cast<std::int64_t>(n_hull_ints)};
+
+  // ---- linearise and classify --------------------------------------------------------------
+  Linearizer lin;
+  {
+    Vec3 ang;
+    const Vec3* angp = nullptr;
+    if (in.euler) {
+      ang = Vec3(in.euler[0], in.euler[1], in.euler[2]);
+      angp = &ang;
+    }
+    s = Linearizer::make(in.camera, in.pose, set.attitude, angp, lin);
+    if (s == Status::gimbal_lock) return fail(out, s, SelectReason::gimbal_lock);
+    if (s != Status::ok) return fail(out, Status::invalid_input, SelectReason::bad_pose);
+  }
+  bool planar = true;
+  for (std::int64_t r = 0; r < m; ++r) {
+    const double* p = in.points + 3 * r;
+    if (!(std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2])))
+      return fail(out, Status::invalid_input, SelectReason::points_not_finite, r);
+    if (p[2] != 0.0) planar = false;
+    if (in.sigma_px && !finite_pos(in.sigma_px[r])) return fail(out, Status::invalid_input, SelectReason::bad_sigma, r);
+    if (in.image_xy && !(std::isfinite(in.image_xy[2 * r]) && std::isfinite(in.image_xy[2 * r + 1])))
+      return fail(out, Status::invalid_input, SelectReason::image_not_finite, r);
+  }
+  out.need = planar ? 4 : 6;
+  // candidate flags: flag[r] = 1 when row r may be selected
+  if (in.n_candidates > 0 || in.candidates) {
+    for (std::int64_t r = 0; r < m; ++r) flag[r] = 0;
+    for (std::int64_t q = 0; q < in.n_candidates; ++q) {
+      const std::int64_t r = in.candidates[q];
+      if (r < 0 || r >= m || flag[r]) return fail(out, Status::invalid_input, SelectReason::bad_candidate, q);
+      flag[r] = 1;
+    }
+  } else {
+    for (std::int64_t r = 0; r < m; ++r) flag[r] = 1;
+  }
+  std::int64_t n = 0;
+  for (std::int64_t r = 0; r < m; ++r) {
+    const Vec3 p(in.points[3 * r], in.points[3 * r + 1], in.points[3 * r + 2]);
+    Mat26 J;
+    Vec2 q;
+    std::uint8_t v;
+    if (lin.jacobian(p, J, q) != Status::ok) {
+      v = behind;
+    } else {
+      v = lin.cam.in_image(q(0), q(1)) ? visible : outside_image;
+      const bool cand = flag[r] && (v == visible || (in.image_xy && v == outside_image));
+      if (cand) {
+        const double sc = in.sigma_px ? 1.0 / in.sigma_px[r] : 1.0;
+        double* Ui = U + 12 * n;
+        for (int a = 0; a < 2; ++a)
+          for (int c = 0; c < 6; ++c) Ui[6 * a + c] = sc * J(a, c);
+        xy[2 * n] = in.image_xy ? in.image_xy[2 * r] : q(0);
+        xy[2 * n + 1] = in.image_xy ? in.image_xy[2 * r + 1] : q(1);
+        map[n++] = r;
+      }
+    }
+    if (out.visibility) out.visibility[r] = v;
+  }
+  out.n_candidates = n;
+  if (n < out.need) return fail(out, Status::too_few_points, SelectReason::too_few_candidates);
+  for (std::int64_t j = 0; j < 12 * n; ++j)
+    if (!std::isfinite(U[j])) return fail(out, Status::invalid_input, SelectReason::points_not_finite, map[j / 12]);
+
+  // ---- the hull (needed by k = 0 and the hull-based methods and starts) ----------------------
+  const Method meth = set.method;
+  const bool need_hull = set.k == 0 || meth == Method::hull || meth == Method::chan || meth == Method::max_area ||
+                         ((meth == Method::exchange || meth == Method::optimal) &&
+                          (set.start == ExchangeStart::auto_ || set.start == ExchangeStart::hull));
+  std::int64_t h = 0;
+  if (need_hull) {
+    s = convex_hull(xy, n, HullMethod::monotone, -1, hws, hull, h);
+    if (s != Status::ok) return fail(out, s, SelectReason::method_failed);
+    out.hull_size = h;
+  }
+
+  // ---- k -----------------------------------------------------------------------------------
+  std::int64_t k;
+  if (set.k == 0) {
+    k = meth == Method::all ? n : h;
+    if (meth != Method::hull && meth != Method::chan && k < out.need) k = out.need;
+  } else {
+    k = set.k;
+    if (k < out.need) return fail(out, Status::invalid_input, SelectReason::k_below_minimum);
+    if (k > n) {
+      if (!set.clamp_k) return fail(out, Status::invalid_input, SelectReason::k_above_candidates);
+      k = n;
+    }
+  }
+
+  // ---- the method --------------------------------------------------------------------------
+  const SelectProblem P{U, n, set.criterion};
+  SelectOptions o;
+  o.time_limit_s = set.time_limit_s == kNoTimeLimit ? -1.0 : set.time_limit_s;  // TODO(#11 merge): pass as is
+  o.threads = set.method == Method::brute_force ? resolve_threads(set.threads) : 1;
+  if (set.max_nodes > 0) o.max_nodes = set.max_nodes;
+  o.direction = set.direction;
+  o.max_iter = set.max_iter;
+  o.rel_tol = set.rel_tol;
+  SelectResult R;
+  R.idx = sel;
+  std::int64_t ks = k;  // size of the selection
+  bool method_bound = false;
+  const auto t0 = std::chrono::steady_clock::now();
+  switch (meth) {
+    case Method::hull:
+    case Method::chan: {
+      if (meth == Method::hull && k >= h) {  // the whole hull (it may have fewer than k vertices)
+        for (std::int64_t j = 0; j < h; ++j) sel[j] = hull[j];
+        ks = h;
+      } else {                               // the paper's wrap, stopped after k vertices
+        s = convex_hull(xy, n, HullMethod::chan, k, hws, sel, ks);
+        if (s != Status::ok) return fail(out, s, SelectReason::method_failed);
+        out.capped = ks >= k && k < h;
+      }
+      break;
+    }
+    case Method::max_area: {
+      if (h >= 3 && k <= h) {
+        for (std::int64_t j = 0; j < h; ++j) {
+          hxy[2 * j] = xy[2 * hull[j]];
+          hxy[2 * j + 1] = xy[2 * hull[j] + 1];
+        }
+        double* best = A.take_d(max_area_workspace_doubles(h, k));
+        std::int64_t* back = A.take_i(max_area_workspace_ints(h, k));
+        std::int64_t* sub = A.take_i(static_cast<std::size_t>(k));
+        if (!best || !back || !sub) return fail(out, Status::capacity, SelectReason::capacity);
+        s = max_area_kgon(hxy, h, k, best, back, sub, out.area_px2);
+        if (s != Status::ok) return fail(out, s, SelectReason::method_failed);
+        for (std::int64_t j = 0; j < k; ++j) sel[j] = hull[sub[j]];
+        sort_small(sel, k);
+      } else {
+        o.initial = hull;
+        o.n_initial = h;
+        o.direction = 1;
+        s = select_greedy(P, k, o, A, R);
+        if (s != Status::ok) return fail(out, s, SelectReason::method_failed);
+        out.grown = true;
+      }
+      break;
+    }
+    case Method::greedy:
+      s = select_greedy(P, k, o, A, R);
+      if (s != Status::ok) return fail(out, s, SelectReason::method_failed);
+      break;
+    case Method::exchange:
+    case Method::optimal: {
+      int mask;
+      switch (set.start) {
+        case ExchangeStart::hull: mask = 1; break;
+        case ExchangeStart::forward: mask = 2; break;
+        case ExchangeStart::backward: mask = 4; break;
+        default: mask = (h > 0 ? 1 : 0) | 2 | (n <= set.both_below ? 4 : 0); break;
+      }
+      if (mask & 1) {
+        o.initial = hull;
+        o.n_initial = h;
+      }
+      o.starts = mask;
+      if (meth == Method::exchange) {
+        s = select_exchange(P, k, o, A, R);
+      } else {
+        s = select_optimal(P, k, o, A, R);
+        method_bound = true;
+        out.nodes = R.nodes;
+      }
+      if (s != Status::ok && s != Status::time_limit) return fail(out, s, SelectReason::method_failed);
+      out.start = R.start;
+      if (meth == Method::exchange) out.iterations = R.nodes;
+      break;
+    }
+    case Method::brute_force: {
+      const std::int64_t total = binom_sat(n, k);
+      if (total >= (std::int64_t(1) << 62) ||
+          (static_cast<double>(total) > set.max_subsets && set.time_limit_s == kNoTimeLimit))
+        return fail(out, Status::invalid_input, SelectReason::too_many_subsets);
+      s = select_brute_force(P, k, o, A, R);
+      if (s != Status::ok && s != Status::time_limit) return fail(out, s, SelectReason::method_failed);
+      method_bound = s == Status::ok;
+      out.nodes = R.nodes;
+      break;
+    }
+    case Method::relaxation:
+      s = select_relaxation(P, k, o, A, R);
+      if (s != Status::ok) return fail(out, s, SelectReason::method_failed);
+      method_bound = true;
+      out.iterations = R.nodes;
+      break;
+    case Method::random: {
+      std::uint64_t st = set.seed;
+      for (std::int64_t i = 0; i < n; ++i) flag[i] = i;
+      for (std::int64_t j = 0; j < k; ++j) {  // partial Fisher-Yates
+        const std::int64_t r = j + static_cast<std::int64_t>(uniform_below(st, static_cast<std::uint64_t>(n - j)));
+        const std::int64_t t = flag[j];
+        flag[j] = flag[r];
+        flag[r] = t;
+        sel[j] = flag[j];
+      }
+      sort_small(sel, k);
+      break;
+    }
+    case Method::all:
+      for (std::int64_t j = 0; j < k; ++j) sel[j] = j;
+      break;
+  }
+  out.seconds = seconds_since(t0);
+  const Status method_status = s == Status::time_limit ? Status::time_limit : Status::ok;
+  if (meth == Method::exchange || meth == Method::optimal || meth == Method::brute_force ||
+      meth == Method::relaxation || meth == Method::greedy || (meth == Method::max_area && out.grown))
+    out.evaluated = R.evaluated;
+  // ---- evaluate the selection ---------------------------------------------------------------
+  if (ks < out.need) return fail(out, Status::too_few_points, SelectReason::selection_too_small);
+  Mat6 G;
+  double phi;
+  s = evaluate_subset(P, sel, ks, G, phi);
+  if (s != Status::ok) return fail(out, Status::singular, SelectReason::singular_selection);
+  Dop d;
+  dop_from_covariance(G, d);
+  out.pdop = d.pdop;
+  out.adop = d.adop;
+  out.gdop = d.gdop;
+  out.phi = phi;
+  out.value = value_from_phi(set.criterion, phi);
+  out.k = ks;
+  for (std::int64_t j = 0; j < ks; ++j) out.indices[j] = map[sel[j]];
+
+  // ---- bound and gap -----------------------------------------------------------------------
+  double phi_lb = -std::numeric_limits<double>::infinity();
+  if (method_bound && R.phi_lower > -std::numeric_limits<double>::infinity()) {
+    phi_lb = R.phi_lower;
+    out.has_bound = true;
+  } else if (set.certify) {
+    A.ud = 0;  // the method is done: its arena is free again
+    A.ui = 0;
+    SelectResult C;
+    C.idx = flag;
+    SelectOptions co;
+    co.rel_tol = set.rel_tol;
+    co.time_limit_s = o.time_limit_s;
+    const Status cs = select_relaxation(P, ks, co, A, C);
+    if ((cs == Status::ok || cs == Status::time_limit) && C.phi_lower > -std::numeric_limits<double>::infinity()) {
+      phi_lb = C.phi_lower;
+    } else {
+      phi_lb = is_trace(set.criterion) ? 0.0 : -std::numeric_limits<double>::infinity();  // always valid
+    }
+    out.has_bound = true;
+  }
+  if (out.has_bound) {
+    double lb = value_from_phi(set.criterion, phi_lb);
+    double gap;
+    if (!is_trace(set.criterion)) gap = out.value - lb;
+    else gap = lb > 0 ? out.value / lb - 1.0 : std::numeric_limits<double>::infinity();
+    if (gap < 0.0 && gap > -1e-9) {  // bound and value agree to rounding: the search closed the gap
+      lb = out.value;
+      gap = 0.0;
+    }
+    out.lower_bound = lb;
+    out.gap = gap;
+    out.proven_optimal = (meth == Method::optimal || meth == Method::brute_force) && method_status == Status::ok &&
+                         gap <= 0.0;
+  }
+  out.status = method_status;
+  return method_status;
+}
+
+// Convenience overload: the plain case (no measured coordinates, every point a candidate).
+inline Status select(const Camera& cam, const Pose& pose, const double* points, std::int64_t m,
+                     const double* sigma_px, const SelectSettings& set, SelectWorkspace& ws, SelectOutput& out) {
+  SelectInput in;
+  in.camera = cam;
+  in.pose = pose;
+  in.points = points;
+  in.m = m;
+  in.sigma_px = sigma_px;
+  return select(in, set, ws, out);
+}
+
+}  // namespace hullnav
