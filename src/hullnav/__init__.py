@@ -16,7 +16,7 @@ from .errors import (
 )
 from .hull import convex_hull
 from .model import Camera, Dop, DopBatch, Pose, Projection, dop, jacobian, project
-from .select import Selection, methods, select
+from .select import Criterion, ExchangeStart, Method, Selection, methods, select
 from .estimate import PoseEstimate, estimate_pose
 from .robust import Consensus, reject_outliers
 from .pipeline import ImagePose, pose_from_image, select_from_image
@@ -42,6 +42,9 @@ __all__ = [
     "pose_from_image",
     "ImagePose",
     "Selection",
+    "Method",
+    "Criterion",
+    "ExchangeStart",
     "methods",
     "HullnavError",
     "InvalidInputError",
