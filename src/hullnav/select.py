@@ -15,7 +15,7 @@ import numpy as np
 
 from . import _core
 from .errors import InvalidInputError
-from .model import Camera, Pose, _check, as_points
+from .model import Camera, Pose, _check, _sigma, as_points
 
 Selection = _core.Selection
 Method = _core.Method
@@ -80,27 +80,6 @@ def _num(value, what: str, kind=float):
             raise InvalidInputError(f"{what} must be an integer, got {value!r}")
         return int(value)
     return float(value)
-
-
-def _sigma_arg(sigma_px, m: int):
-    """None for a scalar sigma (the DOP does not depend on it), else a float64 (m,) array."""
-    if type(sigma_px) is float or type(sigma_px) is int:
-        s = float(sigma_px)
-    elif np.ndim(sigma_px) == 0:
-        s = _num(sigma_px if not isinstance(sigma_px, np.ndarray) else sigma_px.item(), "sigma_px")
-    else:
-        if np.iscomplexobj(sigma_px):
-            raise InvalidInputError("sigma_px must be real, got a complex array")
-        try:
-            a = np.ascontiguousarray(sigma_px, dtype=np.float64)
-        except (TypeError, ValueError):
-            raise InvalidInputError("sigma_px: not a numeric array") from None
-        if a.shape != (m,):
-            raise InvalidInputError(f"sigma_px: expected one value per point, shape ({m},), got {a.shape}")
-        return a
-    if not (math.isfinite(s) and s > 0):
-        raise InvalidInputError(f"sigma_px must be finite and > 0, got {s}")
-    return None
 
 
 _SETTINGS_CACHE: dict = {}
@@ -171,7 +150,7 @@ def _engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limi
         if not 0 <= v < 2 ** 62:
             raise InvalidInputError(f"{name} must be an integer >= 0, got {v!r}")
         ints.append(v)
-    return (meth, k, crit, _sigma_arg(sigma_px, m), att, bool(certify), tl, gap_tol, sd, th, st, ints[0], dirn,
+    return (meth, k, crit, _sigma(sigma_px, m)[1], att, bool(certify), tl, gap_tol, sd, th, st, ints[0], dirn,
             ints[1], _num(max_subsets, "max_subsets"), _num(rel_tol, "rel_tol"), ints[2])
 
 

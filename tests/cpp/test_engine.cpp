@@ -16,7 +16,7 @@
 
 #define EIGEN_RUNTIME_NO_MALLOC
 #include "alloc_guard.hpp"
-#include "hullnav/core.hpp"
+#include "hullnav/engine.hpp"
 
 using namespace hullnav;
 
