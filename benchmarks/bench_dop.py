@@ -15,7 +15,7 @@ import timeit
 import numpy as np
 
 import hullnav
-from hullnav import _reference as ref
+from hullnav.core import _reference as ref
 
 
 def per_call(fn, number: int, repeat: int) -> float:

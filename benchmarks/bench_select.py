@@ -18,7 +18,7 @@ import numpy as np
 
 import hullnav
 from hullnav import _core
-from hullnav.select import make_problem
+from hullnav.core.select import make_problem
 
 CAM = hullnav.Camera.paper()
 POSE = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30.0, 10.0, 25.0])

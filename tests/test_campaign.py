@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from hullnav import campaign
-from hullnav.campaign import ConfigError, config, paper
+from hullnav.campaign import ConfigError, config
+from hullnav.studies import paper
 from hullnav.campaign.executors import Chunk, InProcess
 from hullnav.campaign.progress import Progress
 from hullnav.campaign.store import COLUMNS, Store

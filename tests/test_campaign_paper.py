@@ -9,9 +9,9 @@ import pytest
 
 import hullnav
 from hullnav import campaign
-from hullnav.campaign import paper
+from hullnav.studies import paper
 from hullnav.campaign.executors import InProcess
-from hullnav.campaign.report import Results
+from hullnav.report.campaign import Results
 from hullnav.campaign.store import Store
 from hullnav.cli import main
 

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import hullnav
-from hullnav import _reference as ref
+from hullnav.core import _reference as ref
 
 CAM = hullnav.Camera.paper()
 PAPER_T = [0.5, 1.0, 10.0]
@@ -131,7 +131,7 @@ def test_jacobian_matches_finite_differences_euler():
         pts = rng.uniform(-1, 1, (12, 3))
         pose = hullnav.Pose.from_euler_rad(t, a)
         H = hullnav.jacobian(CAM, pose, pts, only_visible=False) if hullnav.project(CAM, pose, pts).visible.all() \
-            else hullnav.model._core.linearise(CAM, pose, pts, 0)[0]
+            else hullnav._core.linearise(CAM, pose, pts, 0)[0]
         Hn = ref.jacobian_numeric(CAM.fx, a, t, pts, h=1e-5)
         assert rel_err(H, Hn) <= 1e-7
         # the paper's scalar partials (typos corrected) give the same matrix
@@ -152,7 +152,7 @@ def test_jacobian_matches_finite_differences_rotvec():
         pts = rng.uniform(-1, 1, (10, 3))
         R = ref.euler_paper(*a)
         pose = hullnav.Pose.from_matrix(t, R)
-        H = hullnav.model._core.linearise(CAM, pose, pts, 1)[0]
+        H = hullnav._core.linearise(CAM, pose, pts, 1)[0]
         Hn = np.zeros_like(H)
         h = 1e-5
         for j in range(6):

@@ -117,7 +117,7 @@ def test_select_from_image_uses_the_measured_points():
 
 def test_render_matches_the_camera_model():
     pytest.importorskip("cv2")
-    from hullnav import vision as V
+    from hullnav.image import vision as V
 
     tex = np.zeros((64, 96), np.uint8)
     uv = np.array([[0.0, 0.0], [95.0, 63.0], [40.3, 12.7]])
@@ -158,7 +158,7 @@ def test_demo_cli(run_cli, tmp_path):
 
 
 def test_approach_runs_and_is_deterministic():
-    from hullnav.approach import ApproachConfig, run_approach
+    from hullnav.studies.approach import ApproachConfig, run_approach
 
     cfg = ApproachConfig(frames=4, trials=2, repeats=1)
     a = run_approach(cfg, ("hull", "exchange", "all"))

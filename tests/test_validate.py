@@ -12,7 +12,7 @@ from hullnav import campaign
 from hullnav.campaign import ConfigError
 from hullnav.campaign.executors import InProcess
 from hullnav.campaign.trial import run_chunk
-from hullnav.validate import Scenario, campaign_config, summarise, validate
+from hullnav.studies.validate import Scenario, campaign_config, summarise, validate
 
 SMALL = dict(methods=("hull", "all"), trials=24, sweep_trials=8, sigmas=(0.5, 2), ranges=(5, 20), depths=(0, 0.5))
 
@@ -38,7 +38,7 @@ def test_prediction_matches_measured_error(tmp_path):
 def test_config_labels_and_shared_cells():
     cfg = campaign_config(Scenario(), ("hull", "exchange:gdop"), 10, 0, sigmas=(0.5, 2), ranges=(5, 10),
                           depths=(0, 1), sweep_trials=4)
-    assert cfg["trial"] == "hullnav.validate:validation_trial"
+    assert cfg["trial"] == "hullnav.studies.validate:validation_trial"
     m = cfg["methods"]
     assert m["exchange_gdop"]["criterion"] == "gdop" and m["exchange_gdop"]["options"]["spec"] == "exchange:gdop"
     assert m["hull-cold"]["options"]["init"] == "cold" and m["hull-s2"]["options"]["sigma_px"] == 2.0

@@ -6,7 +6,7 @@ beyond).  The numerics live in a header-only C++17 core (``cpp/include/hullnav``
 thin layer over it.
 """
 
-from .errors import (
+from .core.errors import (
     DegenerateGeometryError,
     HullnavError,
     InvalidInputError,
@@ -14,12 +14,20 @@ from .errors import (
     TooFewPointsError,
     VisibilityError,
 )
-from .hull import convex_hull
-from .model import Camera, Dop, DopBatch, Pose, Projection, dop, jacobian, project
-from .select import Selection, methods, select
-from .estimate import PoseEstimate, estimate_pose
-from .robust import Consensus, reject_outliers
-from .pipeline import ImagePose, pose_from_image, select_from_image
+from .core.hull import convex_hull
+from .core.model import Camera, Dop, DopBatch, Pose, Projection, dop, jacobian, project
+from .core.select import Selection, methods, select
+from .core.estimate import PoseEstimate, estimate_pose
+from .image.robust import Consensus, reject_outliers
+from .image.pipeline import ImagePose, pose_from_image, select_from_image
+
+import sys as _sys
+
+from .core import errors
+
+# `hullnav.errors` is the path users import the exceptions from; it is `hullnav.core.errors`.
+_sys.modules[__name__ + ".errors"] = errors
+del _sys
 
 __version__ = "0.1.0"
 

@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..errors import InvalidInputError
+from ..core.errors import InvalidInputError
 
 SCHEMA_VERSION = 1
 POSE_PARAMS = ("tx", "ty", "tz", "phi", "theta", "psi")

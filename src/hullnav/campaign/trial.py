@@ -84,7 +84,7 @@ def run_chunk(cfg: dict, exp: dict, trials: list[int]) -> list[tuple]:
 
 
 def camera_of(cfg: dict):
-    from ..model import Camera
+    from ..core.model import Camera
 
     c = cfg["camera"]
     key = (c["focal_mm"], c["pixel_um"], c["width"], c["height"])
@@ -129,9 +129,9 @@ def method_seed(trial: int, exp_id: int, root_seed: int, label: str) -> int:
 
 
 def selection_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator) -> list[dict]:
-    from ..errors import HullnavError
-    from ..model import Pose
-    from ..select import select
+    from ..core.errors import HullnavError
+    from ..core.model import Pose
+    from ..core.select import select
 
     cam = camera_of(cfg)
     pts = draw_points(exp["target"], exp["n"], rng)

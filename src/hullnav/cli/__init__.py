@@ -32,7 +32,7 @@ def build_parser() -> HullnavArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from ..errors import HullnavError
+    from ..core.errors import HullnavError
 
     parser = build_parser()
     args = parser.parse_args(argv)

@@ -10,7 +10,7 @@ from .common import CliError, positive_float, positive_int
 
 
 def add_parser(sub) -> None:
-    from ..approach import DEFAULT_METHODS, ApproachConfig
+    from ..studies.approach import DEFAULT_METHODS, ApproachConfig
 
     c = ApproachConfig()
     p = sub.add_parser("approach", help="approach sequence: pose error and estimator time vs range per method",
@@ -37,7 +37,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..approach import ApproachConfig, run_approach
+    from ..studies.approach import ApproachConfig, run_approach
 
     if args.points < 6:
         raise CliError("--points must be at least 6")
@@ -53,7 +53,7 @@ def run(args) -> int:
                          outlier_fraction=args.outliers, trials=args.trials, init=args.init, seed=args.seed)
     log = None if args.quiet else (lambda s: print(f"[approach] {s}", file=sys.stderr, flush=True))
     res = run_approach(cfg, methods, progress=log)
-    from ..plots.pipeline import approach_figures
+    from ..report.pipeline import approach_figures
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -45,7 +45,7 @@ def _store_dir(d: str) -> Path:
 
 def _run(args) -> int:
     from ..campaign import load, run
-    from ..campaign.report import generic_report
+    from ..report.campaign import generic_report
 
     cfg = load(args.config)
     out = Path(args.out or f"{Path(args.config).stem}-results")
@@ -76,7 +76,7 @@ def _check(args) -> int:
 
 
 def _report(args) -> int:
-    from ..campaign.report import generic_report
+    from ..report.campaign import generic_report
 
     d = _store_dir(args.dir)
     generic_report(d, args.out)

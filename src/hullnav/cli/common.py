@@ -93,7 +93,7 @@ def add_camera_pose_options(p: argparse.ArgumentParser) -> None:
 
 
 def camera_pose(args):
-    from ..model import Camera, Pose
+    from ..core.model import Camera, Pose
 
     cam = Camera.from_sensor(args.focal_mm, args.pixel_um, args.width, args.height)
     pose = Pose.from_euler(args.position, args.attitude_deg)
@@ -137,7 +137,7 @@ def read_points(path: str) -> np.ndarray:
 
 def visible_points(cam, pose, pts):
     """Indices of the visible points; points behind the camera are an error."""
-    from ..model import BEHIND_CAMERA, project
+    from ..core.model import BEHIND_CAMERA, project
 
     proj = project(cam, pose, pts)
     behind = np.flatnonzero(proj.status == BEHIND_CAMERA)

@@ -9,7 +9,7 @@ from .common import CliError, float_list, positive_float, positive_int
 
 
 def add_parser(sub) -> None:
-    from ..demo import DemoConfig
+    from ..studies.demo import DemoConfig
 
     d = DemoConfig()
     p = sub.add_parser("demo", help="image-to-pose demo on a rendered textured plate (needs the vision extra)",
@@ -22,7 +22,7 @@ def add_parser(sub) -> None:
     p.add_argument("--attitude-deg", type=float_list(3, "--attitude-deg"), default=list(d.attitude_deg),
                    metavar="PHI,THETA,PSI", help="the paper's Euler angles, degrees (20,-15,10)")
     p.add_argument("--plate-m", type=positive_float, default=d.plate_m, help="plate width, m (1)")
-    from ..vision import TEXTURES
+    from ..image.vision import TEXTURES
 
     p.add_argument("--texture", choices=TEXTURES, default=d.texture, help="scikit-image sample image (astronaut)")
     p.add_argument("--detector", choices=("orb", "sift"), default=d.detector)
@@ -35,8 +35,8 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..demo import DemoConfig, run_demo
-    from ..select import methods
+    from ..studies.demo import DemoConfig, run_demo
+    from ..core.select import methods
 
     if args.method not in methods():
         raise CliError(f"--method: unknown method {args.method!r}; choose from {', '.join(sorted(methods()))}")
@@ -46,7 +46,7 @@ def run(args) -> int:
                      texture=args.texture, detector=args.detector, method=args.method, k=args.k,
                      threshold_px=args.threshold_px, seed=args.seed)
     summary, arrays = run_demo(cfg)
-    from ..plots.pipeline import demo_figure
+    from ..report.pipeline import demo_figure
 
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)

@@ -21,7 +21,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..model import dop
+    from ..core.model import dop
 
     pts = read_points(args.points)
     cam, pose = camera_pose(args)

@@ -25,8 +25,9 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..campaign import paper, run as run_campaign
-    from ..campaign.report import Results
+    from ..campaign import run as run_campaign
+    from ..studies import paper
+    from ..report.campaign import Results
     from ..campaign.store import Store
 
     if args.seed < 0:

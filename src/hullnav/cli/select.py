@@ -11,7 +11,7 @@ from .common import print_dop_lines, CliError, add_camera_pose_options, camera_p
 
 
 def _method_names() -> list[str]:
-    from ..select import methods
+    from ..core.select import methods
 
     return sorted(methods())
 
@@ -40,8 +40,8 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..hull import convex_hull
-    from ..select import methods, select
+    from ..core.hull import convex_hull
+    from ..core.select import methods, select
 
     names = sorted(methods())
     if args.method not in names:
@@ -61,7 +61,7 @@ def run(args) -> int:
     res["units"] = {"pdop": "m/px", "adop": "rad/px", "gdop": "mixed (m, rad)/px", "seconds": "s"}
     res = {k: (None if isinstance(v, float) and not math.isfinite(v) else v) for k, v in res.items()}
     if args.plot:
-        from ..plots.hull import image_plane
+        from ..report.hull import image_plane
 
         title = (f"{args.method}: k = {sel.k} of {sel.n_visible} visible ({sel.n_points} points)\n"
                  f"PDOP {sel.pdop:.4g} m/px   ADOP {sel.adop:.4g} rad/px   GDOP {sel.gdop:.4g}")

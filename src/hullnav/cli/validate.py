@@ -40,7 +40,7 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..validate import Scenario, validate
+    from ..studies.validate import Scenario, validate
 
     pos, att = SCENARIOS[args.scenario]
     sc = Scenario(position=tuple(args.position or pos), attitude_deg=tuple(args.attitude_deg or att),
@@ -63,7 +63,7 @@ def run(args) -> int:
               "continue with the same arguments and --resume", file=sys.stderr)
         return 130
     res["timing"]["total_seconds"] = time.perf_counter() - t0
-    from ..plots.validation import figures
+    from ..report.validation import figures
 
     out.mkdir(parents=True, exist_ok=True)
     res["figures"] = figures(res, out)

@@ -1,6 +1,6 @@
 """The image-to-pose demo: render a textured plate, match features, reject outliers, select, estimate.
 
-Numbers only (the figure is drawn by ``hullnav.plots.pipeline``; the command line is
+Numbers only (the figure is drawn by ``hullnav.report.pipeline``; the command line is
 ``hullnav demo``).  Needs the ``vision`` extra.
 
 Why this pose: the paper's Table 1 camera (1280 x 768 px, f = 426.97 px) sees a 1 m plate at the
@@ -16,10 +16,10 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .errors import InvalidInputError
-from .estimate import estimate_pose
-from .model import Pose, SensorCamera, dop, project
-from .pipeline import pose_from_image
+from ..core.errors import InvalidInputError
+from ..core.estimate import estimate_pose
+from ..core.model import Pose, SensorCamera, dop, project
+from ..image.pipeline import pose_from_image
 
 
 @dataclass(frozen=True)
@@ -58,7 +58,7 @@ def pose_dict(p: Pose) -> dict:
 
 def run_demo(cfg: DemoConfig = DemoConfig()) -> tuple[dict, dict]:
     """Run the demo. Returns (summary for demo.json, arrays for the figure)."""
-    from . import vision as V
+    from ..image import vision as V
 
     if cfg.plate_m <= 0:
         raise InvalidInputError("plate size must be > 0")

@@ -17,7 +17,7 @@ from typing import Callable
 
 import numpy as np
 
-from . import _core
+from .. import _core
 from .errors import InvalidInputError, TooFewPointsError
 from .model import VISIBLE, Camera, Pose, _attitude, _check, _sigma, as_points
 

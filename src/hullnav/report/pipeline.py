@@ -7,7 +7,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-import hullnav.plots  # noqa: F401  (sets the Agg backend)
+import hullnav.report  # noqa: F401  (sets the Agg backend)
 
 COLORS = {"hull": "C0", "chan": "C9", "exchange": "C1", "greedy": "C2", "optimal": "C3", "all": "C7",
           "random": "C5", "max-area": "C4", "relaxation": "C6", "brute-force": "C8"}
@@ -24,8 +24,8 @@ def demo_figure(arrays: dict, summary: dict, path: Path) -> str:
     """demo.png: the rendered view (cropped to the plate), the matches (inliers, rejected
     outliers), the convex hull of the inliers, the selected points and the target axes reprojected
     at the estimated pose (solid) and the true pose (dashed)."""
-    from ..hull import convex_hull
-    from ..model import project
+    from ..core.hull import convex_hull
+    from ..core.model import project
 
     img, xy, inl, sel = arrays["image"], arrays["xy"], arrays["inliers"], arrays["selected"]
     cam, truth, est, s = arrays["camera"], arrays["true"], arrays["estimated"], arrays["plate_m"]

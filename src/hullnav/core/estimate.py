@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _core
+from .. import _core
 from .errors import InvalidInputError
 from .model import Camera, Pose, _attitude, _sigma, as_points
 

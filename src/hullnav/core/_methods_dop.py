@@ -26,7 +26,7 @@ import math
 
 import numpy as np
 
-from . import _core
+from .. import _core
 from .errors import InvalidInputError
 from .select import MethodResult, Problem, register
 

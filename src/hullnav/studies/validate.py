@@ -8,7 +8,7 @@ method label, select, add sigma times that noise to the selected points' image c
 estimate the pose (``estimate_pose``) and record the error and the predicted covariance's
 diagonal.  Every trial's generator is ``default_rng([trial, experiment_id, seed])``, so the summary
 does not depend on how the trials were split, resumed or distributed (only ``timing`` does).
-Numbers only: plots live in ``hullnav.plots``, the command line in ``hullnav.cli.validate``.
+Numbers only: plots live in ``hullnav.report``, the command line in ``hullnav.cli.validate``.
 """
 
 from __future__ import annotations
@@ -22,14 +22,14 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import HullnavError, InvalidInputError
-from .select import methods as registered_methods
+from ..core.errors import HullnavError, InvalidInputError
+from ..core.select import methods as registered_methods
 
 DEFAULT_METHODS = ("hull", "exchange", "exchange:gdop", "all")
 DEFAULT_SIGMAS = (0.1, 0.25, 0.5, 1, 2, 4, 8)
 DEFAULT_RANGES = (3, 5, 10, 20, 40)
 DEFAULT_DEPTHS = (0.0, 0.25, 0.5, 1.0)
-TRIAL = "hullnav.validate:validation_trial"
+TRIAL = "hullnav.studies.validate:validation_trial"
 #: method options read (and removed before ``select``) by :func:`validation_trial`
 OWN_OPTIONS = ("init", "sigma_px", "spec")
 
@@ -79,10 +79,10 @@ def validation_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator)
     Row: status/error, k, n_visible, pdop/adop/gdop of the subset, ``seconds`` (the estimator's time),
     indices, the pose, and ``extra`` = {"err": estimate - truth (6), "pred_var": diag(sigma^2 G) (6)}.
     """
-    from .campaign.trial import camera_of, draw_points, draw_pose, method_seed
-    from .estimate import estimate_pose
-    from .model import Pose, dop, project
-    from .select import select
+    from ..campaign.trial import camera_of, draw_points, draw_pose, method_seed
+    from ..core.estimate import estimate_pose
+    from ..core.model import Pose, dop, project
+    from ..core.select import select
 
     cam = camera_of(cfg)
     pts = draw_points(exp["target"], exp["n"], rng)
@@ -155,7 +155,7 @@ def campaign_config(sc: Scenario, methods=DEFAULT_METHODS, trials: int = 1000, s
     share their base cell (same pose, points, trials), so the noise sweep's base sigma, the range
     sweep's base range and the depth sweep's base depth are the same trials.
     """
-    from .campaign.config import normalise
+    from ..campaign.config import normalise
 
     methods = available_methods(methods)
     lab = _labels(methods)
@@ -221,7 +221,7 @@ def _stats(recs: list[tuple], trials: int, failures: int, spec: str) -> dict:
 
 def _load(store, cfg: dict) -> dict:
     """(experiment id, label) -> summary dict, from every row of the store in key order."""
-    from .campaign.config import expand
+    from ..campaign.config import expand
 
     exps = {e.id: e for e in expand(cfg)}
     acc: dict[tuple, list] = {}
@@ -246,8 +246,8 @@ def _load(store, cfg: dict) -> dict:
 def summarise(store, sc: Scenario | None = None) -> dict:
     """The validation's JSON-ready summary, computed from a campaign store (a ``Store`` or its
     directory) alone.  Everything except ``timing`` depends only on the stored numbers."""
-    from .campaign.config import expand
-    from .campaign.store import Store
+    from ..campaign.config import expand
+    from ..campaign.store import Store
 
     own = not isinstance(store, Store)
     st = Store(store, create=False) if own else store
@@ -348,7 +348,7 @@ def validate(sc: Scenario, methods=DEFAULT_METHODS, trials: int = 1000, seed: in
     ``results.sqlite``; a temporary folder when None) with :func:`hullnav.campaign.run` — ``resume``
     continues a stopped run, ``workers`` / ``scheduler`` choose where it runs — and returns the
     JSON-ready summary of :func:`summarise`."""
-    from . import campaign
+    from .. import campaign
 
     cfg = campaign_config(sc, methods, trials, seed, sigmas, ranges, depths, sweep_trials, inits)
     with tempfile.TemporaryDirectory(prefix="hullnav-validate-") as tmp:

@@ -5,7 +5,7 @@ a :class:`ValueError`.  The classes are created by the C++ extension (so the cor
 map onto them directly) and re-exported here.
 """
 
-from ._core import (
+from .._core import (
     DegenerateGeometryError,
     HullnavError,
     InvalidInputError,

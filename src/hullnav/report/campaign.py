@@ -12,8 +12,8 @@ import math
 from collections import defaultdict
 from pathlib import Path
 
-from .config import POSE_PARAMS, expand
-from .store import Store
+from ..campaign.config import POSE_PARAMS, expand
+from ..campaign.store import Store
 
 
 class Results:
@@ -149,7 +149,7 @@ def generic_report(store_dir, out_dir=None) -> dict:
     with Store(store_dir, create=False) as st:
         res = Results(st)
     if res.cfg.get("study") == "paper-2019":
-        from .paper import paper_report
+        from ..studies.paper import paper_report
 
         return paper_report(res, out_dir)
     summ = generic_summary(res)

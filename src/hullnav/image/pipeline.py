@@ -20,12 +20,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _core
-from .errors import InvalidInputError, TooFewPointsError
-from .estimate import PoseEstimate, estimate_pose
-from .model import BEHIND_CAMERA, NOT_FINITE, Camera, Pose, _attitude, _sigma
+from .. import _core
+from ..core.errors import InvalidInputError, TooFewPointsError
+from ..core.estimate import PoseEstimate, estimate_pose
+from ..core.model import BEHIND_CAMERA, NOT_FINITE, Camera, Pose, _attitude, _sigma
 from .robust import Consensus, _check_inputs, reject_outliers
-from .select import CRITERIA, Problem, Selection, check_method, method_options, min_points, solve
+from ..core.select import CRITERIA, Problem, Selection, check_method, method_options, min_points, solve
 
 
 def _candidates(inliers, m: int) -> np.ndarray:

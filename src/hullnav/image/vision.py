@@ -17,8 +17,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import InvalidInputError
-from .model import Camera, Pose
+from ..core.errors import InvalidInputError
+from ..core.model import Camera, Pose
 
 TEXTURES = ("astronaut", "camera", "brick", "gravel", "grass", "coffee", "chelsea", "rocket", "moon")
 

@@ -15,7 +15,7 @@ time (fastest of ``repeats`` calls, median over the trials), the selection time 
 :func:`select_from_image` call, linearisation and DOP evaluation included; ``method_seconds``: the
 method alone, ``Selection.seconds``), and the gross errors
 (an error beyond 6 predicted standard deviations on any axis, e.g. the wrong branch of the planar
-ambiguity).  Numbers only; figures in ``hullnav.plots.pipeline``.
+ambiguity).  Numbers only; figures in ``hullnav.report.pipeline``.
 """
 
 from __future__ import annotations
@@ -25,11 +25,11 @@ from dataclasses import asdict, dataclass
 
 import numpy as np
 
-from .errors import HullnavError, InvalidInputError
-from .estimate import estimate_pose
-from .model import Camera, Pose, SensorCamera, dop, project
-from .pipeline import select_from_image
-from .robust import reject_outliers
+from ..core.errors import HullnavError, InvalidInputError
+from ..core.estimate import estimate_pose
+from ..core.model import Camera, Pose, SensorCamera, dop, project
+from ..image.pipeline import select_from_image
+from ..image.robust import reject_outliers
 from .validate import available_methods
 
 DEFAULT_METHODS = ("hull", "exchange", "greedy", "random", "all")

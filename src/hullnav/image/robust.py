@@ -34,9 +34,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .errors import DegenerateGeometryError, HullnavError, InvalidInputError, TooFewPointsError
-from .estimate import check_correspondences, estimate_pose
-from .model import Camera, Pose, project
+from ..core.errors import DegenerateGeometryError, HullnavError, InvalidInputError, TooFewPointsError
+from ..core.estimate import check_correspondences, estimate_pose
+from ..core.model import Camera, Pose, project
 
 _SEED_TAG = 0x52414E53  # "RANS": separates this generator's stream from other uses of the same seed
 

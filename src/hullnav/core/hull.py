@@ -8,7 +8,7 @@ collinear -> the two end points, one or two distinct points -> those points, no 
 
 from __future__ import annotations
 
-from . import _core
+from .. import _core
 
 #: Hull algorithms.
 HULL_METHODS = ("monotone", "graham", "chan")

@@ -7,7 +7,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-import hullnav.plots  # noqa: F401  (sets the Agg backend)
+import hullnav.report  # noqa: F401  (sets the Agg backend)
 
 AXES = ["t_x", "t_y", "t_z", "φ", "θ", "ψ"]
 

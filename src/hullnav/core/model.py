@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _core
+from .. import _core
 from .errors import InvalidInputError, VisibilityError
 
 Camera = _core.Camera

@@ -7,7 +7,7 @@ from pathlib import Path
 import matplotlib.pyplot as plt
 import numpy as np
 
-import hullnav.plots  # noqa: F401  (sets the Agg backend)
+import hullnav.report  # noqa: F401  (sets the Agg backend)
 
 
 def image_plane(path, camera, xy, visible, hull, selected, title: str) -> str:

@@ -19,8 +19,8 @@ import json
 import math
 from pathlib import Path
 
-from .config import normalise
-from .report import Results, fmt_pose, mean, rnd
+from ..campaign.config import normalise
+from ..report.campaign import Results, fmt_pose, mean, rnd
 
 STUDY = "paper-2019"
 TABLE1_POSITION = [0.5, 1.0, 10.0]
@@ -59,7 +59,7 @@ def _sizes(quick: bool) -> dict:
 
 
 def available_methods() -> set[str]:
-    from ..select import methods
+    from ..core.select import methods
 
     return set(methods())
 
@@ -70,13 +70,13 @@ def study_config(*, quick: bool = False, trials: int | None = None, seed: int = 
     have = available_methods() if methods is None else set(methods)
     for need in ("hull",):
         if need not in have:
-            from .config import ConfigError
+            from ..campaign.config import ConfigError
 
             raise ConfigError(f"the paper's study needs selection method {need!r}, which this build lacks "
                               f"(have: {', '.join(sorted(have))})")
     exact = "optimal" if "optimal" in have else ("brute-force" if "brute-force" in have else None)
     if exact is None:
-        from .config import ConfigError
+        from ..campaign.config import ConfigError
 
         raise ConfigError("the paper's study needs an exact search: selection method 'optimal' or 'brute-force'")
     sz = dict(_sizes(quick))
