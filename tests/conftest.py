@@ -2,12 +2,30 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
 
 import pytest
 
-sys.path.insert(0, str(Path(__file__).parent))  # for cpp_build
+TESTS = Path(__file__).parent
+sys.path.insert(0, str(TESTS))  # for cpp_build and the test-only campaign trials (campaign_trials)
+# campaign workers (process pools, Dask, CLI subprocesses) resolve "campaign_trials:..." too
+os.environ["PYTHONPATH"] = os.pathsep.join([str(TESTS), *filter(None, [os.environ.get("PYTHONPATH")])])
+
+import cpp_build  # noqa: E402
+
+
+def pytest_collection_finish(session):
+    """Compile the C++ test programs of the collected modules in the background, once each."""
+    cpp_build.start_prebuilds({str(item.path) for item in session.items})
+
+
+def pytest_terminal_summary(terminalreporter):
+    if cpp_build.compiled:
+        secs = sum(s for _, s in cpp_build.compiled)
+        terminalreporter.write_line(f"C++ test programs: {len(cpp_build.compiled)} builds "
+                                    f"({len({k for k, _ in cpp_build.compiled})} distinct), {secs:.0f} s of compiler time")
 
 
 @pytest.fixture

@@ -6,12 +6,15 @@ import numpy as np
 import pytest
 
 import hullnav
-from cpp_build import ROOT, build, have_compiler, run
+from cpp_build import ROOT, build, have_compiler, prebuild, run
+
+ONBOARD = ROOT / "examples" / "onboard.cpp"
+prebuild(ONBOARD)
 
 
 @pytest.mark.skipif(not have_compiler(), reason="no C++ compiler")
 def test_onboard_example_matches_python(tmp_path):
-    out = run(build(ROOT / "examples" / "onboard.cpp", tmp_path))
+    out = run(build(ONBOARD, tmp_path))
     rows = {line.split()[0]: line.split()[1:] for line in out.splitlines()}
     pts = np.array(rows["points"], dtype=float).reshape(-1, 3)
     cam = hullnav.Camera.paper()
