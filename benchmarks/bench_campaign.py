@@ -16,14 +16,20 @@ import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 from hullnav import campaign
 from hullnav.campaign import config
 
+# the no-op trial is test-only code: tests/campaign_trials.py (on the path of this process and its workers)
+_TESTS = str(Path(__file__).resolve().parents[1] / "tests")
+sys.path.insert(0, _TESTS)
+os.environ["PYTHONPATH"] = os.pathsep.join([_TESTS, *filter(None, [os.environ.get("PYTHONPATH")])])
+
 
 def synthetic(trials: int):
     return config.normalise({
-        "name": "bench", "seed": 1, "trials": trials, "trial": "hullnav.campaign.trial:synthetic_trial",
+        "name": "bench", "seed": 1, "trials": trials, "trial": "campaign_trials:synthetic_trial",
         "methods": {"a": {"method": "x"}, "b": {"method": "y"}},
         "grid": [{"points": [5, 6, 7, 8], "methods": ["a", "b"], "sweep": {"tz": [1.0, 2.0, 3.0, 4.0, 5.0]}}]})
 

@@ -17,7 +17,7 @@ from hullnav.campaign.executors import Chunk, InProcess
 from hullnav.campaign.progress import Progress
 from hullnav.campaign.store import COLUMNS, Store
 
-SYN = "hullnav.campaign.trial:synthetic_trial"
+SYN = "campaign_trials:synthetic_trial"
 SECONDS = 3 + COLUMNS.index("seconds")
 
 

@@ -20,7 +20,7 @@ TOML = """
 name = "kill-test"
 seed = 9
 trials = {trials}
-trial = "hullnav.campaign.trial:synthetic_trial"
+trial = "campaign_trials:synthetic_trial"
 
 [methods.a]
 method = "x"

@@ -41,7 +41,7 @@ def test_dask_dead_worker_retried(tmp_path):
     """A worker process dies mid-task (os._exit): the nanny restarts it, nothing is lost."""
     flag = tmp_path / "crashed"
     cfg = config.normalise({
-        "name": "crash", "seed": 1, "trials": 6, "trial": "hullnav.campaign.trial:synthetic_trial",
+        "name": "crash", "seed": 1, "trials": 6, "trial": "campaign_trials:synthetic_trial",
         "methods": {"a": {"method": "x", "options": {"crash_file": str(flag), "crash_trial": 2}}},
         "grid": [{"points": [5, 6], "methods": ["a"]}]})
     flag.touch()

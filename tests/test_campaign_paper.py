@@ -11,7 +11,8 @@ import hullnav
 from hullnav import campaign
 from hullnav.studies import paper
 from hullnav.campaign.executors import InProcess
-from hullnav.report.campaign import Results
+from hullnav.campaign.results import Results
+from hullnav.report.paper import paper_report
 from hullnav.campaign.store import Store
 from hullnav.cli import main
 
@@ -28,7 +29,7 @@ def tiny_cfg(seed=2019):
 
 def summary(d):
     with Store(d, create=False) as st:
-        s = paper.paper_report(Results(st), d)
+        s = paper_report(Results(st), d)
     s.pop("timing")
     return json.dumps(s, sort_keys=True)
 
@@ -37,7 +38,7 @@ def test_reproduce_summary_keys_and_files(tmp_path):
     cfg = tiny_cfg()
     campaign.run(cfg, tmp_path, workers=1, progress="quiet")
     with Store(tmp_path, create=False) as st:
-        s = paper.paper_report(Results(st), tmp_path)
+        s = paper_report(Results(st), tmp_path)
     for i in range(5, 12):
         assert (tmp_path / f"fig{i}.png").stat().st_size > 1000
     text = (tmp_path / "report.md").read_text()

@@ -35,7 +35,7 @@ def default_workers() -> int:
 
 
 def failed_rows(chunk: Chunk, message: str) -> list[tuple]:
-    from .store import COLUMNS
+    from .schema import COLUMNS
 
     rows = []
     for t in chunk.trials:

@@ -14,11 +14,8 @@ import time
 from pathlib import Path
 
 from .config import ConfigError, canonical, config_hash, diff_keys
+from .schema import COLUMNS
 
-#: Columns of ``results`` after the key, in order (what a trial function returns per method).
-COLUMNS = ("status", "error", "k", "n_visible", "pdop", "adop", "gdop", "value", "seconds",
-           "lower_bound", "gap", "nodes", "search_status", "indices",
-           "tx", "ty", "tz", "phi", "theta", "psi", "extra")
 
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);

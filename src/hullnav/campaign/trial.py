@@ -1,7 +1,7 @@
 """What a worker runs: a chunk of trials of one experiment.
 
 A *trial function* ``fn(cfg, exp, trial, rng) -> list[dict]`` returns one dict per method (keys
-from :data:`store.COLUMNS` plus ``method``); ``rng`` is ``default_rng([trial, exp["id"], cfg["seed"]])``.
+from :data:`schema.COLUMNS` plus ``method``); ``rng`` is ``default_rng([trial, exp["id"], cfg["seed"]])``.
 The built-in one, :func:`selection_trial`, draws the target points and the pose and calls
 :func:`hullnav.select` for every method of the experiment.  Everything here is a pure function of
 (config, experiment, trial) — nothing depends on which process runs it or in what order.
@@ -12,14 +12,12 @@ from __future__ import annotations
 import importlib
 import json
 import math
-import os
-import time
 import traceback
 import zlib
 
 import numpy as np
 
-from .store import COLUMNS
+from .schema import COLUMNS
 
 _FN_CACHE: dict[str, object] = {}
 _CAMERA_CACHE: dict[tuple, object] = {}
@@ -169,36 +167,4 @@ def selection_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator) 
                        value=s.value, seconds=s.seconds, lower_bound=s.lower_bound, gap=s.gap, nodes=s.nodes,
                        search_status=s.status, indices=idx, extra=s.extra or None)
         out.append(row)
-    return out
-
-
-# --------------------------------------------------------------------------------------------
-# a synthetic trial for tests and engine benchmarks (no geometry)
-
-
-def synthetic_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator) -> list[dict]:
-    """Numbers drawn from the trial's generator; method options steer it for tests:
-    ``sleep`` (seconds per trial), ``fail_every`` (record an error on trials t % N == 0),
-    ``crash_file`` + ``crash_trial`` (the first process to reach that trial creates the file and
-    dies with os._exit — a dead worker)."""
-    out = []
-    for label in exp["methods"]:
-        o = cfg["methods"][label]["options"]
-        if "crash_file" in o and trial == o.get("crash_trial", 0):
-            try:
-                fd = os.open(o["crash_file"], os.O_CREAT | os.O_EXCL | os.O_WRONLY)
-            except FileExistsError:
-                pass
-            else:
-                os.close(fd)
-                os._exit(17)
-        if o.get("sleep"):
-            time.sleep(float(o["sleep"]))
-        x = rng.random(3)
-        if o.get("fail_every") and trial % int(o["fail_every"]) == 0:
-            out.append({"method": label, "status": "error", "error": f"synthetic failure at trial {trial}"})
-            continue
-        out.append({"method": label, "status": "ok", "k": int(exp["n"]), "n_visible": int(exp["n"]),
-                    "pdop": float(x[0]), "adop": float(x[1]), "gdop": float(x[2]), "value": float(x[0]),
-                    "seconds": 1e-6})
     return out

@@ -27,7 +27,8 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     from ..campaign import run as run_campaign
     from ..studies import paper
-    from ..report.campaign import Results
+    from ..campaign.results import Results
+    from ..report.paper import paper_report
     from ..campaign.store import Store
 
     if args.seed < 0:
@@ -45,7 +46,7 @@ def run(args) -> int:
     (out / "config.json").write_text(json.dumps(cfg, indent=1) + "\n")
     with Store(out, create=False) as st:
         res = Results(st)
-    s = paper.paper_report(res, out)
+    s = paper_report(res, out)
     if mode != "quiet":
         zp, za = s["zeta_p"], s["zeta_a"]
         fr = lambda z: " / ".join("–" if z[n]["frac_below_1.1"] is None else f"{100 * z[n]['frac_below_1.1']:.0f}%"  # noqa: E731
