@@ -28,6 +28,27 @@ def test_paper_camera():
     assert (c.fx, c.fy, c.cx, c.cy) == (500.0, 500.0, 320.0, 240.0)
 
 
+def test_one_paper_sensor():
+    """The Python copy of Table 1 (hullnav.core.sensor, read by every configuration) is the C++
+    Camera::paper(), and the configurations' defaults are that copy."""
+    from hullnav.campaign.config import normalise
+    from hullnav.core.sensor import PAPER_SENSOR
+    from hullnav.studies.approach import ApproachConfig
+    from hullnav.studies.demo import DemoConfig
+    from hullnav.studies.validate import Scenario
+
+    c = hullnav.Camera.from_sensor(PAPER_SENSOR["focal_mm"], PAPER_SENSOR["pixel_um"], PAPER_SENSOR["width"],
+                                   PAPER_SENSOR["height"])
+    assert (c.fx, c.fy, c.cx, c.cy, c.width, c.height) == (CAM.fx, CAM.fy, CAM.cx, CAM.cy, CAM.width, CAM.height)
+    for cfg in (ApproachConfig(), DemoConfig()):
+        k = cfg.camera()
+        assert (k.fx, k.fy, k.cx, k.cy, k.width, k.height) == (CAM.fx, CAM.fy, CAM.cx, CAM.cy, CAM.width, CAM.height)
+    sc = Scenario()
+    assert {k: getattr(sc, k) for k in PAPER_SENSOR} == PAPER_SENSOR
+    cam = normalise({"trials": 1, "methods": {"hull": {}}, "grid": [{"points": [5], "methods": ["hull"]}]})["camera"]
+    assert {k: cam[k] for k in PAPER_SENSOR} == PAPER_SENSOR
+
+
 @pytest.mark.parametrize("args", [(0, 8.9, 1280, 768), (3.8, -1, 1280, 768), (3.8, 8.9, 0, 768),
                                   (float("nan"), 8.9, 1280, 768), (3.8, (1, 2, 3), 10, 10)])
 def test_bad_camera(args):

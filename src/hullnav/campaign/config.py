@@ -28,12 +28,13 @@ from pathlib import Path
 from typing import Any
 
 from ..core.errors import InvalidInputError
+from ..core.sensor import PAPER_SENSOR
 
 SCHEMA_VERSION = 1
 POSE_PARAMS = ("tx", "ty", "tz", "phi", "theta", "psi")
 CRITERIA = ("pdop", "adop", "gdop", "logdet")
 DEFAULT_TRIAL = "hullnav.campaign.trial:selection_trial"
-PAPER_CAMERA = {"focal_mm": 3.8, "pixel_um": 8.9, "width": 1280, "height": 768}
+PAPER_CAMERA = PAPER_SENSOR  # camera.preset = "paper"
 
 
 class ConfigError(InvalidInputError):

@@ -9,6 +9,8 @@ import sys
 
 import numpy as np
 
+from ..core.sensor import PAPER_SENSOR
+
 #: The paper's Table 1 pose.
 PAPER_POSITION = (0.5, 1.0, 10.0)
 PAPER_ATTITUDE_DEG = (30.0, 10.0, 25.0)
@@ -80,10 +82,14 @@ def index_list(text: str) -> list[int]:
 
 def add_camera_pose_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("camera (default: the paper's Table 1 camera)")
-    g.add_argument("--focal-mm", type=positive_float, default=3.8, help="focal length, mm (3.8)")
-    g.add_argument("--pixel-um", type=positive_float, default=8.9, help="pixel pitch, um (8.9)")
-    g.add_argument("--width", type=positive_int, default=1280, help="image width, px (1280)")
-    g.add_argument("--height", type=positive_int, default=768, help="image height, px (768)")
+    g.add_argument("--focal-mm", type=positive_float, default=PAPER_SENSOR["focal_mm"],
+                   help=f"focal length, mm ({PAPER_SENSOR['focal_mm']:g})")
+    g.add_argument("--pixel-um", type=positive_float, default=PAPER_SENSOR["pixel_um"],
+                   help=f"pixel pitch, um ({PAPER_SENSOR['pixel_um']:g})")
+    g.add_argument("--width", type=positive_int, default=PAPER_SENSOR["width"],
+                   help=f"image width, px ({PAPER_SENSOR['width']})")
+    g.add_argument("--height", type=positive_int, default=PAPER_SENSOR["height"],
+                   help=f"image height, px ({PAPER_SENSOR['height']})")
     g = p.add_argument_group("pose (default: the paper's Table 1 pose)")
     g.add_argument("--position", type=float_list(3, "--position"), default=list(PAPER_POSITION),
                    metavar="X,Y,Z", help="target origin in the camera frame, m (0.5,1,10)")

@@ -23,12 +23,6 @@ DopBatch = _core.DopBatch
 ATTITUDES = {"euler": 0, "rotvec": 1}
 
 
-class SensorCamera:
-    """Mixin for configuration dataclasses with the fields focal_mm, pixel_um, width, height."""
-
-    def camera(self) -> "Camera":
-        return Camera.from_sensor(self.focal_mm, self.pixel_um, self.width, self.height)
-
 #: Values of :attr:`Projection.status`.
 VISIBLE, OUTSIDE_IMAGE, BEHIND_CAMERA, NOT_FINITE = 0, 1, 2, 3
 

@@ -27,10 +27,10 @@ import numpy as np
 
 from ..core.errors import HullnavError, InvalidInputError
 from ..core.estimate import estimate_pose
-from ..core.model import Camera, Pose, SensorCamera, dop, project
+from ..core.model import Camera, Pose, dop, project
+from ._config import FOCAL_MM, HEIGHT, PIXEL_UM, WIDTH, SensorCamera, available_methods
 from ..image.pipeline import select_from_image
 from ..image.robust import reject_outliers
-from .validate import available_methods
 
 DEFAULT_METHODS = ("hull", "exchange", "greedy", "random", "all")
 INITS = ("consensus", "cold", "tracking")
@@ -55,10 +55,10 @@ class ApproachConfig(SensorCamera):
                                       # DLT initialisation) or "tracking" (the previous frame's estimate)
     repeats: int = 5                  # timing: the fastest of this many estimator calls
     seed: int = 0
-    focal_mm: float = 3.8
-    pixel_um: float = 8.9
-    width: int = 1280
-    height: int = 768
+    focal_mm: float = FOCAL_MM                # the paper's Table 1 sensor (hullnav.core.sensor)
+    pixel_um: float = PIXEL_UM
+    width: int = WIDTH
+    height: int = HEIGHT
 
     def ranges(self) -> np.ndarray:
         return np.geomspace(self.start_m, self.end_m, self.frames)

@@ -18,7 +18,8 @@ import numpy as np
 
 from ..core.errors import InvalidInputError
 from ..core.estimate import estimate_pose
-from ..core.model import Pose, SensorCamera, dop, project
+from ..core.model import Pose, dop, project
+from ._config import FOCAL_MM, HEIGHT, PIXEL_UM, WIDTH, SensorCamera
 from ..image.pipeline import pose_from_image
 
 
@@ -37,10 +38,10 @@ class DemoConfig(SensorCamera):
     noise_dn: float = 1.0
     supersample: int = 3
     seed: int = 0
-    focal_mm: float = 3.8
-    pixel_um: float = 8.9
-    width: int = 1280
-    height: int = 768
+    focal_mm: float = FOCAL_MM                # the paper's Table 1 sensor (hullnav.core.sensor)
+    pixel_um: float = PIXEL_UM
+    width: int = WIDTH
+    height: int = HEIGHT
 
     def pose(self) -> Pose:
         return Pose.from_euler(list(self.position), list(self.attitude_deg))

@@ -23,7 +23,7 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import HullnavError, InvalidInputError
-from ..core.select import methods as registered_methods
+from ._config import FOCAL_MM, HEIGHT, PIXEL_UM, WIDTH, available_methods, split_spec as _split
 
 DEFAULT_METHODS = ("hull", "exchange", "exchange:gdop", "all")
 DEFAULT_SIGMAS = (0.1, 0.25, 0.5, 1, 2, 4, 8)
@@ -44,25 +44,10 @@ class Scenario:
     sigma_px: float = 0.5
     target_size: float = 1.0                  # side of the square target, m
     depth: float = 0.0                        # extent of the target along its z axis, m (0: planar)
-    focal_mm: float = 3.8
-    pixel_um: float = 8.9
-    width: int = 1280
-    height: int = 768
-
-
-def _split(spec: str) -> tuple[str, str]:
-    """'method' or 'method:criterion' (e.g. 'exchange:gdop')."""
-    name, _, crit = spec.partition(":")
-    return name, crit or "pdop"
-
-
-def available_methods(requested) -> list[str]:
-    have = registered_methods()
-    out = [m for m in requested if _split(m)[0] in have]
-    missing = [m for m in requested if _split(m)[0] not in have]
-    if missing and not out:
-        raise InvalidInputError(f"no such selection method(s): {', '.join(missing)}")
-    return out
+    focal_mm: float = FOCAL_MM                # the paper's Table 1 sensor (hullnav.core.sensor)
+    pixel_um: float = PIXEL_UM
+    width: int = WIDTH
+    height: int = HEIGHT
 
 
 # --------------------------------------------------------------------------------------------
