@@ -16,9 +16,19 @@ os.environ["PYTHONPATH"] = os.pathsep.join([str(TESTS), *filter(None, [os.enviro
 import cpp_build  # noqa: E402
 
 
+def pytest_collection_modifyitems(items):
+    """The modules that need C++ builds run last, so their builds compile while the rest runs."""
+    cpp = cpp_build.modules_with_builds()
+    items.sort(key=lambda item: str(Path(item.path).resolve()) in cpp)
+
+
 def pytest_collection_finish(session):
     """Compile the C++ test programs of the collected modules in the background, once each."""
     cpp_build.start_prebuilds({str(item.path) for item in session.items})
+
+
+def pytest_sessionfinish(session):
+    cpp_build.shutdown()
 
 
 def pytest_terminal_summary(terminalreporter):

@@ -56,6 +56,7 @@ _builds: dict[tuple, Future] = {}          # key -> Future[Path]
 _pool: ThreadPoolExecutor | None = None
 _dir: Path | None = None
 _registered: dict[tuple, str] = {}         # (source, sanitize, extra) -> file of the test module that needs it
+_running: set[subprocess.Popen] = set()
 #: (key, seconds) of every compile this run, in completion order (the suite's build log)
 compiled: list[tuple[tuple, float]] = []
 
@@ -82,9 +83,16 @@ def _compile(source: Path, exe: Path, sanitize: bool, extra) -> Path:
     cmd = [CXX, *FLAGS, *(SANITIZE if sanitize else []), "-I", str(INCLUDE), "-isystem", str(eigen_include()),
            *(extra or []), str(source), "-o", str(exe), "-pthread"]
     t0 = time.perf_counter()
-    res = subprocess.run(cmd, capture_output=True, text=True)
-    if res.returncode != 0:
-        raise AssertionError(f"compile failed: {' '.join(cmd)}\n{res.stderr}")
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    with _lock:
+        _running.add(proc)
+    try:
+        _, stderr = proc.communicate()
+    finally:
+        with _lock:
+            _running.discard(proc)
+    if proc.returncode != 0:
+        raise AssertionError(f"compile failed: {' '.join(cmd)}\n{stderr}")
     compiled.append((_key(source, sanitize, extra), time.perf_counter() - t0))
     return exe
 
@@ -145,17 +153,35 @@ def prebuild(source: Path, sanitize: bool = False, extra: list[str] | None = Non
     _registered.setdefault((str(Path(source).resolve()), bool(sanitize), tuple(extra or ())), str(caller))
 
 
+def modules_with_builds() -> set[str]:
+    """The test modules that declared builds (program_fixture or prebuild)."""
+    return {str(Path(m).resolve()) for m in _registered.values()}
+
+
 def start_prebuilds(module_files) -> int:
     """Start the background builds declared by the given test modules; returns how many."""
     if not have_compiler():
         return 0
     wanted = {str(Path(f).resolve()) for f in module_files}
     n = 0
-    for (src, san, extra), mod in list(_registered.items()):
+    # the slowest first (sanitizer builds, then the bigger sources), so the pool drains evenly
+    order = sorted(_registered.items(), key=lambda kv: (not kv[0][1], -Path(kv[0][0]).stat().st_size))
+    for (src, san, extra), mod in order:
         if str(Path(mod).resolve()) in wanted:
             _submit(Path(src), san, list(extra), None, background=True)
             n += 1
     return n
+
+
+def shutdown() -> None:
+    """End of the run: drop the builds nobody asked for yet and stop the compilers still running
+    (a run stopped early, e.g. by -x, does not wait for them)."""
+    with _lock:
+        pool, procs = _pool, list(_running)
+    if pool is not None:
+        pool.shutdown(wait=False, cancel_futures=True)
+    for proc in procs:
+        proc.kill()
 
 
 def program_fixture(source: Path):
