@@ -1,4 +1,4 @@
-"""Figures (matplotlib, Agg backend). The numeric modules never import this package."""
+"""Reports: markdown and figures (matplotlib, Agg backend).  Only the CLI imports this package."""
 
 import matplotlib
 
