@@ -12,7 +12,7 @@ the figure; this script shows the API calls.
 import numpy as np
 
 import hullnav
-from hullnav import vision
+from hullnav.image import vision
 
 cam = hullnav.Camera.from_sensor(3.8, 8.9, 1280, 768)          # f = 427 px, 1280 x 768
 truth = hullnav.Pose.from_euler([0.2, -0.1, 2.5], [20.0, -15.0, 10.0])

@@ -329,6 +329,32 @@ def test_trial_strings_name_real_functions():
     assert not bad, "\n".join(bad)
 
 
+def test_examples_and_benchmarks_import_what_exists():
+    """The scripts outside the package (examples/, benchmarks/) import names that exist."""
+    import importlib
+
+    bad = []
+    for path in sorted([*(ROOT / "examples").glob("*.py"), *(ROOT / "benchmarks").glob("*.py")]):
+        for node in ast.walk(ast.parse(path.read_text())):
+            if isinstance(node, ast.ImportFrom) and node.level == 0 and (node.module or "").split(".")[0] == "hullnav":
+                mod = importlib.import_module(node.module)
+                for a in node.names:
+                    if not hasattr(mod, a.name):
+                        try:
+                            importlib.import_module(f"{node.module}.{a.name}")
+                        except ImportError:
+                            bad.append(f"{path.relative_to(ROOT)}:{node.lineno}: from {node.module} import {a.name}")
+            elif isinstance(node, ast.Import):
+                for a in node.names:
+                    if a.name.split(".")[0] == "hullnav":
+                        try:
+                            importlib.import_module(a.name)
+                        except ImportError:
+                            bad.append(f"{path.relative_to(ROOT)}:{node.lineno}: import {a.name}")
+    assert not bad, "scripts import names that do not exist (rule: moved modules are imported from their new place):\n" \
+        + "\n".join(bad)
+
+
 # --------------------------------------------------------------------------------------------
 # the C++ core stays flyable
 
