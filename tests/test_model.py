@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 import hullnav
-from hullnav import _reference as ref
+from hullnav.core import _reference as ref
 
 CAM = hullnav.Camera.paper()
 PAPER_T = [0.5, 1.0, 10.0]
@@ -26,6 +26,27 @@ def test_paper_camera():
     assert c.fy == pytest.approx(2 * c.fx)
     c = hullnav.Camera(500.0, width=640, height=480)
     assert (c.fx, c.fy, c.cx, c.cy) == (500.0, 500.0, 320.0, 240.0)
+
+
+def test_one_paper_sensor():
+    """The Python copy of Table 1 (hullnav.core.sensor, read by every configuration) is the C++
+    Camera::paper(), and the configurations' defaults are that copy."""
+    from hullnav.campaign.config import normalise
+    from hullnav.core.sensor import PAPER_SENSOR
+    from hullnav.studies.approach import ApproachConfig
+    from hullnav.studies.demo import DemoConfig
+    from hullnav.studies.validate import Scenario
+
+    c = hullnav.Camera.from_sensor(PAPER_SENSOR["focal_mm"], PAPER_SENSOR["pixel_um"], PAPER_SENSOR["width"],
+                                   PAPER_SENSOR["height"])
+    assert (c.fx, c.fy, c.cx, c.cy, c.width, c.height) == (CAM.fx, CAM.fy, CAM.cx, CAM.cy, CAM.width, CAM.height)
+    for cfg in (ApproachConfig(), DemoConfig()):
+        k = cfg.camera()
+        assert (k.fx, k.fy, k.cx, k.cy, k.width, k.height) == (CAM.fx, CAM.fy, CAM.cx, CAM.cy, CAM.width, CAM.height)
+    sc = Scenario()
+    assert {k: getattr(sc, k) for k in PAPER_SENSOR} == PAPER_SENSOR
+    cam = normalise({"trials": 1, "methods": {"hull": {}}, "grid": [{"points": [5], "methods": ["hull"]}]})["camera"]
+    assert {k: cam[k] for k in PAPER_SENSOR} == PAPER_SENSOR
 
 
 @pytest.mark.parametrize("args", [(0, 8.9, 1280, 768), (3.8, -1, 1280, 768), (3.8, 8.9, 0, 768),
@@ -131,7 +152,7 @@ def test_jacobian_matches_finite_differences_euler():
         pts = rng.uniform(-1, 1, (12, 3))
         pose = hullnav.Pose.from_euler_rad(t, a)
         H = hullnav.jacobian(CAM, pose, pts, only_visible=False) if hullnav.project(CAM, pose, pts).visible.all() \
-            else hullnav.model._core.linearise(CAM, pose, pts, 0)[0]
+            else hullnav._core.linearise(CAM, pose, pts, 0)[0]
         Hn = ref.jacobian_numeric(CAM.fx, a, t, pts, h=1e-5)
         assert rel_err(H, Hn) <= 1e-7
         # the paper's scalar partials (typos corrected) give the same matrix
@@ -152,7 +173,7 @@ def test_jacobian_matches_finite_differences_rotvec():
         pts = rng.uniform(-1, 1, (10, 3))
         R = ref.euler_paper(*a)
         pose = hullnav.Pose.from_matrix(t, R)
-        H = hullnav.model._core.linearise(CAM, pose, pts, 1)[0]
+        H = hullnav._core.linearise(CAM, pose, pts, 1)[0]
         Hn = np.zeros_like(H)
         h = 1e-5
         for j in range(6):

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _core
+from .. import _core
 from .errors import InvalidInputError, VisibilityError
 
 Camera = _core.Camera
@@ -22,12 +22,6 @@ DopBatch = _core.DopBatch
 
 ATTITUDES = {"euler": 0, "rotvec": 1}
 
-
-class SensorCamera:
-    """Mixin for configuration dataclasses with the fields focal_mm, pixel_um, width, height."""
-
-    def camera(self) -> "Camera":
-        return Camera.from_sensor(self.focal_mm, self.pixel_um, self.width, self.height)
 
 #: Values of :attr:`Projection.status`.
 VISIBLE, OUTSIDE_IMAGE, BEHIND_CAMERA, NOT_FINITE = 0, 1, 2, 3

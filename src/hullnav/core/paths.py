@@ -8,7 +8,7 @@ from pathlib import Path
 def _install_dir() -> Path:
     # The compiled extension sits in the installed package folder, beside include/ and cmake/
     # (also for an editable install, whose Python sources live elsewhere).
-    from . import _core
+    from .. import _core
 
     return Path(_core.__file__).resolve().parent
 

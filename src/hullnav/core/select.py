@@ -13,7 +13,7 @@ import secrets
 
 import numpy as np
 
-from . import _core
+from .. import _core
 from .errors import InvalidInputError
 from .model import Camera, Pose, _check, _sigma, as_points
 

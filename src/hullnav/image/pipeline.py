@@ -20,12 +20,12 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _core
-from .errors import InvalidInputError, TooFewPointsError
-from .estimate import PoseEstimate, estimate_pose
-from .model import Camera, Pose
+from .. import _core
+from ..core.errors import InvalidInputError, TooFewPointsError
+from ..core.estimate import PoseEstimate, estimate_pose
+from ..core.model import Camera, Pose
+from ..core.select import Selection, engine_args, min_points
 from .robust import Consensus, _check_inputs, reject_outliers
-from .select import Selection, engine_args, min_points
 
 
 def _candidates(inliers, m: int) -> np.ndarray:
