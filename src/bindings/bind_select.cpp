@@ -21,6 +21,7 @@ struct CoreSelection {
   std::int64_t nodes = 0, evaluated = 0;
   int status = 0;
   int start = 0;
+  bool proven = false;
 };
 
 enum class Algo { brute, exchange, greedy, optimal, relaxation };
@@ -49,13 +50,14 @@ void register_select(nb::module_& m) {
       .def_ro("nodes", &CoreSelection::nodes)
       .def_ro("evaluated", &CoreSelection::evaluated)
       .def_ro("status", &CoreSelection::status)
-      .def_ro("start", &CoreSelection::start);
+      .def_ro("start", &CoreSelection::start)
+      .def_ro("proven", &CoreSelection::proven);
 
   m.def(
       "select_core",
       [](const std::string& method, CArr<double, 3> H, std::optional<CArr<double, 1>> weights, std::int64_t k,
          int criterion, double time_limit, int threads, int direction, std::optional<CArr<std::int64_t, 1>> initial,
-         std::int64_t max_nodes, std::int64_t max_iter, double rel_tol, int starts) {
+         std::int64_t max_nodes, std::int64_t max_iter, double rel_tol, int starts, double gap_tol) {
         const Algo algo = algo_from(method);
         const std::int64_t n = static_cast<std::int64_t>(H.shape(0));
         if (H.shape(1) != 2 || H.shape(2) != 6) throw InvalidInput("H must have shape (n, 2, 6)");
@@ -75,6 +77,9 @@ void register_select(nb::module_& m) {
         o.max_iter = max_iter;
         o.rel_tol = rel_tol;
         o.starts = starts;
+        o.gap_tol = gap_tol;
+        if (!time_limit_valid(time_limit)) throw InvalidInput("time_limit must be > 0 (inf = none)");
+        if (!(gap_tol >= 0.0 && std::isfinite(gap_tol))) throw InvalidInput("gap_tol must be finite and >= 0");
         std::vector<std::int64_t> init;
         if (initial) {
           init.assign(initial->data(), initial->data() + initial->shape(0));
@@ -89,7 +94,8 @@ void register_select(nb::module_& m) {
         o.threads = T;
         if (algo == Algo::brute && binom_sat(n, k) >= (std::int64_t(1) << 62))
           throw InvalidInput("brute-force: C(n, k) is too large to enumerate");
-        std::vector<double> wd(optimal_workspace_doubles(n, k) + relax_workspace_doubles(n) + 64);
+        std::vector<double> wd(optimal_workspace_doubles(n, k) + relax_workspace_doubles(n) +
+                               greedy_workspace_doubles(n) + 64);
         std::vector<std::int64_t> wi(optimal_workspace_ints(n, k) + brute_force_workspace_ints(k, T) +
                                      greedy_workspace_ints(n) + 64);
         Arena A{wd.data(), wd.size(), 0, wi.data(), wi.size(), 0};
@@ -115,12 +121,13 @@ void register_select(nb::module_& m) {
         out.evaluated = R.evaluated;
         out.status = static_cast<int>(s);
         out.start = R.start;
+        out.proven = R.proven;
         return out;
       },
       nb::arg("method"), nb::arg("H"), nb::arg("weights") = nb::none(), nb::arg("k"), nb::arg("criterion") = 0,
-      nb::arg("time_limit") = -1.0, nb::arg("threads") = 0, nb::arg("direction") = -1,
+      nb::arg("time_limit") = kNoTimeLimit, nb::arg("threads") = 0, nb::arg("direction") = -1,
       nb::arg("initial") = nb::none(), nb::arg("max_nodes") = 0, nb::arg("max_iter") = 0,
-      nb::arg("rel_tol") = 1e-7, nb::arg("starts") = 0,
+      nb::arg("rel_tol") = 1e-7, nb::arg("starts") = 0, nb::arg("gap_tol") = 1e-4,
       "Run a core selection algorithm on Jacobian rows H (n, 2, 6). Returns CoreSelection "
       "(indices, phi = surrogate value, phi_lower = proven bound on the best phi, nodes, evaluated, status).");
 

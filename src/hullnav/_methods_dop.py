@@ -48,8 +48,9 @@ def _run(prob: Problem, k: int, algo: str, *, initial=None, direction: int = -1,
     tl = prob.options.get("time_limit")
     init = None if initial is None else np.ascontiguousarray(initial, dtype=np.int64)
     return _core.select_core(algo, prob.H, prob.weights, int(k), CRIT_CODE[prob.criterion],
-                             -1.0 if tl is None else float(tl), int(threads or prob.options.get("threads", 0) or 0),
-                             direction, init, int(max_nodes), int(max_iter), float(rel_tol), int(starts))
+                             math.inf if tl is None else float(tl), int(threads or prob.options.get("threads", 0) or 0),
+                             direction, init, int(max_nodes), int(max_iter), float(rel_tol), int(starts),
+                             float(prob.options.get("gap_tol", 1e-4)))
 
 
 def _result(prob: Problem, r, *, exact: bool = False, extra: dict | None = None) -> MethodResult:
@@ -57,7 +58,7 @@ def _result(prob: Problem, r, *, exact: bool = False, extra: dict | None = None)
     lb = None
     if math.isfinite(r.phi_lower) and (not exact or True):
         lb = _value(prob.criterion, r.phi_lower)
-    ex = {"phi": float(r.phi), "evaluated": int(r.evaluated)}
+    ex = {"phi": float(r.phi), "evaluated": int(r.evaluated), "proven": bool(r.proven)}
     if extra:
         ex.update(extra)
     return MethodResult(np.sort(r.indices), lower_bound=lb, nodes=int(r.nodes), status=status, extra=ex)

@@ -11,6 +11,7 @@ Methods register themselves with :func:`register`; each documents its preconditi
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
 from typing import Callable
@@ -202,7 +203,15 @@ def check_method(method: str) -> None:
 def method_options(options: dict, time_limit, seed, certify) -> dict:
     options = dict(options)
     if time_limit is not None:
-        options["time_limit"] = float(time_limit)
+        tl = float(time_limit)
+        if not (math.isfinite(tl) and tl > 0):
+            raise InvalidInputError(f"time_limit must be finite and > 0 seconds (None = no limit); got {time_limit!r}")
+        options["time_limit"] = tl
+    if "gap_tol" in options:
+        g = float(options["gap_tol"])
+        if not (math.isfinite(g) and g >= 0):
+            raise InvalidInputError(f"gap_tol must be finite and >= 0; got {options['gap_tol']!r}")
+        options["gap_tol"] = g
     if seed is not None:
         options["seed"] = seed
     options["certify"] = certify

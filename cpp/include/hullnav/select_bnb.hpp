@@ -31,9 +31,11 @@ inline std::size_t optimal_workspace_doubles(std::int64_t n, std::int64_t k) {
 
 inline Status select_optimal(const SelectProblem& P, std::int64_t k, const SelectOptions& opt, Arena& ws,
                              SelectResult& R) {
-  Status s = check_problem(P, k, R);
+  Status s = check_problem(P, k, R, &opt);
   if (s != Status::ok) return R.status = s;
   const std::int64_t n = P.n;
+  const Deadline dl(opt.time_limit_s);
+  R.proven = false;
   // incumbent from exchange
   SelectResult E;
   E.idx = ws.take_i(static_cast<std::size_t>(k));
@@ -41,12 +43,11 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
   if (!E.idx || !tmp) return R.status = Status::capacity;
   {
     const std::size_t ui = ws.ui, ud = ws.ud;
-    SelectOptions eo = opt;
-    eo.time_limit_s = -1;
-    s = select_exchange(P, k, eo, ws, E);
+    s = exchange_with_deadline(P, k, opt, ws, E, dl);
     ws.ui = ui;
     ws.ud = ud;
-    if (s != Status::ok) return R.status = s;
+    if (s != Status::ok && s != Status::time_limit) return R.status = s;
+    if (!(E.phi < std::numeric_limits<double>::infinity())) return R.status = Status::singular;
   }
   double inc = E.phi;
   for (std::int64_t j = 0; j < k; ++j) R.idx[j] = E.idx[j];
@@ -54,6 +55,7 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
   if (k == n) {
     R.phi = inc;
     R.phi_lower = inc;
+    R.proven = true;
     return R.status = Status::ok;
   }
   RelaxWork W;
@@ -91,7 +93,20 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
       W.state[i] = 0;
     }
   };
-  auto slack = [&]() { return 1e-10 * std::abs(inc); };
+  // Pruning threshold: a node whose bound reaches thr() holds no subset better than the incumbent by
+  // more than the tie tolerance (1e-10 relative) or, with gap_tol > 0, by more than gap_tol on the
+  // reported criterion (PDOP = sqrt(phi): lb >= inc / (1 + gap_tol)^2; logdet: lb >= inc - gap_tol).
+  // Every bound that pruned is remembered (pruned_lb), so the returned phi_lower stays certified.
+  const bool trace = is_trace(P.crit);
+  const double gtol = opt.gap_tol;
+  auto thr = [&]() {
+    const double tie = inc - 1e-10 * std::abs(inc);
+    if (!(gtol > 0)) return tie;
+    return std::min(tie, trace ? inc / ((1.0 + gtol) * (1.0 + gtol)) : inc - gtol);
+  };
+  auto slack = [&]() { return inc - thr(); };
+  double pruned_lb = std::numeric_limits<double>::infinity();
+  auto note_prune = [&](double b) { pruned_lb = std::min(pruned_lb, b); };
   auto try_subset = [&](const std::int64_t* idx) {
     Mat6 G;
     double phi;
@@ -100,7 +115,6 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
       for (std::int64_t j = 0; j < k; ++j) R.idx[j] = idx[j];
     }
   };
-  const Deadline dl(opt.time_limit_s);
   const std::int64_t maxit = opt.max_iter > 0 ? opt.max_iter : 200 + n;
   std::int64_t depth = 0;
   fstage[0] = 0;
@@ -138,7 +152,7 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
         }
         RelaxResult rr;
         ++R.nodes;
-        relax_solve(P, k, W, inc, slack(), maxit, 1e-9, use_g, rr);
+        relax_solve(P, k, W, inc, slack(), maxit, 1e-9, use_g, rr, &dl);
         use_g = true;
         if (rr.singular) { pruned = true; break; }
         node_lb = std::max(node_lb, rr.best_lb);
@@ -155,7 +169,11 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
           for (std::int64_t r = 0; r < m; ++r) tmp[q++] = W.scratch[r];
           try_subset(tmp);
         }
-        if (node_lb >= inc - slack()) { pruned = true; break; }
+        if (node_lb >= thr()) {
+          note_prune(node_lb);
+          pruned = true;
+          break;
+        }
         // bound-based fixing from the last linearisation
         std::int64_t nfix = 0;
         const double lb = rr.lb;
@@ -163,8 +181,13 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
           if (W.state[i] != 0) continue;
           const double gi = W.g[i];
           if (gi <= rr.g_m) {  // (one of) the m best: test the child "i out"
-            if (std::isfinite(rr.g_m1) && lb + (rr.g_m1 - gi) >= inc - slack()) { fix(i, 1); ++nfix; }
-          } else if (lb + (gi - rr.g_m) >= inc - slack()) {
+            if (std::isfinite(rr.g_m1) && lb + (rr.g_m1 - gi) >= thr()) {
+              note_prune(lb + (rr.g_m1 - gi));
+              fix(i, 1);
+              ++nfix;
+            }
+          } else if (lb + (gi - rr.g_m) >= thr()) {
+            note_prune(lb + (gi - rr.g_m));
             fix(i, 2);
             ++nfix;
           }
@@ -227,16 +250,21 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
     for (std::int64_t i = 0; i < n; ++i) W.w[i] = 0.0;
     for (std::int64_t j = 0; j < k; ++j) W.w[R.idx[j]] = 1.0;
     RelaxResult rr;
-    relax_solve(P, k, W, std::numeric_limits<double>::infinity(), 0.0, 100 + n, 1e-6, false, rr);
+    // the deadline has passed: one gradient at the incumbent (the Frank-Wolfe bound at a vertex, O(n))
+    relax_solve(P, k, W, std::numeric_limits<double>::infinity(), 0.0, 100 + n, 1e-6, false, rr, &dl);
     if (!rr.singular) open_lb = rr.best_lb;
   }
+  // ties (1e-10 relative) count as proven
+  const double tie = inc - 1e-10 * std::abs(inc);
   if (limited) {
-    R.phi_lower = std::min(open_lb, inc);
+    R.phi_lower = std::min(std::min(open_lb, pruned_lb), inc);
     R.status = Status::time_limit;
   } else {
-    R.phi_lower = inc;
+    R.phi_lower = std::min(pruned_lb, inc);
     R.status = Status::ok;
   }
+  R.proven = !limited && R.phi_lower >= tie;
+  if (R.proven) R.phi_lower = inc;
   sort_small(R.idx, k);
   return R.status;
 }

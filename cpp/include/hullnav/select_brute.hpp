@@ -105,6 +105,7 @@ struct BruteRange {
 inline void brute_range(const SelectProblem& P, std::int64_t k, const SelectOptions& opt, const Deadline& dl,
                         std::atomic<bool>* stop, BruteRange& R) {
   const std::int64_t n = P.n;
+  const bool tr = is_trace(P.crit);
   std::int64_t* c = R.c;
   unrank_revolving_door(n, k, R.r0, c + 1);
   c[k + 1] = n;
@@ -112,18 +113,31 @@ inline void brute_range(const SelectProblem& P, std::int64_t k, const SelectOpti
   double phi;
   bool valid = evaluate_subset(P, c + 1, k, G, phi) == Status::ok;
   std::int64_t since = 0;
-  const std::int64_t period = opt.refactor_every > 0 ? opt.refactor_every : 128;
-  auto consider = [&](double v) {
+  const std::int64_t period = opt.refactor_every > 0 ? opt.refactor_every : 32;
+  // Drift control.  Each rank-2 step G' = G -+ V S^-1 V^T adds a rounding error of about
+  // eps * max(|G|, |G'|) to the entries of G, and it stays (absolute) when a later step shrinks G:
+  // after passing through a badly conditioned subset (large G) the error relative to a good subset
+  // is large.  err accumulates 8 eps max(tr G, tr G') per step since the last fresh factorisation;
+  // the current subset is re-factorised when err exceeds 1e-9 of its scale (phi for the trace
+  // criteria, tr G for logdet).  Candidates within 1e-7 (relative) of the best are re-evaluated
+  // from scratch before they are compared, and only fresh values are stored: the best is exact.
+  constexpr double eps8 = 8.0 * std::numeric_limits<double>::epsilon();
+  double err = 0.0;
+  double trG = valid ? G.trace() : 0.0;
+  auto consider_fresh = [&](double v) {
     if (v < R.best_phi) {
       R.best_phi = v;
       for (std::int64_t j = 0; j < k; ++j) R.best[j] = c[1 + j];
     }
   };
-  if (valid) consider(phi);
+  auto near_best = [&](double v) {
+    return v <= R.best_phi + 1e-7 * std::abs(R.best_phi) + (tr ? 0.0 : 1e-9);
+  };
+  if (valid) consider_fresh(phi);
   R.evaluated = 1;
   const bool trivial = !(n > k && k > 1);
   for (std::int64_t step = 1; step < R.count && !trivial; ++step) {
-    if ((step & 4095) == 0) {
+    if ((step & 1023) == 0) {
       if (stop->load(std::memory_order_relaxed)) { R.stopped = true; return; }
       if (dl.passed()) { stop->store(true); R.stopped = true; return; }
     }
@@ -135,20 +149,28 @@ inline void brute_range(const SelectProblem& P, std::int64_t k, const SelectOpti
       Rank2 a, b;
       rank2_delta(P.crit, G, point_U(P.U, in), 1.0, a);
       rank2_apply(G, a, 1.0);
+      const double tr1 = G.trace();
       if (rank2_delta(P.crit, G, point_U(P.U, out), -1.0, b, 1e-6)) {
         rank2_apply(G, b, -1.0);
-        if (is_trace(P.crit)) phi = trace_block(P.crit, G);
+        const double tr2 = G.trace();
+        err += eps8 * (std::max(trG, tr1) + std::max(tr1, tr2));
+        trG = tr2;
+        if (tr) phi = trace_block(P.crit, G);
         else phi += a.dphi + b.dphi;
+        if (err > 1e-9 * (tr ? phi : trG) || !(phi > -std::numeric_limits<double>::infinity())) fresh = true;
+        else if (near_best(phi)) fresh = true;  // compare fresh values only
       } else {
         fresh = true;
       }
     }
     if (fresh) {
       since = 0;
+      err = 0.0;
       valid = evaluate_subset(P, c + 1, k, G, phi) == Status::ok;
       if (!valid) continue;
+      trG = G.trace();
+      consider_fresh(phi);
     }
-    consider(phi);
   }
 }
 
@@ -165,8 +187,9 @@ constexpr int kMaxBruteThreads = 64;
 // the deadline stopped it (R.idx then holds the best subset seen).  R.evaluated: subsets visited.
 inline Status select_brute_force(const SelectProblem& P, std::int64_t k, const SelectOptions& opt, Arena& ws,
                                  SelectResult& R) {
-  Status s = check_problem(P, k, R);
+  Status s = check_problem(P, k, R, &opt);
   if (s != Status::ok) return R.status = s;
+  R.proven = false;
   const std::int64_t total = binom_sat(P.n, k);
   if (total >= (std::int64_t(1) << 62)) return R.status = Status::capacity;
   int T = opt.threads > 0 ? opt.threads : static_cast<int>(std::thread::hardware_concurrency());
@@ -209,6 +232,7 @@ inline Status select_brute_force(const SelectProblem& P, std::int64_t k, const S
   s = evaluate_subset(P, R.idx, k, G, R.phi);
   if (s != Status::ok) return R.status = s;
   if (!stopped) R.phi_lower = R.phi;
+  R.proven = !stopped;
   return R.status = stopped ? Status::time_limit : Status::ok;
 }
 

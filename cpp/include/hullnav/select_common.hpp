@@ -50,9 +50,17 @@ struct SelectProblem {
   Criterion crit = Criterion::pdop;
 };
 
+// "No time limit" for SelectOptions::time_limit_s.
+constexpr double kNoTimeLimit = std::numeric_limits<double>::infinity();
+
+// A valid time limit: +infinity (none) or a finite value > 0.  0, negative and NaN are rejected by
+// every algorithm with Status::invalid_input.
+inline bool time_limit_valid(double t) { return t > 0.0; }  // false for NaN
+
 // Options shared by every algorithm (each reads the fields it documents).
 struct SelectOptions {
-  double time_limit_s = -1.0;          // <= 0: none.  Checked between units of work.
+  double time_limit_s = kNoTimeLimit;  // seconds: kNoTimeLimit = none, finite > 0 = a limit; anything
+                                       // else is invalid_input.  Every phase checks the deadline.
   int threads = 0;                     // brute-force: 0 = hardware concurrency
   std::int64_t max_nodes = 10000000;   // optimal: node limit (status time_limit when hit)
   int direction = -1;                  // greedy: +1 forward, -1 backward
@@ -60,9 +68,14 @@ struct SelectOptions {
   std::int64_t n_initial = 0;
   int starts = 0;                      // exchange: bit 1 initial, 2 forward greedy, 4 backward greedy
                                        // (0: initial when given, else backward greedy)
-  std::int64_t refactor_every = 128;   // brute-force: fresh factorisation period
+  std::int64_t refactor_every = 32;    // brute-force: fresh factorisation period (and an error
+                                       // estimate triggers one earlier: select_brute.hpp)
   std::int64_t max_iter = 0;           // relaxation: iterations per node (0: automatic)
   double rel_tol = 1e-7;               // relaxation: stop when (phi - bound) <= rel_tol * phi
+  double gap_tol = 1e-4;               // optimal: relative gap tolerance on the reported criterion
+                                       // (PDOP/ADOP/GDOP: value <= (1 + gap_tol) * optimum; logdet:
+                                       // additive).  0 = proven exact (up to the 1e-10 tie tolerance).
+                                       // Must be finite and >= 0 (else invalid_input).
 };
 
 // Result written by every algorithm.  idx must hold k entries (caller-provided).
@@ -73,7 +86,11 @@ struct SelectResult {
   double phi_lower = -std::numeric_limits<double>::infinity();  // proven lower bound on phi* (or -inf)
   std::int64_t nodes = 0;
   std::int64_t evaluated = 0;   // subsets (brute force) or swaps (exchange) evaluated
-  int start = 0;                // exchange: the start that won (1 initial, 2 forward, 4 backward)
+  int start = 0;                // exchange: the start that won (1 initial, 2 forward, 4 backward,
+                                // 8 perturbation restart)
+  bool proven = false;          // optimal / brute force: true when the subset is proven optimal (the
+                                // search closed, gap 0 up to ties); false when it is only proven
+                                // within gap_tol (optimal) or was stopped (time_limit).
   Status status = Status::ok;
 };
 
@@ -97,15 +114,19 @@ struct Arena {
   }
 };
 
-// Deadline helper (steady clock; no allocation).
+// Deadline helper (steady clock; no allocation).  +infinity (or anything not > 0) = none.  Limits
+// beyond 1e7 s (~116 days) are treated as none: no overflow of the clock's integer representation
+// (a double -> int64 nanosecond cast overflows near 9.2e9 s).
 struct Deadline {
-  std::chrono::steady_clock::time_point end;
+  std::chrono::steady_clock::time_point end{};
   bool active = false;
+  Deadline() = default;
   explicit Deadline(double seconds) {
-    if (seconds > 0) {
+    if (seconds > 0 && seconds < 1e7) {
       active = true;
+      const auto ns = static_cast<std::int64_t>(seconds * 1e9);
       end = std::chrono::steady_clock::now() +
-            std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::duration<double>(seconds));
+            std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::nanoseconds(ns));
     }
   }
   bool passed() const { return active && std::chrono::steady_clock::now() >= end; }
@@ -270,9 +291,12 @@ inline std::int64_t binom_sat(std::int64_t n, std::int64_t k) {
   return r;
 }
 
-// Validate k and the problem.
-inline Status check_problem(const SelectProblem& P, std::int64_t k, const SelectResult& R) {
+// Validate k, the problem and the time limit.
+inline Status check_problem(const SelectProblem& P, std::int64_t k, const SelectResult& R,
+                            const SelectOptions* opt = nullptr) {
   if (!P.U || P.n <= 0 || k <= 0 || k > P.n || !R.idx) return Status::invalid_input;
+  if (opt && !time_limit_valid(opt->time_limit_s)) return Status::invalid_input;
+  if (opt && !(opt->gap_tol >= 0.0 && std::isfinite(opt->gap_tol))) return Status::invalid_input;
   const int c = static_cast<int>(P.crit);
   if (c < 0 || c > 3) return Status::invalid_input;
   return Status::ok;

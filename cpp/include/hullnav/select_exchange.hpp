@@ -76,6 +76,7 @@ inline Status exchange_from(const SelectProblem& P, std::int64_t* S, std::int64_
     double best = -thresh;  // best change of phi found (must be < -thresh)
     std::int64_t bi = -1, bj = -1;
     for (std::int64_t q = 0; q < nc; ++q) {
+      if ((q & 31) == 31 && dl.passed()) return Status::time_limit;  // S, G, phi: the current subset
       const std::int64_t i = order[q];
       const double da = addv[i];
       if (da >= best) break;  // phi(S+i-j) >= phi(S+i) = phi + da
@@ -138,7 +139,7 @@ inline Status exchange_from(const SelectProblem& P, std::int64_t* S, std::int64_
 
 // Build a k-point start from opt.initial (trim / grow) or by backward greedy from all points.
 inline Status exchange_start(const SelectProblem& P, std::int64_t k, const SelectOptions& opt, std::int64_t* S,
-                             std::int64_t* member, Mat6& G, double& phi) {
+                             std::int64_t* member, Mat6& G, double& phi, const Deadline& dl, double* scratch) {
   for (std::int64_t i = 0; i < P.n; ++i) member[i] = 0;
   Status s = Status::singular;
   if (opt.initial && opt.n_initial > 0) {
@@ -150,11 +151,11 @@ inline Status exchange_start(const SelectProblem& P, std::int64_t k, const Selec
       S[m++] = i;
     }
     if (m > k) {
-      s = backward_from(P, S, m, k, G, phi);
+      s = backward_from(P, S, m, k, G, phi, &dl, scratch);
       for (std::int64_t i = 0; i < P.n; ++i) member[i] = 0;
       for (std::int64_t j = 0; j < k; ++j) member[S[j]] = 1;
     } else if (m < k) {
-      s = forward_from(P, S, m, k, member, G, phi);
+      s = forward_from(P, S, m, k, member, G, phi, &dl, scratch);
     } else {
       s = evaluate_subset(P, S, k, G, phi);
     }
@@ -162,7 +163,7 @@ inline Status exchange_start(const SelectProblem& P, std::int64_t k, const Selec
     for (std::int64_t i = 0; i < P.n; ++i) member[i] = 0;
   }
   for (std::int64_t i = 0; i < P.n; ++i) S[i] = i;
-  s = backward_from(P, S, P.n, k, G, phi);
+  s = backward_from(P, S, P.n, k, G, phi, &dl, scratch);
   if (s != Status::ok) return s;
   for (std::int64_t j = 0; j < k; ++j) member[S[j]] = 1;
   return Status::ok;
@@ -170,8 +171,9 @@ inline Status exchange_start(const SelectProblem& P, std::int64_t k, const Selec
 
 }  // namespace detail
 
-inline Status select_exchange(const SelectProblem& P, std::int64_t k, const SelectOptions& opt, Arena& ws,
-                              SelectResult& R) {
+// Exchange under a given deadline (select_optimal shares its deadline with its incumbent search).
+inline Status exchange_with_deadline(const SelectProblem& P, std::int64_t k, const SelectOptions& opt, Arena& ws,
+                                     SelectResult& R, const Deadline& dl) {
   Status s = check_problem(P, k, R);
   if (s != Status::ok) return R.status = s;
   std::int64_t* S = ws.take_i(static_cast<std::size_t>(P.n));
@@ -185,7 +187,6 @@ inline Status select_exchange(const SelectProblem& P, std::int64_t k, const Sele
   if (starts == 0) starts = (opt.initial && opt.n_initial > 0) ? 1 : 4;
   if (!(opt.initial && opt.n_initial > 0)) starts &= ~1;
   if (starts == 0) starts = 4;
-  const Deadline dl(opt.time_limit_s);
   bool any = false;
   Status last = Status::singular;
   R.evaluated = 0;
@@ -198,12 +199,12 @@ inline Status select_exchange(const SelectProblem& P, std::int64_t k, const Sele
       for (std::int64_t i = 0; i < P.n; ++i) member[i] = 0;
       Mat6 G0;
       double phi0;
-      s = detail::forward_from(P, S, 0, k, member, G0, phi0);
+      s = detail::forward_from(P, S, 0, k, member, G0, phi0, &dl, addv);
       if (s != Status::ok) { last = s; continue; }
     } else {
       Mat6 G0;
       double phi0;
-      s = detail::exchange_start(P, k, so, S, member, G0, phi0);
+      s = detail::exchange_start(P, k, so, S, member, G0, phi0, dl, addv);
       if (s != Status::ok) { last = s; continue; }
     }
     Mat6 G;
@@ -219,12 +220,25 @@ inline Status select_exchange(const SelectProblem& P, std::int64_t k, const Sele
       R.start = b;
       for (std::int64_t j = 0; j < k; ++j) R.idx[j] = S[j];
     }
-    if (s == Status::time_limit) break;
+    if (s == Status::time_limit || dl.passed()) {
+      last = Status::time_limit;
+      break;
+    }
   }
   if (!any) return R.status = last;
   sort_small(R.idx, k);
   R.k = k;
   return R.status = (last == Status::time_limit ? Status::time_limit : Status::ok);
+}
+
+// Status time_limit (with the best complete subset so far) when opt.time_limit_s stopped it; every
+// phase (greedy starts, each pass, every 32 candidates of a pass) checks the deadline.
+inline Status select_exchange(const SelectProblem& P, std::int64_t k, const SelectOptions& opt, Arena& ws,
+                              SelectResult& R) {
+  Status s = check_problem(P, k, R, &opt);
+  if (s != Status::ok) return R.status = s;
+  const Deadline dl(opt.time_limit_s);
+  return exchange_with_deadline(P, k, opt, ws, R, dl);
 }
 
 }  // namespace hullnav

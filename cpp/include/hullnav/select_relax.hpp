@@ -182,8 +182,11 @@ inline bool relax_repair(const SelectProblem& P, std::int64_t m, RelaxWork& W, b
 // Solve the node relaxation from the warm start in W.w (repaired first).  inc: the incumbent's phi
 // (+inf for none).  Stops when the bound proves f* >= inc (pruning), when converged to rel_tol, after
 // a few iterations once f(w) < inc (pruning impossible), or after max_iter iterations.
+// dl: checked every iteration (the bound stays valid: it is the best over the iterations done; at
+// least one gradient evaluation is always made, so a bound is always returned).
 inline void relax_solve(const SelectProblem& P, std::int64_t k, RelaxWork& W, double inc, double prune_slack,
-                        std::int64_t max_iter, double rel_tol, bool use_g, RelaxResult& out) {
+                        std::int64_t max_iter, double rel_tol, bool use_g, RelaxResult& out,
+                        const Deadline* dl = nullptr) {
   out = RelaxResult();
   std::int64_t nin = 0, nf = 0;
   for (std::int64_t i = 0; i < P.n; ++i) {
@@ -238,6 +241,7 @@ inline void relax_solve(const SelectProblem& P, std::int64_t k, RelaxWork& W, do
     if (phi - lb <= rel_tol * std::abs(phi)) return;
     if (phi < inc - prune_slack && ++below > 4) return;
     if (it + 1 >= max_iter) return;
+    if (dl && dl->passed()) return;
     // pairwise step
     std::int64_t t = -1, a = -1;
     for (std::int64_t i = 0; i < P.n; ++i) {
@@ -291,8 +295,9 @@ inline std::size_t relax_workspace_ints(std::int64_t n) { return static_cast<std
 // weights, and report the rounded subset with the proven bound (R.phi_lower).
 inline Status select_relaxation(const SelectProblem& P, std::int64_t k, const SelectOptions& opt, Arena& ws,
                                 SelectResult& R) {
-  Status s = check_problem(P, k, R);
+  Status s = check_problem(P, k, R, &opt);
   if (s != Status::ok) return R.status = s;
+  const Deadline dl(opt.time_limit_s);
   RelaxWork W;
   W.w = ws.take_d(static_cast<std::size_t>(P.n));
   W.g = ws.take_d(static_cast<std::size_t>(P.n));
@@ -315,7 +320,7 @@ inline Status select_relaxation(const SelectProblem& P, std::int64_t k, const Se
   } else {
     Mat6 G0;
     double phi0;
-    if (detail::forward_from(P, W.scratch, 0, k, W.state, G0, phi0) == Status::ok) {
+    if (detail::forward_from(P, W.scratch, 0, k, W.state, G0, phi0, &dl, W.g) == Status::ok) {
       for (std::int64_t j = 0; j < k; ++j) W.w[W.scratch[j]] = 1.0;
     } else {
       for (std::int64_t i = 0; i < P.n; ++i) W.w[i] = static_cast<double>(k) / P.n;
@@ -324,20 +329,39 @@ inline Status select_relaxation(const SelectProblem& P, std::int64_t k, const Se
   }
   RelaxResult rr;
   const std::int64_t maxit = opt.max_iter > 0 ? opt.max_iter : 2000 + 4 * P.n;
-  relax_solve(P, k, W, std::numeric_limits<double>::infinity(), 0.0, maxit, opt.rel_tol, false, rr);
-  if (rr.singular) return R.status = Status::singular;
+  relax_solve(P, k, W, std::numeric_limits<double>::infinity(), 0.0, maxit, opt.rel_tol, false, rr, &dl);
+  if (rr.singular) return R.status = Status::singular;  // even all points together fix no pose
   R.phi_lower = rr.best_lb;
   R.nodes = rr.iters;
   // round: the k largest weights
   for (std::int64_t i = 0; i < P.n; ++i) W.scratch[i] = i;
-  std::nth_element(W.scratch, W.scratch + (k - 1), W.scratch + P.n,
-                   [&](std::int64_t x, std::int64_t y) { return W.w[x] > W.w[y] || (W.w[x] == W.w[y] && W.g[x] < W.g[y]); });
-  for (std::int64_t j = 0; j < k; ++j) R.idx[j] = W.scratch[j];
-  sort_small(R.idx, k);
+  std::sort(W.scratch, W.scratch + P.n,
+            [&](std::int64_t x, std::int64_t y) { return W.w[x] > W.w[y] || (W.w[x] == W.w[y] && W.g[x] < W.g[y]); });
   R.k = k;
+  for (std::int64_t j = 0; j < k; ++j) R.idx[j] = W.scratch[j];
   Mat6 G;
   s = evaluate_subset(P, R.idx, k, G, R.phi);
-  return R.status = s;
+  R.start = 0;
+  if (s != Status::ok) {
+    // repair a singular rounding: keep the heaviest points and grow the rest by greedy forward
+    // selection (regularised, so it completes from any start); shrink the kept prefix until the
+    // result is non-singular; the last resort, the empty prefix, is plain greedy forward selection.
+    // W.state is reused as the member flags (all zero after the solve: no fixings at the root).
+    for (std::int64_t keep = k - 1; keep >= 0 && s != Status::ok; keep = keep > 1 ? keep / 2 : keep - 1) {
+      for (std::int64_t i = 0; i < P.n; ++i) W.state[i] = 0;
+      for (std::int64_t j = 0; j < keep; ++j) {
+        R.idx[j] = W.scratch[j];
+        W.state[R.idx[j]] = 1;
+      }
+      s = detail::forward_from(P, R.idx, keep, k, W.state, G, R.phi, &dl, W.g);
+    }
+    for (std::int64_t i = 0; i < P.n; ++i) W.state[i] = 0;
+    if (s != Status::ok) return R.status = s;
+    R.start = 2;  // repaired
+  }
+  sort_small(R.idx, k);
+  if (dl.passed()) return R.status = Status::time_limit;
+  return R.status = Status::ok;
 }
 
 }  // namespace hullnav
