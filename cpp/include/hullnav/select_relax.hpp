@@ -81,63 +81,64 @@ inline void relax_gradient(const SelectProblem& P, const std::int64_t* state, co
   }
 }
 
-// Exact line search for the pairwise direction e_t - e_a, step in [0, gmax].
-inline double relax_line_search(const SelectProblem& P, const Mat6& G, const Mat6& B, int rb, std::int64_t t,
-                                std::int64_t a, double gmax, double d0) {
-  Eigen::Matrix<double, 6, 4> W;
-  W.leftCols<2>() = point_U(P.U, t);
-  W.rightCols<2>() = point_U(P.U, a);
-  const Mat4 C = W.transpose() * G * W;
-  Mat4 T = Mat4::Zero();
-  if (is_trace(P.crit)) {
-    const Eigen::Matrix<double, 6, 4> BW = B * W;  // rows >= rb of B are unused
-    T = BW.topRows(rb).transpose() * BW.topRows(rb);
-  }
-  Mat4 Sig = Mat4::Identity();
-  Sig(2, 2) = Sig(3, 3) = -1.0;
+// Exact line search for the pairwise direction e_t - e_a, step in [0, gmax]:  A(gm) = A + gm D,
+// D = U_t U_t^T - U_a U_a^T, f(gm) = tr(P A(gm)^-1) or -log det A(gm), f' and f'' from a 6x6
+// Cholesky factorisation per trial step (f' = -tr(P G D G), f'' = 2 tr(P G D G D G); logdet:
+// f' = -tr(G D), f'' = tr(G D G D)).  Safeguarded Newton on the sign of f' (bisection where A(gm)
+// is not positive definite).  The 6x6 form stays accurate when t and a are near-duplicates (where a
+// rank-4 Woodbury form cancels catastrophically).
+inline double relax_line_search(const SelectProblem& P, const Mat6& A, std::int64_t t, std::int64_t a, double gmax) {
+  Mat6 D = Mat6::Zero();
+  add_point(D, P.U, t, 1.0);
+  add_point(D, P.U, a, -1.0);
+  symmetrize_from_upper(D);
+  int r0, r1;
+  crit_block(P.crit, r0, r1);
   const bool tr = is_trace(P.crit);
   auto deriv = [&](double gm, double& d1, double& d2) -> bool {
-    const Mat4 M = Sig + gm * C;
-    Mat4 X;
-    double det;
-    bool inv;
-    M.computeInverseAndDetWithCheck(X, det, inv, 0.0);
-    if (!inv || !(det > 1e-12) || !X.allFinite()) return false;
-    const Mat4 XC = X * C;
+    const Mat6 Ag = A + gm * D;
+    Eigen::LLT<Mat6> llt(Ag);
+    if (llt.info() != Eigen::Success) return false;
+    const Mat6 G = llt.solve(Mat6::Identity());
+    const Mat6 GD = G * D;
     if (tr) {
-      const Mat4 XT = X * T;
-      const double tXT = XT.trace();
-      const double tXCXT = (XC * XT).trace();
-      const double tXCXCXT = (XC * XC * XT).trace();
-      d1 = -(tXT - gm * tXCXT);
-      d2 = -(-2.0 * tXCXT + 2.0 * gm * tXCXCXT);
+      const Mat6 GDG = GD * G;
+      const Mat6 GDGDG = GD * GDG;
+      d1 = 0;
+      d2 = 0;
+      for (int r = r0; r < r1; ++r) {
+        d1 -= GDG(r, r);
+        d2 += 2.0 * GDGDG(r, r);
+      }
     } else {
-      d1 = -XC.trace();
-      d2 = (XC * XC).trace();
+      d1 = -GD.trace();
+      d2 = (GD * GD).trace();
     }
     return std::isfinite(d1) && std::isfinite(d2);
   };
   double d1, d2;
   if (deriv(gmax, d1, d2) && d1 <= 0) return gmax;
+  double d10, d20;
+  if (!deriv(0.0, d10, d20) || !(d10 < 0)) return 0.0;
   double lo = 0, hi = gmax;
-  double gm;
-  if (deriv(0.0, d1, d2) && d2 > 0) gm = std::min(std::max(-d1 / d2, 0.0), 0.5 * gmax);
-  else gm = 0.5 * gmax;
+  double gm = d20 > 0 ? std::min(-d10 / d20, 0.5 * gmax) : 0.5 * gmax;
   if (!(gm > 0)) gm = 0.5 * gmax;
+  double last = 0.0;  // the last step with a valid derivative
   for (int it = 0; it < 60; ++it) {
     if (!deriv(gm, d1, d2)) {
       hi = gm;
       gm = 0.5 * (lo + hi);
       continue;
     }
+    last = gm;
     if (d1 < 0) lo = gm;
     else hi = gm;
-    if (std::abs(d1) <= 1e-13 * std::abs(d0) || hi - lo <= 1e-15 * gmax) break;
+    if (std::abs(d1) <= 1e-12 * std::abs(d10) || hi - lo <= 1e-14 * gmax) break;
     double gn = d2 > 0 ? gm - d1 / d2 : 0.5 * (lo + hi);
     if (!(gn > lo && gn < hi)) gn = 0.5 * (lo + hi);
     gm = gn;
   }
-  return lo > 0 ? std::max(lo, std::min(gm, hi)) : std::min(gm, hi);
+  return last > 0 ? last : lo;
 }
 
 }  // namespace detail
@@ -186,7 +187,7 @@ inline bool relax_repair(const SelectProblem& P, std::int64_t m, RelaxWork& W, b
 // least one gradient evaluation is always made, so a bound is always returned).
 inline void relax_solve(const SelectProblem& P, std::int64_t k, RelaxWork& W, double inc, double prune_slack,
                         std::int64_t max_iter, double rel_tol, bool use_g, RelaxResult& out,
-                        const Deadline* dl = nullptr) {
+                        const Deadline* dl = nullptr, std::int64_t below_max = 4) {
   out = RelaxResult();
   std::int64_t nin = 0, nf = 0;
   for (std::int64_t i = 0; i < P.n; ++i) {
@@ -239,7 +240,9 @@ inline void relax_solve(const SelectProblem& P, std::int64_t k, RelaxWork& W, do
     out.g_m1 = gm1;
     if (out.best_lb >= inc - prune_slack) return;
     if (phi - lb <= rel_tol * std::abs(phi)) return;
-    if (phi < inc - prune_slack && ++below > 4) return;
+    // f(w) below the incumbent: pruning is impossible; stop after a few more iterations (node solves
+    // only: with no incumbent (inc = +inf, the root relaxation) solve to rel_tol / max_iter)
+    if (inc < std::numeric_limits<double>::infinity() && phi < inc - prune_slack && ++below > below_max) return;
     if (it + 1 >= max_iter) return;
     if (dl && dl->passed()) return;
     // pairwise step
@@ -251,7 +254,7 @@ inline void relax_solve(const SelectProblem& P, std::int64_t k, RelaxWork& W, do
     }
     if (t < 0 || a < 0 || t == a || !(W.g[t] < W.g[a])) return;  // stationary
     const double gmax = std::min(1.0 - W.w[t], W.w[a]);
-    const double step = detail::relax_line_search(P, G, B, rb, t, a, gmax, W.g[t] - W.g[a]);
+    const double step = detail::relax_line_search(P, A, t, a, gmax);
     if (!(step > 0)) return;
     if (step >= gmax) {
       if (1.0 - W.w[t] <= W.w[a]) {
