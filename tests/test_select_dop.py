@@ -60,7 +60,7 @@ def test_optimal_equals_brute_force(crit, planar):
         pts = scene(seed, n, planar)
         sig = sigmas(seed, n) if seed % 2 else 1.0
         k = (4 if planar else 6) + seed % 3
-        o = hullnav.select(CAM, POSE, pts, "optimal", k, crit, sigma_px=sig)
+        o = hullnav.select(CAM, POSE, pts, "optimal", k, crit, sigma_px=sig, gap_tol=0)
         b = hullnav.select(CAM, POSE, pts, "brute-force", k, crit, sigma_px=sig)
         assert o.status == "ok" and b.status == "ok"
         assert close(o.value, b.value, crit), (seed, o.value, b.value)

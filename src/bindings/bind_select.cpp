@@ -78,8 +78,7 @@ void register_select(nb::module_& m) {
         o.rel_tol = rel_tol;
         o.starts = starts;
         o.gap_tol = gap_tol;
-        if (!time_limit_valid(time_limit)) throw InvalidInput("time_limit must be > 0 (inf = none)");
-        if (!(gap_tol >= 0.0 && std::isfinite(gap_tol))) throw InvalidInput("gap_tol must be finite and >= 0");
+        // time_limit (inf = none, else finite > 0) and gap_tol (finite >= 0) are checked by the core
         std::vector<std::int64_t> init;
         if (initial) {
           init.assign(initial->data(), initial->data() + initial->shape(0));

@@ -1,0 +1,127 @@
+"""Issue #11 reproducers: exact brute force on clusters, relaxation/certify that never raise on
+input that gives a pose, time limits that are validated and bound wall time, gap_tol."""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+import hullnav
+from hullnav import _core
+from hullnav.errors import InvalidInputError
+from hullnav.select import make_problem
+
+CAM = hullnav.Camera.paper()
+POSE = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30.0, 10.0, 25.0])
+
+
+def clusters_issue():
+    rng = np.random.default_rng(1)
+    c = rng.uniform(-.45, .45, (4, 2))
+    pts = c[np.arange(60) % 4] + rng.normal(0, .002, (60, 2))
+    return np.c_[pts, np.zeros(60)]
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_brute_force_exact_on_tight_clusters(threads):
+    # the issue's reproducer: with refactorisation every 128 steps the drift of the rank-2 updates
+    # returned PDOP 0.549641 and certified it
+    b = hullnav.select(CAM, POSE, clusters_issue(), "brute-force", 4, threads=threads)
+    assert sorted(b.indices.tolist()) == [7, 12, 14, 34]
+    assert b.pdop == pytest.approx(0.546517, abs=5e-7)
+    assert b.status == "ok" and b.gap == 0.0
+
+
+def test_optimal_exact_and_within_gap_on_tight_clusters():
+    pts = clusters_issue()
+    o0 = hullnav.select(CAM, POSE, pts, "optimal", 4, gap_tol=0)
+    assert sorted(o0.indices.tolist()) == [7, 12, 14, 34] and o0.extra["proven"]
+    o = hullnav.select(CAM, POSE, pts, "optimal", 4)  # default gap_tol = 1e-4
+    assert o.status == "ok" and o.value <= o0.value * (1 + 1e-4)
+    assert o.lower_bound <= o0.value * (1 + 1e-12)       # the bound is certified
+    assert o.gap <= 1e-4 + 1e-12
+
+
+def two_diagonals():
+    s = np.linspace(-0.5, 0.5, 4)
+    return np.c_[np.r_[np.c_[s, s], np.c_[s, -s]], np.zeros(8)]
+
+
+def test_relaxation_and_certify_never_raise_on_two_diagonals():
+    pts = two_diagonals()
+    b = hullnav.select(CAM, POSE, pts, "brute-force", 4)
+    r = hullnav.select(CAM, POSE, pts, "relaxation", 4)
+    assert r.k == 4 and math.isfinite(r.pdop) and r.lower_bound <= b.value * (1 + 1e-9)
+    for m in ("hull", "greedy", "exchange", "optimal", "max-area"):
+        s = hullnav.select(CAM, POSE, pts, m, 4, certify=True)
+        assert s.lower_bound is not None and s.lower_bound <= b.value * (1 + 1e-9), m
+
+
+def test_relaxation_never_raises_on_crossing_lines():
+    # about 9 % of such layouts rounded to a singular subset before the repair
+    for seed in range(40):
+        rng = np.random.default_rng([seed, 11])
+        n = 8 + seed % 9
+        s = rng.uniform(-0.5, 0.5, n)
+        sg = np.where(np.arange(n) % 2 == 0, 1.0, -1.0)
+        pts = np.c_[s, sg * s, np.zeros(n)]
+        r = hullnav.select(CAM, POSE, pts, "relaxation", 4 + seed % 3)
+        assert math.isfinite(r.pdop) and r.lower_bound <= r.value * (1 + 1e-9)
+
+
+@pytest.mark.parametrize("bad", [0.0, -1.0, float("nan"), float("inf"), -float("inf")])
+def test_invalid_time_limit_rejected(bad):
+    with pytest.raises(InvalidInputError, match="time_limit"):
+        hullnav.select(CAM, POSE, two_diagonals(), "optimal", 4, time_limit=bad)
+
+
+@pytest.mark.parametrize("algo", ["optimal", "exchange", "brute-force", "greedy", "relaxation"])
+def test_core_rejects_invalid_time_limit(algo):
+    prob, _, _ = make_problem(CAM, POSE, two_diagonals())
+    for bad in (0.0, -1.0, float("nan")):
+        with pytest.raises(InvalidInputError):
+            _core.select_core(algo, prob.H, None, 4, 0, bad)
+    with pytest.raises(InvalidInputError):
+        _core.select_core("optimal", prob.H, None, 4, 0, math.inf, gap_tol=-1.0)
+    # +inf is "no limit" and a huge finite limit does not overflow the deadline
+    for tl in (math.inf, 1e300, 1e12):
+        assert _core.select_core(algo, prob.H, None, 4, 0, tl).status == 0
+
+
+def test_huge_time_limit_is_no_limit():
+    o = hullnav.select(CAM, POSE, clusters_issue(), "optimal", 4, time_limit=1e300, gap_tol=0)
+    assert o.status == "ok" and o.extra["proven"]
+
+
+@pytest.mark.parametrize("method", ["optimal", "exchange", "greedy", "relaxation", "brute-force"])
+def test_time_limit_bounds_wall_time(method):
+    # n = 3000: unbounded, exchange / optimal / greedy take well over the limit; the issue's
+    # contract is wall <= 1.2 limit + 1 ms (measured in benchmarks/bench_select.py --families);
+    # the test allows for a loaded machine.
+    rng = np.random.default_rng([5, 11])
+    n = 3000
+    pts = np.c_[rng.uniform(-0.5, 0.5, (n, 2)), np.zeros(n)]
+    limit = 0.005
+    k = 5 if method == "brute-force" else None  # C(3000, 5) ~ 2e15 subsets
+    t0 = time.perf_counter()
+    s = hullnav.select(CAM, POSE, pts, method, k, time_limit=limit, threads=1)
+    wall = time.perf_counter() - t0
+    assert s.seconds <= 4 * limit + 0.02, (method, s.seconds)
+    assert wall < 1.0
+    assert s.k == (k or s.k) and len(set(s.indices.tolist())) == s.k
+    if method == "optimal":
+        assert s.status == "time_limit" and s.lower_bound is not None and s.lower_bound <= s.value
+
+
+def test_optimal_stopped_early_carries_certified_gap():
+    rng = np.random.default_rng([3, 11])
+    pts = np.c_[rng.uniform(-0.45, 0.45, (4, 2))[np.arange(60) % 4] + rng.normal(0, .002, (60, 2)), np.zeros(60)]
+    exact = hullnav.select(CAM, POSE, pts, "brute-force", 4)
+    for tl in (1e-4, 1e-3):
+        s = hullnav.select(CAM, POSE, pts, "optimal", 4, time_limit=tl, gap_tol=0)
+        if s.status == "time_limit":
+            assert not s.extra["proven"]
+        assert s.lower_bound <= exact.value * (1 + 1e-9) and s.value >= exact.value * (1 - 1e-12)
