@@ -6,6 +6,14 @@ hullnav.select (from Python), nodes (optimal), mean / max zeta = PDOP / PDOP_opt
 runs where C(n, k) is small enough, and its subsets/s is reported at k = 8.
 
     python benchmarks/bench_select.py [--trials 30] [--quick]
+    python benchmarks/bench_select.py --families [--sizes 60,200,1000] [--trials 5] [--cap 2]
+
+--families: the scenario families of issue #11 (benchmarks/select_families.py), k = hull size.
+Per family and n: median / max time of optimal (default gap_tol = 1e-4, capped by --cap seconds:
+capped runs are counted, their time is the cap) and exchange, optimal's median nodes, mean / max
+zeta = value / best value found by any method (optimal's proven gap is reported separately), and
+the share of trials where exchange is not optimal (zeta > 1 + 1e-9).  Then the time-limit check:
+every method at n = 5000 with time_limit = 10 ms, the worst wall / limit.
 """
 
 from __future__ import annotations
@@ -41,11 +49,88 @@ def timed(pts, method, reps=3):
     return best, float(np.median(ts))
 
 
+def families_main(a):
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from select_families import FAMILIES
+
+    sizes = [int(x) for x in a.sizes.split(",")]
+    methods = ["exchange", "greedy", "relaxation", "hull"]
+    print(f"| family | n | k (median) | optimal median | optimal max | capped | nodes (median) | proven gap max "
+          f"| exchange median | exchange max | exchange mean ζ | exchange max ζ | exchange not optimal "
+          f"| greedy mean/max ζ | relaxation mean/max ζ | hull mean/max ζ |")
+    print("|:---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    fams = a.only.split(",") if a.only else list(FAMILIES)
+    for fam in fams:
+        for n in sizes:
+            trials = a.trials if n <= 200 else max(2, a.trials // 2)
+            T = {m: [] for m in ["optimal"] + methods}
+            Z = {m: [] for m in methods + ["optimal"]}
+            nodes, gaps, ks, capped = [], [], [], 0
+            for t in range(trials):
+                rng = np.random.default_rng([t, n, 11])
+                cam, pose, pts, sig = FAMILIES[fam](rng, n)
+                res = {}
+                try:
+                    t0 = time.perf_counter()
+                    o = hullnav.select(cam, pose, pts, "optimal", sigma_px=sig, time_limit=a.cap)
+                    T["optimal"].append(time.perf_counter() - t0)
+                except ValueError as e:  # too few visible points etc.
+                    print(f"<!-- {fam} n={n} trial {t}: {e} -->")
+                    continue
+                res["optimal"] = o
+                capped += o.status == "time_limit"
+                nodes.append(o.nodes or 0)
+                gaps.append(o.gap if o.gap is not None else float("nan"))
+                ks.append(o.k)
+                for m in methods:
+                    t0 = time.perf_counter()
+                    res[m] = hullnav.select(cam, pose, pts, m, o.k, sigma_px=sig)
+                    T[m].append(time.perf_counter() - t0)
+                best = min(r.value for r in res.values())
+                for m, r in res.items():
+                    Z[m].append(r.value / best)
+            if not ks:
+                continue
+            ze = np.array(Z["exchange"])
+
+            def mm(m):
+                return f"{np.mean(Z[m]):.5f} / {np.max(Z[m]):.4f}"
+
+            print(f"| {fam} | {n} | {int(np.median(ks))} | {fmt(np.median(T['optimal']))} | {fmt(np.max(T['optimal']))} "
+                  f"| {capped}/{len(ks)} | {np.median(nodes):.0f} | {np.nanmax(gaps):.1e} | {fmt(np.median(T['exchange']))} "
+                  f"| {fmt(np.max(T['exchange']))} | {ze.mean():.5f} | {ze.max():.4f} | {np.mean(ze > 1 + 1e-9):.0%} "
+                  f"| {mm('greedy')} | {mm('relaxation')} | {mm('hull')} |", flush=True)
+    # time limits at n = 5000
+    print()
+    print("| method | n | time_limit | max wall | max wall / limit | status |")
+    print("|:---|---:|---:|---:|---:|:---|")
+    rng = np.random.default_rng([0, 5000, 11])
+    pts = np.c_[rng.uniform(-0.5, 0.5, (5000, 2)), np.zeros(5000)]
+    for m in ["optimal", "exchange", "greedy", "relaxation", "brute-force"]:
+        walls, st = [], set()
+        for rep in range(3):
+            s = hullnav.select(CAM, POSE, pts, m, 5 if m == "brute-force" else None, time_limit=0.01, threads=1)
+            walls.append(s.seconds)  # the method's wall time (not linearising 5000 points / the DOP)
+            st.add(s.status)
+        print(f"| {m} | 5000 | 10 ms | {fmt(max(walls))} | {max(walls) / 0.01:.2f} | {', '.join(sorted(st))} |", flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--trials", type=int, default=30)
     ap.add_argument("--quick", action="store_true")
+    ap.add_argument("--families", action="store_true")
+    ap.add_argument("--sizes", default="60,200,1000")
+    ap.add_argument("--only", default="")
+    ap.add_argument("--cap", type=float, default=2.0)
     a = ap.parse_args()
+    if a.families:
+        if a.trials == 30:
+            a.trials = 5
+        return families_main(a)
     sizes = [10, 18, 25, 40, 60, 200, 1000]
     rows = []
     bf_rows = []
@@ -101,7 +186,7 @@ def main():
     prob, _, _ = make_problem(CAM, POSE, pts)
     for threads in (1, 2):
         t0 = time.perf_counter()
-        r = _core.select_core("brute-force", prob.H, None, 8, 0, -1.0, threads)
+        r = _core.select_core("brute-force", prob.H, None, 8, 0, math.inf, threads)
         dt = time.perf_counter() - t0
         print(f"brute force n=30 k=8, {threads} thread(s): {r.evaluated} subsets in {dt:.3f} s = {r.evaluated / dt:.3g} subsets/s")
 

@@ -152,9 +152,9 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
         }
         RelaxResult rr;
         ++R.nodes;
-        // the root is solved to convergence (its bound drives the fixings); other nodes stop a few
+        // the root runs its whole iteration budget (its bound drives the fixings); other nodes stop a few
         // iterations after f(w) falls below the incumbent
-        relax_solve(P, k, W, inc, slack(), d == 0 ? 2000 + 4 * n : maxit, 1e-9, use_g, rr, &dl,
+        relax_solve(P, k, W, inc, slack(), maxit, 1e-9, use_g, rr, &dl,
                     d == 0 ? std::numeric_limits<std::int64_t>::max() : 4);
         use_g = true;
         if (rr.singular) { pruned = true; break; }
