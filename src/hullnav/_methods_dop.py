@@ -71,7 +71,7 @@ def _hull_or_none(prob: Problem):
         return None
 
 
-_START_NAMES = {1: "hull", 2: "forward", 4: "backward"}
+_START_NAMES = {1: "hull", 2: "forward", 4: "backward", 8: "restart"}
 
 
 def _starts(prob: Problem) -> tuple[int, np.ndarray | None]:
@@ -91,6 +91,8 @@ def _starts(prob: Problem) -> tuple[int, np.ndarray | None]:
     mask = (1 if h is not None and len(h) else 0) | 2
     if prob.n <= int(prob.options.get("both_below", 40)):
         mask |= 4
+    if prob.options.get("restarts", True):
+        mask |= 8   # perturbation restarts from the best start (select_exchange.hpp)
     return mask, h
 
 

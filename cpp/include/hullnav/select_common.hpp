@@ -66,8 +66,10 @@ struct SelectOptions {
   int direction = -1;                  // greedy: +1 forward, -1 backward
   const std::int64_t* initial = nullptr;  // exchange/optimal: a start subset (indices), or nullptr
   std::int64_t n_initial = 0;
-  int starts = 0;                      // exchange: bit 1 initial, 2 forward greedy, 4 backward greedy
-                                       // (0: initial when given, else backward greedy)
+  int starts = 0;                      // exchange: bit 1 initial, 2 forward greedy, 4 backward greedy,
+                                       // 8 perturbation restarts from the best (0: initial when
+                                       // given, else backward greedy)
+  int restarts = 8;                    // exchange: number of perturbation restarts (bit 8 of starts)
   std::int64_t refactor_every = 32;    // brute-force: fresh factorisation period (and an error
                                        // estimate triggers one earlier: select_brute.hpp)
   std::int64_t max_iter = 0;           // relaxation: iterations per node (0: automatic)
@@ -87,7 +89,8 @@ struct SelectResult {
   std::int64_t nodes = 0;
   std::int64_t evaluated = 0;   // subsets (brute force) or swaps (exchange) evaluated
   int start = 0;                // exchange: the start that won (1 initial, 2 forward, 4 backward,
-                                // 8 perturbation restart)
+                                // 8 perturbation restart); relaxation: the rounding that won (0 the
+                                // k largest weights, 1 the warm start, 2 half + greedy, 3 repaired)
   bool proven = false;          // optimal / brute force: true when the subset is proven optimal (the
                                 // search closed, gap 0 up to ties); false when it is only proven
                                 // within gap_tol (optimal) or was stopped (time_limit).

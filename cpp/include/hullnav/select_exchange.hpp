@@ -1,6 +1,7 @@
 // hullnav — best-improvement exchange (swap) local search ("exchange").
 //
-// Starts (opt.starts, a bit set; the best result wins): 1 = opt.initial (e.g. the image-plane hull) — trimmed to k points by greedy
+// Starts (opt.starts, a bit set; the best result wins; bit 8 adds opt.restarts perturbation restarts
+// from the best of them, see below): 1 = opt.initial (e.g. the image-plane hull) — trimmed to k points by greedy
 // backward elimination when it has more, grown by greedy forward selection when it has fewer —
 // 2 = greedy forward selection, 4 = greedy backward elimination from all points.  0 means opt.initial
 // when given, else backward.  A singular initial start falls back to the backward-greedy start.
@@ -223,6 +224,54 @@ inline Status exchange_with_deadline(const SelectProblem& P, std::int64_t k, con
     if (s == Status::time_limit || dl.passed()) {
       last = Status::time_limit;
       break;
+    }
+  }
+  // Perturbation restarts (bit 8; iterated local search): from the best subset, drop q = 1..3
+  // members chosen by a fixed-seed LCG, re-grow q points by greedy forward selection (the dropped
+  // points excluded), search again, keep the result when it is better.  Deterministic.
+  if (any && (starts & 8) && last != Status::time_limit && k > 1 && P.n > k) {
+    std::uint64_t x = 0x9E3779B97F4A7C15ull ^ static_cast<std::uint64_t>(P.n * 131 + k);
+    auto rnd = [&](std::int64_t m) {
+      x = x * 6364136223846793005ull + 1442695040888963407ull;
+      return static_cast<std::int64_t>((x >> 33) % static_cast<std::uint64_t>(m));
+    };
+    for (int t = 0; t < opt.restarts; ++t) {
+      if (dl.passed()) {
+        last = Status::time_limit;
+        break;
+      }
+      const std::int64_t q = std::min<std::int64_t>(1 + t % 3, std::min<std::int64_t>(k - 1, P.n - k));
+      for (std::int64_t i = 0; i < P.n; ++i) member[i] = 0;
+      for (std::int64_t j = 0; j < k; ++j) {
+        S[j] = R.idx[j];
+        member[S[j]] = 1;
+      }
+      std::int64_t dropped[3];
+      for (std::int64_t d = 0; d < q; ++d) {  // move q random members to the end, then cut them
+        const std::int64_t j = rnd(k - d);
+        std::swap(S[j], S[k - 1 - d]);
+        dropped[d] = S[k - 1 - d];
+      }
+      Mat6 G0;
+      double phi0;
+      s = detail::forward_from(P, S, k - q, k, member, G0, phi0, &dl, addv);  // dropped stay flagged
+      for (std::int64_t d = 0; d < q; ++d) member[dropped[d]] = 0;
+      if (s != Status::ok) continue;
+      Mat6 G;
+      double phi;
+      std::int64_t passes = 0;
+      s = detail::exchange_from(P, S, k, member, order, addv, gv, Vs, dl, G, phi, R.evaluated, passes);
+      if (s != Status::ok && s != Status::time_limit) continue;
+      if (phi < R.phi * (1.0 - 1e-12)) {
+        R.phi = phi;
+        R.nodes = passes;
+        R.start = 8;
+        for (std::int64_t j = 0; j < k; ++j) R.idx[j] = S[j];
+      }
+      if (s == Status::time_limit) {
+        last = Status::time_limit;
+        break;
+      }
     }
   }
   if (!any) return R.status = last;

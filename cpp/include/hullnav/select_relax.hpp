@@ -313,18 +313,29 @@ inline Status select_relaxation(const SelectProblem& P, std::int64_t k, const Se
     W.g[i] = 0;
   }
   // warm start at a vertex: the given subset, or greedy forward selection (sparse starts make
-  // pairwise Frank-Wolfe fast; the bound does not depend on the start)
+  // pairwise Frank-Wolfe fast; the bound does not depend on the start).  It is kept in R.idx as the
+  // first rounding candidate.
   for (std::int64_t i = 0; i < P.n; ++i) W.w[i] = 0;
+  double best = std::numeric_limits<double>::infinity();
+  Mat6 G;
+  R.k = k;
+  R.start = 1;
   if (opt.initial && opt.n_initial == k) {
     for (std::int64_t j = 0; j < k; ++j) {
       if (opt.initial[j] < 0 || opt.initial[j] >= P.n) return R.status = Status::invalid_input;
       W.w[opt.initial[j]] = 1.0;
+      R.idx[j] = opt.initial[j];
     }
+    if (evaluate_subset(P, R.idx, k, G, best) != Status::ok) best = std::numeric_limits<double>::infinity();
   } else {
     Mat6 G0;
     double phi0;
     if (detail::forward_from(P, W.scratch, 0, k, W.state, G0, phi0, &dl, W.g) == Status::ok) {
-      for (std::int64_t j = 0; j < k; ++j) W.w[W.scratch[j]] = 1.0;
+      for (std::int64_t j = 0; j < k; ++j) {
+        W.w[W.scratch[j]] = 1.0;
+        R.idx[j] = W.scratch[j];
+      }
+      best = phi0;
     } else {
       for (std::int64_t i = 0; i < P.n; ++i) W.w[i] = static_cast<double>(k) / P.n;
     }
@@ -336,32 +347,49 @@ inline Status select_relaxation(const SelectProblem& P, std::int64_t k, const Se
   if (rr.singular) return R.status = Status::singular;  // even all points together fix no pose
   R.phi_lower = rr.best_lb;
   R.nodes = rr.iters;
-  // round: the k largest weights
+  // Rounding candidates (the best non-singular one wins; R.start says which): 1 the warm start,
+  // 0 the k largest weights, 2 the k/2 largest weights grown by greedy forward selection, 3 (only
+  // when all of those are singular) the largest weights grown by greedy forward selection with the
+  // kept prefix halved until the subset is non-singular; its last resort, the empty prefix, is plain
+  // greedy forward selection, which always completes.  So the method never fails on a problem where
+  // some k-subset fixes the pose and greedy finds one.
   for (std::int64_t i = 0; i < P.n; ++i) W.scratch[i] = i;
   std::sort(W.scratch, W.scratch + P.n,
             [&](std::int64_t x, std::int64_t y) { return W.w[x] > W.w[y] || (W.w[x] == W.w[y] && W.g[x] < W.g[y]); });
-  R.k = k;
-  for (std::int64_t j = 0; j < k; ++j) R.idx[j] = W.scratch[j];
-  Mat6 G;
-  s = evaluate_subset(P, R.idx, k, G, R.phi);
-  R.start = 0;
+  double phi;
+  if (evaluate_subset(P, W.scratch, k, G, phi) == Status::ok && phi < best) {
+    best = phi;
+    R.start = 0;
+    for (std::int64_t j = 0; j < k; ++j) R.idx[j] = W.scratch[j];
+  }
+  if (k >= 2) {  // W.state: member flags (all zero after the root solve: no fixings)
+    const std::int64_t keep = k / 2;
+    for (std::int64_t j = 0; j < keep; ++j) W.state[W.scratch[j]] = 1;
+    if (detail::forward_from(P, W.scratch, keep, k, W.state, G, phi, &dl, W.g) == Status::ok && phi < best) {
+      best = phi;
+      R.start = 2;
+      for (std::int64_t j = 0; j < k; ++j) R.idx[j] = W.scratch[j];
+    }
+    for (std::int64_t i = 0; i < P.n; ++i) W.state[i] = 0;
+    for (std::int64_t i = 0; i < P.n; ++i) W.scratch[i] = i;  // the order again (the tail was overwritten)
+    std::sort(W.scratch, W.scratch + P.n,
+              [&](std::int64_t x, std::int64_t y) { return W.w[x] > W.w[y] || (W.w[x] == W.w[y] && W.g[x] < W.g[y]); });
+  }
+  s = best < std::numeric_limits<double>::infinity() ? Status::ok : Status::singular;
   if (s != Status::ok) {
-    // repair a singular rounding: keep the heaviest points and grow the rest by greedy forward
-    // selection (regularised, so it completes from any start); shrink the kept prefix until the
-    // result is non-singular; the last resort, the empty prefix, is plain greedy forward selection.
-    // W.state is reused as the member flags (all zero after the solve: no fixings at the root).
     for (std::int64_t keep = k - 1; keep >= 0 && s != Status::ok; keep = keep > 1 ? keep / 2 : keep - 1) {
       for (std::int64_t i = 0; i < P.n; ++i) W.state[i] = 0;
       for (std::int64_t j = 0; j < keep; ++j) {
         R.idx[j] = W.scratch[j];
         W.state[R.idx[j]] = 1;
       }
-      s = detail::forward_from(P, R.idx, keep, k, W.state, G, R.phi, &dl, W.g);
+      s = detail::forward_from(P, R.idx, keep, k, W.state, G, best, &dl, W.g);
     }
     for (std::int64_t i = 0; i < P.n; ++i) W.state[i] = 0;
     if (s != Status::ok) return R.status = s;
-    R.start = 2;  // repaired
+    R.start = 3;  // repaired
   }
+  R.phi = best;
   sort_small(R.idx, k);
   if (dl.passed()) return R.status = Status::time_limit;
   return R.status = Status::ok;
