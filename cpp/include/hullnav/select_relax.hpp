@@ -353,16 +353,16 @@ inline Status select_relaxation(const SelectProblem& P, std::int64_t k, const Se
   // kept prefix halved until the subset is non-singular; its last resort, the empty prefix, is plain
   // greedy forward selection, which always completes.  So the method never fails on a problem where
   // some k-subset fixes the pose and greedy finds one.
+  auto heavier = [&](std::int64_t x, std::int64_t y) { return W.w[x] > W.w[y] || (W.w[x] == W.w[y] && W.g[x] < W.g[y]); };
   for (std::int64_t i = 0; i < P.n; ++i) W.scratch[i] = i;
-  std::sort(W.scratch, W.scratch + P.n,
-            [&](std::int64_t x, std::int64_t y) { return W.w[x] > W.w[y] || (W.w[x] == W.w[y] && W.g[x] < W.g[y]); });
+  std::partial_sort(W.scratch, W.scratch + k, W.scratch + P.n, heavier);  // O(n log k)
   double phi;
   if (evaluate_subset(P, W.scratch, k, G, phi) == Status::ok && phi < best) {
     best = phi;
     R.start = 0;
     for (std::int64_t j = 0; j < k; ++j) R.idx[j] = W.scratch[j];
   }
-  if (k >= 2) {  // W.state: member flags (all zero after the root solve: no fixings)
+  if (k >= 2 && !(best < std::numeric_limits<double>::infinity() && dl.passed())) {  // W.state: member flags
     const std::int64_t keep = k / 2;
     for (std::int64_t j = 0; j < keep; ++j) W.state[W.scratch[j]] = 1;
     if (detail::forward_from(P, W.scratch, keep, k, W.state, G, phi, &dl, W.g) == Status::ok && phi < best) {
@@ -372,8 +372,7 @@ inline Status select_relaxation(const SelectProblem& P, std::int64_t k, const Se
     }
     for (std::int64_t i = 0; i < P.n; ++i) W.state[i] = 0;
     for (std::int64_t i = 0; i < P.n; ++i) W.scratch[i] = i;  // the order again (the tail was overwritten)
-    std::sort(W.scratch, W.scratch + P.n,
-              [&](std::int64_t x, std::int64_t y) { return W.w[x] > W.w[y] || (W.w[x] == W.w[y] && W.g[x] < W.g[y]); });
+    std::partial_sort(W.scratch, W.scratch + k, W.scratch + P.n, heavier);
   }
   s = best < std::numeric_limits<double>::infinity() ? Status::ok : Status::singular;
   if (s != Status::ok) {
