@@ -114,6 +114,7 @@ def _exchange(prob: Problem, k: int) -> MethodResult:
 @register("optimal", "exact optimum by branch and bound on the continuous relaxation (certified)")
 def _optimal(prob: Problem, k: int) -> MethodResult:
     mask, h = _starts(prob)
+    mask &= ~8   # no perturbation restarts for the incumbent: the search closes the gap anyway
     r = _run(prob, k, "optimal", initial=h, starts=mask, max_nodes=int(prob.options.get("max_nodes", 0) or 0))
     return _result(prob, r)
 

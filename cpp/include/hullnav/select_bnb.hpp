@@ -152,10 +152,9 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
         }
         RelaxResult rr;
         ++R.nodes;
-        // the root runs its whole iteration budget (its bound drives the fixings); other nodes stop a few
-        // iterations after f(w) falls below the incumbent
-        relax_solve(P, k, W, inc, slack(), maxit, 1e-9, use_g, rr, &dl,
-                    d == 0 ? std::numeric_limits<std::int64_t>::max() : 4);
+        // every node (the root included) stops 4 iterations after f(w) falls below the incumbent
+        // (measured: running the root to its whole budget made uniform n = 1000 about 3x slower)
+        relax_solve(P, k, W, inc, slack(), maxit, 1e-9, use_g, rr, &dl, 4);
         use_g = true;
         if (rr.singular) { pruned = true; break; }
         node_lb = std::max(node_lb, rr.best_lb);
