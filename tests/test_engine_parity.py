@@ -105,6 +105,7 @@ def test_cpp_engine_and_python_select_agree(exe):
         f = line.split()
         status, allocs = int(f[0]), int(f[10])
         assert allocs == 0, f"the engine allocated on the heap ({c['method']})"
+        assert status != 7, f"select_workspace_size() was too small for {c['method']}: {line}"
         try:
             s = python_select(c)
         except hullnav.HullnavError as exc:

@@ -32,6 +32,7 @@ const char* start_name(int s) {
     case 1: return "hull";
     case 2: return "forward";
     case 4: return "backward";
+    case 8: return "restart";
   }
   return "?";
 }
@@ -72,7 +73,7 @@ std::string num(double v) {
     case SelectReason::bad_option:
       throw InvalidInput(
           "invalid selection option: threads >= 0, max_nodes >= 0, 0 < rel_tol < 1, max_iter >= 0, "
-          "both_below >= 0, max_subsets >= 1 are required");
+          "both_below >= 0, 0 <= restarts <= 1000, max_subsets >= 1 are required");
     case SelectReason::points_not_finite:
       throw InvalidInput("points are not finite (NaN or inf) at row " + std::to_string(o.reason_index));
     case SelectReason::image_not_finite:
@@ -197,7 +198,7 @@ void register_select(nb::module_& m) {
       "select",
       [](const Camera& cam, const PoseEx& pose, CArr<double, 2> pts, Method method, nb::handle k_, Criterion crit,
          std::optional<CArr<double, 1>> sigma, int attitude, bool certify, double time_limit, double gap_tol,
-         std::uint64_t seed, int threads, ExchangeStart start, std::int64_t both_below, int direction,
+         std::uint64_t seed, int threads, ExchangeStart start, std::int64_t both_below, int restarts, int direction,
          std::int64_t max_nodes, double max_subsets, double rel_tol, std::int64_t max_iter,
          std::optional<CArr<double, 2>> image_xy, std::optional<CArr<std::int64_t, 1>> candidates, bool clamp_k) {
         const std::int64_t m_ = static_cast<std::int64_t>(pts.shape(0));
@@ -233,6 +234,7 @@ void register_select(nb::module_& m) {
         s.threads = threads;
         s.start = start;
         s.both_below = both_below;
+        s.restarts = restarts;
         s.direction = direction;
         s.max_nodes = max_nodes;
         s.max_subsets = max_subsets;
@@ -315,10 +317,12 @@ void register_select(nb::module_& m) {
           case Method::optimal:
             e["phi"] = res.o.phi;
             e["evaluated"] = res.o.evaluated;
+            e["proven"] = res.o.proven_optimal;
             break;
           case Method::brute_force:
             e["phi"] = res.o.phi;
             e["evaluated"] = res.o.evaluated;
+            e["proven"] = res.o.proven_optimal;
             e["subsets"] = binom_sat(res.o.n_candidates, res.o.k);
             break;
           case Method::relaxation:
@@ -338,7 +342,7 @@ void register_select(nb::module_& m) {
       nb::arg("camera"), nb::arg("pose"), nb::arg("points"), nb::arg("method"), nb::arg("k").none(),
       nb::arg("criterion"), nb::arg("sigma").none(), nb::arg("attitude"), nb::arg("certify"), nb::arg("time_limit"),
       nb::arg("gap_tol"), nb::arg("seed"), nb::arg("threads"), nb::arg("start"), nb::arg("both_below"),
-      nb::arg("direction"), nb::arg("max_nodes"), nb::arg("max_subsets"), nb::arg("rel_tol"), nb::arg("max_iter"),
+      nb::arg("restarts"), nb::arg("direction"), nb::arg("max_nodes"), nb::arg("max_subsets"), nb::arg("rel_tol"), nb::arg("max_iter"),
       nb::arg("image_xy").none(), nb::arg("candidates").none(), nb::arg("clamp_k"),
       "The selection engine (hullnav::select): use hullnav.select / hullnav.select_from_image.");
 

@@ -93,8 +93,6 @@ enum class SelectReason : int {
   method_failed,       // the method itself failed (status says how)
 };
 
-constexpr double kNoTimeLimit = std::numeric_limits<double>::infinity();
-
 struct SelectSettings {
   Method method = Method::exchange;
   std::int64_t k = 0;                   // 0: the hull size (the paper's convention)
@@ -102,12 +100,15 @@ struct SelectSettings {
   Attitude attitude = Attitude::euler_paper;
   bool certify = false;                 // add the relaxation's lower bound on the best k-subset
   bool clamp_k = false;                 // a k above the candidates takes them all instead of failing
-  double time_limit_s = kNoTimeLimit;   // +inf: none; else finite > 0 (optimal, brute-force, exchange, ...)
-  double gap_tol = 1e-4;                // optimal: stop when the proven relative gap <= gap_tol (0: exact)
+  double time_limit_s = kNoTimeLimit;   // +inf: none; else finite > 0, checked in every phase of every
+                                        // method (wall time <= about 1.2 x the limit + 1 ms)
+  double gap_tol = 1e-4;                // optimal: stop once value <= (1 + gap_tol) x the proven bound
+                                        // (log det: additive); 0: proven exact
   std::uint64_t seed = 0;               // random
   int threads = 1;                      // brute-force: 0 = hardware concurrency; 1 never starts a thread
   ExchangeStart start = ExchangeStart::auto_;  // exchange / optimal
   std::int64_t both_below = 40;         // exchange auto start: also backward greedy when n <= both_below
+  int restarts = 8;                     // exchange: perturbation restarts from the best start (0: none)
   int direction = -1;                   // greedy: -1 backward elimination, +1 forward selection
   std::int64_t max_nodes = 0;           // optimal: node limit (0: the default, 1e7)
   double max_subsets = 2e9;             // brute-force: refuse more subsets unless a time limit is set
@@ -157,11 +158,11 @@ struct SelectOutput {
   bool has_bound = false;
   double lower_bound = 0;               // proven lower bound on the best value of size k (has_bound)
   double gap = 0;                       // value / lower_bound - 1 (log det: value - lower_bound)
-  bool proven_optimal = false;          // optimal/brute-force: exact (gap_tol = 0 or the gap closed)
+  bool proven_optimal = false;          // optimal/brute-force: proven optimal (not only within gap_tol)
   std::int64_t nodes = -1;              // optimal: nodes; brute-force: 0; -1: not applicable
   std::int64_t evaluated = 0;           // subsets (brute force) or swaps (exchange) evaluated
   std::int64_t iterations = 0;          // exchange passes / relaxation iterations
-  int start = 0;                        // exchange/optimal: the start that won (1 hull, 2 forward, 4 backward)
+  int start = 0;                        // exchange: the start that won (1 hull, 2 forward, 4 backward, 8 restart)
   std::int64_t n_points = 0, n_candidates = 0, hull_size = -1;
   bool capped = false;                  // hull/chan: fewer vertices than the hull kept (the paper's cap)
   bool grown = false;                   // max-area: k > hull size, grown by greedy forward selection
@@ -187,7 +188,8 @@ inline int resolve_threads(int threads) {
 // Method arena (after the engine's own buffers): enough for any algorithm, its exchange incumbent,
 // and a certify relaxation (run after the method, in the same memory).
 inline void method_arena(std::int64_t n, std::int64_t k, int T, std::size_t& nd, std::size_t& ni) {
-  nd = optimal_workspace_doubles(n, k) + relax_workspace_doubles(n) + max_area_workspace_doubles(n, k) + 64;
+  nd = optimal_workspace_doubles(n, k) + relax_workspace_doubles(n) + greedy_workspace_doubles(n) +
+       max_area_workspace_doubles(n, k) + 64;
   ni = optimal_workspace_ints(n, k) + brute_force_workspace_ints(k, T) + greedy_workspace_ints(n) +
        max_area_workspace_ints(n, k) + 2 * static_cast<std::size_t>(n) + 64;
 }
@@ -236,7 +238,7 @@ inline Status check_settings(const SelectSettings& s, SelectOutput& out) {
     return fail(out, Status::invalid_input, SelectReason::bad_gap_tol);
   const int st = static_cast<int>(s.start);
   if (s.threads < 0 || s.max_nodes < 0 || !(s.rel_tol > 0 && s.rel_tol < 1) || s.max_iter < 0 ||
-      s.both_below < 0 || !(s.max_subsets >= 1) || st < 0 || st > 3 || (s.direction != 1 && s.direction != -1))
+      s.both_below < 0 || s.restarts < 0 || s.restarts > 1000 || !(s.max_subsets >= 1) || st < 0 || st > 3 || (s.direction != 1 && s.direction != -1))
     return fail(out, Status::invalid_input, SelectReason::bad_option);
   return Status::ok;
 }
@@ -399,7 +401,9 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
   // ---- the method --------------------------------------------------------------------------
   const SelectProblem P{U, n, set.criterion};
   SelectOptions o;
-  o.time_limit_s = set.time_limit_s == kNoTimeLimit ? -1.0 : set.time_limit_s;  // TODO(#11 merge): pass as is
+  o.time_limit_s = set.time_limit_s;
+  o.gap_tol = set.gap_tol;
+  o.restarts = set.restarts;
   o.threads = set.method == Method::brute_force ? resolve_threads(set.threads) : 1;
   if (set.max_nodes > 0) o.max_nodes = set.max_nodes;
   o.direction = set.direction;
@@ -409,6 +413,7 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
   R.idx = sel;
   std::int64_t ks = k;  // size of the selection
   bool method_bound = false;
+  bool proven = false;  // optimal / brute force: the subset is proven optimal (not only within gap_tol)
   const auto t0 = std::chrono::steady_clock::now();
   switch (meth) {
     case Method::hull:
@@ -464,6 +469,7 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
         o.initial = hull;
         o.n_initial = h;
       }
+      if (meth == Method::exchange && set.restarts > 0) mask |= 8;  // perturbation restarts from the best
       o.starts = mask;
       if (meth == Method::exchange) {
         s = select_exchange(P, k, o, A, R);
@@ -471,6 +477,7 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
         s = select_optimal(P, k, o, A, R);
         method_bound = true;
         out.nodes = R.nodes;
+        proven = R.proven;
       }
       if (s != Status::ok && s != Status::time_limit) return fail(out, s, SelectReason::method_failed);
       out.start = R.start;
@@ -485,6 +492,7 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
       s = select_brute_force(P, k, o, A, R);
       if (s != Status::ok && s != Status::time_limit) return fail(out, s, SelectReason::method_failed);
       method_bound = s == Status::ok;
+      proven = s == Status::ok;
       out.nodes = R.nodes;
       break;
     }
@@ -544,7 +552,10 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
     C.idx = flag;
     SelectOptions co;
     co.rel_tol = set.rel_tol;
-    co.time_limit_s = o.time_limit_s;
+    if (set.time_limit_s != kNoTimeLimit) {  // the certificate shares the call's time budget
+      const double left = set.time_limit_s - seconds_since(t0);
+      co.time_limit_s = left > 1e-9 ? left : 1e-9;
+    }
     const Status cs = select_relaxation(P, ks, co, A, C);
     if ((cs == Status::ok || cs == Status::time_limit) && C.phi_lower > -std::numeric_limits<double>::infinity()) {
       phi_lb = C.phi_lower;
@@ -564,8 +575,7 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
     }
     out.lower_bound = lb;
     out.gap = gap;
-    out.proven_optimal = (meth == Method::optimal || meth == Method::brute_force) && method_status == Status::ok &&
-                         gap <= 0.0;
+    out.proven_optimal = proven && method_status == Status::ok;
   }
   out.status = method_status;
   return method_status;

@@ -81,63 +81,64 @@ inline void relax_gradient(const SelectProblem& P, const std::int64_t* state, co
   }
 }
 
-// Exact line search for the pairwise direction e_t - e_a, step in [0, gmax].
-inline double relax_line_search(const SelectProblem& P, const Mat6& G, const Mat6& B, int rb, std::int64_t t,
-                                std::int64_t a, double gmax, double d0) {
-  Eigen::Matrix<double, 6, 4> W;
-  W.leftCols<2>() = point_U(P.U, t);
-  W.rightCols<2>() = point_U(P.U, a);
-  const Mat4 C = W.transpose() * G * W;
-  Mat4 T = Mat4::Zero();
-  if (is_trace(P.crit)) {
-    const Eigen::Matrix<double, 6, 4> BW = B * W;  // rows >= rb of B are unused
-    T = BW.topRows(rb).transpose() * BW.topRows(rb);
-  }
-  Mat4 Sig = Mat4::Identity();
-  Sig(2, 2) = Sig(3, 3) = -1.0;
+// Exact line search for the pairwise direction e_t - e_a, step in [0, gmax]:  A(gm) = A + gm D,
+// D = U_t U_t^T - U_a U_a^T, f(gm) = tr(P A(gm)^-1) or -log det A(gm), f' and f'' from a 6x6
+// Cholesky factorisation per trial step (f' = -tr(P G D G), f'' = 2 tr(P G D G D G); logdet:
+// f' = -tr(G D), f'' = tr(G D G D)).  Safeguarded Newton on the sign of f' (bisection where A(gm)
+// is not positive definite).  The 6x6 form stays accurate when t and a are near-duplicates (where a
+// rank-4 Woodbury form cancels catastrophically).
+inline double relax_line_search(const SelectProblem& P, const Mat6& A, std::int64_t t, std::int64_t a, double gmax) {
+  Mat6 D = Mat6::Zero();
+  add_point(D, P.U, t, 1.0);
+  add_point(D, P.U, a, -1.0);
+  symmetrize_from_upper(D);
+  int r0, r1;
+  crit_block(P.crit, r0, r1);
   const bool tr = is_trace(P.crit);
   auto deriv = [&](double gm, double& d1, double& d2) -> bool {
-    const Mat4 M = Sig + gm * C;
-    Mat4 X;
-    double det;
-    bool inv;
-    M.computeInverseAndDetWithCheck(X, det, inv, 0.0);
-    if (!inv || !(det > 1e-12) || !X.allFinite()) return false;
-    const Mat4 XC = X * C;
+    const Mat6 Ag = A + gm * D;
+    Eigen::LLT<Mat6> llt(Ag);
+    if (llt.info() != Eigen::Success) return false;
+    const Mat6 G = llt.solve(Mat6::Identity());
+    const Mat6 GD = G * D;
     if (tr) {
-      const Mat4 XT = X * T;
-      const double tXT = XT.trace();
-      const double tXCXT = (XC * XT).trace();
-      const double tXCXCXT = (XC * XC * XT).trace();
-      d1 = -(tXT - gm * tXCXT);
-      d2 = -(-2.0 * tXCXT + 2.0 * gm * tXCXCXT);
+      const Mat6 GDG = GD * G;
+      const Mat6 GDGDG = GD * GDG;
+      d1 = 0;
+      d2 = 0;
+      for (int r = r0; r < r1; ++r) {
+        d1 -= GDG(r, r);
+        d2 += 2.0 * GDGDG(r, r);
+      }
     } else {
-      d1 = -XC.trace();
-      d2 = (XC * XC).trace();
+      d1 = -GD.trace();
+      d2 = (GD * GD).trace();
     }
     return std::isfinite(d1) && std::isfinite(d2);
   };
   double d1, d2;
   if (deriv(gmax, d1, d2) && d1 <= 0) return gmax;
+  double d10, d20;
+  if (!deriv(0.0, d10, d20) || !(d10 < 0)) return 0.0;
   double lo = 0, hi = gmax;
-  double gm;
-  if (deriv(0.0, d1, d2) && d2 > 0) gm = std::min(std::max(-d1 / d2, 0.0), 0.5 * gmax);
-  else gm = 0.5 * gmax;
+  double gm = d20 > 0 ? std::min(-d10 / d20, 0.5 * gmax) : 0.5 * gmax;
   if (!(gm > 0)) gm = 0.5 * gmax;
+  double last = 0.0;  // the last step with a valid derivative
   for (int it = 0; it < 60; ++it) {
     if (!deriv(gm, d1, d2)) {
       hi = gm;
       gm = 0.5 * (lo + hi);
       continue;
     }
+    last = gm;
     if (d1 < 0) lo = gm;
     else hi = gm;
-    if (std::abs(d1) <= 1e-13 * std::abs(d0) || hi - lo <= 1e-15 * gmax) break;
+    if (std::abs(d1) <= 1e-12 * std::abs(d10) || hi - lo <= 1e-14 * gmax) break;
     double gn = d2 > 0 ? gm - d1 / d2 : 0.5 * (lo + hi);
     if (!(gn > lo && gn < hi)) gn = 0.5 * (lo + hi);
     gm = gn;
   }
-  return lo > 0 ? std::max(lo, std::min(gm, hi)) : std::min(gm, hi);
+  return last > 0 ? last : lo;
 }
 
 }  // namespace detail
@@ -182,8 +183,11 @@ inline bool relax_repair(const SelectProblem& P, std::int64_t m, RelaxWork& W, b
 // Solve the node relaxation from the warm start in W.w (repaired first).  inc: the incumbent's phi
 // (+inf for none).  Stops when the bound proves f* >= inc (pruning), when converged to rel_tol, after
 // a few iterations once f(w) < inc (pruning impossible), or after max_iter iterations.
+// dl: checked every iteration (the bound stays valid: it is the best over the iterations done; at
+// least one gradient evaluation is always made, so a bound is always returned).
 inline void relax_solve(const SelectProblem& P, std::int64_t k, RelaxWork& W, double inc, double prune_slack,
-                        std::int64_t max_iter, double rel_tol, bool use_g, RelaxResult& out) {
+                        std::int64_t max_iter, double rel_tol, bool use_g, RelaxResult& out,
+                        const Deadline* dl = nullptr, std::int64_t below_max = 4) {
   out = RelaxResult();
   std::int64_t nin = 0, nf = 0;
   for (std::int64_t i = 0; i < P.n; ++i) {
@@ -236,8 +240,11 @@ inline void relax_solve(const SelectProblem& P, std::int64_t k, RelaxWork& W, do
     out.g_m1 = gm1;
     if (out.best_lb >= inc - prune_slack) return;
     if (phi - lb <= rel_tol * std::abs(phi)) return;
-    if (phi < inc - prune_slack && ++below > 4) return;
+    // f(w) below the incumbent: pruning is impossible; stop after a few more iterations (node solves
+    // only: with no incumbent (inc = +inf, the root relaxation) solve to rel_tol / max_iter)
+    if (inc < std::numeric_limits<double>::infinity() && phi < inc - prune_slack && ++below > below_max) return;
     if (it + 1 >= max_iter) return;
+    if (dl && dl->passed()) return;
     // pairwise step
     std::int64_t t = -1, a = -1;
     for (std::int64_t i = 0; i < P.n; ++i) {
@@ -247,7 +254,7 @@ inline void relax_solve(const SelectProblem& P, std::int64_t k, RelaxWork& W, do
     }
     if (t < 0 || a < 0 || t == a || !(W.g[t] < W.g[a])) return;  // stationary
     const double gmax = std::min(1.0 - W.w[t], W.w[a]);
-    const double step = detail::relax_line_search(P, G, B, rb, t, a, gmax, W.g[t] - W.g[a]);
+    const double step = detail::relax_line_search(P, A, t, a, gmax);
     if (!(step > 0)) return;
     if (step >= gmax) {
       if (1.0 - W.w[t] <= W.w[a]) {
@@ -291,8 +298,9 @@ inline std::size_t relax_workspace_ints(std::int64_t n) { return static_cast<std
 // weights, and report the rounded subset with the proven bound (R.phi_lower).
 inline Status select_relaxation(const SelectProblem& P, std::int64_t k, const SelectOptions& opt, Arena& ws,
                                 SelectResult& R) {
-  Status s = check_problem(P, k, R);
+  Status s = check_problem(P, k, R, &opt);
   if (s != Status::ok) return R.status = s;
+  const Deadline dl(opt.time_limit_s);
   RelaxWork W;
   W.w = ws.take_d(static_cast<std::size_t>(P.n));
   W.g = ws.take_d(static_cast<std::size_t>(P.n));
@@ -305,18 +313,29 @@ inline Status select_relaxation(const SelectProblem& P, std::int64_t k, const Se
     W.g[i] = 0;
   }
   // warm start at a vertex: the given subset, or greedy forward selection (sparse starts make
-  // pairwise Frank-Wolfe fast; the bound does not depend on the start)
+  // pairwise Frank-Wolfe fast; the bound does not depend on the start).  It is kept in R.idx as the
+  // first rounding candidate.
   for (std::int64_t i = 0; i < P.n; ++i) W.w[i] = 0;
+  double best = std::numeric_limits<double>::infinity();
+  Mat6 G;
+  R.k = k;
+  R.start = 1;
   if (opt.initial && opt.n_initial == k) {
     for (std::int64_t j = 0; j < k; ++j) {
       if (opt.initial[j] < 0 || opt.initial[j] >= P.n) return R.status = Status::invalid_input;
       W.w[opt.initial[j]] = 1.0;
+      R.idx[j] = opt.initial[j];
     }
+    if (evaluate_subset(P, R.idx, k, G, best) != Status::ok) best = std::numeric_limits<double>::infinity();
   } else {
     Mat6 G0;
     double phi0;
-    if (detail::forward_from(P, W.scratch, 0, k, W.state, G0, phi0) == Status::ok) {
-      for (std::int64_t j = 0; j < k; ++j) W.w[W.scratch[j]] = 1.0;
+    if (detail::forward_from(P, W.scratch, 0, k, W.state, G0, phi0, &dl, W.g) == Status::ok) {
+      for (std::int64_t j = 0; j < k; ++j) {
+        W.w[W.scratch[j]] = 1.0;
+        R.idx[j] = W.scratch[j];
+      }
+      best = phi0;
     } else {
       for (std::int64_t i = 0; i < P.n; ++i) W.w[i] = static_cast<double>(k) / P.n;
     }
@@ -324,20 +343,55 @@ inline Status select_relaxation(const SelectProblem& P, std::int64_t k, const Se
   }
   RelaxResult rr;
   const std::int64_t maxit = opt.max_iter > 0 ? opt.max_iter : 2000 + 4 * P.n;
-  relax_solve(P, k, W, std::numeric_limits<double>::infinity(), 0.0, maxit, opt.rel_tol, false, rr);
-  if (rr.singular) return R.status = Status::singular;
+  relax_solve(P, k, W, std::numeric_limits<double>::infinity(), 0.0, maxit, opt.rel_tol, false, rr, &dl);
+  if (rr.singular) return R.status = Status::singular;  // even all points together fix no pose
   R.phi_lower = rr.best_lb;
   R.nodes = rr.iters;
-  // round: the k largest weights
+  // Rounding candidates (the best non-singular one wins; R.start says which): 1 the warm start,
+  // 0 the k largest weights, 2 the k/2 largest weights grown by greedy forward selection, 3 (only
+  // when all of those are singular) the largest weights grown by greedy forward selection with the
+  // kept prefix halved until the subset is non-singular; its last resort, the empty prefix, is plain
+  // greedy forward selection, which always completes.  So the method never fails on a problem where
+  // some k-subset fixes the pose and greedy finds one.
+  auto heavier = [&](std::int64_t x, std::int64_t y) { return W.w[x] > W.w[y] || (W.w[x] == W.w[y] && W.g[x] < W.g[y]); };
   for (std::int64_t i = 0; i < P.n; ++i) W.scratch[i] = i;
-  std::nth_element(W.scratch, W.scratch + (k - 1), W.scratch + P.n,
-                   [&](std::int64_t x, std::int64_t y) { return W.w[x] > W.w[y] || (W.w[x] == W.w[y] && W.g[x] < W.g[y]); });
-  for (std::int64_t j = 0; j < k; ++j) R.idx[j] = W.scratch[j];
+  std::partial_sort(W.scratch, W.scratch + k, W.scratch + P.n, heavier);  // O(n log k)
+  double phi;
+  if (evaluate_subset(P, W.scratch, k, G, phi) == Status::ok && phi < best) {
+    best = phi;
+    R.start = 0;
+    for (std::int64_t j = 0; j < k; ++j) R.idx[j] = W.scratch[j];
+  }
+  if (k >= 2 && !(best < std::numeric_limits<double>::infinity() && dl.passed())) {  // W.state: member flags
+    const std::int64_t keep = k / 2;
+    for (std::int64_t j = 0; j < keep; ++j) W.state[W.scratch[j]] = 1;
+    if (detail::forward_from(P, W.scratch, keep, k, W.state, G, phi, &dl, W.g) == Status::ok && phi < best) {
+      best = phi;
+      R.start = 2;
+      for (std::int64_t j = 0; j < k; ++j) R.idx[j] = W.scratch[j];
+    }
+    for (std::int64_t i = 0; i < P.n; ++i) W.state[i] = 0;
+    for (std::int64_t i = 0; i < P.n; ++i) W.scratch[i] = i;  // the order again (the tail was overwritten)
+    std::partial_sort(W.scratch, W.scratch + k, W.scratch + P.n, heavier);
+  }
+  s = best < std::numeric_limits<double>::infinity() ? Status::ok : Status::singular;
+  if (s != Status::ok) {
+    for (std::int64_t keep = k - 1; keep >= 0 && s != Status::ok; keep = keep > 1 ? keep / 2 : keep - 1) {
+      for (std::int64_t i = 0; i < P.n; ++i) W.state[i] = 0;
+      for (std::int64_t j = 0; j < keep; ++j) {
+        R.idx[j] = W.scratch[j];
+        W.state[R.idx[j]] = 1;
+      }
+      s = detail::forward_from(P, R.idx, keep, k, W.state, G, best, &dl, W.g);
+    }
+    for (std::int64_t i = 0; i < P.n; ++i) W.state[i] = 0;
+    if (s != Status::ok) return R.status = s;
+    R.start = 3;  // repaired
+  }
+  R.phi = best;
   sort_small(R.idx, k);
-  R.k = k;
-  Mat6 G;
-  s = evaluate_subset(P, R.idx, k, G, R.phi);
-  return R.status = s;
+  if (dl.passed()) return R.status = Status::time_limit;
+  return R.status = Status::ok;
 }
 
 }  // namespace hullnav

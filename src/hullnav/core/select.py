@@ -47,7 +47,7 @@ _START = {"auto": ExchangeStart.auto, "hull": ExchangeStart.hull, "forward": Exc
 _DIRECTION = {"backward": -1, "forward": 1}
 _ATT = {"euler": 0, "rotvec": 1}
 OPTIONS = ("sigma_px", "attitude", "certify", "time_limit", "gap_tol", "seed", "threads", "start", "both_below",
-           "direction", "max_nodes", "max_subsets", "rel_tol", "max_iter")
+           "restarts", "direction", "max_nodes", "max_subsets", "rel_tol", "max_iter")
 
 
 def methods() -> dict[str, str]:
@@ -86,15 +86,15 @@ _SETTINGS_CACHE: dict = {}
 
 
 def engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit, gap_tol, seed, threads, start,
-                both_below, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown: dict, who: str) -> tuple:
+                both_below, restarts, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown: dict, who: str) -> tuple:
     """Check and convert the selection arguments for the engine (shared by select and select_from_image).
 
     Returns the engine's positional arguments from ``method`` on (k is passed through: the engine
     checks it).  Settings already seen are converted once (a small cache), so a repeated call costs
     one dictionary lookup here."""
     if not unknown and time_limit is None and seed is None and (type(sigma_px) is float or type(sigma_px) is int):
-        key = (method, criterion, attitude, certify, gap_tol, threads, start, both_below, direction, max_nodes,
-               max_subsets, rel_tol, max_iter)
+        key = (method, criterion, attitude, certify, gap_tol, threads, start, both_below, restarts, direction,
+               max_nodes, max_subsets, rel_tol, max_iter)
         try:
             t = _SETTINGS_CACHE.get(key)
         except TypeError:   # an unhashable argument: the full check says what is wrong
@@ -102,16 +102,16 @@ def engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit
         if t is not None and sigma_px > 0 and sigma_px != math.inf:
             return (t[0], k, *t[1])
         r = _engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit, gap_tol, seed, threads,
-                         start, both_below, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown, who)
+                         start, both_below, restarts, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown, who)
         if r[0] is not Method.random and len(_SETTINGS_CACHE) < 256:
             _SETTINGS_CACHE[key] = (r[0], r[2:])
         return r
     return _engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit, gap_tol, seed, threads,
-                        start, both_below, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown, who)
+                        start, both_below, restarts, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown, who)
 
 
 def _engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit, gap_tol, seed, threads, start,
-                 both_below, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown: dict, who: str) -> tuple:
+                 both_below, restarts, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown: dict, who: str) -> tuple:
     if unknown:
         raise InvalidInputError(f"{who}: unknown option(s) {', '.join(sorted(unknown))}; "
                                 f"valid options: {', '.join(OPTIONS)}")
@@ -144,20 +144,24 @@ def _engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limi
         raise InvalidInputError(f"threads must be None (all cores) or an integer in 0..1024, got {threads!r}")
     st = _START[start] if start == "auto" else _lookup(_START, start, "start")
     dirn = -1 if direction == "backward" else _lookup(_DIRECTION, direction, "direction")
+    if restarts is True or restarts is False:
+        restarts = 8 if restarts else 0
     ints = []
-    for name, v in (("both_below", both_below), ("max_nodes", max_nodes), ("max_iter", max_iter)):
+    for name, v in (("both_below", both_below), ("restarts", restarts), ("max_nodes", max_nodes),
+                    ("max_iter", max_iter)):
         v = 0 if v is None else _num(v, name, int)
         if not 0 <= v < 2 ** 62:
             raise InvalidInputError(f"{name} must be an integer >= 0, got {v!r}")
         ints.append(v)
-    return (meth, k, crit, _sigma(sigma_px, m)[1], att, bool(certify), tl, gap_tol, sd, th, st, ints[0], dirn,
-            ints[1], _num(max_subsets, "max_subsets"), _num(rel_tol, "rel_tol"), ints[2])
+    return (meth, k, crit, _sigma(sigma_px, m)[1], att, bool(certify), tl, gap_tol, sd, th, st, ints[0], ints[1],
+            dirn, ints[2], _num(max_subsets, "max_subsets"), _num(rel_tol, "rel_tol"), ints[3])
 
 
 def select(camera: Camera, pose: Pose, points, method: str = "hull", k: int | None = None,
            criterion: str = "pdop", *, sigma_px=1.0, attitude: str = "euler", certify: bool = False,
            time_limit: float | None = None, gap_tol: float = 1e-4, seed: int | None = None,
-           threads: int | None = None, start: str = "auto", both_below: int = 40, direction: str = "backward",
+           threads: int | None = None, start: str = "auto", both_below: int = 40, restarts: int | bool = 8,
+           direction: str = "backward",
            max_nodes: int | None = None, max_subsets: float = 2e9, rel_tol: float = 1e-7,
            max_iter: int | None = None, **unknown) -> Selection:
     """Select k of the visible feature points with ``method`` (one call into the C++ engine).
@@ -171,7 +175,8 @@ def select(camera: Camera, pose: Pose, points, method: str = "hull", k: int | No
     search returns its best subset with status "time_limit".  ``gap_tol``: optimal stops once the
     proven relative gap is at most this (0: exact).  ``seed``: random.  ``threads``: brute-force
     (None: all cores).  ``start``: exchange/optimal starts ("auto", "hull", "forward", "backward");
-    ``both_below``: with "auto", backward greedy too when n <= it.  ``direction``: greedy.
+    ``both_below``: with "auto", backward greedy too when n <= it.  ``restarts``: exchange's
+    perturbation restarts from its best start (8; 0 or False: none).  ``direction``: greedy.
     ``max_nodes``: optimal.  ``max_subsets``: brute-force refuses more subsets without a time limit.
     ``rel_tol``, ``max_iter``: relaxation and certificate.  Unknown options are refused.
     See :func:`methods` and docs/selection.md.
@@ -180,6 +185,6 @@ def select(camera: Camera, pose: Pose, points, method: str = "hull", k: int | No
         _check(camera, pose)
     pts = as_points(points)
     a = engine_args(method, k, criterion, sigma_px, pts.shape[0], attitude, certify, time_limit, gap_tol, seed,
-                    threads, start, both_below, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown,
-                    "select")
+                    threads, start, both_below, restarts, direction, max_nodes, max_subsets, rel_tol, max_iter,
+                    unknown, "select")
     return _core.select(camera, pose, pts, *a, None, None, False)

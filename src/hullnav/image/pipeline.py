@@ -51,7 +51,8 @@ def select_from_image(camera: Camera, points, image_xy, method: str = "hull", k:
                       criterion: str = "pdop", *, pose: Pose | None = None, inliers=None, sigma_px=1.0,
                       attitude: str = "euler", certify: bool = False, time_limit: float | None = None,
                       gap_tol: float = 1e-4, seed: int | None = None, threads: int | None = None,
-                      start: str = "auto", both_below: int = 40, direction: str = "backward",
+                      start: str = "auto", both_below: int = 40, restarts: int | bool = 8,
+                      direction: str = "backward",
                       max_nodes: int | None = None, max_subsets: float = 2e9, rel_tol: float = 1e-7,
                       max_iter: int | None = None, **unknown) -> Selection:
     """Select k of the measured correspondences with ``method`` (one call into the C++ engine).
@@ -71,7 +72,7 @@ def select_from_image(camera: Camera, points, image_xy, method: str = "hull", k:
     m = len(pts)
     cand = _candidates(inliers, m)
     args = engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit, gap_tol, seed, threads,
-                       start, both_below, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown,
+                       start, both_below, restarts, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown,
                        "select_from_image")
     need = min_points(bool(np.all(pts[:, 2] == 0.0)))
     if len(cand) < need:
