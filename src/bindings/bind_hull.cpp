@@ -55,12 +55,14 @@ std::int64_t parse_k(nb::handle k, HullMethod m) {
   return static_cast<std::int64_t>(v);
 }
 
-// A float64 (n, 2) array with 8-byte-aligned strides, or a converted copy (owned by `keep`).
+// A native-byte-order float64 (n, 2) array with 8-byte-aligned strides, or a converted copy (owned
+// by `keep`; NumPy converts byte order and refuses complex and object data: only safe casts).
 PyArrayObject* as_xy(nb::handle obj, nb::object& keep) {
   if (PyArray_CheckExact(obj.ptr())) {
     PyArrayObject* a = reinterpret_cast<PyArrayObject*>(obj.ptr());
+    // Native byte order too: a '>f8' array has type NPY_DOUBLE but its bytes read as garbage.
     if (PyArray_TYPE(a) == NPY_DOUBLE && PyArray_NDIM(a) == 2 && PyArray_DIM(a, 1) == 2 &&
-        PyArray_ISALIGNED(a) && PyArray_STRIDE(a, 0) % 8 == 0 && PyArray_STRIDE(a, 1) % 8 == 0)
+        PyArray_ISNOTSWAPPED(a) && PyArray_ISALIGNED(a) && PyArray_STRIDE(a, 0) % 8 == 0 && PyArray_STRIDE(a, 1) % 8 == 0)
       return a;
   }
   PyObject* c = PyArray_FromAny(obj.ptr(), PyArray_DescrFromType(NPY_DOUBLE), 0, 0,

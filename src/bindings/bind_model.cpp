@@ -47,6 +47,21 @@ struct DopBatch {
 };
 
 
+// One real number (Python or NumPy int/float; not bool, str, complex or None), else InvalidInput
+// naming the argument: a camera built from bad values is an input error, not a TypeError.
+double read_num(nb::handle h, const char* what) {
+  double v = 0.0;
+  if (h.is_none() || PyBool_Check(h.ptr()) || PyUnicode_Check(h.ptr()) || PyBytes_Check(h.ptr()) ||
+      PyComplex_Check(h.ptr()) || !nb::try_cast(h, v))
+    throw InvalidInput(std::string(what) + " must be a real number, got " + nb::repr(h).c_str());
+  return v;
+}
+
+std::optional<double> read_opt_num(nb::handle h, const char* what) {
+  if (h.is_none()) return std::nullopt;
+  return read_num(h, what);
+}
+
 // Accept any sequence (list, tuple, numpy array) for small fixed-size inputs.
 template <int N>
 Eigen::Matrix<double, N, 1> read_vec(nb::handle h, const char* what) {
@@ -84,8 +99,12 @@ void register_model(nb::module_& m) {
                      "from the image's top-left corner; width and height in pixels (0: unbounded).")
       .def(
           "__init__",
-          [](Camera* c, double fx, std::optional<double> fy, std::optional<double> cx,
-             std::optional<double> cy, double width, double height) {
+          [](Camera* c, nb::handle fx_, nb::handle fy_, nb::handle cx_, nb::handle cy_, nb::handle width_,
+             nb::handle height_) {
+            const double fx = read_num(fx_, "Camera: focal_px");
+            const std::optional<double> fy = read_opt_num(fy_, "Camera: fy"), cx = read_opt_num(cx_, "Camera: cx"),
+                                        cy = read_opt_num(cy_, "Camera: cy");
+            const double width = read_num(width_, "Camera: width"), height = read_num(height_, "Camera: height");
             Camera cam;
             cam.fx = fx;
             cam.fy = fy ? *fy : fx;
@@ -97,19 +116,27 @@ void register_model(nb::module_& m) {
               throw InvalidInput("Camera: focal lengths must be finite and > 0, image size finite and >= 0");
             new (c) Camera(cam);
           },
-          nb::arg("focal_px"), nb::arg("fy") = nb::none(), nb::arg("cx") = nb::none(),
-          nb::arg("cy") = nb::none(), nb::arg("width") = 0.0, nb::arg("height") = 0.0)
+          nb::arg("focal_px").none(), nb::arg("fy").none() = nb::none(), nb::arg("cx").none() = nb::none(),
+          nb::arg("cy").none() = nb::none(), nb::arg("width").none() = 0.0, nb::arg("height").none() = 0.0)
       .def_static(
           "from_sensor",
-          [](double focal_mm, nb::object pixel_um, double width, double height) {
+          [](nb::handle focal_mm_, nb::handle pixel_um, nb::handle width_, nb::handle height_) {
+            const double focal_mm = read_num(focal_mm_, "Camera.from_sensor: focal_length_mm");
+            const double width = read_num(width_, "Camera.from_sensor: width");
+            const double height = read_num(height_, "Camera.from_sensor: height");
             double px, py;
-            if (nb::isinstance<nb::float_>(pixel_um) || nb::isinstance<nb::int_>(pixel_um)) {
-              px = py = nb::cast<double>(pixel_um);
-            } else {
-              auto t = nb::cast<std::vector<double>>(pixel_um);
-              if (t.size() != 2) throw InvalidInput("Camera.from_sensor: pixel_size_um must be a number or (px, py)");
+            std::vector<double> t;
+            if (PyIndex_Check(pixel_um.ptr()) || PyFloat_Check(pixel_um.ptr()) || pixel_um.is_none() ||
+                PyUnicode_Check(pixel_um.ptr()) || PyBool_Check(pixel_um.ptr())) {
+              px = py = read_num(pixel_um, "Camera.from_sensor: pixel_size_um");
+            } else if (nb::try_cast(pixel_um, t) && t.size() == 2) {
               px = t[0];
               py = t[1];
+            } else if (double v = 0.0; !PyComplex_Check(pixel_um.ptr()) && nb::try_cast(pixel_um, v)) {
+              px = py = v;  // a NumPy float scalar
+            } else {
+              throw InvalidInput(std::string("Camera.from_sensor: pixel_size_um must be a number or (px, py), got ") +
+                                 nb::repr(pixel_um).c_str());
             }
             if (!(focal_mm > 0) || !(px > 0) || !(py > 0) || !std::isfinite(focal_mm) ||
                 !std::isfinite(px) || !std::isfinite(py))
@@ -118,7 +145,8 @@ void register_model(nb::module_& m) {
               throw InvalidInput("Camera.from_sensor: image width and height must be finite and > 0");
             return Camera::from_sensor(focal_mm, px, py, width, height);
           },
-          nb::arg("focal_length_mm"), nb::arg("pixel_size_um"), nb::arg("width"), nb::arg("height"),
+          nb::arg("focal_length_mm").none(), nb::arg("pixel_size_um").none(), nb::arg("width").none(),
+          nb::arg("height").none(),
           "Camera from sensor values: focal length (mm), pixel pitch (um, one value or (x, y)), "
           "image size (px). Principal point at the image centre.")
       .def_static("paper", &Camera::paper,

@@ -34,6 +34,16 @@ POSE_PARAMS = ("tx", "ty", "tz", "phi", "theta", "psi")
 CRITERIA = ("pdop", "adop", "gdop", "logdet")
 DEFAULT_TRIAL = "hullnav.campaign.trial:selection_trial"
 PAPER_CAMERA = {"focal_mm": 3.8, "pixel_um": 8.9, "width": 1280, "height": 768}
+#: What a configuration's ``study`` may be ("paper-2019" is made by ``hullnav reproduce`` only: its
+#: report needs the paper's grids, so a campaign file may not claim it).
+STUDIES = ("generic", "paper-2019")
+FILE_STUDIES = ("generic",)
+
+# Limits, checked before anything is planned or allocated (docs/campaigns.md, "Limits").
+MAX_TRIALS = 10_000_000          # trials of one campaign, all experiments together
+MAX_EXPERIMENTS = 100_000        # grid cells (point counts x scenarios) of one campaign
+MAX_POINTS = 100_000             # target points of one experiment
+MAX_CONFIG_BYTES = 1 << 20       # a campaign file (1 MiB)
 
 
 class ConfigError(InvalidInputError):
@@ -42,6 +52,10 @@ class ConfigError(InvalidInputError):
 
 # --------------------------------------------------------------------------------------------
 # small validators (every message names the key)
+
+
+def _n(v: int) -> str:
+    return f"{v:,}".replace(",", " ") if abs(v) < 10 ** 30 else f"about 2^{abs(v).bit_length()}"
 
 
 def _type_name(v) -> str:
@@ -61,11 +75,13 @@ def _num(v, key: str, *, positive: bool = False, nonneg: bool = False) -> float:
     return v
 
 
-def _int(v, key: str, *, minimum: int | None = None) -> int:
+def _int(v, key: str, *, minimum: int | None = None, maximum: int | None = None) -> int:
     if isinstance(v, bool) or not isinstance(v, int):
         raise ConfigError(f"{key}: expected an integer, got {v!r}")
     if minimum is not None and v < minimum:
         raise ConfigError(f"{key}: must be >= {minimum}, got {v}")
+    if maximum is not None and v > maximum:
+        raise ConfigError(f"{key}: must be <= {_n(maximum)} (the limit), got {_n(v)}")
     return int(v)
 
 
@@ -160,7 +176,7 @@ def _norm_method(label: str, d) -> dict:
     if k == "hull" or k is None:
         m["k"] = None
     else:
-        m["k"] = _int(k, f"{key}.k", minimum=1)
+        m["k"] = _int(k, f"{key}.k", minimum=1, maximum=MAX_POINTS)
     crit = d.get("criterion", "pdop")
     if crit not in CRITERIA:
         raise ConfigError(f"{key}.criterion: must be one of {', '.join(CRITERIA)}, got {crit!r}")
@@ -191,7 +207,7 @@ def _norm_grid(i: int, d, methods: dict, target: dict) -> dict:
     pts = d["points"]
     if not isinstance(pts, list) or not pts:
         raise ConfigError(f"{key}.points: expected a non-empty list of integers, got {pts!r}")
-    pts = [_int(p, f"{key}.points[{j}]", minimum=4) for j, p in enumerate(pts)]
+    pts = [_int(p, f"{key}.points[{j}]", minimum=4, maximum=MAX_POINTS) for j, p in enumerate(pts)]
     if len(set(pts)) != len(pts):
         raise ConfigError(f"{key}.points: duplicate point count")
     if "methods" not in d:
@@ -231,12 +247,16 @@ def _norm_grid(i: int, d, methods: dict, target: dict) -> dict:
     out = {"name": name, "points": pts, "methods": list(ml), "position": pos, "attitude_deg": att, "sweep": sw,
            "target": tgt}
     if "trials" in d:  # recorded only when given: a grid's own trial count is part of its experiments' keys
-        out["trials"] = _int(d["trials"], f"{key}.trials", minimum=1)
+        out["trials"] = _int(d["trials"], f"{key}.trials", minimum=1, maximum=MAX_TRIALS)
     return out
 
 
-def normalise(raw: dict) -> dict:
-    """Validate a raw configuration (as read from TOML) and return it with every default filled."""
+def normalise(raw: dict, *, studies=STUDIES) -> dict:
+    """Validate a raw configuration (as read from TOML) and return it with every default filled.
+
+    Everything is checked here, before any trial: the keys and their types, the limits
+    (:data:`MAX_TRIALS` ...), that ``trial`` names a registered trial function, and that function's
+    own check of the methods and options (for the built-in trial: :func:`hullnav.select`'s)."""
     raw = _table(raw, "config")
     _unknown(raw, ("name", "seed", "trials", "camera", "target", "methods", "grid", "trial", "study"), "")
     cfg: dict[str, Any] = {"schema": SCHEMA_VERSION}
@@ -244,13 +264,19 @@ def normalise(raw: dict) -> dict:
     cfg["seed"] = _int(raw.get("seed", 0), "seed", minimum=0)
     if "trials" not in raw:
         raise ConfigError("trials: missing (the number of trials per experiment)")
-    cfg["trials"] = _int(raw["trials"], "trials", minimum=1)
+    cfg["trials"] = _int(raw["trials"], "trials", minimum=1, maximum=MAX_TRIALS)
     cfg["camera"] = _norm_camera(raw.get("camera"))
     cfg["target"] = _norm_target(raw.get("target"))
     cfg["trial"] = _str(raw.get("trial", DEFAULT_TRIAL), "trial")
     if ":" not in cfg["trial"]:
         raise ConfigError(f"trial: expected 'module:function', got {cfg['trial']!r}")
+    from .registry import check_trial
+
+    check_trial(cfg["trial"])   # refused before anything is imported
     cfg["study"] = _str(raw.get("study", "generic"), "study")
+    if cfg["study"] not in studies:
+        extra = " ('paper-2019' is made by `hullnav reproduce`)" if cfg["study"] in STUDIES else ""
+        raise ConfigError(f"study: must be one of {', '.join(studies)}, got {cfg['study']!r}{extra}")
     if "methods" not in raw:
         raise ConfigError("methods: missing (a table of [methods.<label>] entries)")
     mt = _table(raw["methods"], "methods")
@@ -277,7 +303,33 @@ def normalise(raw: dict) -> dict:
     names = [g["name"] for g in cfg["grid"]]
     if len(set(names)) != len(names):
         raise ConfigError(f"grid: duplicate grid name {next(n for n in names if names.count(n) > 1)!r}")
+    check_config(cfg)
     return cfg
+
+
+def check_config(cfg: dict) -> None:
+    """The checks that need the whole normalised configuration: the size limits, and the trial
+    function (registered, and its own check of the methods).  ``run`` calls it again for a
+    configuration built in Python."""
+    from .registry import check_trial
+
+    cells = 0
+    trials = 0
+    for g in cfg["grid"]:
+        nscen = max(1, sum(len(v) for v in g["sweep"].values()))
+        c = len(g["points"]) * nscen
+        cells += c
+        trials += c * g.get("trials", cfg["trials"])
+    if cells > MAX_EXPERIMENTS:
+        raise ConfigError(f"grid: {_n(cells)} experiments, more than the limit of {_n(MAX_EXPERIMENTS)}; "
+                          "split the campaign")
+    if trials > MAX_TRIALS:
+        # grid cells shared by several grids count once: count exactly before refusing
+        trials = sum(e.trials for e in expand(cfg))
+        if trials > MAX_TRIALS:
+            raise ConfigError(f"trials: {_n(trials)} trials in all, more than the limit of {_n(MAX_TRIALS)}; "
+                              "lower trials or split the campaign")
+    check_trial(cfg["trial"], cfg)
 
 
 def _check_acyclic(methods: dict) -> None:
@@ -294,19 +346,25 @@ def load(path) -> dict:
     """Read and normalise a TOML campaign configuration."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        with open(p, "rb") as fh:
+            data = fh.read(MAX_CONFIG_BYTES + 1)
+        if len(data) > MAX_CONFIG_BYTES:
+            raise ConfigError(f"{path}: larger than {MAX_CONFIG_BYTES >> 20} MiB, the limit for a campaign file")
+        text = data.decode("utf-8")
     except FileNotFoundError:
         raise ConfigError(f"{path}: no such file") from None
     except IsADirectoryError:
         raise ConfigError(f"{path}: is a directory") from None
+    except PermissionError:
+        raise ConfigError(f"{path}: permission denied") from None
     except UnicodeDecodeError:
         raise ConfigError(f"{path}: not a UTF-8 text file") from None
     try:
         raw = tomllib.loads(text)
-    except tomllib.TOMLDecodeError as exc:
+    except (tomllib.TOMLDecodeError, ValueError, RecursionError) as exc:   # ValueError: a huge integer literal
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
     try:
-        return normalise(raw)
+        return normalise(raw, studies=FILE_STUDIES)
     except ConfigError as exc:
         raise ConfigError(f"{path}: {exc}") from None
 

@@ -10,6 +10,7 @@ killing its worker is recorded as an error row ("worker died") after ``max_attem
 from __future__ import annotations
 
 import os
+import re
 from dataclasses import dataclass, field
 
 from .trial import run_chunk
@@ -167,6 +168,21 @@ class ProcessPool:
                 pool.shutdown(wait=True, cancel_futures=True)
 
 
+_ADDRESS = re.compile(r"^(?:(tcp|tls|ucx|ws|wss|inproc)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+)(?::(\d{1,5}))?/?$")
+
+
+def check_scheduler_address(address: str) -> None:
+    """Refuse what cannot be a Dask scheduler address (``[PROTOCOL://]HOST[:PORT]``) before
+    connecting, with one line naming it."""
+    m = _ADDRESS.match(address) if len(address) <= 300 else None
+    if m is None or (m.group(3) is not None and not 0 < int(m.group(3)) < 65536):
+        from .config import ConfigError
+
+        shown = address if len(address) <= 80 else address[:77] + "..."
+        raise ConfigError(f"--scheduler: {shown!r} is not a Dask scheduler address "
+                          "(expected [tcp://]HOST[:PORT], e.g. tcp://10.0.0.5:8786)")
+
+
 class Dask:
     """A dask.distributed cluster (``--scheduler ADDRESS``, or a Client/LocalCluster object).
 
@@ -177,6 +193,8 @@ class Dask:
     name = "dask"
 
     def __init__(self, scheduler, max_attempts: int = 3, timeout: float = 10.0):
+        if isinstance(scheduler, str):
+            check_scheduler_address(scheduler)
         try:
             from distributed import Client
         except ImportError:
@@ -190,7 +208,7 @@ class Dask:
             addr = getattr(scheduler, "scheduler_address", scheduler)
             try:
                 self.client = Client(addr, timeout=timeout)
-            except OSError as exc:
+            except (OSError, ValueError, TypeError) as exc:
                 from .config import ConfigError
 
                 raise ConfigError(f"cannot reach the Dask scheduler at {addr}: {exc}") from None

@@ -7,10 +7,12 @@ import math
 import time
 from pathlib import Path
 
-from .config import ConfigError, expand
+import sqlite3
+
+from .config import ConfigError, check_config, expand
 from .executors import Chunk, Dask, InProcess, ProcessPool, default_workers
 from .progress import Progress
-from .store import Store
+from .store import Store, StoreError, describe, writer_lock
 
 DEFAULT_DB = "results.sqlite"
 
@@ -56,12 +58,36 @@ def run(cfg: dict, out, *, resume: bool = False, workers: int | None = None, sch
     Rows are committed in batches of whole trials, at least every ``commit_seconds`` or
     ``commit_rows`` rows; a kill loses at most the uncommitted batch, which ``resume`` reruns.
     """
+    out = Path(out)
+    check_config(cfg)
+    db = out / db_name
+    if db.is_dir():
+        raise StoreError(f"{db}: is a directory, not a results store")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise StoreError(f"{out}: cannot create the output directory ({exc.strerror})") from None
+    with writer_lock(db):   # one writer per store: a second run is refused here, at once
+        try:
+            return _run_locked(cfg, out, db, resume=resume, workers=workers, scheduler=scheduler,
+                               progress=progress, commit_seconds=commit_seconds, commit_rows=commit_rows,
+                               stream=stream, connect_timeout=connect_timeout)
+        except sqlite3.Error as exc:
+            raise StoreError(describe(db, exc)) from None
+
+
+def _run_locked(cfg, out, db, *, resume, workers, scheduler, progress, commit_seconds, commit_rows, stream,
+                connect_timeout) -> dict:
     from .. import __version__
 
-    out = Path(out)
     executor = make_executor(workers, scheduler, connect_timeout)
-    out.mkdir(parents=True, exist_ok=True)
-    store = Store(out / db_name)
+    try:
+        store = Store(db)
+    except BaseException:
+        if hasattr(executor, "close"):
+            executor.close()
+        raise
+    db_name = db.name
     try:
         exps = expand(cfg)
         store.init_config(cfg, exps, resume=resume, version=__version__)

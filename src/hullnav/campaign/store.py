@@ -4,11 +4,19 @@ Crash safety: rows reach the database only inside a transaction that holds whole
 method row of a trial goes in the same batch), so after a kill -9 or power loss the file holds
 complete trials only; the table's UNIQUE (experiment_id, trial, method) key forbids duplicates,
 and ``--resume`` reruns exactly the trials that are absent.
+
+One writer per store: :func:`writer_lock` (an exclusive ``flock`` on ``results.sqlite.lock``) is held
+by every run for its whole duration, so a second run on the same directory is refused at once
+(:class:`StoreBusyError`) instead of racing the first.  A file that is not a hullnav store (empty
+when read, garbage, another SQLite database) and a read-only store give one :class:`StoreError`
+naming the file; nothing already stored is changed by either.
 """
 
 from __future__ import annotations
 
+import contextlib
 import json
+import os
 import sqlite3
 import time
 from pathlib import Path
@@ -51,24 +59,128 @@ CREATE TABLE IF NOT EXISTS runs (
 """
 
 
+class StoreError(ConfigError):
+    """A results store that cannot be used: not a hullnav store, unreadable, read-only."""
+
+
+class StoreBusyError(StoreError):
+    """Another process is writing to this results store."""
+
+
+def describe(path, exc: BaseException) -> str:
+    """One line for an SQLite error on the store ``path``."""
+    text = str(exc)
+    low = text.lower()
+    if "readonly" in low or "read-only" in low or "read only" in low:
+        return f"{path}: the results store is read-only ({text}); nothing was written"
+    if "not a database" in low or "malformed" in low or "file is encrypted" in low:
+        return f"{path}: not a hullnav results store (not a valid SQLite database: {text})"
+    if "locked" in low or "busy" in low:
+        return f"{path}: the results store is locked by another process ({text})"
+    return f"{path}: results store error: {text}"
+
+
+def _store_path(path) -> Path:
+    p = Path(path)
+    return p / "results.sqlite" if p.is_dir() else p
+
+
+@contextlib.contextmanager
+def writer_lock(path):
+    """Hold the single-writer lock of the store ``path`` (a campaign directory or its SQLite file).
+
+    Refused at once (no waiting) with :class:`StoreBusyError` while another process holds it.  The
+    lock is an ``flock`` on ``<store>.lock``: the operating system drops it when its holder dies,
+    so a killed run never leaves a stale lock behind."""
+    p = _store_path(path)
+    lock = p.with_name(p.name + ".lock")
+    try:
+        import fcntl
+    except ImportError:  # pragma: no cover - not POSIX: no lock (documented)
+        yield
+        return
+    try:
+        p.parent.mkdir(parents=True, exist_ok=True)
+        fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
+    except OSError as exc:
+        if isinstance(exc, PermissionError) or exc.errno == 30:   # EROFS
+            raise StoreError(f"{p}: the results store is read-only (cannot create {lock.name}: "
+                             f"{exc.strerror}); nothing was written") from None
+        raise
+    try:
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            try:
+                holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
+            except OSError:
+                holder = "?"
+            raise StoreBusyError(f"{p}: another hullnav run (pid {holder}) is writing to this results store; "
+                                 "wait for it to finish, or choose another --out") from None
+        with contextlib.suppress(OSError):
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, str(os.getpid()).encode(), 0)
+        yield
+    finally:
+        os.close(fd)   # releases the lock
+
+
 class Store:
     """An open campaign store."""
 
     def __init__(self, path, *, create: bool = True):
-        """``path``: the SQLite file, or a campaign directory (its ``results.sqlite``)."""
-        self.path = Path(path)
-        if self.path.is_dir():
-            self.path = self.path / "results.sqlite"
+        """``path``: the SQLite file, or a campaign directory (its ``results.sqlite``).
+
+        ``create=False`` opens an existing store for reading and never changes the file; a file that
+        is not a hullnav store raises :class:`StoreError`.  ``create=True`` (the writer, which holds
+        :func:`writer_lock`) creates the store, or opens an existing hullnav store."""
+        self.path = _store_path(path)
         if not create and not self.path.exists():
             raise ConfigError(f"{self.path}: no campaign store here")
+        if self.path.is_dir():
+            raise StoreError(f"{self.path}: is a directory, not a results store")
+        fresh = not self.path.exists() or self.path.stat().st_size == 0
+        if not create and fresh:
+            raise StoreError(f"{self.path}: empty file, not a hullnav results store (no campaign was stored here)")
+        if create and not self.path.exists():
+            # A store deleted while its writer ran (or after a crash) leaves its WAL and shared-memory
+            # files behind; SQLite would apply that stale log to the new file ("disk I/O error").
+            for suffix in ("-wal", "-shm"):
+                with contextlib.suppress(FileNotFoundError):
+                    os.remove(self.path.with_name(self.path.name + suffix))
         self.path.parent.mkdir(parents=True, exist_ok=True)
-        self.db = sqlite3.connect(str(self.path), timeout=60.0, isolation_level=None)
-        self.db.execute("PRAGMA journal_mode=WAL")
-        self.db.execute("PRAGMA synchronous=FULL")
-        self.db.executescript(_SCHEMA)
+        self.db = None
+        try:
+            self.db = sqlite3.connect(str(self.path), timeout=60.0, isolation_level=None)
+            if not fresh:
+                tables = {r[0] for r in self.db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
+                if not {"meta", "experiments", "results", "runs"} <= tables:
+                    raise StoreError(f"{self.path}: not a hullnav results store (an SQLite database without "
+                                     "the campaign tables); choose another --out")
+            if not create:
+                row = self.db.execute("SELECT value FROM meta WHERE key = 'config'").fetchone()
+                try:
+                    ok = row is not None and isinstance(json.loads(row[0]), dict)
+                except (TypeError, ValueError):
+                    ok = False
+                if not ok:
+                    raise StoreError(f"{self.path}: the store holds no campaign configuration (a run that "
+                                     "never started, or not a hullnav store)")
+            if create:
+                self.db.execute("PRAGMA journal_mode=WAL")
+                self.db.execute("PRAGMA synchronous=FULL")
+                self.db.executescript(_SCHEMA)
+        except sqlite3.Error as exc:
+            self.close()
+            raise StoreError(describe(self.path, exc)) from None
+        except BaseException:
+            self.close()
+            raise
 
     def close(self) -> None:
-        self.db.close()
+        if self.db is not None:
+            self.db.close()
+            self.db = None
 
     def __enter__(self):
         return self
@@ -83,7 +195,12 @@ class Store:
 
     def config(self) -> dict | None:
         text = self.meta("config")
-        return None if text is None else json.loads(text)
+        if text is None:
+            return None
+        try:
+            return json.loads(text)
+        except ValueError:
+            raise StoreError(f"{self.path}: the stored campaign configuration is corrupt") from None
 
     def has_results(self) -> bool:
         return self.db.execute("SELECT 1 FROM results LIMIT 1").fetchone() is not None

@@ -31,13 +31,13 @@ def trial_rng(trial: int, experiment_id: int, root_seed: int) -> np.random.Gener
 
 
 def resolve(path: str):
+    """The trial function of a configuration's ``trial`` (a name the parent process accepted:
+    see :mod:`.registry`)."""
     fn = _FN_CACHE.get(path)
     if fn is None:
-        mod, _, name = path.partition(":")
-        obj = importlib.import_module(mod)
-        for part in name.split("."):
-            obj = getattr(obj, part)
-        fn = _FN_CACHE[path] = obj
+        from .registry import resolve as _resolve
+
+        fn = _FN_CACHE[path] = _resolve(path)
     return fn
 
 
@@ -126,6 +126,34 @@ def method_seed(trial: int, exp_id: int, root_seed: int, label: str) -> int:
     """A per-(trial, method) seed for randomised methods, independent of the other methods."""
     ss = np.random.SeedSequence([int(trial), int(exp_id), int(root_seed), zlib.crc32(label.encode())])
     return int(ss.generate_state(1)[0])
+
+
+#: Selection arguments the built-in trial sets itself (so a method's ``options`` may not).
+_TRIAL_SETS = {"seed": "it is derived per trial and method from the campaign's seed",
+               "time_limit": "set methods.<label>.time_limit instead",
+               "sigma_px": "set camera.sigma_px instead"}
+
+
+def check_selection_config(cfg: dict) -> None:
+    """The built-in trial's configuration check (run before the first trial): every method, k,
+    criterion and option goes through the same argument check as :func:`hullnav.select` itself, so
+    an unknown method, a misspelled option or a bad option value is refused up front."""
+    from ..errors import InvalidInputError
+    from ..select import check_options
+    from .config import ConfigError
+
+    for label, m in cfg["methods"].items():
+        key = f"methods.{label}"
+        for opt in m["options"]:
+            if opt in _TRIAL_SETS:
+                raise ConfigError(f"{key}.options.{opt}: not an option of a campaign method ({_TRIAL_SETS[opt]})")
+        try:
+            check_options(m["method"], m["k"], m["criterion"], sigma_px=cfg["camera"]["sigma_px"],
+                          time_limit=m["time_limit"], who=f"{key}.options", **m["options"])
+        except ConfigError:
+            raise
+        except InvalidInputError as exc:
+            raise ConfigError(f"{key}: {exc}") from None
 
 
 def selection_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator) -> list[dict]:

@@ -8,6 +8,7 @@ stderr and exit with status 2, never a traceback.
 from __future__ import annotations
 
 import importlib
+import sqlite3
 import sys
 
 from .common import CliError, HullnavArgumentParser, fail
@@ -42,6 +43,10 @@ def main(argv: list[str] | None = None) -> int:
         return fail(f"hullnav {args.command}: error: {exc}")
     except OSError as exc:
         return fail(f"hullnav {args.command}: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "))
+    except sqlite3.Error as exc:   # a store error the campaign layer did not name (it names most)
+        return fail(f"hullnav {args.command}: error: results store: {type(exc).__name__}: {exc}")
+    except MemoryError:
+        return fail(f"hullnav {args.command}: error: out of memory (see the input limits in the README)")
     except KeyboardInterrupt:
         return fail(f"hullnav {args.command}: interrupted", code=130)
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import csv
+import io
 import math
 import sys
 
@@ -12,6 +13,13 @@ import numpy as np
 #: The paper's Table 1 pose.
 PAPER_POSITION = (0.5, 1.0, 10.0)
 PAPER_ATTITUDE_DEG = (30.0, 10.0, 25.0)
+
+
+#: Input limits of the command line (docs: README, "Command line").
+MAX_CSV_BYTES = 64 << 20        # POINTS.csv: 64 MiB
+MAX_CSV_ROWS = 1_000_000        # points in POINTS.csv
+MAX_CELL_CHARS = 1000           # characters in one CSV cell
+MAX_INT = 2 ** 31 - 1           # integer options (--width, --trials, --workers, ...)
 
 
 class CliError(Exception):
@@ -58,23 +66,45 @@ def positive_float(text: str) -> float:
     return v
 
 
+def _short(text: str, n: int = 60) -> str:
+    return repr(text if len(text) <= n else text[:n - 3] + "...")
+
+
 def positive_int(text: str) -> int:
     try:
-        v = int(text)
+        v = int(text) if len(text) <= 30 else None
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected an integer, got {text!r}") from None
-    if v <= 0:
-        raise argparse.ArgumentTypeError(f"expected an integer > 0, got {text!r}")
+        v = None
+    if v is None:
+        raise argparse.ArgumentTypeError(f"expected an integer, got {_short(text)}")
+    if not 0 < v <= MAX_INT:
+        raise argparse.ArgumentTypeError(f"expected an integer in 1..{MAX_INT}, got {_short(text)}")
+    return v
+
+
+def nonneg_int(text: str) -> int:
+    """argparse type: an integer in [0, 2**63) (seeds)."""
+    try:
+        v = int(text) if len(text) <= 30 else None
+    except ValueError:
+        v = None
+    if v is None or not 0 <= v < 2 ** 63:
+        raise argparse.ArgumentTypeError(f"expected an integer in 0..2**63-1, got {_short(text)}")
     return v
 
 
 def index_list(text: str) -> list[int]:
     try:
-        vals = [int(v) for v in text.split(",") if v.strip() != ""]
+        vals = [int(v) for v in text.split(",") if v.strip() != ""] if len(text) <= 10 * MAX_CELL_CHARS else None
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {text!r}") from None
+        vals = None
+    if vals is None:
+        raise argparse.ArgumentTypeError(f"expected comma-separated integers, got {_short(text)}") from None
     if not vals:
         raise argparse.ArgumentTypeError("expected at least one index")
+    bad = [v for v in vals if not 0 <= v < MAX_CSV_ROWS]
+    if bad:
+        raise argparse.ArgumentTypeError(f"indices must be rows 0..{MAX_CSV_ROWS - 1} of POINTS.csv, got {bad[0]}")
     return vals
 
 
@@ -103,14 +133,31 @@ def camera_pose(args):
 def read_points(path: str) -> np.ndarray:
     """Read POINTS.csv: header ``x,y,z`` (or ``x,y``: a planar target, z = 0), metres."""
     try:
-        with open(path, newline="", encoding="utf-8") as fh:
-            rows = list(csv.reader(fh))
+        with open(path, "rb") as fh:
+            raw = fh.read(MAX_CSV_BYTES + 1)   # bounded: /dev/zero and endless pipes stop here
     except FileNotFoundError:
         raise CliError(f"{path}: no such file") from None
     except IsADirectoryError:
         raise CliError(f"{path}: is a directory") from None
+    except PermissionError:
+        raise CliError(f"{path}: permission denied") from None
+    if len(raw) > MAX_CSV_BYTES:
+        raise CliError(f"{path}: larger than {MAX_CSV_BYTES >> 20} MiB, the limit for POINTS.csv")
+    if b"\x00" in raw:
+        raise CliError(f"{path}: not a text CSV file (contains NUL bytes)")
+    if raw.count(b"\n") > MAX_CSV_ROWS + 1:
+        raise CliError(f"{path}: more than {MAX_CSV_ROWS} rows, the limit for POINTS.csv")
+    try:
+        text = raw.decode("utf-8")
     except UnicodeDecodeError:
-        raise CliError(f"{path}: not a text CSV file") from None
+        raise CliError(f"{path}: not a text CSV file (not UTF-8)") from None
+    del raw
+    try:
+        rows = list(csv.reader(io.StringIO(text, newline="")))
+    except csv.Error as exc:
+        if "field larger" in str(exc):
+            raise CliError(f"{path}: a cell is longer than {MAX_CELL_CHARS} characters") from None
+        raise CliError(f"{path}: not a valid CSV file ({exc})") from None
     rows = [r for r in rows if r and any(c.strip() for c in r)]
     if not rows:
         raise CliError(f"{path}: empty file (expected a header x,y,z or x,y)")
@@ -123,6 +170,8 @@ def read_points(path: str) -> np.ndarray:
         if len(row) != ncol:
             raise CliError(f"{path}: line {i}: expected {ncol} values, got {len(row)}")
         for j, cell in enumerate(row):
+            if len(cell) > MAX_CELL_CHARS:
+                raise CliError(f"{path}: line {i}: a cell is longer than {MAX_CELL_CHARS} characters")
             try:
                 v = float(cell)
             except ValueError:

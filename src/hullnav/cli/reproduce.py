@@ -7,7 +7,7 @@ import sys
 from pathlib import Path
 
 from ._campaign_opts import add_exec_options, progress_mode
-from .common import CliError, positive_int
+from .common import CliError, nonneg_int, positive_int
 
 
 def add_parser(sub) -> None:
@@ -18,7 +18,7 @@ def add_parser(sub) -> None:
                     "fig5.png ... fig11.png, report.md, summary.json and results.sqlite into --out.")
     p.add_argument("--quick", action="store_true", help="30 trials and coarser sweeps (a few minutes on 2 cores)")
     p.add_argument("--trials", type=positive_int, metavar="N", help="trials per experiment (default 300; --quick 30)")
-    p.add_argument("--seed", type=int, default=2019, metavar="S", help="root seed (2019)")
+    p.add_argument("--seed", type=nonneg_int, default=2019, metavar="S", help="root seed (2019)")
     p.add_argument("--out", metavar="DIR", help="output directory (default: reproduction, or reproduction-quick)")
     add_exec_options(p)
     p.set_defaults(func=run)

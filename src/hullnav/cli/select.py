@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 
-from .common import print_dop_lines, CliError, add_camera_pose_options, camera_pose, positive_float, read_points, visible_points
+from .common import print_dop_lines, CliError, add_camera_pose_options, camera_pose, nonneg_int, positive_float, positive_int, read_points, visible_points
 
 
 def _method_names() -> list[str]:
@@ -25,14 +25,14 @@ def add_parser(sub) -> None:
     p.add_argument("points", metavar="POINTS.csv", help="target-frame points, header x,y,z or x,y (metres)")
     p.add_argument("--method", default="hull", metavar="METHOD",
                    help=f"selection method: {', '.join(names)} (default hull)")
-    p.add_argument("--k", type=int, default=None,
+    p.add_argument("--k", type=positive_int, default=None,
                    help="subset size (default: the number of convex hull vertices of the visible points)")
     p.add_argument("--criterion", default="pdop", choices=["pdop", "adop", "gdop", "logdet"],
                    help="what the optimising methods minimise (pdop)")
     p.add_argument("--certify", action="store_true", help="also compute a proven lower bound and the gap")
     p.add_argument("--time-limit", type=positive_float, default=None, metavar="S",
                    help="time limit for search methods, seconds")
-    p.add_argument("--seed", type=int, default=None, help="seed for randomised methods")
+    p.add_argument("--seed", type=nonneg_int, default=None, help="seed for randomised methods (0..2**63-1)")
     add_camera_pose_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.add_argument("--plot", metavar="FILE.png", help="draw the image plane with the hull and the selection")
