@@ -9,8 +9,10 @@ See docs/campaigns.md for the configuration, the seeding scheme and the store's 
 """
 
 from .config import ConfigError, config_hash, expand, load, normalise
+from .registry import register_trial, registered
 from .runner import DEFAULT_DB, run
-from .store import Store
+from .store import Store, StoreBusyError, StoreError
 from .trial import trial_rng
 
-__all__ = ["ConfigError", "Store", "DEFAULT_DB", "config_hash", "expand", "load", "normalise", "run", "trial_rng"]
+__all__ = ["ConfigError", "Store", "StoreError", "StoreBusyError", "DEFAULT_DB", "config_hash", "expand", "load",
+           "normalise", "register_trial", "registered", "run", "trial_rng"]

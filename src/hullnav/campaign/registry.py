@@ -25,6 +25,7 @@ from typing import Callable
 #: The project's trial functions: name -> the name of their config check in this package (or None).
 BUILTIN = {
     "hullnav.campaign.trial:selection_trial": "hullnav.campaign.trial:check_selection_config",
+    "hullnav.validate:validation_trial": None,    # hullnav validate (it builds and checks its own config)
 }
 
 _REGISTERED: dict[str, Callable | None] = {}   # name -> check (or None)
