@@ -16,14 +16,21 @@ import subprocess
 import sys
 import tempfile
 import time
+from pathlib import Path
 
 from hullnav import campaign
 from hullnav.campaign import config
 
+# the no-op trial is test-only code: tests/campaign_trials.py (on the path of this process and its workers)
+_TESTS = str(Path(__file__).resolve().parents[1] / "tests")
+sys.path.insert(0, _TESTS)
+os.environ["PYTHONPATH"] = os.pathsep.join([_TESTS, *filter(None, [os.environ.get("PYTHONPATH")])])
+import campaign_trials  # noqa: E402,F401  (registers the test-only trial: campaign files may only name registered ones)
+
 
 def synthetic(trials: int):
     return config.normalise({
-        "name": "bench", "seed": 1, "trials": trials, "trial": "hullnav.campaign.trial:synthetic_trial",
+        "name": "bench", "seed": 1, "trials": trials, "trial": "campaign_trials:synthetic_trial",
         "methods": {"a": {"method": "x"}, "b": {"method": "y"}},
         "grid": [{"points": [5, 6, 7, 8], "methods": ["a", "b"], "sweep": {"tz": [1.0, 2.0, 3.0, 4.0, 5.0]}}]})
 
@@ -68,7 +75,7 @@ def main() -> None:
     for name, extra in studies:
         for w in (1, 2):
             d = os.path.join(tmp, f"study-{name}-{w}")
-            cmd = [sys.executable, "-c", "import sys; from hullnav.cli import main; sys.exit(main())",
+            cmd = [sys.executable, "-c", "import sys, campaign_trials; from hullnav.cli import main; sys.exit(main())",
                    "reproduce", *extra, "--out", d, "--workers", str(w), "--quiet"]
             t = timed(lambda: subprocess.run(cmd, check=True))
             print(f"{name:10s} {w:7d} {t:8.1f}")

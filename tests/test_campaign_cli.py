@@ -14,13 +14,13 @@ import pytest
 from hullnav.cli import main
 from hullnav.campaign.store import COLUMNS, Store
 
-CLI = [sys.executable, "-c", "import sys; from hullnav.cli import main; sys.exit(main())"]
+CLI = [sys.executable, "-c", "import sys, campaign_trials; from hullnav.cli import main; sys.exit(main())"]
 
 TOML = """
 name = "kill-test"
 seed = 9
 trials = {trials}
-trial = "hullnav.campaign.trial:synthetic_trial"
+trial = "campaign_trials:synthetic_trial"
 
 [methods.a]
 method = "x"

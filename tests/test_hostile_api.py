@@ -89,8 +89,8 @@ def test_layouts_model_and_select():
 
 def test_layouts_estimate_and_robust():
     xy = _noisy_xy()
-    _same(lambda a: hullnav.estimate_pose(CAM, PTS, a).pose.t, _layouts(xy))
-    _same(lambda a: hullnav.estimate_pose(CAM, a, xy).pose.t, _layouts(PTS))
+    _same(lambda a: hullnav.estimate_pose(CAM, PTS, a).pose.position, _layouts(xy))
+    _same(lambda a: hullnav.estimate_pose(CAM, a, xy).pose.position, _layouts(PTS))
     _same(lambda a: hullnav.reject_outliers(CAM, PTS, a).mask, _layouts(xy))
 
 

@@ -29,7 +29,7 @@ methods = ["hull"]
 SYNTH_TOML = """
 name = "s"
 trials = {trials}
-trial = "hullnav.campaign.trial:synthetic_trial"
+trial = "campaign_trials:synthetic_trial"
 [methods.a]
 method = "x"
 options = {{ sleep = {sleep} }}
@@ -202,9 +202,21 @@ def _campaign(tmp_path, capsys, trials=3):
     return cfg, out
 
 
-@pytest.mark.parametrize("content", [b"", b"garbage" * 300, b"SQLite format 3\x00" + b"\x07" * 5000])
-@pytest.mark.parametrize("cmd", [["campaign", "report"], ["campaign", "export"], ["reproduce", "--quick", "--out"]])
+def _foreign_db(path):
+    with sqlite3.connect(path) as db:
+        db.execute("CREATE TABLE t (x)")
+    return path.read_bytes()
+
+
+STORE_CASES = [(cmd, content) for cmd in (["campaign", "report"], ["campaign", "export"], ["reproduce", "--quick", "--out"])
+               for content in (b"", b"garbage" * 300, b"SQLite format 3\x00" + b"\x07" * 5000, "foreign")
+               if not (cmd[0] == "reproduce" and content == b"")]   # an empty file is a new store to a writer
+
+
+@pytest.mark.parametrize("cmd,content", STORE_CASES)
 def test_empty_or_garbage_store(content, cmd, tmp_path, capsys):
+    if content == "foreign":
+        content = _foreign_db(tmp_path / "f.sqlite")
     d = tmp_path / "d"
     d.mkdir()
     (d / "results.sqlite").write_bytes(content)
@@ -284,7 +296,7 @@ def test_two_processes_one_store(tmp_path):
     cfg = tmp_path / "s.toml"
     cfg.write_text(SYNTH_TOML.format(trials=20, sleep=0.02))
     out = tmp_path / "o"
-    cli = [sys.executable, "-c", "import sys; from hullnav.cli import main; sys.exit(main())",
+    cli = [sys.executable, "-c", "import sys, campaign_trials; from hullnav.cli import main; sys.exit(main())",
            "campaign", "run", str(cfg), "--out", str(out), "--workers", "1", "--quiet", "--no-report"]
     procs = [subprocess.Popen(cli, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
     res = [(p.wait(timeout=120), p.stderr.read()) for p in procs]

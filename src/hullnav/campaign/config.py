@@ -27,13 +27,14 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..errors import InvalidInputError
+from ..core.errors import InvalidInputError
+from ..core.sensor import PAPER_SENSOR
 
 SCHEMA_VERSION = 1
 POSE_PARAMS = ("tx", "ty", "tz", "phi", "theta", "psi")
 CRITERIA = ("pdop", "adop", "gdop", "logdet")
 DEFAULT_TRIAL = "hullnav.campaign.trial:selection_trial"
-PAPER_CAMERA = {"focal_mm": 3.8, "pixel_um": 8.9, "width": 1280, "height": 768}
+PAPER_CAMERA = PAPER_SENSOR  # camera.preset = "paper"
 #: What a configuration's ``study`` may be ("paper-2019" is made by ``hullnav reproduce`` only: its
 #: report needs the paper's grids, so a campaign file may not claim it).
 STUDIES = ("generic", "paper-2019")

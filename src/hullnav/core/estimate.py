@@ -10,11 +10,14 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import _core
+from .. import _core
 from .errors import InvalidInputError
-from .model import Camera, Pose, _attitude, _sigma, as_points
+from .model import Camera, Pose, _attitude, _sigma, as_points, real_array
 
 PoseEstimate = _core.PoseEstimate
+
+#: Levenberg-Marquardt iterations at most (a solve converges in well under 100).
+MAX_ITERATIONS = 100_000
 
 
 def check_correspondences(camera, points, image_xy) -> tuple[np.ndarray, np.ndarray]:
@@ -22,10 +25,7 @@ def check_correspondences(camera, points, image_xy) -> tuple[np.ndarray, np.ndar
     if not isinstance(camera, Camera):
         raise InvalidInputError(f"camera must be a hullnav.Camera, got {type(camera).__name__}")
     pts = as_points(points)
-    try:
-        xy = np.ascontiguousarray(image_xy, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InvalidInputError("image_xy: not a numeric array") from None
+    xy = real_array(image_xy, "image_xy")
     if xy.ndim != 2 or xy.shape != (len(pts), 2):
         raise InvalidInputError(f"image_xy must have shape ({len(pts)}, 2), got {xy.shape}")
     if not np.isfinite(pts).all() or not np.isfinite(xy).all():
@@ -46,8 +46,9 @@ def estimate_pose(camera: Camera, points, image_xy, initial: Pose | None = None,
     pts, xy = check_correspondences(camera, points, image_xy)
     if initial is not None and not isinstance(initial, Pose):
         raise InvalidInputError(f"initial must be a hullnav.Pose or None, got {type(initial).__name__}")
-    if not isinstance(max_iterations, (int, np.integer)) or max_iterations < 1:
-        raise InvalidInputError("max_iterations must be a positive integer")
+    if isinstance(max_iterations, (bool, np.bool_)) or not isinstance(max_iterations, (int, np.integer)) \
+            or not 1 <= max_iterations <= MAX_ITERATIONS:
+        raise InvalidInputError(f"max_iterations must be an integer in 1..{MAX_ITERATIONS}, got {max_iterations!r}")
     s, sa = _sigma(sigma_px, len(pts))
     res = _core.estimate_pose(camera, pts, xy, initial, s, sa, _attitude(attitude), both, int(max_iterations))
     return res if both else res[0]

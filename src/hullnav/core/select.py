@@ -13,9 +13,9 @@ import secrets
 
 import numpy as np
 
-from . import _core
+from .. import _core
 from .errors import InvalidInputError
-from .model import Camera, Pose, _check, _sigma, as_points
+from .model import SIGMA_MAX, SIGMA_MIN, Camera, Pose, _check, _sigma, as_points
 
 Selection = _core.Selection
 Method = _core.Method
@@ -61,7 +61,7 @@ def min_points(planar: bool) -> int:
 
 
 def check_method(method) -> None:
-    if method not in _METHOD:
+    if type(method) is not str or method not in _METHOD:
         raise InvalidInputError(f"unknown method {method!r}; choose from {', '.join(sorted(_METHOD))}")
 
 
@@ -90,8 +90,10 @@ def engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit
     """Check and convert the selection arguments for the engine (shared by select and select_from_image).
 
     Returns the engine's positional arguments from ``method`` on (k is passed through: the engine
-    checks it).  Settings already seen are converted once (a small cache), so a repeated call costs
-    one dictionary lookup here."""
+    checks its range; here only that it is None or an integer).  Settings already seen are converted
+    once (a small cache), so a repeated call costs one dictionary lookup here."""
+    if k is not None and (type(k) is not int or not 0 <= k < 2 ** 62):
+        k = _k_arg(k)
     if not unknown and time_limit is None and seed is None and (type(sigma_px) is float or type(sigma_px) is int):
         key = (method, criterion, attitude, certify, gap_tol, threads, start, both_below, direction, max_nodes,
                max_subsets, rel_tol, max_iter)
@@ -99,7 +101,7 @@ def engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit
             t = _SETTINGS_CACHE.get(key)
         except TypeError:   # an unhashable argument: the full check says what is wrong
             t = None
-        if t is not None and sigma_px > 0 and sigma_px != math.inf:
+        if t is not None and SIGMA_MIN <= sigma_px <= SIGMA_MAX:
             return (t[0], k, *t[1])
         r = _engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit, gap_tol, seed, threads,
                          start, both_below, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown, who)
@@ -131,8 +133,15 @@ def _engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limi
         if not (math.isfinite(tl) and tl > 0):
             raise InvalidInputError(f"time_limit must be a finite number of seconds > 0 (or None for no limit), "
                                     f"got {time_limit!r}")
-    if type(gap_tol) is not float:
-        gap_tol = _num(gap_tol, "gap_tol")
+    gap_tol = _num(gap_tol, "gap_tol")
+    if not (math.isfinite(gap_tol) and gap_tol >= 0):
+        raise InvalidInputError(f"gap_tol must be a finite number >= 0 (0: exact), got {gap_tol!r}")
+    rel_tol = _num(rel_tol, "rel_tol")
+    if not (math.isfinite(rel_tol) and 0 < rel_tol < 1):
+        raise InvalidInputError(f"rel_tol must be a finite number in (0, 1), got {rel_tol!r}")
+    max_subsets = _num(max_subsets, "max_subsets")
+    if not max_subsets > 0:   # inf: no cap; NaN and <= 0 refused
+        raise InvalidInputError(f"max_subsets must be > 0 (inf: no cap), got {max_subsets!r}")
     if seed is None:
         sd = secrets.randbits(64) if meth is Method.random else 0
     else:
@@ -151,7 +160,34 @@ def _engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limi
             raise InvalidInputError(f"{name} must be an integer >= 0, got {v!r}")
         ints.append(v)
     return (meth, k, crit, _sigma(sigma_px, m)[1], att, bool(certify), tl, gap_tol, sd, th, st, ints[0], dirn,
-            ints[1], _num(max_subsets, "max_subsets"), _num(rel_tol, "rel_tol"), ints[2])
+            ints[1], max_subsets, rel_tol, ints[2])
+
+
+def _k_arg(k):
+    if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
+        raise InvalidInputError(f"k must be None (the hull size) or an integer >= 1, got {k!r}")
+    if not 0 <= int(k) < 2 ** 62:
+        raise InvalidInputError(f"k must be None (the hull size) or an integer >= 1, got {k!r}")
+    return int(k)
+
+
+def check_options(method, k=None, criterion: str = "pdop", *, who: str = "select", **options) -> None:
+    """Check selection arguments without selecting: the same checks and conversions as
+    :func:`select` (unknown options, types, ranges), for configurations that are validated before
+    anything runs (campaign files).  Raises InvalidInputError naming the argument."""
+    import inspect
+
+    params = {name: p.default for name, p in inspect.signature(select).parameters.items()
+              if p.kind is inspect.Parameter.KEYWORD_ONLY}
+    unknown = {name: v for name, v in options.items() if name not in params}
+    args = {**params, **{name: v for name, v in options.items() if name in params}}
+    sigma = args.pop("sigma_px")
+    _engine_args(method, k, criterion, sigma, np.size(sigma), args.pop("attitude"), args.pop("certify"),
+                 args.pop("time_limit"), args.pop("gap_tol"), args.pop("seed"), args.pop("threads"),
+                 args.pop("start"), args.pop("both_below"), args.pop("direction"), args.pop("max_nodes"),
+                 args.pop("max_subsets"), args.pop("rel_tol"), args.pop("max_iter"), unknown, who)
+    if k is not None:
+        _k_arg(k)
 
 
 def select(camera: Camera, pose: Pose, points, method: str = "hull", k: int | None = None,
