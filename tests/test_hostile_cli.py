@@ -110,6 +110,8 @@ ARG_CASES = [
     (["dop", "{pts}", "--sigma-px", "1e300"], "sigma"),
     (["dop", "{pts}", "--width", "99999999999999999999"], "--width"),
     (["reproduce", "--trials", "1000000000000", "--out", "{tmp}/r"], "trials"),
+    (["reproduce", "--trials", "100000000", "--out", "{tmp}/r"], "limit"),
+    (["reproduce", "--trials", "500000", "--out", "{tmp}/r"], "limit"),   # 500 000 x the study's cells
     (["reproduce", "--seed", "-1", "--out", "{tmp}/r"], "--seed"),
     (["reproduce", "--quick", "--scheduler", "not a url", "--out", "{tmp}/r"], "scheduler"),
     (["campaign", "run", "{good}", "--scheduler", "not a url", "--out", "{tmp}/o"], "scheduler"),

@@ -29,15 +29,17 @@ from typing import Any
 
 from ..core.errors import InvalidInputError
 from ..core.sensor import PAPER_SENSOR
+from .errors import ConfigError
 
 SCHEMA_VERSION = 1
 POSE_PARAMS = ("tx", "ty", "tz", "phi", "theta", "psi")
 CRITERIA = ("pdop", "adop", "gdop", "logdet")
 DEFAULT_TRIAL = "hullnav.campaign.trial:selection_trial"
 PAPER_CAMERA = PAPER_SENSOR  # camera.preset = "paper"
-#: What a configuration's ``study`` may be ("paper-2019" is made by ``hullnav reproduce`` only: its
-#: report needs the paper's grids, so a campaign file may not claim it).
-STUDIES = ("generic", "paper-2019")
+#: What a configuration's ``study`` may be ("paper-2019" is made by ``hullnav reproduce`` only and
+#: "validation" by ``hullnav validate``: their reports need their own grids, so a campaign file may
+#: not claim them).
+STUDIES = ("generic", "paper-2019", "validation")
 FILE_STUDIES = ("generic",)
 
 # Limits, checked before anything is planned or allocated (docs/campaigns.md, "Limits").
@@ -47,8 +49,6 @@ MAX_POINTS = 100_000             # target points of one experiment
 MAX_CONFIG_BYTES = 1 << 20       # a campaign file (1 MiB)
 
 
-class ConfigError(InvalidInputError):
-    """An invalid campaign configuration; the message names the offending key."""
 
 
 # --------------------------------------------------------------------------------------------
@@ -276,7 +276,8 @@ def normalise(raw: dict, *, studies=STUDIES) -> dict:
     check_trial(cfg["trial"])   # refused before anything is imported
     cfg["study"] = _str(raw.get("study", "generic"), "study")
     if cfg["study"] not in studies:
-        extra = " ('paper-2019' is made by `hullnav reproduce`)" if cfg["study"] in STUDIES else ""
+        extra = (" ('paper-2019' is made by `hullnav reproduce`, 'validation' by `hullnav validate`)"
+                 if cfg["study"] in STUDIES else "")
         raise ConfigError(f"study: must be one of {', '.join(studies)}, got {cfg['study']!r}{extra}")
     if "methods" not in raw:
         raise ConfigError("methods: missing (a table of [methods.<label>] entries)")

@@ -19,14 +19,11 @@ only ever imported after the parent process has accepted it.
 
 from __future__ import annotations
 
-import importlib
 from typing import Callable
 
-#: The project's trial functions: name -> the name of their config check in this package (or None).
-BUILTIN = {
-    "hullnav.campaign.trial:selection_trial": "hullnav.campaign.trial:check_selection_config",
-    "hullnav.studies.validate:validation_trial": None,    # hullnav validate (it builds and checks its own config)
-}
+#: The campaign layer's own trial function (higher layers register theirs: hullnav.studies.validate
+#: registers ``hullnav.studies.validate:validation_trial`` when it is imported).
+BUILTIN = ("hullnav.campaign.trial:selection_trial",)
 
 _REGISTERED: dict[str, Callable | None] = {}   # name -> check (or None)
 ENTRY_POINT_GROUP = "hullnav.trials"
@@ -40,12 +37,12 @@ def register_trial(fn: Callable, *, check: Callable | None = None) -> str:
     """Allow campaigns to run ``fn(cfg, exp, trial, rng) -> list[dict]``; returns the name a
     campaign file uses for it (``"module:qualname"``, which worker processes import)."""
     if not callable(fn):
-        from .config import ConfigError
+        from .errors import ConfigError
 
         raise ConfigError(f"register_trial: {fn!r} is not callable")
     name = name_of(fn)
     if "<" in name:   # lambdas and local functions cannot be imported by a worker
-        from .config import ConfigError
+        from .errors import ConfigError
 
         raise ConfigError(f"register_trial: {name} is not importable by name (define it at module level)")
     _REGISTERED[name] = check
@@ -67,21 +64,13 @@ def registered() -> list[str]:
     return sorted({*BUILTIN, *_REGISTERED, *_entry_points()})
 
 
-def _import(path: str):
-    mod, _, name = path.partition(":")
-    obj = importlib.import_module(mod)
-    for part in name.split("."):
-        obj = getattr(obj, part)
-    return obj
-
-
 def check_trial(name: str, cfg: dict | None = None) -> None:
     """Refuse a trial function that is not registered (or that cannot be loaded); with ``cfg``, run
     its configuration check.  Raises ConfigError naming the problem."""
-    from .config import ConfigError
+    from .errors import ConfigError
 
     if name in BUILTIN:
-        check = BUILTIN[name] and _import(BUILTIN[name])
+        from .trial import check_selection_config as check
     elif name in _REGISTERED:
         check = _REGISTERED[name]
     elif name in _entry_points():
@@ -101,4 +90,6 @@ def check_trial(name: str, cfg: dict | None = None) -> None:
 
 def resolve(name: str):
     """The trial function of an accepted name (imported by name: also in worker processes)."""
-    return _import(name)
+    from .trial import import_by_name
+
+    return import_by_name(name)

@@ -28,14 +28,21 @@ def trial_rng(trial: int, experiment_id: int, root_seed: int) -> np.random.Gener
     return np.random.default_rng([int(trial), int(experiment_id), int(root_seed)])
 
 
+def import_by_name(path: str):
+    """``"module:qualname"`` -> the object (only for names :mod:`.registry` accepted)."""
+    mod, _, name = path.partition(":")
+    obj = importlib.import_module(mod)
+    for part in name.split("."):
+        obj = getattr(obj, part)
+    return obj
+
+
 def resolve(path: str):
     """The trial function of a configuration's ``trial`` (a name the parent process accepted:
     see :mod:`.registry`)."""
     fn = _FN_CACHE.get(path)
     if fn is None:
-        from .registry import resolve as _resolve
-
-        fn = _FN_CACHE[path] = _resolve(path)
+        fn = _FN_CACHE[path] = import_by_name(path)
     return fn
 
 
@@ -138,7 +145,7 @@ def check_selection_config(cfg: dict) -> None:
     an unknown method, a misspelled option or a bad option value is refused up front."""
     from ..core.errors import InvalidInputError
     from ..core.select import check_options
-    from .config import ConfigError
+    from .errors import ConfigError
 
     for label, m in cfg["methods"].items():
         key = f"methods.{label}"

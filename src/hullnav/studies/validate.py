@@ -105,6 +105,16 @@ def validation_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator)
     return out
 
 
+def _register() -> None:
+    # campaign files may only name registered trial functions (hullnav.campaign.registry)
+    from ..campaign.registry import register_trial
+
+    assert register_trial(validation_trial) == TRIAL
+
+
+_register()
+
+
 # --------------------------------------------------------------------------------------------
 # the campaign
 
