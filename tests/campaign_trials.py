@@ -46,3 +46,11 @@ def synthetic_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator) 
 from hullnav.campaign import register_trial  # noqa: E402
 
 register_trial(synthetic_trial)
+
+
+def broken_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator) -> list[dict]:
+    """A trial function with a bug: every trial raises (recorded as error rows)."""
+    raise TypeError("broken_trial: a bug in a trial function")
+
+
+register_trial(broken_trial)

@@ -262,7 +262,7 @@ def test_unique_key_and_atomic_batches(tmp_path):
 
 
 def test_trial_function_exception_recorded(tmp_path):
-    cfg = syn_cfg(trial="hullnav.campaign.trial:camera_of")  # wrong signature: raises TypeError
+    cfg = syn_cfg(trial="campaign_trials:broken_trial")  # raises TypeError (a registered trial function)
     info = campaign.run(cfg, tmp_path, workers=1, progress="quiet")
     r = rows(tmp_path)
     assert info["error_rows"] == len(r) > 0 and all(x[3] == "error" and "TypeError" in x[4] for x in r)

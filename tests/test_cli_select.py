@@ -67,7 +67,7 @@ def test_methods_listed_in_help(run_cli):
     (["--k", "0"], "--k"),
     (["--k", "500"], "exceeds"),
     (["--position", "0,0,-10"], "behind the camera"),
-    (["--k", "x"], "invalid int"),
+    (["--k", "x"], "expected an integer"),
 ])
 def test_errors_are_one_line_exit_2(run_cli, args, msg):
     code, out, err = run_cli("select", EXAMPLE, *args)

@@ -168,19 +168,20 @@ class ProcessPool:
                 pool.shutdown(wait=True, cancel_futures=True)
 
 
-_ADDRESS = re.compile(r"^(?:(tcp|tls|ucx|ws|wss|inproc)://)?(\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+)(?::(\d{1,5}))?/?$")
+_ADDRESS = re.compile(r"^(?:(?:tcp|tls|ucx|ws|wss)://)?(?:\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+)(?::(\d{1,5}))?/?$"
+                      r"|^inproc://[^\s]+$")
 
 
 def check_scheduler_address(address: str) -> None:
     """Refuse what cannot be a Dask scheduler address (``[PROTOCOL://]HOST[:PORT]``) before
     connecting, with one line naming it."""
     m = _ADDRESS.match(address) if len(address) <= 300 else None
-    if m is None or (m.group(3) is not None and not 0 < int(m.group(3)) < 65536):
+    if m is None or (m.group(1) is not None and not 0 < int(m.group(1)) < 65536):
         from .config import ConfigError
 
         shown = address if len(address) <= 80 else address[:77] + "..."
         raise ConfigError(f"--scheduler: {shown!r} is not a Dask scheduler address "
-                          "(expected [tcp://]HOST[:PORT], e.g. tcp://10.0.0.5:8786)")
+                          "(expected [PROTOCOL://]HOST[:PORT], e.g. tcp://10.0.0.5:8786)")
 
 
 class Dask:

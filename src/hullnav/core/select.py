@@ -90,10 +90,8 @@ def engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit
     """Check and convert the selection arguments for the engine (shared by select and select_from_image).
 
     Returns the engine's positional arguments from ``method`` on (k is passed through: the engine
-    checks its range; here only that it is None or an integer).  Settings already seen are converted
-    once (a small cache), so a repeated call costs one dictionary lookup here."""
-    if k is not None and (type(k) is not int or not 0 <= k < 2 ** 62):
-        k = _k_arg(k)
+    checks it).  Settings already seen are converted once (a small cache), so a repeated call costs
+    one dictionary lookup here."""
     if not unknown and time_limit is None and seed is None and (type(sigma_px) is float or type(sigma_px) is int):
         key = (method, criterion, attitude, certify, gap_tol, threads, start, both_below, direction, max_nodes,
                max_subsets, rel_tol, max_iter)
@@ -163,14 +161,6 @@ def _engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limi
             ints[1], max_subsets, rel_tol, ints[2])
 
 
-def _k_arg(k):
-    if isinstance(k, bool) or not isinstance(k, (int, np.integer)):
-        raise InvalidInputError(f"k must be None (the hull size) or an integer >= 1, got {k!r}")
-    if not 0 <= int(k) < 2 ** 62:
-        raise InvalidInputError(f"k must be None (the hull size) or an integer >= 1, got {k!r}")
-    return int(k)
-
-
 def check_options(method, k=None, criterion: str = "pdop", *, who: str = "select", **options) -> None:
     """Check selection arguments without selecting: the same checks and conversions as
     :func:`select` (unknown options, types, ranges), for configurations that are validated before
@@ -186,8 +176,8 @@ def check_options(method, k=None, criterion: str = "pdop", *, who: str = "select
                  args.pop("time_limit"), args.pop("gap_tol"), args.pop("seed"), args.pop("threads"),
                  args.pop("start"), args.pop("both_below"), args.pop("direction"), args.pop("max_nodes"),
                  args.pop("max_subsets"), args.pop("rel_tol"), args.pop("max_iter"), unknown, who)
-    if k is not None:
-        _k_arg(k)
+    if k is not None and (isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1):
+        raise InvalidInputError(f"k must be None (the hull size) or an integer >= 1, got {k!r}")
 
 
 def select(camera: Camera, pose: Pose, points, method: str = "hull", k: int | None = None,
