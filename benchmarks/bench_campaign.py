@@ -25,6 +25,7 @@ from hullnav.campaign import config
 _TESTS = str(Path(__file__).resolve().parents[1] / "tests")
 sys.path.insert(0, _TESTS)
 os.environ["PYTHONPATH"] = os.pathsep.join([_TESTS, *filter(None, [os.environ.get("PYTHONPATH")])])
+import campaign_trials  # noqa: E402,F401  (registers the test-only trial: campaign files may only name registered ones)
 
 
 def synthetic(trials: int):
@@ -74,7 +75,7 @@ def main() -> None:
     for name, extra in studies:
         for w in (1, 2):
             d = os.path.join(tmp, f"study-{name}-{w}")
-            cmd = [sys.executable, "-c", "import sys; from hullnav.cli import main; sys.exit(main())",
+            cmd = [sys.executable, "-c", "import sys, campaign_trials; from hullnav.cli import main; sys.exit(main())",
                    "reproduce", *extra, "--out", d, "--workers", str(w), "--quiet"]
             t = timed(lambda: subprocess.run(cmd, check=True))
             print(f"{name:10s} {w:7d} {t:8.1f}")

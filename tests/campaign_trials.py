@@ -39,3 +39,18 @@ def synthetic_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator) 
                     "pdop": float(x[0]), "adop": float(x[1]), "gdop": float(x[2]), "value": float(x[0]),
                     "seconds": 1e-6})
     return out
+
+
+# A campaign file may only name registered trial functions (hullnav.campaign.registry): register this
+# one for the tests and benchmarks that import this module (conftest does, and the CLI subprocesses).
+from hullnav.campaign import register_trial  # noqa: E402
+
+register_trial(synthetic_trial)
+
+
+def broken_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator) -> list[dict]:
+    """A trial function with a bug: every trial raises (recorded as error rows)."""
+    raise TypeError("broken_trial: a bug in a trial function")
+
+
+register_trial(broken_trial)

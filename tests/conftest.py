@@ -13,6 +13,7 @@ sys.path.insert(0, str(TESTS))  # for cpp_build and the test-only campaign trial
 # campaign workers (process pools, Dask, CLI subprocesses) resolve "campaign_trials:..." too
 os.environ["PYTHONPATH"] = os.pathsep.join([str(TESTS), *filter(None, [os.environ.get("PYTHONPATH")])])
 
+import campaign_trials  # noqa: E402,F401  (registers the test-only trial functions)
 import cpp_build  # noqa: E402
 
 

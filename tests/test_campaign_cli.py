@@ -14,7 +14,7 @@ import pytest
 from hullnav.cli import main
 from hullnav.campaign.store import COLUMNS, Store
 
-CLI = [sys.executable, "-c", "import sys; from hullnav.cli import main; sys.exit(main())"]
+CLI = [sys.executable, "-c", "import sys, campaign_trials; from hullnav.cli import main; sys.exit(main())"]
 
 TOML = """
 name = "kill-test"

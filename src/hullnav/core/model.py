@@ -8,6 +8,7 @@ radians (``Pose.from_euler`` takes degrees for convenience).  DOP is per pixel o
 from __future__ import annotations
 
 import math
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -27,15 +28,43 @@ ATTITUDES = {"euler": 0, "rotvec": 1}
 VISIBLE, OUTSIDE_IMAGE, BEHIND_CAMERA, NOT_FINITE = 0, 1, 2, 3
 
 
+#: The accepted image noise, px: sigma^2 and 1/sigma^2 stay far from overflow and underflow, so a
+#: covariance is always finite and non-zero (docs/model.md).
+SIGMA_MIN, SIGMA_MAX = 1e-6, 1e6
+
+
+def real_array(values, name: str) -> np.ndarray:
+    """The one conversion of numeric array input: a C-contiguous, native-byte-order float64 array.
+
+    Any memory layout, byte order and real dtype (float, int) is converted; complex values (which
+    NumPy would silently truncate to their real part), booleans, strings and objects are refused
+    with an InvalidInputError naming ``name``."""
+    if type(values) is np.ndarray:
+        a = values
+    else:
+        try:
+            with warnings.catch_warnings():
+                warnings.simplefilter("error")
+                a = np.asarray(values)
+        except (TypeError, ValueError, Warning) as exc:
+            raise InvalidInputError(f"{name}: not a numeric array ({exc})") from None
+    kind = a.dtype.kind
+    if kind == "c":
+        raise InvalidInputError(f"{name}: complex values are not accepted (dtype {a.dtype}); "
+                                "pass real coordinates (e.g. .real) explicitly")
+    if kind not in "fiu":
+        raise InvalidInputError(f"{name}: expected real numbers, got an array of dtype {a.dtype}")
+    if a.dtype.itemsize > 8:
+        raise InvalidInputError(f"{name}: dtype {a.dtype} would lose precision as float64; convert it explicitly")
+    return np.ascontiguousarray(a, dtype=np.float64)   # native byte order, C order
+
+
 def as_points(points, name: str = "points") -> np.ndarray:
     """Target-frame points as a C-contiguous float64 (m, 3) array; (m, 2) means z = 0."""
     if type(points) is np.ndarray and points.dtype == np.float64 and points.ndim == 2 \
             and points.shape[1] == 3 and points.flags.c_contiguous:
-        return points  # fast path; finiteness is checked in the core
-    try:
-        a = np.asarray(points, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
-        raise InvalidInputError(f"{name}: not a numeric array ({exc})") from None
+        return points  # fast path (native float64 only: '>f8' != float64); finiteness is checked in the core
+    a = real_array(points, name)
     if a.ndim != 2 or a.shape[1] not in (2, 3):
         raise InvalidInputError(f"{name}: expected shape (m, 3) or (m, 2), got {a.shape}")
     if a.shape[1] == 2:
@@ -64,21 +93,25 @@ def _check(camera, pose) -> None:
 
 
 def _sigma(sigma_px, m: int):
-    """(scalar, array-or-None) for the core."""
+    """(scalar, array-or-None) for the core; every value in [SIGMA_MIN, SIGMA_MAX] px."""
     if type(sigma_px) is float or np.ndim(sigma_px) == 0:
+        if isinstance(sigma_px, (bool, np.bool_, complex, np.complexfloating, str, bytes)):
+            raise InvalidInputError(f"sigma_px must be a real number or an array, got {sigma_px!r}")
         try:
             s = float(sigma_px)
         except (TypeError, ValueError):
             raise InvalidInputError(f"sigma_px must be a number or an array, got {sigma_px!r}") from None
-        if not (math.isfinite(s) and s > 0):
-            raise InvalidInputError(f"sigma_px must be finite and > 0, got {s}")
+        if not SIGMA_MIN <= s <= SIGMA_MAX:
+            raise InvalidInputError(f"sigma_px must be finite and in [{SIGMA_MIN:g}, {SIGMA_MAX:g}] px, got {s}")
         return s, None
-    try:
-        a = np.ascontiguousarray(sigma_px, dtype=np.float64)
-    except (TypeError, ValueError):
-        raise InvalidInputError("sigma_px: not a numeric array") from None
+    a = real_array(sigma_px, "sigma_px")
     if a.shape != (m,):
         raise InvalidInputError(f"sigma_px: expected one value per point, shape ({m},), got {a.shape}")
+    bad = ~((a >= SIGMA_MIN) & (a <= SIGMA_MAX))
+    if bad.any():
+        i = int(np.flatnonzero(bad)[0])
+        raise InvalidInputError(f"sigma_px: every value must be finite and in [{SIGMA_MIN:g}, {SIGMA_MAX:g}] px, "
+                                f"got {a[i]} at index {i}")
     return 1.0, a
 
 

@@ -38,6 +38,19 @@ from ..core.errors import DegenerateGeometryError, HullnavError, InvalidInputErr
 from ..core.estimate import check_correspondences, estimate_pose
 from ..core.model import Camera, Pose, project
 
+# Limits (docs/pipeline.md): hypotheses drawn, refinement rounds, and one batch's sample matrix.
+MAX_HYPOTHESES = 10_000_000
+MAX_BATCH = 65_536
+MAX_REFINE = 1000
+MAX_SAMPLE_CELLS = 1 << 25   # batch x correspondences (one float64 key each, plus the argsort)
+
+
+def _real(v, name: str) -> float:
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise InvalidInputError(f"{name} must be a real number, got {v!r}")
+    return float(v)
+
+
 _SEED_TAG = 0x52414E53  # "RANS": separates this generator's stream from other uses of the same seed
 
 
@@ -50,7 +63,8 @@ class Consensus:
     model: str                  # "homography" or "dlt"
     iterations: int             # hypotheses drawn
     threshold_px: float
-    rms_px: float               # RMS reprojection residual of the inliers under ``pose`` (per coordinate)
+    rms_px: float               # RMS reprojection residual of the inliers (per coordinate) under ``pose``, or
+                                # under the consensus hypothesis when no pose was refined (refine=0)
     seconds: float
 
     @property
@@ -130,13 +144,24 @@ def reject_outliers(camera: Camera, points, image_xy, *, model: str = "auto", th
         raise InvalidInputError(f"model must be 'auto', 'homography' or 'dlt', got {model!r}")
     if model == "homography" and not planar_pts:
         raise InvalidInputError("model='homography' needs a planar target (every point with z = 0)")
+    threshold_px = _real(threshold_px, "threshold_px")
     if not (math.isfinite(threshold_px) and threshold_px > 0):
         raise InvalidInputError(f"threshold_px must be finite and > 0, got {threshold_px}")
+    confidence = _real(confidence, "confidence")
     if not (0.0 < confidence < 1.0):
         raise InvalidInputError(f"confidence must be in (0, 1), got {confidence}")
-    for name, v in (("min_iterations", min_iterations), ("max_iterations", max_iterations), ("batch", batch)):
-        if isinstance(v, bool) or not isinstance(v, (int, np.integer)) or v < 1:
-            raise InvalidInputError(f"{name} must be a positive integer, got {v!r}")
+    for name, v, lo, hi in (("min_iterations", min_iterations, 1, MAX_HYPOTHESES),
+                            ("max_iterations", max_iterations, 1, MAX_HYPOTHESES),
+                            ("batch", batch, 1, MAX_BATCH), ("refine", refine, 0, MAX_REFINE),
+                            ("seed", seed, 0, 2 ** 63 - 1)):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
+            raise InvalidInputError(f"{name} must be an integer in {lo}..{hi}, got {v!r}")
+    if min_inliers is not None and (isinstance(min_inliers, (bool, np.bool_))
+                                    or not isinstance(min_inliers, (int, np.integer))):
+        raise InvalidInputError(f"min_inliers must be None or an integer, got {min_inliers!r}")
+    if batch * m > MAX_SAMPLE_CELLS:
+        raise InvalidInputError(f"batch x correspondences = {batch} x {m} exceeds {MAX_SAMPLE_CELLS} (the memory "
+                                "limit of one batch of hypotheses); lower batch")
     s_min = 4 if model == "homography" else 6
     if m < s_min:
         raise TooFewPointsError(f"need at least {s_min} correspondences for model {model!r}, got {m}")
@@ -160,7 +185,7 @@ def reject_outliers(camera: Camera, points, image_xy, *, model: str = "auto", th
 
     area_X, area_u = bbox_area(pts[:, :2]), bbox_area(u)
     rng = np.random.default_rng([int(seed), _SEED_TAG])
-    best_cost, best_mask = np.inf, None
+    best_cost, best_mask, best_r2 = np.inf, None, None
     drawn, needed = 0, max_iterations
     Xh = np.concatenate([pts, np.ones((m, 1))], axis=1)   # (m, 4)
     while drawn < min(needed, max_iterations) or drawn < min_iterations:
@@ -198,7 +223,7 @@ def reject_outliers(camera: Camera, points, image_xy, *, model: str = "auto", th
         cost = np.minimum(r2, T2).sum(axis=1)
         j = int(np.argmin(cost))
         if cost[j] < best_cost:
-            best_cost, best_mask = float(cost[j]), r2[j] < T2
+            best_cost, best_mask, best_r2 = float(cost[j]), r2[j] < T2, r2[j]
             w_in = best_mask.mean()
             if w_in >= 1.0:
                 needed = 0
@@ -228,5 +253,7 @@ def reject_outliers(camera: Camera, points, image_xy, *, model: str = "auto", th
     if pose is not None:
         r2 = np.sum((project(camera, pose, pts[mask]).xy - xy[mask]) ** 2, axis=1)
         rms = float(np.sqrt(np.mean(r2) / 2))
+    else:   # refine=0 (or no refinement succeeded): the residuals under the consensus hypothesis
+        rms = float(np.sqrt(np.mean(best_r2[mask]) / 2))
     return Consensus(mask=np.asarray(mask, bool), pose=pose, model=model, iterations=int(drawn),
                      threshold_px=float(threshold_px), rms_px=rms, seconds=time.perf_counter() - t_start)
