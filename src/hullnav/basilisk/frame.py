@@ -1,0 +1,126 @@
+"""One camera frame of the pose sensor, without Basilisk: the truth pose in, a measured pose and
+its DOP covariance out.  :class:`hullnav.basilisk.HullnavPoseSensor` calls :func:`measure` each frame.
+
+Chain (as ``hullnav approach`` does it): seen features (face normals + image bounds) -> Gaussian pixel
+noise -> a share of mismatches (random image points near the target) -> ``hullnav.reject_outliers``
+-> ``hullnav.select_from_image`` among the inliers, linearised at the consensus pose -> ``hullnav.estimate_pose``
+from the selected points, started at the consensus pose -> covariance = ``hullnav.dop`` of the selected
+points at the *estimated* pose (what flight software can compute), chart ``attitude="rotvec"``.
+
+When the seen points are coplanar (one face of a box, or the plate) but not in the target's z = 0
+plane, the chain runs in a frame of that face (z = 0 there, so RANSAC uses its homography model)
+and the pose is mapped back to the target frame; the DOP is then evaluated in the target frame.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+import hullnav
+
+from .features import FeatureModel
+
+
+@dataclass
+class FrameResult:
+    valid: bool
+    pose: hullnav.Pose | None = None        # estimated (S^c = R S^t + t)
+    covariance: np.ndarray | None = None    # 6x6 of (dt_C, dtheta_C): R_true = exp([dtheta]x) R_est
+    n_seen: int = 0
+    n_inliers: int = 0
+    k: int = 0
+    missed_outliers: int = 0                 # mismatches the consensus kept
+    outliers_selected: int = 0
+    seconds: dict = field(default_factory=dict)   # reject, select, estimate, select_estimate, total
+    status: str = ""                         # "ok" or why the frame gave no pose
+    pdop: float = float("nan")
+    adop: float = float("nan")
+
+
+def parse_method(spec: str) -> tuple[str, str]:
+    """"exchange:gdop" -> ("exchange", "gdop"); "hull" -> ("hull", "pdop")."""
+    m, _, c = str(spec).partition(":")
+    return m, (c or "pdop")
+
+
+def _plane_frame(P: np.ndarray):
+    """(Rf, c) with p' = Rf (p - c) having z' = 0 if P is coplanar, else None."""
+    c = P.mean(0)
+    _, s, vt = np.linalg.svd(P - c)
+    if s[2] > 1e-9 * max(s[0], 1e-300):
+        return None
+    Rf = vt.copy()
+    if np.linalg.det(Rf) < 0:
+        Rf[2] = -Rf[2]
+    return Rf, c
+
+
+def _to_target(pose_l: hullnav.Pose, Rf, c) -> hullnav.Pose:
+    R = np.asarray(pose_l.rotation) @ Rf
+    t = np.asarray(pose_l.position) - R @ c
+    return hullnav.Pose.from_matrix(t, R)
+
+
+def _to_local(pose: hullnav.Pose, Rf, c) -> hullnav.Pose:
+    R = np.asarray(pose.rotation)
+    return hullnav.Pose.from_matrix(np.asarray(pose.position) + R @ c, R @ Rf.T)
+
+
+def measure(camera: hullnav.Camera, features: FeatureModel, truth: hullnav.Pose, rng, *, method: str = "hull",
+            criterion: str = "pdop", k: int | None = None, sigma_px: float = 0.5, outlier_fraction: float = 0.0,
+            threshold_px: float = 3.0, time_budget: float | None = None, seed: int = 0, min_points: int = 8,
+            prior: hullnav.Pose | None = None) -> FrameResult:
+    t_start = time.perf_counter()
+    seen, proj = features.seen(camera, truth)
+    vis = np.flatnonzero(seen)
+    res = FrameResult(valid=False, n_seen=int(len(vis)))
+    if len(vis) < min_points:
+        res.status = f"only {len(vis)} features seen"
+        return res
+    xy = proj.xy[vis] + rng.normal(0.0, sigma_px, (len(vis), 2))
+    n_bad = int(round(outlier_fraction * len(vis)))
+    bad = np.zeros(len(vis), bool)
+    if n_bad:
+        j = rng.choice(len(vis), n_bad, replace=False)
+        lo, hi = xy.min(0), xy.max(0)
+        cen, h = (lo + hi) / 2, np.maximum((hi - lo) * 0.75, 5.0)
+        xy[j] = rng.uniform(cen - h, cen + h, (n_bad, 2))
+        bad[j] = True
+    P = features.points[vis]
+    plane = _plane_frame(P)
+    if plane is not None:
+        Rf, c = plane
+        PL = (P - c) @ Rf.T
+        PL[:, 2] = 0.0
+    else:
+        PL = P
+    try:
+        t0 = time.perf_counter()
+        cons = hullnav.reject_outliers(camera, PL, xy, threshold_px=threshold_px, seed=seed)
+        t1 = time.perf_counter()
+        lin = cons.pose
+        if prior is not None:
+            lin = _to_local(prior, *plane) if plane is not None else prior
+        sel = hullnav.select_from_image(camera, PL, xy, method, k, criterion, pose=lin, inliers=cons.mask,
+                                        sigma_px=sigma_px, time_limit=time_budget, seed=seed)
+        idx = sel.indices
+        t2 = time.perf_counter()
+        est = hullnav.estimate_pose(camera, PL[idx], xy[idx], initial=lin, sigma_px=sigma_px)
+        t3 = time.perf_counter()
+        pose = _to_target(est.pose, *plane) if plane is not None else est.pose
+        d = hullnav.dop(camera, pose, P[idx], sigma_px=sigma_px, attitude="rotvec")
+    except hullnav.HullnavError as exc:
+        res.status = f"{type(exc).__name__}: {exc}"
+        return res
+    res.valid, res.status = True, "ok"
+    res.pose, res.covariance = pose, np.asarray(d.covariance)
+    res.pdop, res.adop = float(d.pdop), float(d.adop)
+    res.n_inliers, res.k = cons.n_inliers, int(len(idx))
+    res.missed_outliers = int(np.sum(cons.mask & bad))
+    res.outliers_selected = int(np.sum(bad[idx]))
+    res.seconds = {"reject": t1 - t0, "select": t2 - t1, "estimate": t3 - t2, "select_estimate": t3 - t1,
+                   "total": time.perf_counter() - t_start}
+    return res
