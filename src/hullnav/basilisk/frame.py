@@ -69,10 +69,47 @@ def _to_local(pose: hullnav.Pose, Rf, c) -> hullnav.Pose:
     return hullnav.Pose.from_matrix(np.asarray(pose.position) + R @ c, R @ Rf.T)
 
 
+def _fallback_pose(camera, P, xy, mask, normals, prior):
+    """A start for the refinement when the consensus has no pose (its cold DLT fails, e.g. the weak
+    perspective of a small target far away): the prior (e.g. the previous frame's pose), and a planar
+    start from each face with >= 5 inliers (feature model normals), both branches of its two-fold
+    ambiguity; each refined on all inliers, the lowest residual wins."""
+    inl = np.flatnonzero(mask)
+    cands = [] if prior is None else [prior]
+    keys = np.round(normals[inl], 6)
+    for nrm in np.unique(keys, axis=0):
+        face = inl[np.all(keys == nrm, axis=1)]
+        if len(face) < 5:
+            continue
+        plane = _plane_frame(P[face])
+        if plane is None:
+            continue
+        Rf, c = plane
+        loc = (P[face] - c) @ Rf.T
+        loc[:, 2] = 0.0
+        try:
+            for e in hullnav.estimate_pose(camera, loc, xy[face], both=True):
+                cands.append(_to_target(e.pose, Rf, c))
+        except hullnav.HullnavError:
+            continue
+    best = None
+    for cand in cands:
+        try:
+            e = hullnav.estimate_pose(camera, P[inl], xy[inl], initial=cand)
+        except hullnav.HullnavError:
+            continue
+        if best is None or e.reprojection_rms < best.reprojection_rms:
+            best = e
+    if best is None:
+        raise hullnav.DegenerateGeometryError("no start for the pose refinement (consensus, prior and faces failed)")
+    return best.pose
+
+
 def measure(camera: hullnav.Camera, features: FeatureModel, truth: hullnav.Pose, rng, *, method: str = "hull",
             criterion: str = "pdop", k: int | None = None, sigma_px: float = 0.5, outlier_fraction: float = 0.0,
             threshold_px: float = 3.0, time_budget: float | None = None, seed: int = 0, min_points: int = 8,
             prior: hullnav.Pose | None = None) -> FrameResult:
+    """One frame; ``prior`` (e.g. the previous frame's pose) is used only when the consensus has no pose."""
     t_start = time.perf_counter()
     seen, proj = features.seen(camera, truth)
     vis = np.flatnonzero(seen)
@@ -102,8 +139,9 @@ def measure(camera: hullnav.Camera, features: FeatureModel, truth: hullnav.Pose,
         cons = hullnav.reject_outliers(camera, PL, xy, threshold_px=threshold_px, seed=seed)
         t1 = time.perf_counter()
         lin = cons.pose
-        if prior is not None:
-            lin = _to_local(prior, *plane) if plane is not None else prior
+        if lin is None:
+            pr = None if prior is None else (_to_local(prior, *plane) if plane is not None else prior)
+            lin = _fallback_pose(camera, PL, xy, cons.mask, features.normals[vis], pr)
         sel = hullnav.select_from_image(camera, PL, xy, method, k, criterion, pose=lin, inliers=cons.mask,
                                         sigma_px=sigma_px, time_limit=time_budget, seed=seed)
         idx = sel.indices

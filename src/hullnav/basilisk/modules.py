@@ -11,9 +11,10 @@ sigma_TN, omega_T], ``covar`` 12x12 of the error state [dr_H, dv_H, dtheta_N, do
 ``hillStateOutMsg`` (``HillRelStateMsg``: r_DC_H, v_DC_H with deputy = chaser, chief = target).
 
 ``ApproachGuidance`` (``sysModel.SysModel``) flies the V-bar approach on the filter's estimate:
-reference range rho(t) from ``startRange`` to ``endRange`` (exponential over ``approachTime``, then
-held), PD + CW feed-forward in the Hill frame -> ``cmdForceOutMsg`` (``CmdForceInertialMsg``); and
-points the camera boresight at the estimated target (MRP PD on the chaser's attitude) ->
+reference range rho(t) from ``startRange`` to ``endRange`` (geometric, with a smooth start and stop,
+over ``approachTime``, then held), PD + CW feed-forward in the Hill frame -> ``cmdForceOutMsg`` (``CmdForceInertialMsg``); and
+points the camera boresight (body +y, the scenario's mounting) at the estimated target (MRP PD on the
+chaser's attitude, gains ``K``, ``P``) ->
 ``cmdTorqueOutMsg`` (``CmdTorqueBodyMsg``).
 """
 
@@ -22,7 +23,7 @@ from __future__ import annotations
 import numpy as np
 from Basilisk.architecture import messaging, sysModel
 
-from ._rot import dcm_to_mrp, hill_dcm, mrp_to_dcm
+from ._rot import dcm_to_mrp, expm3, hill_dcm, logm3, mrp_to_dcm
 from .filter import RelNavFilter
 
 
@@ -32,6 +33,11 @@ def hill_of(target):
     HN = hill_dcm(r, v)
     n = float(np.linalg.norm(np.cross(r, v)) / (r @ r))
     return HN, n
+
+
+def _mid_dcm(A, B):
+    """The DCM halfway between [AN] and [BN] (on the rotation from A to B)."""
+    return expm3(0.5 * logm3(B @ A.T)) @ A
 
 
 def relative_hill(chaser, target):
@@ -62,9 +68,10 @@ class RelNavFilterModule(sysModel.SysModel):
         self.filter = None
         self.log = []
         self._t_last = None
+        self._HN_last = None
 
     def Reset(self, CurrentSimNanos):
-        self.filter, self.log, self._t_last = None, [], None
+        self.filter, self.log, self._t_last, self._HN_last = None, [], None, None
 
     def _geometry(self, chaser, target):
         HN, n = hill_of(target)
@@ -108,13 +115,16 @@ class RelNavFilterModule(sysModel.SysModel):
             dt = tnow - self._t_last
             a_H = np.zeros(3)
             if self.cmdForceInMsg.isLinked() and self.cmdForceInMsg.isWritten():
-                a_H = HN @ np.asarray(self.cmdForceInMsg().forceRequestInertial, float) / self.chaserMass
+                # the force was held constant in N over the step; the Hill frame turned by n dt meanwhile:
+                # express it in the mid-step Hill frame
+                HN_mid = HN if self._HN_last is None else _mid_dcm(self._HN_last, HN)
+                a_H = HN_mid @ np.asarray(self.cmdForceInMsg().forceRequestInertial, float) / self.chaserMass
             self.filter.n = n
             self.filter.predict(dt, a_H)
             if valid:
                 ok = self.filter.update(t, R, cov, C_CN, HN.T, self.cameraPos_B, C_BN.T, gate=self.nisGate)
                 rec["updated"], rec["nis"] = bool(ok), self.filter.last_nis
-        self._t_last = tnow
+        self._t_last, self._HN_last = tnow, HN
         f = self.filter
         rec.update(r=f.r.copy(), v=f.v.copy(), C_NT=f.C_NT.copy(), w=f.w.copy(), P=f.P.copy())
         self.log.append(rec)
@@ -143,17 +153,23 @@ class ApproachGuidance(sysModel.SysModel):
         self.zeta = 1.0
         self.maxAccel = 0.05             # m/s^2 per axis
         self.chaserMass = 1.0
-        self.boresight_B = [0.0, 1.0, 0.0]    # camera z axis in B
         self.K = 1.0
         self.P = 10.0
         self.pointing = True
 
     def reference(self, t):
-        s = np.clip((t - self.startTime) / self.approachTime, 0.0, 1.0)
-        ratio = self.endRange / self.startRange
-        rho = self.startRange * ratio**s
-        rdot = rho * np.log(ratio) / self.approachTime if 0.0 < s < 1.0 else 0.0
-        return np.array([0.0, -rho, 0.0]), np.array([0.0, -rdot, 0.0])
+        """(r_ref, v_ref, a_ref) in H: rho = startRange * (endRange/startRange)**u(s), s = t/approachTime,
+        u = 3 s^2 - 2 s^3 (starts and stops at rest), held at endRange after approachTime."""
+        T = self.approachTime
+        s = float(np.clip((t - self.startTime) / T, 0.0, 1.0))
+        L = np.log(self.endRange / self.startRange)
+        u, du, ddu = 3 * s * s - 2 * s**3, (6 * s - 6 * s * s) / T, (6 - 12 * s) / T**2
+        if s >= 1.0 or s <= 0.0:
+            du = ddu = 0.0
+        rho = self.startRange * np.exp(L * u)
+        rd = rho * L * du
+        rdd = rho * (L * L * du * du + L * ddu)
+        return np.array([0.0, -rho, 0.0]), np.array([0.0, -rd, 0.0]), np.array([0.0, -rdd, 0.0])
 
     def Reset(self, CurrentSimNanos):
         self.cmdForceOutMsg.write(messaging.CmdForceInertialMsgPayload(), CurrentSimNanos, self.moduleID)
@@ -168,9 +184,9 @@ class ApproachGuidance(sysModel.SysModel):
         torque = messaging.CmdTorqueBodyMsgPayload()
         if f is not None:
             r, v = f.r, f.v
-            r_ref, v_ref = self.reference(t)
+            r_ref, v_ref, a_ref = self.reference(t)
             wc = self.omegaC
-            a = -wc**2 * (r - r_ref) - 2 * self.zeta * wc * (v - v_ref)
+            a = a_ref - wc**2 * (r - r_ref) - 2 * self.zeta * wc * (v - v_ref)
             a -= np.array([3 * n * n * r[0] + 2 * n * v[1], -2 * n * v[0], -n * n * r[2]])   # cancel CW
             a = np.clip(a, -self.maxAccel, self.maxAccel)
             force.forceRequestInertial = list(HN.T @ a * self.chaserMass)

@@ -83,6 +83,7 @@ class HullnavPoseSensor(sysModel.SysModel):
         self.minPoints = 8
         self.frames = []
         self._count = 0
+        self._last_pose = None
 
     def Reset(self, CurrentSimNanos):
         for name in ("chaserStateInMsg", "targetStateInMsg"):
@@ -93,6 +94,7 @@ class HullnavPoseSensor(sysModel.SysModel):
         parse_method(self.method)
         self.frames = []
         self._count = 0
+        self._last_pose = None
         self._write_invalid(CurrentSimNanos)
 
     def _write_invalid(self, nanos):
@@ -112,7 +114,9 @@ class HullnavPoseSensor(sysModel.SysModel):
         m, crit = parse_method(self.method)
         res = measure(self.camera, self.features, truth, rng, method=m, criterion=crit, k=self.k,
                       sigma_px=self.sigmaPx, outlier_fraction=self.outlierFraction, threshold_px=self.thresholdPx,
-                      time_budget=self.frameBudget, seed=f, min_points=self.minPoints)
+                      time_budget=self.frameBudget, seed=f, min_points=self.minPoints, prior=self._last_pose)
+        if res.valid:
+            self._last_pose = res.pose
         rec = {"t": CurrentSimNanos * 1e-9, "frame": f, "truth": truth, "result": res,
                "range": float(np.linalg.norm(truth.position))}
         if self.frameBudget is not None and res.valid:
