@@ -108,8 +108,16 @@ def _fallback_pose(camera, P, xy, mask, normals, prior):
 def measure(camera: hullnav.Camera, features: FeatureModel, truth: hullnav.Pose, rng, *, method: str = "hull",
             criterion: str = "pdop", k: int | None = None, sigma_px: float = 0.5, outlier_fraction: float = 0.0,
             threshold_px: float = 3.0, time_budget: float | None = None, seed: int = 0, min_points: int = 8,
-            prior: hullnav.Pose | None = None) -> FrameResult:
-    """One frame; ``prior`` (e.g. the previous frame's pose) is used only when the consensus has no pose."""
+            prior: hullnav.Pose | None = None, select_on: str = "measured") -> FrameResult:
+    """One frame; ``prior`` (e.g. the previous frame's pose) is used only when the consensus has no pose.
+
+    ``select_on="measured"`` (default, as ``hullnav.pose_from_image``): the selection sees the measured
+    image points; ``"predicted"``: it sees the inliers' model points projected at the consensus pose
+    (``hullnav.select``), so the choice does not depend on this frame's noise.  The difference
+    matters for the hull: choosing the extreme *measured* points picks the points whose noise pushed
+    them outwards, which makes the target look larger and so closer (docs/basilisk.md)."""
+    if select_on not in ("measured", "predicted"):
+        raise hullnav.InvalidInputError(f"select_on must be 'measured' or 'predicted', got {select_on!r}")
     t_start = time.perf_counter()
     seen, proj = features.seen(camera, truth)
     vis = np.flatnonzero(seen)
@@ -142,9 +150,15 @@ def measure(camera: hullnav.Camera, features: FeatureModel, truth: hullnav.Pose,
         if lin is None:
             pr = None if prior is None else (_to_local(prior, *plane) if plane is not None else prior)
             lin = _fallback_pose(camera, PL, xy, cons.mask, features.normals[vis], pr)
-        sel = hullnav.select_from_image(camera, PL, xy, method, k, criterion, pose=lin, inliers=cons.mask,
-                                        sigma_px=sigma_px, time_limit=time_budget, seed=seed)
-        idx = sel.indices
+        if select_on == "measured":
+            sel = hullnav.select_from_image(camera, PL, xy, method, k, criterion, pose=lin, inliers=cons.mask,
+                                            sigma_px=sigma_px, time_limit=time_budget, seed=seed)
+            idx = sel.indices
+        else:   # "predicted": select on the inliers' model points projected at the consensus pose
+            inl = cons.inliers
+            sel = hullnav.select(camera, lin, PL[inl], method, k, criterion, sigma_px=sigma_px,
+                                 time_limit=time_budget, seed=seed)
+            idx = inl[sel.indices]
         t2 = time.perf_counter()
         est = hullnav.estimate_pose(camera, PL[idx], xy[idx], initial=lin, sigma_px=sigma_px)
         t3 = time.perf_counter()

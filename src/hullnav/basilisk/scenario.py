@@ -65,6 +65,7 @@ class ScenarioConfig:
     sigma_px: float = 0.5
     outlier_fraction: float = 0.1
     threshold_px: float = 3.0
+    select_on: str = "measured"                           # or "predicted" (HullnavPoseSensor.selectOn)
     frame_budget_s: float = 0.01                          # select + estimate
     q_acc: float = 1e-10                                  # m^2/s^3
     q_omega: float = 3e-7                                 # rad^2/s^3
@@ -140,6 +141,7 @@ def _sim_one(cfg: ScenarioConfig, method: str, run: int) -> dict:
     sensor.method, sensor.sigmaPx = method, cfg.sigma_px
     sensor.outlierFraction, sensor.thresholdPx = cfg.outlier_fraction, cfg.threshold_px
     sensor.frameBudget, sensor.seed, sensor.runId = cfg.frame_budget_s, cfg.seed, run
+    sensor.selectOn = cfg.select_on
     sensor.chaserStateInMsg.subscribeTo(chaser.scStateOutMsg)
     sensor.targetStateInMsg.subscribeTo(target.scStateOutMsg)
 
@@ -284,7 +286,8 @@ def consistency(records: list[dict], key: str, dof: int) -> dict:
     A = np.array([r[key] for r in records], float)        # (runs, frames)
     cnt = np.sum(np.isfinite(A), axis=0)
     ok = cnt == len(records)
-    avg = np.where(ok, np.nanmean(np.where(np.isfinite(A), A, np.nan), axis=0) if A.size else np.nan, np.nan)
+    with np.errstate(all="ignore"):
+        avg = np.where(ok, np.nanmean(np.where(np.isfinite(A), A, np.nan), axis=0), np.nan) if A.size else np.zeros(0)
     lo, hi = nees_bounds(dof, len(records))
     a = avg[ok]
     total = np.nansum(A[:, ok])

@@ -27,7 +27,9 @@ Output messages (written every call; ``numObs = 0`` / ``timeTag`` of the frame w
 Settings are ordinary attributes (Basilisk style): ``camera`` (hullnav.Camera), ``features``
 (FeatureModel), ``cameraPos_B``, ``sigma_CB``, ``method`` (e.g. ``"exchange:gdop"``), ``k``,
 ``sigmaPx``, ``outlierFraction``, ``thresholdPx``, ``frameBudget`` (s, select + estimate; also the
-``time_limit`` of budgeted methods such as ``optimal``), ``seed``, ``runId``.  Noise of frame f is
+``time_limit`` of budgeted methods such as ``optimal``), ``selectOn`` (``"measured"``: select on the
+measured image points; ``"predicted"``: on the model points projected at the consensus pose — see
+:func:`hullnav.basilisk.frame.measure`), ``minPoints``, ``seed``, ``runId``.  Noise of frame f is
 drawn from ``numpy.random.default_rng([runId, f, seed])``, so runs with different methods share
 their noise.  ``frames`` keeps one record per frame (truth, estimate, timings) for analysis.
 """
@@ -81,6 +83,7 @@ class HullnavPoseSensor(sysModel.SysModel):
         self.seed = 0
         self.runId = 0
         self.minPoints = 8
+        self.selectOn = "measured"
         self.frames = []
         self._count = 0
         self._last_pose = None
@@ -114,7 +117,8 @@ class HullnavPoseSensor(sysModel.SysModel):
         m, crit = parse_method(self.method)
         res = measure(self.camera, self.features, truth, rng, method=m, criterion=crit, k=self.k,
                       sigma_px=self.sigmaPx, outlier_fraction=self.outlierFraction, threshold_px=self.thresholdPx,
-                      time_budget=self.frameBudget, seed=f, min_points=self.minPoints, prior=self._last_pose)
+                      time_budget=self.frameBudget, seed=f, min_points=self.minPoints, prior=self._last_pose,
+                      select_on=self.selectOn)
         if res.valid:
             self._last_pose = res.pose
         rec = {"t": CurrentSimNanos * 1e-9, "frame": f, "truth": truth, "result": res,
