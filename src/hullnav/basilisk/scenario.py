@@ -286,8 +286,9 @@ def consistency(records: list[dict], key: str, dof: int) -> dict:
     A = np.array([r[key] for r in records], float)        # (runs, frames)
     cnt = np.sum(np.isfinite(A), axis=0)
     ok = cnt == len(records)
-    with np.errstate(all="ignore"):
-        avg = np.where(ok, np.nanmean(np.where(np.isfinite(A), A, np.nan), axis=0), np.nan) if A.size else np.zeros(0)
+    avg = np.full(A.shape[1] if A.ndim == 2 else 0, np.nan)
+    if A.size:
+        avg[ok] = A[:, ok].mean(axis=0)          # frames where every run has a value
     lo, hi = nees_bounds(dof, len(records))
     a = avg[ok]
     total = np.nansum(A[:, ok])

@@ -1,0 +1,48 @@
+"""Closed-loop V-bar approach inside Basilisk with hullnav's pose sensor and relative-navigation filter.
+
+    pip install ".[basilisk]"
+    python examples/basilisk_approach.py --quick                       # 1 run per method, < 2 min
+    python examples/basilisk_approach.py --runs 50 --workers 2 --out basilisk-approach
+
+Writes approach.json, table.md and the figures basilisk_{errors,nees,times}.png to --out
+(docs/basilisk.md describes the scenario and the figures).  The lead wires this to
+``hullnav approach --engine basilisk``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from dataclasses import replace
+
+from hullnav.basilisk import ScenarioConfig, run_approach
+from hullnav.basilisk.report import table, write
+from hullnav.basilisk.scenario import DEFAULT_METHODS
+
+
+def main(argv=None) -> int:
+    p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument("--quick", action="store_true", help="1 run per method")
+    p.add_argument("--runs", type=int, default=None, help="approaches per method (default 1 quick, 10 otherwise)")
+    p.add_argument("--methods", default=",".join(DEFAULT_METHODS), help="comma-separated, METHOD[:CRITERION]")
+    p.add_argument("--select-on", choices=("measured", "predicted"), default="measured")
+    p.add_argument("--target", choices=("box", "plate"), default="box")
+    p.add_argument("--workers", type=int, default=1)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", default="basilisk-approach")
+    a = p.parse_args(argv)
+    runs = a.runs if a.runs is not None else (1 if a.quick else 10)
+    cfg = replace(ScenarioConfig(), select_on=a.select_on, target=a.target, seed=a.seed)
+    t0 = time.perf_counter()
+    res = run_approach(cfg, [m for m in a.methods.split(",") if m], runs=runs, workers=a.workers,
+                       progress=lambda s: print(s, file=sys.stderr))
+    files = write(res, a.out)
+    print(table(res))
+    print(f"\n{runs} run(s) x {len(res['methods'])} methods in {time.perf_counter() - t0:.1f} s; wrote {files['json']}, "
+          f"{files['table']}, " + ", ".join(str(f) for f in files["figures"]))
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
