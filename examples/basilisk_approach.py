@@ -28,12 +28,14 @@ def main(argv=None) -> int:
     p.add_argument("--methods", default=",".join(DEFAULT_METHODS), help="comma-separated, METHOD[:CRITERION]")
     p.add_argument("--select-on", choices=("measured", "predicted"), default="measured")
     p.add_argument("--target", choices=("box", "plate"), default="box")
+    p.add_argument("--nis-gate", type=float, default=None, help="reject updates above this NIS (e.g. 22.46)")
     p.add_argument("--workers", type=int, default=1)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="basilisk-approach")
     a = p.parse_args(argv)
     runs = a.runs if a.runs is not None else (1 if a.quick else 10)
-    cfg = replace(ScenarioConfig(), select_on=a.select_on, target=a.target, seed=a.seed)
+    cfg = replace(ScenarioConfig(), select_on=a.select_on, target=a.target, seed=a.seed,
+                  nis_gate=a.nis_gate)
     t0 = time.perf_counter()
     res = run_approach(cfg, [m for m in a.methods.split(",") if m], runs=runs, workers=a.workers,
                        progress=lambda s: print(s, file=sys.stderr))

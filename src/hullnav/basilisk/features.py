@@ -35,12 +35,16 @@ class FeatureModel:
         object.__setattr__(self, "normals", n / ln[:, None])
 
     @classmethod
-    def plate(cls, size: float = 2.0, n: int = 60, seed: int = 0) -> "FeatureModel":
-        """A planar target: n points on the +z face of a size x size plate in its z = 0 plane."""
+    def plate(cls, size: float = 2.0, n: int = 60, seed: int = 0, two_sided: bool = False) -> "FeatureModel":
+        """A planar target: n points on a size x size plate in its z = 0 plane, on its +z face, or
+        (``two_sided``) n // 2 on each face (a thin panel seen from either side)."""
         rng = np.random.default_rng([0, 7, seed])
         p = np.zeros((n, 3))
         p[:, :2] = rng.uniform(-size / 2, size / 2, (n, 2))
-        return cls(p, np.tile([0.0, 0.0, 1.0], (n, 1)), "plate")
+        nrm = np.tile([0.0, 0.0, 1.0], (n, 1))
+        if two_sided:
+            nrm[n // 2:, 2] = -1.0
+        return cls(p, nrm, "plate")
 
     @classmethod
     def box(cls, size=(2.0, 1.6, 1.2), per_face: int = 12, seed: int = 0) -> "FeatureModel":

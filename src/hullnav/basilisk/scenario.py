@@ -54,7 +54,7 @@ class ScenarioConfig:
     hold_s: float = 20.0
     frame_hz: float = 1.0
     dynamics_step_s: float = 0.25
-    target: str = "box"                                   # "box" (3-D) or "plate"
+    target: str = "box"                                   # "box" (3-D) or "plate" (planar, features on both faces)
     box_size: tuple = (1.2, 1.0, 0.8)
     per_face: int = 10
     plate_size: float = 1.2
@@ -68,6 +68,7 @@ class ScenarioConfig:
     select_on: str = "measured"                           # or "predicted" (HullnavPoseSensor.selectOn)
     frame_budget_s: float = 0.01                          # select + estimate
     q_acc: float = 1e-10                                  # m^2/s^3
+    nis_gate: float | None = None                         # RelNavFilterModule.nisGate (e.g. 22.46: chi2(6) 99.9 %)
     q_omega: float = 3e-7                                 # rad^2/s^3
     seed: int = 0
 
@@ -78,7 +79,7 @@ class ScenarioConfig:
         if self.target == "box":
             return FeatureModel.box(self.box_size, self.per_face, self.seed)
         if self.target == "plate":
-            return FeatureModel.plate(self.plate_size, self.plate_points, self.seed)
+            return FeatureModel.plate(self.plate_size, self.plate_points, self.seed, two_sided=True)
         raise hullnav.InvalidInputError(f"target must be 'box' or 'plate', got {self.target!r}")
 
     @property
@@ -149,6 +150,7 @@ def _sim_one(cfg: ScenarioConfig, method: str, run: int) -> dict:
     filt.ModelTag = "relNavFilter"
     filt.cameraPos_B, filt.sigma_CB = sensor.cameraPos_B, sensor.sigma_CB
     filt.chaserMass, filt.qAcc, filt.qOmega = cfg.chaser_mass, cfg.q_acc, cfg.q_omega
+    filt.nisGate = cfg.nis_gate
     filt.relPoseInMsg.subscribeTo(sensor.relPoseOutMsg)
     filt.chaserStateInMsg.subscribeTo(chaser.scStateOutMsg)
     filt.targetStateInMsg.subscribeTo(target.scStateOutMsg)
