@@ -303,3 +303,22 @@ def test_closed_loop_approach_reaches_the_final_range_consistently():
         assert 3.5 < s["nis"]["mean"] < 9.0
     rec = res["per_method"]["hull"][0]
     assert len(rec["t"]) == 101 and rec["range_m"][0] == pytest.approx(20.0, abs=0.05)
+
+
+@needs_bsk
+def test_example_script_writes_json_table_and_figures(tmp_path):
+    import importlib.util
+    import json
+    from pathlib import Path
+    path = Path(__file__).resolve().parents[1] / "examples" / "basilisk_approach.py"
+    spec = importlib.util.spec_from_file_location("basilisk_approach", path)
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    assert mod.main(["--runs", "1", "--methods", "exchange:gdop", "--out", str(tmp_path)]) == 0
+    data = json.loads((tmp_path / "approach.json").read_text())
+    s = data["summary"]["exchange:gdop"]
+    assert data["runs"] == 1 and s["final_range_m"] == pytest.approx(2.0, abs=0.1)
+    assert len(data["per_frame"]["exchange:gdop"]["t"]) == 261
+    assert "exchange:gdop" in (tmp_path / "table.md").read_text()
+    for name in ("basilisk_errors.png", "basilisk_nees.png", "basilisk_times.png"):
+        assert (tmp_path / name).stat().st_size > 10_000
