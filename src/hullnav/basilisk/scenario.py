@@ -32,7 +32,7 @@ from .frame import parse_method
 from .modules import ApproachGuidance, RelNavFilterModule
 from .sensor import HullnavPoseSensor
 
-DEFAULT_METHODS = ("all", "hull", "exchange:gdop", "optimal:gdop", "random")
+DEFAULT_METHODS = ("all", "hull", "hull@predicted", "exchange:gdop", "optimal:gdop", "random")
 #: camera mounting on the chaser: camera z (boresight) = body +y, camera x = body +x, camera y = body -z
 SIGMA_CB = tuple(dcm_to_mrp(np.array([[1.0, 0, 0], [0, 0, -1.0], [0, 1.0, 0]])))
 
@@ -48,6 +48,9 @@ class ScenarioConfig:
     target_sigma0: tuple = (0.1, -0.2, 0.3)              # MRP sigma_TN at t = 0
     chaser_mass: float = 150.0
     chaser_inertia: tuple = (40.0, 50.0, 60.0)
+    sigma_v0: float = 0.05                                # m/s: the chaser's initial velocity in H is drawn from
+                                                          # N(0, sigma_v0^2) per run (default_rng([run, 0x5630, seed]));
+                                                          # the filter starts at v = 0 with this sigma
     start_m: float = 50.0
     end_m: float = 2.0
     approach_s: float = 240.0
@@ -126,7 +129,8 @@ def _sim_one(cfg: ScenarioConfig, method: str, run: int) -> dict:
     n = math.sqrt(mu / oe.a**3)
     r0_H = np.array([0.0, -cfg.start_m, 0.0])                       # chaser behind the target on V-bar
     rC = rT + HN.T @ r0_H
-    vC = vT + HN.T @ np.cross([0.0, 0.0, n], r0_H)                   # at rest in the Hill frame
+    v0_H = np.random.default_rng([run, 0x5630, cfg.seed]).normal(0.0, cfg.sigma_v0, 3)
+    vC = vT + HN.T @ (v0_H + np.cross([0.0, 0.0, n], r0_H))          # v0_H relative to the Hill frame
     target.hub.r_CN_NInit, target.hub.v_CN_NInit = rT.tolist(), vT.tolist()
     chaser.hub.r_CN_NInit, chaser.hub.v_CN_NInit = rC.tolist(), vC.tolist()
     target.hub.sigma_BNInit = [[s] for s in cfg.target_sigma0]
@@ -151,6 +155,7 @@ def _sim_one(cfg: ScenarioConfig, method: str, run: int) -> dict:
     filt.cameraPos_B, filt.sigma_CB = sensor.cameraPos_B, sensor.sigma_CB
     filt.chaserMass, filt.qAcc, filt.qOmega = cfg.chaser_mass, cfg.q_acc, cfg.q_omega
     filt.nisGate = cfg.nis_gate
+    filt.sigmaV0 = cfg.sigma_v0
     filt.relPoseInMsg.subscribeTo(sensor.relPoseOutMsg)
     filt.chaserStateInMsg.subscribeTo(chaser.scStateOutMsg)
     filt.targetStateInMsg.subscribeTo(target.scStateOutMsg)

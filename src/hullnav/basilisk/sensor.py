@@ -25,7 +25,8 @@ Output messages (written every call; ``numObs = 0`` / ``timeTag`` of the frame w
   chaser's attitude from ``chaserStateInMsg``).
 
 Settings are ordinary attributes (Basilisk style): ``camera`` (hullnav.Camera), ``features``
-(FeatureModel), ``cameraPos_B``, ``sigma_CB``, ``method`` (e.g. ``"exchange:gdop"``), ``k``,
+(FeatureModel), ``cameraPos_B``, ``sigma_CB``, ``method`` (e.g. ``"exchange:gdop"``; a suffix
+``"@predicted"`` / ``"@measured"`` overrides ``selectOn``), ``k``,
 ``sigmaPx``, ``outlierFraction``, ``thresholdPx``, ``frameBudget`` (s, select + estimate; also the
 ``time_limit`` of budgeted methods such as ``optimal``), ``selectOn`` (``"measured"``: select on the
 measured image points; ``"predicted"``: on the model points projected at the consensus pose — see
@@ -43,7 +44,7 @@ import hullnav
 
 from ._rot import dcm_to_mrp, mrp_to_dcm
 from .features import FeatureModel
-from .frame import measure, parse_method
+from .frame import measure, parse_method, select_on_of
 
 
 def camera_geometry(chaser, cameraPos_B, sigma_CB):
@@ -118,7 +119,7 @@ class HullnavPoseSensor(sysModel.SysModel):
         res = measure(self.camera, self.features, truth, rng, method=m, criterion=crit, k=self.k,
                       sigma_px=self.sigmaPx, outlier_fraction=self.outlierFraction, threshold_px=self.thresholdPx,
                       time_budget=self.frameBudget, seed=f, min_points=self.minPoints, prior=self._last_pose,
-                      select_on=self.selectOn)
+                      select_on=select_on_of(self.method, self.selectOn))
         if res.valid:
             self._last_pose = res.pose
         rec = {"t": CurrentSimNanos * 1e-9, "frame": f, "truth": truth, "result": res,
