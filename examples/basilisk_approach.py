@@ -29,13 +29,17 @@ def main(argv=None) -> int:
     p.add_argument("--select-on", choices=("measured", "predicted"), default="measured")
     p.add_argument("--target", choices=("box", "plate"), default="box")
     p.add_argument("--nis-gate", type=float, default=None, help="reject updates above this NIS (e.g. 22.46)")
+    p.add_argument("--start-m", type=float, default=50.0, help="initial range on V-bar")
+    p.add_argument("--end-m", type=float, default=2.0, help="final range")
+    p.add_argument("--approach-s", type=float, default=240.0, help="duration of the approach")
+    p.add_argument("--hold-s", type=float, default=20.0, help="time held at the final range")
     p.add_argument("--workers", type=int, default=1)
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="basilisk-approach")
     a = p.parse_args(argv)
     runs = a.runs if a.runs is not None else (1 if a.quick else 10)
     cfg = replace(ScenarioConfig(), select_on=a.select_on, target=a.target, seed=a.seed,
-                  nis_gate=a.nis_gate)
+                  nis_gate=a.nis_gate, start_m=a.start_m, end_m=a.end_m, approach_s=a.approach_s, hold_s=a.hold_s)
     t0 = time.perf_counter()
     res = run_approach(cfg, [m for m in a.methods.split(",") if m], runs=runs, workers=a.workers,
                        progress=lambda s: print(s, file=sys.stderr))

@@ -291,7 +291,7 @@ def test_pose_sensor_reports_no_pose_when_the_target_is_not_seen():
 @needs_bsk
 def test_closed_loop_approach_reaches_the_final_range_consistently():
     from hullnav.basilisk import ScenarioConfig, run_approach
-    cfg = ScenarioConfig(start_m=20.0, end_m=2.0, approach_s=90.0, hold_s=10.0)
+    cfg = ScenarioConfig(start_m=20.0, end_m=2.0, approach_s=70.0, hold_s=10.0)
     res = run_approach(cfg, ["hull", "exchange:gdop"], runs=3)
     for m in ("hull", "exchange:gdop"):
         s = res["summary"][m]
@@ -302,7 +302,7 @@ def test_closed_loop_approach_reaches_the_final_range_consistently():
         assert 1.5 < s["filt_att_nees"]["mean"] < 5.0
         assert 3.5 < s["nis"]["mean"] < 9.0
     rec = res["per_method"]["hull"][0]
-    assert len(rec["t"]) == 101 and rec["range_m"][0] == pytest.approx(20.0, abs=0.05)
+    assert len(rec["t"]) == 81 and rec["range_m"][0] == pytest.approx(20.0, abs=0.05)
 
 
 @needs_bsk
@@ -314,11 +314,12 @@ def test_example_script_writes_json_table_and_figures(tmp_path):
     spec = importlib.util.spec_from_file_location("basilisk_approach", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    assert mod.main(["--runs", "1", "--methods", "exchange:gdop", "--out", str(tmp_path)]) == 0
+    assert mod.main(["--runs", "1", "--methods", "exchange:gdop", "--start-m", "10", "--approach-s", "60",
+                     "--hold-s", "10", "--out", str(tmp_path)]) == 0
     data = json.loads((tmp_path / "approach.json").read_text())
     s = data["summary"]["exchange:gdop"]
     assert data["runs"] == 1 and s["final_range_m"] == pytest.approx(2.0, abs=0.1)
-    assert len(data["per_frame"]["exchange:gdop"]["t"]) == 261
+    assert len(data["per_frame"]["exchange:gdop"]["t"]) == 71
     assert "exchange:gdop" in (tmp_path / "table.md").read_text()
     for name in ("basilisk_errors.png", "basilisk_nees.png", "basilisk_times.png"):
         assert (tmp_path / name).stat().st_size > 10_000
