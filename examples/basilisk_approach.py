@@ -1,7 +1,7 @@
 """Closed-loop V-bar approach inside Basilisk with hullnav's pose sensor and relative-navigation filter.
 
     pip install ".[basilisk]"
-    python examples/basilisk_approach.py --quick                       # 1 run per method, < 2 min
+    python examples/basilisk_approach.py --quick                       # 1 run per method, < 1 min
     python examples/basilisk_approach.py --runs 50 --workers 2 --out basilisk-approach
 
 Writes approach.json, table.md and the figures basilisk_{errors,nees,times}.png to --out
@@ -23,7 +23,7 @@ from hullnav.basilisk.scenario import DEFAULT_METHODS
 
 def main(argv=None) -> int:
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    p.add_argument("--quick", action="store_true", help="1 run per method")
+    p.add_argument("--quick", action="store_true", help="1 run per method (≈ 45 s on 2 shared cores)")
     p.add_argument("--runs", type=int, default=None, help="approaches per method (default 1 quick, 10 otherwise)")
     p.add_argument("--methods", default=",".join(DEFAULT_METHODS), help="comma-separated, METHOD[:CRITERION]")
     p.add_argument("--select-on", choices=("measured", "predicted"), default="measured")
