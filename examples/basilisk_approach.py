@@ -17,7 +17,7 @@ import time
 from dataclasses import replace
 
 from hullnav.basilisk import ScenarioConfig, run_approach
-from hullnav.basilisk.report import table, write
+from hullnav.report.basilisk import table, write
 from hullnav.basilisk.scenario import DEFAULT_METHODS
 
 

@@ -48,6 +48,7 @@ RESTRICTED = {"matplotlib": ("report", "cli")}
 # importlib.import_module / __import__ calls whose target is not a constant: allowed only here,
 # each with the reason the target cannot be named statically.
 DYNAMIC_IMPORTS = {
+    "hullnav.basilisk": "lazy attributes that need Basilisk, named in the package's own _NEEDS_BSK table",
     "hullnav.campaign.trial": "the configuration's trial function ('module:function' data, named by the caller)",
 }
 
