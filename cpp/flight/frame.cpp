@@ -248,6 +248,7 @@ std::int64_t frame_workspace_bytes(std::int64_t n, std::int64_t k) {
 
 int run_frame(int f, const FrameSpec& F) {
   const std::int64_t m = F.m;
+  std::uint64_t t_sum = 0;  // ticks of the on-board path (not of the printing)
   Lcg rng{F.seed};
   for (std::int64_t i = 0; i < m; ++i) {
     g_pts[3 * i] = (2.0 * rng.uniform() - 1.0) * F.half;
@@ -309,6 +310,7 @@ int run_frame(int f, const FrameSpec& F) {
   const double* wv = F.per_point_sigma ? g_wv : nullptr;
   s = make_weighted_rows(g_Hv, wv, n, g_U);
   const std::uint64_t t_lin1 = flight::ticks();
+  t_sum += t_lin1 - t_lin0;
   put("visible");
   put_kv("n", n);
   put_kv("status", static_cast<int>(s));
@@ -330,6 +332,7 @@ int run_frame(int f, const FrameSpec& F) {
   const std::uint64_t t_h0 = flight::ticks();
   s = convex_hull(g_xyv, n, HullMethod::monotone, -1, hw, g_hull, h);
   const std::uint64_t t_h1 = flight::ticks();
+  t_sum += t_h1 - t_h0;
   const std::int64_t hull_stack = stack_used();
   put("hullcall");
   put_kv("status", static_cast<int>(s));
@@ -349,6 +352,7 @@ int run_frame(int f, const FrameSpec& F) {
     const std::uint64_t t0 = flight::ticks();
     s = select_frame(method, fp, r);
     const std::uint64_t t1 = flight::ticks();
+    t_sum += t1 - t0;
     const std::int64_t st = stack_used();
     // 4. DOP of the selection.
     Dop d;
@@ -397,6 +401,7 @@ int run_frame(int f, const FrameSpec& F) {
     const Status se = estimate_pose(cam, g_est_pts, g_est_xy, F.per_point_sigma ? g_est_w : nullptr, k, false, eo,
                                     est, nullptr, g_est_work);
     const std::uint64_t e1 = flight::ticks();
+    t_sum += e1 - e0;
     const std::int64_t est_stack = stack_used();
     put("estimate ");
     put(kMethodName[mi]);
@@ -417,12 +422,16 @@ int run_frame(int f, const FrameSpec& F) {
     endl();
     if (se != Status::ok) bad = 1;
   }
+  put("frame_end");
+  put_kv("ticks", static_cast<std::int64_t>(t_sum));
+  endl();
   return bad;
 }
 
 }  // namespace
 
 int main() {
+  const std::int64_t heap0 = flight::heap_calls();
   put("target ");
   put(flight::target_name());
   put(" kmax ");
@@ -448,6 +457,9 @@ int main() {
   put_kv("max_call_depth", flight::stack_top() ? g_max_depth : -1);
   put_kv("high_water_since_last_paint", flight::stack_high_water());
   put_kv("reserved", flight::stack_size());
+  endl();
+  put("heap");
+  put_kv("calls", flight::heap_calls() - heap0);
   endl();
   put(bad ? "end fail" : "end ok");
   endl();

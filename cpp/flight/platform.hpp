@@ -27,6 +27,11 @@ std::int64_t stack_high_water();
 std::int64_t stack_size();
 std::uintptr_t stack_top();
 
+// Calls into the C heap (malloc, calloc, realloc, free) since start. Linux: counted by wrapping the
+// symbols at link time (-Wl,--wrap=malloc,...). Bare metal: the heap is a trap that stops the run,
+// so a finished run had none.
+std::int64_t heap_calls();
+
 // Name of the target, printed in the first line of the output.
 const char* target_name();
 

@@ -107,6 +107,8 @@ std::int64_t stack_high_water() {
   return static_cast<std::int64_t>(reinterpret_cast<std::uintptr_t>(_estack) - reinterpret_cast<std::uintptr_t>(p));
 }
 
+std::int64_t heap_calls() { return 0; }  // the heap is a trap: a finished run made no call
+
 std::uintptr_t stack_top() { return reinterpret_cast<std::uintptr_t>(_estack); }
 
 std::int64_t stack_size() {
