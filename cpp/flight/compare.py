@@ -21,7 +21,9 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-REL = 1e-12
+REL = 1e-12               # selections: PDOP / ADOP / GDOP and a completed search's bound
+BOUND_LIMITED_REL = 1e-2  # the bound of a search stopped by its node budget (see docs/flight.md)
+EST_REL = 1e-6            # pose estimates: an iteration stopped at its tolerance (see docs/flight.md)
 TARGETS = ("host", "aarch64", "m7")
 METHODS = ("hull", "exchange", "optimal")
 CRITERIA = ("pdop", "adop", "gdop", "logdet")
@@ -33,7 +35,7 @@ FORBIDDEN = re.compile(r"^(_malloc_r|_free_r|_sbrk|_sbrk_r|_Znw|_Zna|_Zdl|_Zda|_
                        r"__aeabi_unwind_cpp_pr|__gnu_unwind|_ZTI|_ZTS|_ZTV10__cxxabiv)")
 FORBIDDEN_SECTIONS = (".ARM.exidx", ".ARM.extab", ".gcc_except_table", ".eh_frame")
 
-HEX_KEYS = {"pdop", "adop", "gdop", "phi", "phi_lower", "rms", "time_limit", "xy", "R", "t", "tick_hz"}
+HEX_KEYS = {"pdop", "adop", "gdop", "phi", "lower_bound", "rms", "time_limit", "xy", "R", "t", "tick_hz"}
 
 
 def h2d(s: str) -> float:
@@ -53,7 +55,8 @@ def _fields(tokens: list[str], keys: set[str]) -> dict:
     return {k: (v[0] if len(v) == 1 and k not in ("idx", "xy", "R", "t") else v) for k, v in out.items()}
 
 
-SELECT_KEYS = {"status", "dop_status", "k", "nodes", "ticks", "stack", "pdop", "adop", "gdop", "phi", "phi_lower", "idx"}
+SELECT_KEYS = {"status", "reason", "k", "n_candidates", "hull_size", "nodes", "ticks", "stack", "pdop", "adop", "gdop",
+               "phi", "has_bound", "lower_bound", "idx"}
 ESTIMATE_KEYS = {"status", "iterations", "ticks", "stack", "xy", "R", "t", "rms", "pdop", "adop"}
 
 
@@ -65,7 +68,6 @@ class Frame:
     points: list = field(default_factory=list)
     sigma: list = field(default_factory=list)
     visible: dict = field(default_factory=dict)
-    hull: dict = field(default_factory=dict)
     select: dict = field(default_factory=dict)
     estimate: dict = field(default_factory=dict)
     ticks: int = 0
@@ -94,7 +96,7 @@ def parse(text: str) -> Run:
             run.target = rest[0]
             run.tick_hz = h2d(rest[4])
         elif kind == "workspace":
-            run.workspace.append(_fields(rest, {"n", "k", "bytes", "optimal_doubles", "optimal_ints"}))
+            run.workspace.append(_fields(rest, {"n", *METHODS}))
         elif kind == "frame":
             fr = Frame(spec=_fields(rest[1:], {"m", "crit", "planar", "per_point_sigma", "max_nodes", "time_limit"}))
             fr.spec["index"] = int(rest[0])
@@ -107,9 +109,7 @@ def parse(text: str) -> Run:
         elif kind == "sigma":
             fr.sigma = [h2d(x) for x in rest]
         elif kind == "visible":
-            fr.visible = _fields(rest, {"n", "status", "ticks", "idx"})
-        elif kind == "hullcall":
-            fr.hull = _fields(rest, {"status", "h", "ticks", "stack"})
+            fr.visible = _fields(rest, {"status", "ticks", "idx"})
         elif kind == "select":
             fr.select[rest[0]] = _fields(rest[1:], SELECT_KEYS)
         elif kind == "estimate":
@@ -128,17 +128,31 @@ def parse(text: str) -> Run:
 # ---------------------------------------------------------------------------------------------
 # Comparison.
 
-def _close(a: float, b: float, rel: float = REL) -> bool:
+# Largest relative deviation seen per (target, quantity), for the report.
+DEVIATION: dict[tuple[str, str], float] = {}
+
+
+def _note(cat, dev: float) -> None:
+    if cat is not None:
+        DEVIATION[cat] = max(DEVIATION.get(cat, 0.0), dev)
+
+
+def _close(a: float, b: float, rel: float = REL, cat=None) -> bool:
     if math.isinf(a) or math.isinf(b) or math.isnan(a) or math.isnan(b):
         return a == b or (math.isnan(a) and math.isnan(b))
-    return abs(a - b) <= rel * max(abs(a), abs(b))
+    scale = max(abs(a), abs(b))
+    dev = abs(a - b) / scale if scale > 0 else 0.0
+    _note(cat, dev)
+    return dev <= rel
 
 
-def _close_arr(a, b, rel: float = REL) -> bool:
+def _close_arr(a, b, rel: float = REL, cat=None) -> bool:
     if len(a) != len(b):
         return False
     scale = max([abs(x) for x in a] + [abs(x) for x in b] + [0.0])
-    return all(abs(x - y) <= rel * scale for x, y in zip(a, b))
+    dev = max((abs(x - y) for x, y in zip(a, b)), default=0.0) / scale if scale > 0 else 0.0
+    _note(cat, dev)
+    return dev <= rel
 
 
 def _value_from_phi(crit: str, phi: float) -> float:
@@ -186,10 +200,9 @@ def python_reference(fr: Frame) -> dict:
 STATUS = {0: "ok", 8: "time_limit"}
 
 
-def compare_with_python(fr: Frame, ref: dict) -> list[str]:
+def compare_with_python(fr: Frame, ref: dict, target: str = "") -> list[str]:
     """Mismatches between one target's frame and Python's (empty: the frame matches)."""
     bad = []
-    crit = CRITERIA[fr.spec["crit"]]
     for method in METHODS:
         c, r = fr.select.get(method), ref[method]
         where = f"frame {fr.spec['index']} {method}"
@@ -201,14 +214,17 @@ def compare_with_python(fr: Frame, ref: dict) -> list[str]:
         if STATUS.get(c["status"], str(c["status"])) != r["status"]:
             bad.append(f"{where}: status {c['status']} != Python {r['status']}")
         for q, pyv in zip(("pdop", "adop", "gdop"), r["dop"]):
-            if not _close(c[q], r[q]):
+            if not _close(c[q], r[q], cat=(target, "dop")):
                 bad.append(f"{where}: {q} {c[q]!r} != Python select {r[q]!r}")
-            if not _close(c[q], pyv):
+            if not _close(c[q], pyv, cat=(target, "dop")):
                 bad.append(f"{where}: {q} {c[q]!r} != Python dop {pyv!r}")
-        if method == "optimal" and r["lower_bound"] is not None:
-            lb = _value_from_phi(crit, c["phi_lower"])
-            if not _close(lb, r["lower_bound"]):
-                bad.append(f"{where}: lower bound {lb!r} != Python {r['lower_bound']!r}")
+        if bool(c["has_bound"]) != (r["lower_bound"] is not None):
+            bad.append(f"{where}: bound given {bool(c['has_bound'])}, Python {r['lower_bound'] is not None}")
+        elif c["has_bound"]:
+            limited = c["status"] != 0
+            rel = BOUND_LIMITED_REL if limited else REL
+            if not _close(c["lower_bound"], r["lower_bound"], rel, cat=(target, "bound, limited" if limited else "bound")):
+                bad.append(f"{where}: lower bound {c['lower_bound']!r} != Python {r['lower_bound']!r}")
         e, re_ = fr.estimate.get(method), r.get("estimate")
         if e is None or re_ is None:
             bad.append(f"{where}: pose estimate missing")
@@ -216,22 +232,22 @@ def compare_with_python(fr: Frame, ref: dict) -> list[str]:
         if e["status"] != 0:
             bad.append(f"{where}: pose estimate status {e['status']}")
         for q in ("R", "t"):
-            if not _close_arr(e[q], re_[q]):
+            if not _close_arr(e[q], re_[q], EST_REL, cat=(target, "estimate")):
                 bad.append(f"{where}: estimate {q} {e[q]} != Python {re_[q]}")
         for q in ("rms", "pdop", "adop"):
-            if not _close(e[q], re_[q]):
+            if not _close(e[q], re_[q], EST_REL, cat=(target, "estimate")):
                 bad.append(f"{where}: estimate {q} {e[q]!r} != Python {re_[q]!r}")
     return bad
 
 
-def compare_runs(a: Run, b: Run) -> list[str]:
+def compare_runs(a: Run, b: Run, target: str = "") -> list[str]:
     """Mismatches of run a against run b (the host build): inputs bit-identical, indices identical,
-    values to REL."""
+    values to the same tolerances as against Python."""
     bad = []
     if len(a.frames) != len(b.frames):
-        return [f"{a.target}: {len(a.frames)} frames, host {len(b.frames)}"]
+        return [f"{len(a.frames)} frames, host {len(b.frames)}"]
     for fa, fb in zip(a.frames, b.frames):
-        where = f"{a.target} frame {fa.spec['index']}"
+        where = f"frame {fa.spec['index']}"
         if fa.points != fb.points or fa.sigma != fb.sigma or fa.t != fb.t or fa.angles != fb.angles:
             bad.append(f"{where}: inputs differ from the host's")
         if fa.visible.get("idx") != fb.visible.get("idx"):
@@ -240,15 +256,20 @@ def compare_runs(a: Run, b: Run) -> list[str]:
             sa, sb = fa.select.get(m, {}), fb.select.get(m, {})
             if sa.get("idx") != sb.get("idx") or sa.get("status") != sb.get("status"):
                 bad.append(f"{where} {m}: indices/status differ from the host's")
-            for q in ("pdop", "adop", "gdop", "phi"):
-                if q in sa and q in sb and not _close(sa[q], sb[q]):
+            for q in ("pdop", "adop", "gdop"):
+                if q in sa and q in sb and not _close(sa[q], sb[q], cat=(target, "dop vs host")):
                     bad.append(f"{where} {m}: {q} {sa[q]!r} != host {sb[q]!r}")
+            if sa.get("has_bound") and sb.get("has_bound"):
+                limited = sa["status"] != 0
+                if not _close(sa["lower_bound"], sb["lower_bound"], BOUND_LIMITED_REL if limited else REL,
+                              cat=(target, "bound vs host, limited" if limited else "bound vs host")):
+                    bad.append(f"{where} {m}: lower bound {sa['lower_bound']!r} != host {sb['lower_bound']!r}")
             ea, eb = fa.estimate.get(m, {}), fb.estimate.get(m, {})
             for q in ("R", "t"):
-                if q in ea and q in eb and not _close_arr(ea[q], eb[q]):
+                if q in ea and q in eb and not _close_arr(ea[q], eb[q], EST_REL, cat=(target, "estimate vs host")):
                     bad.append(f"{where} {m}: estimate {q} differs from the host's")
             for q in ("rms", "pdop", "adop"):
-                if q in ea and q in eb and not _close(ea[q], eb[q]):
+                if q in ea and q in eb and not _close(ea[q], eb[q], EST_REL, cat=(target, "estimate vs host")):
                     bad.append(f"{where} {m}: estimate {q} {ea[q]!r} != host {eb[q]!r}")
     return bad
 
@@ -338,17 +359,17 @@ def main(argv: list[str]) -> int:
 
     matched: dict[str, int] = {}
     for t, run in runs.items():
-        n_ok = 0
+        bad_frames = set()
         for fr in run.frames:
-            bad = compare_with_python(fr, python_reference(fr))
-            problems += [f"{t} {b}" for b in bad]
-            n_ok += not bad
+            bad = compare_with_python(fr, python_reference(fr), t)
+            problems += [f"{t} {x}" for x in bad]
+            if bad:
+                bad_frames.add(fr.spec["index"])
         if t != "host":
-            host_bad = compare_runs(run, runs["host"])
-            problems += host_bad
-            if host_bad:
-                n_ok = min(n_ok, len(run.frames) - len({b.split(":")[0] for b in host_bad}))
-        matched[t] = n_ok
+            host_bad = compare_runs(run, runs["host"], t)
+            problems += [f"{t} (vs host) {x}" for x in host_bad]
+            bad_frames |= {int(x.split()[1].rstrip(":")) for x in host_bad if x.startswith("frame ")}
+        matched[t] = len(run.frames) - len(bad_frames)
         if run.heap_calls:
             problems.append(f"{t}: {run.heap_calls} heap calls during the frames")
         problems += image_hygiene(t, out_dir)
@@ -365,7 +386,7 @@ def main(argv: list[str]) -> int:
             text, static = b["text"], b["data"] + b["bss"]
             text_note = "frame.o"
         calls = [s["stack"] for fr in run.frames for s in fr.select.values()] + \
-                [e["stack"] for fr in run.frames for e in fr.estimate.values()] + [fr.hull["stack"] for fr in run.frames]
+                [e["stack"] for fr in run.frames for e in fr.estimate.values()]
         max_stack = max(calls) + 256  # + the unpainted gap below the caller's frame
         if max_stack > STACK_LIMIT:
             problems.append(f"{t}: a call used {max_stack} bytes of stack (> {STACK_LIMIT})")
@@ -373,7 +394,7 @@ def main(argv: list[str]) -> int:
         per_frame_us = 1e6 * sum(ticks) / len(ticks) / run.tick_hz
         rows.append((t, text_note, text, static, max_stack, f"{matched[t]}/{len(run.frames)}", per_frame_us,
                      run.stack_total.get("max_call_depth", -1)))
-    ws64 = next((w["bytes"] for w in runs["host"].workspace if w["n"] == 64), None)
+    ws64 = next((max(w[m] for m in METHODS) for w in runs["host"].workspace if w["n"] == 64), None)
     if ws64 is not None and ws64 > STATIC_LIMIT_64:
         problems.append(f"workspace for n = 64: {ws64} bytes (> {STATIC_LIMIT_64})")
 
@@ -383,11 +404,12 @@ def main(argv: list[str]) -> int:
     print("* host: native time on this machine; aarch64: qemu-user wall time; m7: qemu -icount instructions/1000"
           " (25 MHz ticks x 40) -- emulated, not real-time figures")
     print("static B: .data + .bss (m7: the whole image, stack excluded; others: the frame program's object)")
-    print("workspace (whole on-board path, k = n): " +
-          ", ".join(f"n = {w['n']}: {w['bytes']} B" for w in runs["host"].workspace))
+    print("engine workspace, select_workspace_size (bytes, worst case k = n): " +
+          "; ".join(f"n = {w['n']}: " + ", ".join(f"{m} {w[m]}" for m in METHODS) for w in runs["host"].workspace))
     for t in runs:
         big, name = stack_usage_max(out_dir, t)
         print(f"{t}: largest single frame (-fstack-usage) {big} B in {name.split(':')[-1] if name else '?'}")
+    print("largest relative deviation: " + "; ".join(f"{t} {q} {v:.1e}" for (t, q), v in sorted(DEVIATION.items())))
     if problems:
         print(f"FAIL: {len(problems)} problem(s)")
         for p in problems[:50]:

@@ -4,12 +4,11 @@
 // a bare-metal Cortex-M7 (MPS2 AN500 under qemu-system-arm, output over semihosting). Per frame:
 //   1. generate the frame's target points, per-point noise and pose (a fixed integer LCG: the same
 //      inputs on every target),
-//   2. linearise every point at the predicted pose and keep the visible ones,
+//   2. project every point at the predicted pose (the measurements are simulated from it),
 //   3. select with the paper's hull, with exchange (the hull and greedy starts) and with optimal under
 //      a node and time budget -- all three through select_frame(), the one place that calls the
-//      selection entry points,
-//   4. evaluate the DOP of each selection, and
-//   5. estimate the pose from the selected points' (noisy) image measurements.
+//      selection engine (hullnav::select, engine.hpp: linearise, classify, hull, method, DOP), and
+//   4. estimate the pose from the selected points' (noisy) image measurements.
 // Everything lives in static buffers sized for kMax points: no heap, no exceptions, no RTTI. For each
 // selection the program also measures its stack use (stack painting below the caller's frame) and its
 // time in ticks of the platform's clock (under emulation: emulated time, not the time on a real core).
@@ -22,8 +21,7 @@
 
 #include "hullnav/core.hpp"
 #include "hullnav/estimate.hpp"
-#include "hullnav/hull.hpp"
-#include "hullnav/select_bnb.hpp"
+#include "hullnav/engine.hpp"
 #include "platform.hpp"
 
 using namespace hullnav;
@@ -158,92 +156,48 @@ struct Lcg {
 
 // ---------------------------------------------------------------------------------------------
 // Static memory: everything the on-board path needs for kMax points.
-double g_pts[3 * kMax], g_sigma[kMax], g_w[kMax];          // inputs
-double g_H[12 * kMax], g_xy[2 * kMax];                     // linearisation of all points
+double g_pts[3 * kMax], g_sigma[kMax];                     // inputs
+double g_H[12 * kMax], g_xy[2 * kMax];                     // linearisation (for the measurements)
 std::uint8_t g_vis[kMax];
-std::int64_t g_visidx[kMax];                               // visible -> input index
-double g_Hv[12 * kMax], g_xyv[2 * kMax], g_wv[kMax];       // visible points
-double g_U[12 * kMax];                                     // weighted rows
-HullPoint g_hull_pts[2 * kMax + 2];
-std::int64_t g_hull[kMax];
-std::int64_t g_sel[kMax];
-double g_arena_d[4096];
-std::int64_t g_arena_i[2048];
+std::int64_t g_sel[kMax];                                  // a selection (input rows)
+std::uint8_t g_sel_vis[kMax];
+// The selection engine's workspace, sized (and checked at run time) by select_workspace_size() for
+// kMax points and the worst case k = kMax over the three methods used here.
+constexpr std::size_t kWsDoubles = 2560, kWsInts = 1792, kWsHullPoints = 2 * kMax + 2;
+double g_ws_d[kWsDoubles];
+std::int64_t g_ws_i[kWsInts];
+HullPoint g_ws_hp[kWsHullPoints];
 double g_est_pts[3 * kMax], g_est_xy[2 * kMax], g_est_w[kMax], g_est_work[4 * kMax + 4];
 
 // ---------------------------------------------------------------------------------------------
-// The selection: the only function that calls the core's selection entry points.
-enum class Method : int { hull = 0, exchange = 1, optimal = 2 };
-const char* const kMethodName[] = {"hull", "exchange", "optimal"};
+// The selection: the only function that calls the core's selection entry point, hullnav::select
+// (engine.hpp), with the settings a flight program would use.
+const Method kMethods[] = {Method::hull, Method::exchange, Method::optimal};
 
-struct FrameProblem {
-  const double* U;      // weighted rows of the visible points
-  const double* H;      // unweighted rows (for the DOP)
-  const double* w;      // weights or nullptr
-  std::int64_t n;       // visible points
-  const std::int64_t* hull;
-  std::int64_t h;       // hull size
-  std::int64_t need;    // 4 planar, 6 otherwise
-  Criterion crit;
-  std::int64_t max_nodes;
-  double time_limit_s;
-};
-
-struct FrameResult {
-  std::int64_t* idx;    // indices into the visible points
-  std::int64_t k = 0;
-  double phi = 0, phi_lower = -INFINITY;
-  std::int64_t nodes = 0;
-  Status status = Status::ok;
-};
-
-Status select_frame(Method method, const FrameProblem& fp, FrameResult& out) {
-  if (method == Method::hull) {  // the paper's selection: the whole hull, counter-clockwise
-    for (std::int64_t j = 0; j < fp.h; ++j) out.idx[j] = fp.hull[j];
-    out.k = fp.h;
-    return out.status = (fp.h >= fp.need ? Status::ok : Status::too_few_points);
+SelectSettings frame_settings(Method method, const FrameSpec& F) {
+  SelectSettings set;
+  set.method = method;
+  set.k = 0;                  // the hull size (the paper's convention; raised to 4 / 6 for exchange, optimal)
+  set.criterion = F.crit;
+  set.attitude = Attitude::euler_paper;
+  set.threads = 1;
+  if (method == Method::optimal) {  // the budget: a time limit and a node limit
+    set.time_limit_s = F.time_limit_s;
+    set.max_nodes = F.max_nodes;
   }
-  SelectProblem P;
-  P.U = fp.U;
-  P.n = fp.n;
-  P.crit = fp.crit;
-  SelectOptions opt;
-  opt.initial = fp.hull;
-  opt.n_initial = fp.h;
-  opt.threads = 1;
-  // The Python policy (hullnav.select): starts hull + forward greedy, + backward for n <= 40.
-  opt.starts = (fp.h > 0 ? 1 : 0) | 2 | (fp.n <= 40 ? 4 : 0);
-  const std::int64_t k = fp.h > fp.need ? fp.h : fp.need;
-  if (k > fp.n) return out.status = Status::too_few_points;
-  Arena ws{g_arena_d, sizeof(g_arena_d) / sizeof(double), 0, g_arena_i, sizeof(g_arena_i) / sizeof(std::int64_t), 0};
-  SelectResult R;
-  R.idx = out.idx;
-  R.k = k;
-  Status s;
-  if (method == Method::exchange) {
-    s = select_exchange(P, k, opt, ws, R);
-  } else {
-    if (fp.max_nodes > 0) opt.max_nodes = fp.max_nodes;
-    opt.time_limit_s = fp.time_limit_s;
-    s = select_optimal(P, k, opt, ws, R);
-  }
-  out.k = R.k;
-  out.phi = R.phi;
-  out.phi_lower = R.phi_lower;
-  out.nodes = R.nodes;
-  return out.status = s;
+  return set;
 }
 
-// ---------------------------------------------------------------------------------------------
-// Workspace bookkeeping: bytes of static memory the whole on-board path needs for n points with k
-// selected (the frame arrays above plus the selection arena), from the core's size functions.
-std::int64_t frame_workspace_bytes(std::int64_t n, std::int64_t k) {
-  const std::int64_t d = 3 * n + 2 * n + 12 * n + 2 * n + 12 * n + 2 * n + n + 12 * n +  // inputs .. U
-                         static_cast<std::int64_t>(optimal_workspace_doubles(n, k) + relax_workspace_doubles(n)) +
-                         3 * n + 2 * n + n + 4 * n + 4;                                   // estimation
-  const std::int64_t i = 3 * n + static_cast<std::int64_t>(optimal_workspace_ints(n, k) + greedy_workspace_ints(n));
-  const std::int64_t hp = hull_workspace_size(n, HullMethod::monotone).points;
-  return 8 * d + 8 * i + static_cast<std::int64_t>(sizeof(HullPoint)) * hp + n /* vis */;
+Status select_frame(Method method, const FrameSpec& F, const SelectInput& in, SelectOutput& out) {
+  const SelectSettings set = frame_settings(method, F);
+  SelectWorkspace ws{g_ws_d, kWsDoubles, g_ws_i, kWsInts, g_ws_hp, kWsHullPoints};
+  out.indices = g_sel;
+  out.visibility = g_sel_vis;
+  return hullnav::select(in, set, ws, out);
+}
+
+std::int64_t workspace_bytes(const SelectWorkspaceSize& w) {
+  return static_cast<std::int64_t>(8 * w.doubles + 8 * w.ints + sizeof(HullPoint) * w.hull_points);
 }
 
 int run_frame(int f, const FrameSpec& F) {
@@ -255,14 +209,11 @@ int run_frame(int f, const FrameSpec& F) {
     g_pts[3 * i + 1] = (2.0 * rng.uniform() - 1.0) * F.half;
     g_pts[3 * i + 2] = F.planar ? 0.0 : (rng.uniform() - 0.5) * F.zspread;
   }
-  for (std::int64_t i = 0; i < m; ++i) {
-    g_sigma[i] = F.per_point_sigma ? 0.5 + 1.5 * rng.uniform() : 1.0;
-    g_w[i] = 1.0 / (g_sigma[i] * g_sigma[i]);
-  }
+  for (std::int64_t i = 0; i < m; ++i) g_sigma[i] = F.per_point_sigma ? 0.5 + 1.5 * rng.uniform() : 1.0;
   const double deg = 3.14159265358979323846 / 180.0;
-  const Vec3 angles(F.ang_deg[0] * deg, F.ang_deg[1] * deg, F.ang_deg[2] * deg);
+  const double angles[3] = {F.ang_deg[0] * deg, F.ang_deg[1] * deg, F.ang_deg[2] * deg};
   Pose pose;
-  pose.R = euler_paper(angles(0), angles(1), angles(2));
+  pose.R = euler_paper(angles[0], angles[1], angles[2]);
   pose.t = Vec3(F.t[0], F.t[1], F.t[2]);
   const Camera cam = Camera::paper();
 
@@ -277,7 +228,7 @@ int run_frame(int f, const FrameSpec& F) {
   endl();
   put("pose");
   for (int j = 0; j < 3; ++j) put_hex(pose.t(j));
-  for (int j = 0; j < 3; ++j) put_hex(angles(j));
+  for (int j = 0; j < 3; ++j) put_hex(angles[j]);
   endl();
   put("points");
   for (std::int64_t i = 0; i < 3 * m; ++i) put_hex(g_pts[i]);
@@ -286,113 +237,79 @@ int run_frame(int f, const FrameSpec& F) {
   for (std::int64_t i = 0; i < m; ++i) put_hex(g_sigma[i]);
   endl();
 
-  // 2. Linearise and keep the visible points.
+  // The predicted image coordinates (the measurements below are simulated from them).
   const std::uint64_t t_lin0 = flight::ticks();
   Linearizer lin;
-  Status s = Linearizer::make(cam, pose, Attitude::euler_paper, &angles, lin);
-  if (s != Status::ok) {
-    put("error linearizer ");
-    put(status_message(s));
-    endl();
-    return 1;
-  }
-  linearise_points(lin, g_pts, m, g_H, g_xy, g_vis);
-  std::int64_t n = 0;
-  for (std::int64_t i = 0; i < m; ++i) {
-    if (g_vis[i] != visible) continue;
-    g_visidx[n] = i;
-    for (int j = 0; j < 12; ++j) g_Hv[12 * n + j] = g_H[12 * i + j];
-    g_xyv[2 * n] = g_xy[2 * i];
-    g_xyv[2 * n + 1] = g_xy[2 * i + 1];
-    g_wv[n] = g_w[i];
-    ++n;
-  }
-  const double* wv = F.per_point_sigma ? g_wv : nullptr;
-  s = make_weighted_rows(g_Hv, wv, n, g_U);
+  const Vec3 ang(angles[0], angles[1], angles[2]);
+  Status s = Linearizer::make(cam, pose, Attitude::euler_paper, &ang, lin);
+  if (s == Status::ok) s = linearise_points(lin, g_pts, m, g_H, g_xy, g_vis);
   const std::uint64_t t_lin1 = flight::ticks();
   t_sum += t_lin1 - t_lin0;
   put("visible");
-  put_kv("n", n);
   put_kv("status", static_cast<int>(s));
   put_kv("ticks", static_cast<std::int64_t>(t_lin1 - t_lin0));
   put(" idx");
-  for (std::int64_t j = 0; j < n; ++j) {
-    put(" ");
-    put_i64(g_visidx[j]);
-  }
+  for (std::int64_t i = 0; i < m; ++i)
+    if (g_vis[i] == visible) {
+      put(" ");
+      put_i64(i);
+    }
   endl();
   if (s != Status::ok) return 1;
 
-  // 3a. The image-plane hull of the visible points.
-  HullWorkspace hw;
-  hw.points = g_hull_pts;
-  hw.n_points = 2 * kMax + 2;
-  std::int64_t h = 0;
-  stack_paint();
-  const std::uint64_t t_h0 = flight::ticks();
-  s = convex_hull(g_xyv, n, HullMethod::monotone, -1, hw, g_hull, h);
-  const std::uint64_t t_h1 = flight::ticks();
-  t_sum += t_h1 - t_h0;
-  const std::int64_t hull_stack = stack_used();
-  put("hullcall");
-  put_kv("status", static_cast<int>(s));
-  put_kv("h", h);
-  put_kv("ticks", static_cast<std::int64_t>(t_h1 - t_h0));
-  put_kv("stack", hull_stack);
-  endl();
-  if (s != Status::ok) return 1;
-
-  FrameProblem fp{g_U, g_Hv, wv, n, g_hull, h, F.planar ? 4 : 6, F.crit, F.max_nodes, F.time_limit_s};
+  SelectInput in;
+  in.camera = cam;
+  in.pose = pose;
+  in.euler = angles;
+  in.points = g_pts;
+  in.m = m;
+  in.sigma_px = F.per_point_sigma ? g_sigma : nullptr;
   int bad = 0;
   for (int mi = 0; mi < 3; ++mi) {
-    const Method method = static_cast<Method>(mi);
-    FrameResult r;
-    r.idx = g_sel;
+    const Method method = kMethods[mi];
+    SelectOutput r;
     stack_paint();
     const std::uint64_t t0 = flight::ticks();
-    s = select_frame(method, fp, r);
+    s = select_frame(method, F, in, r);  // linearise, classify, hull, method, DOP
     const std::uint64_t t1 = flight::ticks();
     t_sum += t1 - t0;
     const std::int64_t st = stack_used();
-    // 4. DOP of the selection.
-    Dop d;
-    Mat6 G;
-    const Status sd = (s == Status::ok || s == Status::time_limit)
-                          ? dop_of_subset(g_Hv, wv, r.idx, r.k, n, d, G)
-                          : s;
     put("select ");
-    put(kMethodName[mi]);
+    put(method_name(method));
     put_kv("status", static_cast<int>(s));
-    put_kv("dop_status", static_cast<int>(sd));
+    put_kv("reason", static_cast<int>(r.reason));
     put_kv("k", r.k);
+    put_kv("n_candidates", r.n_candidates);
+    put_kv("hull_size", r.hull_size);
     put_kv("nodes", r.nodes);
     put_kv("ticks", static_cast<std::int64_t>(t1 - t0));
     put_kv("stack", st);
-    put_kx("pdop", d.pdop);
-    put_kx("adop", d.adop);
-    put_kx("gdop", d.gdop);
+    put_kx("pdop", r.pdop);
+    put_kx("adop", r.adop);
+    put_kx("gdop", r.gdop);
     put_kx("phi", r.phi);
-    put_kx("phi_lower", r.phi_lower);
+    put_kv("has_bound", r.has_bound ? 1 : 0);
+    put_kx("lower_bound", r.lower_bound);
     put(" idx");
-    for (std::int64_t j = 0; j < r.k; ++j) {  // input indices
+    for (std::int64_t j = 0; j < r.k; ++j) {
       put(" ");
-      put_i64(g_visidx[r.idx[j]]);
+      put_i64(g_sel[j]);
     }
     endl();
-    if (sd != Status::ok) {
+    if (s != Status::ok && s != Status::time_limit) {
       bad = 1;
       continue;
     }
 
-    // 5. Pose from the selected points' measurements (noise-free projection + sigma-scaled noise).
+    // Pose from the selected points' measurements (noise-free projection + sigma-scaled noise).
     const std::int64_t k = r.k;
     Lcg noise{F.seed * 31 + static_cast<std::uint64_t>(mi)};
     for (std::int64_t j = 0; j < k; ++j) {
-      const std::int64_t v = r.idx[j], i = g_visidx[v];
+      const std::int64_t i = g_sel[j];
       for (int c = 0; c < 3; ++c) g_est_pts[3 * j + c] = g_pts[3 * i + c];
-      g_est_xy[2 * j] = g_xyv[2 * v] + g_sigma[i] * (noise.uniform() - 0.5);
-      g_est_xy[2 * j + 1] = g_xyv[2 * v + 1] + g_sigma[i] * (noise.uniform() - 0.5);
-      g_est_w[j] = g_w[i];
+      g_est_xy[2 * j] = g_xy[2 * i] + g_sigma[i] * (noise.uniform() - 0.5);
+      g_est_xy[2 * j + 1] = g_xy[2 * i + 1] + g_sigma[i] * (noise.uniform() - 0.5);
+      g_est_w[j] = 1.0 / (g_sigma[i] * g_sigma[i]);
     }
     EstimateOptions eo;
     Estimate est;
@@ -404,7 +321,7 @@ int run_frame(int f, const FrameSpec& F) {
     t_sum += e1 - e0;
     const std::int64_t est_stack = stack_used();
     put("estimate ");
-    put(kMethodName[mi]);
+    put(method_name(method));
     put_kv("status", static_cast<int>(se));
     put_kv("iterations", est.iterations);
     put_kv("ticks", static_cast<std::int64_t>(e1 - e0));
@@ -444,11 +361,26 @@ int main() {
   for (std::int64_t nn : {64, 256, 1024}) {
     put("workspace");
     put_kv("n", nn);
-    put_kv("k", nn);
-    put_kv("bytes", frame_workspace_bytes(nn, nn));
-    put_kv("optimal_doubles", static_cast<std::int64_t>(optimal_workspace_doubles(nn, nn) + relax_workspace_doubles(nn)));
-    put_kv("optimal_ints", static_cast<std::int64_t>(optimal_workspace_ints(nn, nn) + greedy_workspace_ints(nn)));
+    for (const Method method : kMethods) {
+      SelectSettings set;
+      set.method = method;
+      put(" ");
+      put(method_name(method));
+      put(" ");
+      put_i64(workspace_bytes(select_workspace_size(set, nn)));
+    }
     endl();
+  }
+  for (const Method method : kMethods) {  // this build's static workspace must hold every call
+    SelectSettings set;
+    set.method = method;
+    const SelectWorkspaceSize w = select_workspace_size(set, kMax);
+    if (w.doubles > kWsDoubles || w.ints > kWsInts || w.hull_points > kWsHullPoints) {
+      put("error workspace too small for ");
+      put(method_name(method));
+      endl();
+      return 1;
+    }
   }
   int bad = 0;
   int f = 0;

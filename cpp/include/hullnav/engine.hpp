@@ -178,7 +178,7 @@ namespace engine_detail {
 inline std::int64_t clamp_k_max(std::int64_t m, std::int64_t k) { return (k <= 0 || k > m) ? m : k; }
 
 inline int resolve_threads(int threads) {
-  int T = threads > 0 ? threads : static_cast<int>(std::thread::hardware_concurrency());
+  int T = threads > 0 ? threads : hardware_threads();
   if (T < 1) T = 1;
   if (T > kMaxBruteThreads) T = kMaxBruteThreads;
   return T;

@@ -17,11 +17,29 @@
 #pragma once
 
 #include <atomic>
+
+// Threads are optional: where the C++ library has none (bare metal: newlib's libstdc++ is built
+// without gthreads, so std::thread cannot start a thread and hardware_concurrency() is not in the
+// library), or with -DHULLNAV_NO_THREADS, brute force always runs in the caller's thread.
+#if !defined(HULLNAV_NO_THREADS) && defined(__GLIBCXX__) && !defined(_GLIBCXX_HAS_GTHREADS)
+#define HULLNAV_NO_THREADS 1
+#endif
+#ifndef HULLNAV_NO_THREADS
 #include <thread>
+#endif
 
 #include "select_common.hpp"
 
 namespace hullnav {
+
+// Threads the machine offers (0 = unknown); 1 without thread support.
+inline int hardware_threads() {
+#ifdef HULLNAV_NO_THREADS
+  return 1;
+#else
+  return static_cast<int>(std::thread::hardware_concurrency());
+#endif
+}
 
 // The combination of rank r in revolving-door order: c[0..k-1] ascending, elements of 0..n-1.
 // R(n,k) = R(n-1,k) followed by R(n-1,k-1) reversed with n-1 added.
@@ -169,10 +187,13 @@ inline Status select_brute_force(const SelectProblem& P, std::int64_t k, const S
   if (s != Status::ok) return R.status = s;
   const std::int64_t total = binom_sat(P.n, k);
   if (total >= (std::int64_t(1) << 62)) return R.status = Status::capacity;
-  int T = opt.threads > 0 ? opt.threads : static_cast<int>(std::thread::hardware_concurrency());
+  int T = opt.threads > 0 ? opt.threads : hardware_threads();
   if (T < 1) T = 1;
   if (T > kMaxBruteThreads) T = kMaxBruteThreads;
   if (total < 20000) T = 1;
+#ifdef HULLNAV_NO_THREADS
+  T = 1;
+#endif
   detail::BruteRange ranges[kMaxBruteThreads];
   for (int t = 0; t < T; ++t) {
     ranges[t].r0 = total / T * t + std::min<std::int64_t>(t, total % T);
@@ -186,11 +207,13 @@ inline Status select_brute_force(const SelectProblem& P, std::int64_t k, const S
   if (T == 1) {
     detail::brute_range(P, k, opt, dl, &stop, ranges[0]);
   } else {
+#ifndef HULLNAV_NO_THREADS
     std::thread th[kMaxBruteThreads];  // hullnav: allocation-ok (setup only; threads == 1 never gets here)
     for (int t = 1; t < T; ++t)
       th[t] = std::thread([&, t] { detail::brute_range(P, k, opt, dl, &stop, ranges[t]); });  // hullnav: allocation-ok
     detail::brute_range(P, k, opt, dl, &stop, ranges[0]);
     for (int t = 1; t < T; ++t) th[t].join();
+#endif
   }
   int bt = -1;
   R.evaluated = 0;
