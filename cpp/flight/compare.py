@@ -387,7 +387,7 @@ def main(argv: list[str]) -> int:
             text_note = "frame.o"
         calls = [s["stack"] for fr in run.frames for s in fr.select.values()] + \
                 [e["stack"] for fr in run.frames for e in fr.estimate.values()]
-        max_stack = max(calls) + 256  # + the unpainted gap below the caller's frame
+        max_stack = max(calls, default=-256) + 256  # + the unpainted gap below the caller's frame
         if max_stack > STACK_LIMIT:
             problems.append(f"{t}: a call used {max_stack} bytes of stack (> {STACK_LIMIT})")
         ticks = [fr.ticks for fr in run.frames]

@@ -163,7 +163,7 @@ std::int64_t g_sel[kMax];                                  // a selection (input
 std::uint8_t g_sel_vis[kMax];
 // The selection engine's workspace, sized (and checked at run time) by select_workspace_size() for
 // kMax points and the worst case k = kMax over the three methods used here.
-constexpr std::size_t kWsDoubles = 2560, kWsInts = 1792, kWsHullPoints = 2 * kMax + 2;
+constexpr std::size_t kWsDoubles = 6530, kWsInts = 5838, kWsHullPoints = 2 * kMax + 2;  // 102 064 B
 double g_ws_d[kWsDoubles];
 std::int64_t g_ws_i[kWsInts];
 HullPoint g_ws_hp[kWsHullPoints];
