@@ -33,7 +33,9 @@ STATIC_LIMIT_64 = 256 * 1024     # issue #16: static memory for n = 64 <= 256 Ki
 # exceptions, unwinding and RTTI. (malloc/free are the startup's traps, checked separately.)
 FORBIDDEN = re.compile(r"^(_malloc_r|_free_r|_sbrk|_sbrk_r|_Znw|_Zna|_Zdl|_Zda|__cxa_|__gxx_personality|_Unwind_|"
                        r"__aeabi_unwind_cpp_pr|__gnu_unwind|_ZTI|_ZTS|_ZTV10__cxxabiv)")
-FORBIDDEN_SECTIONS = (".ARM.exidx", ".ARM.extab", ".gcc_except_table", ".eh_frame")
+# Exception tables proper. (.ARM.exidx unwind-index entries are allowed without a personality
+# routine or unwinder in the image: libgcc's 64-bit division helper carries one, 8 bytes.)
+FORBIDDEN_SECTIONS = (".ARM.extab", ".gcc_except_table", ".eh_frame")
 
 HEX_KEYS = {"pdop", "adop", "gdop", "phi", "lower_bound", "rms", "time_limit", "xy", "R", "t", "tick_hz"}
 
@@ -406,9 +408,20 @@ def main(argv: list[str]) -> int:
     print("static B: .data + .bss (m7: the whole image, stack excluded; others: the frame program's object)")
     print("engine workspace, select_workspace_size (bytes, worst case k = n): " +
           "; ".join(f"n = {w['n']}: " + ", ".join(f"{m} {w[m]}" for m in METHODS) for w in runs["host"].workspace))
+    for t, run in runs.items():  # per call, mean over the frames
+        unit, f = ("k instr", 40 / 1000) if t == "m7" else ("us", 1e6 / run.tick_hz)
+        parts = []
+        for m in METHODS:
+            sel = [fr.select[m]["ticks"] for fr in run.frames if m in fr.select]
+            est = [fr.estimate[m]["ticks"] for fr in run.frames if m in fr.estimate]
+            if sel:
+                parts.append(f"select {m} {f * sum(sel) / len(sel):.0f}")
+            if est:
+                parts.append(f"estimate after {m} {f * sum(est) / len(est):.0f}")
+        print(f"{t} per call ({unit}, mean of {len(run.frames)} frames): " + ", ".join(parts))
     for t in runs:
         big, name = stack_usage_max(out_dir, t)
-        print(f"{t}: largest single frame (-fstack-usage) {big} B in {name.split(':')[-1] if name else '?'}")
+        print(f"{t}: largest single frame (-fstack-usage) {big} B in {name.split(':', 3)[-1] if name else '?'}")
     print("largest relative deviation: " + "; ".join(f"{t} {q} {v:.1e}" for (t, q), v in sorted(DEVIATION.items())))
     if problems:
         print(f"FAIL: {len(problems)} problem(s)")
