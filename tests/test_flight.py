@@ -13,6 +13,7 @@ import importlib.util
 import os
 import subprocess
 import sys
+from pathlib import Path
 
 import pytest
 
@@ -35,16 +36,24 @@ pytestmark = pytest.mark.skipif(bool(MISSING), reason=f"flight toolchains/emulat
 def _compare_module():
     spec = importlib.util.spec_from_file_location("flight_compare", FLIGHT / "compare.py")
     mod = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = mod  # dataclasses look their module up there
     spec.loader.exec_module(mod)
     return mod
 
 
 @pytest.fixture(scope="session")
 def flight(tmp_path_factory):
-    """Run check.sh once: (exit status, its report, the output directory, the compare module)."""
-    out = tmp_path_factory.mktemp("flight")
+    """Run check.sh once: (exit status, its report, the output directory, the compare module).
+    HULLNAV_FLIGHT_DIR=<a directory check.sh filled> reuses its builds and runs (compare only)."""
     env = dict(os.environ, PYTHON=sys.executable)
-    res = subprocess.run(["bash", str(CHECK), str(out)], capture_output=True, text=True, env=env, timeout=900)
+    reuse = os.environ.get("HULLNAV_FLIGHT_DIR")
+    if reuse:
+        out = Path(reuse)
+        res = subprocess.run([sys.executable, str(FLIGHT / "compare.py"), str(out)], capture_output=True, text=True,
+                             env=env, timeout=300)
+    else:
+        out = tmp_path_factory.mktemp("flight")
+        res = subprocess.run(["bash", str(CHECK), str(out)], capture_output=True, text=True, env=env, timeout=900)
     if res.returncode == 2:
         pytest.fail(f"flight builds failed:\n{res.stdout}\n{res.stderr}")
     return res.returncode, res.stdout + res.stderr, out, _compare_module()
