@@ -11,12 +11,13 @@ import numpy as np
 import pytest
 
 from hullnav import campaign
-from hullnav.campaign import ConfigError, config, paper
+from hullnav.campaign import ConfigError, config
+from hullnav.studies import paper
 from hullnav.campaign.executors import Chunk, InProcess
 from hullnav.campaign.progress import Progress
 from hullnav.campaign.store import COLUMNS, Store
 
-SYN = "hullnav.campaign.trial:synthetic_trial"
+SYN = "campaign_trials:synthetic_trial"
 SECONDS = 3 + COLUMNS.index("seconds")
 
 

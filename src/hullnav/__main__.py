@@ -7,7 +7,7 @@
 
 import sys
 
-from .paths import cmake_dir, include_dir
+from .core.paths import cmake_dir, include_dir
 
 if len(sys.argv) == 2 and sys.argv[1] in ("--cmake-dir", "--cmakedir", "--include-dir", "--includedir"):
     print(cmake_dir() if "cmake" in sys.argv[1] else include_dir())

@@ -1,0 +1,5 @@
+"""Reports: markdown and figures (matplotlib, Agg backend).  Only the CLI imports this package."""
+
+import matplotlib
+
+matplotlib.use("Agg")
