@@ -12,7 +12,8 @@
 // is re-evaluated from scratch at the end.
 //
 // Threads: the enumeration is split into contiguous rank ranges; each thread unranks its start
-// (unrank_revolving_door) and walks its range.  std::thread allocates when started (setup only);
+// (unrank_revolving_door) and walks its range.  Starting a thread allocates (setup only; POSIX
+// threads, so a thread that cannot start is never thrown: its range runs in the calling thread);
 // threads == 1 runs in the caller's thread with no allocation at all.
 #pragma once
 
@@ -26,6 +27,13 @@
 #endif
 #ifndef HULLNAV_NO_THREADS
 #include <thread>
+#if defined(__unix__) || defined(__APPLE__)
+// POSIX threads directly: pthread_create reports a thread that cannot start as an error code, where
+// std::thread would throw (or abort without exceptions).  Such a thread's share of the enumeration
+// then runs in the calling thread: the result is the same, nothing is thrown.
+#include <pthread.h>
+#define HULLNAV_PTHREADS 1
+#endif
 #endif
 
 #include "select_common.hpp"
@@ -230,7 +238,33 @@ inline Status select_brute_force(const SelectProblem& P, std::int64_t k, const S
   if (T == 1) {
     detail::brute_range(P, k, opt, dl, &stop, ranges[0]);
   } else {
-#ifndef HULLNAV_NO_THREADS
+#if defined(HULLNAV_PTHREADS)
+    struct Job {
+      const SelectProblem* P;
+      std::int64_t k;
+      const SelectOptions* opt;
+      const Deadline* dl;
+      std::atomic<bool>* stop;
+      detail::BruteRange* range;
+    };
+    Job jobs[kMaxBruteThreads];
+    pthread_t th[kMaxBruteThreads];
+    bool started[kMaxBruteThreads] = {};
+    void* (*body)(void*) = [](void* p) -> void* {
+      Job* j = static_cast<Job*>(p);
+      detail::brute_range(*j->P, j->k, *j->opt, *j->dl, j->stop, *j->range);
+      return nullptr;
+    };
+    for (int t = 1; t < T; ++t) {
+      jobs[t] = Job{&P, k, &opt, &dl, &stop, &ranges[t]};
+      started[t] = pthread_create(&th[t], nullptr, body, &jobs[t]) == 0;  // hullnav: allocation-ok (setup only)
+    }
+    detail::brute_range(P, k, opt, dl, &stop, ranges[0]);
+    for (int t = 1; t < T; ++t) {
+      if (started[t]) pthread_join(th[t], nullptr);
+      else detail::brute_range(P, k, opt, dl, &stop, ranges[t]);  // could not start: run its range here
+    }
+#elif !defined(HULLNAV_NO_THREADS)
     std::thread th[kMaxBruteThreads];  // hullnav: allocation-ok (setup only; threads == 1 never gets here)
     for (int t = 1; t < T; ++t)
       th[t] = std::thread([&, t] { detail::brute_range(P, k, opt, dl, &stop, ranges[t]); });  // hullnav: allocation-ok
