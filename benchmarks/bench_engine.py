@@ -2,9 +2,10 @@
 hullnav.dop call on the same points, and against hullnav::select timed inside C++ (the same engine,
 compiled here with the extension's -O3), in one run.
 
-Scenario families: "paper" (Table 1 camera and pose, points uniform on a centred 1 m square),
-"clusters" (4 Gaussian clusters, sigma 2 cm), "close" (the paper's pose at 2 m: points off the
-image), "box" (non-coplanar: points on three faces of a 1 m cube).  k = hull size (the default).
+Scenario families, all at the paper's Table 1 camera and pose (the C++ peer uses that pose):
+"paper" (points uniform on a centred 1 m square), "clusters" (4 Gaussian clusters, sigma 2 cm),
+"offimage" (a 5 m square: part of it outside the image), "box" (non-coplanar: points on three faces
+of a 1 m cube).  k = hull size (the default), criterion PDOP, threads = 1.
 
     python benchmarks/bench_engine.py [--n 60] [--reps 7]
 """
@@ -37,8 +38,8 @@ def family(name, n, rng):
     if name == "clusters":
         c = rng.uniform(-0.45, 0.45, (4, 2))
         return np.c_[c[np.arange(n) % 4] + rng.normal(0, 0.02, (n, 2)), np.zeros(n)], [0.5, 1.0, 10.0]
-    if name == "close":
-        return np.c_[rng.uniform(-0.5, 0.5, (n, 2)), np.zeros(n)], [0.1, 0.1, 2.0]
+    if name == "offimage":
+        return np.c_[rng.uniform(-2.5, 2.5, (n, 2)), np.zeros(n)], [0.5, 1.0, 10.0]
     if name == "box":
         face = np.arange(n) % 3
         u, v = rng.uniform(-0.5, 0.5, (2, n))
@@ -88,7 +89,7 @@ def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--n", type=int, nargs="+", default=[60])
     ap.add_argument("--reps", type=int, default=7)
-    ap.add_argument("--families", nargs="+", default=["paper", "clusters", "close", "box"])
+    ap.add_argument("--families", nargs="+", default=["paper", "clusters", "offimage", "box"])
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         exe = build_cpp(Path(tmp))
@@ -97,16 +98,7 @@ def main():
         for fam in a.families:
             for n in a.n:
                 pts, pos = family(fam, n, np.random.default_rng([n, 2019]))
-                if fam != "paper":
-                    pos = pos
                 pose = hullnav.Pose.from_euler(pos, [30.0, 10.0, 25.0])
-                if fam != "paper" and fam != "close" and fam != "clusters" and fam != "box":
-                    continue
-                # the C++ program uses the paper's pose; re-express "close" through its points instead
-                if fam == "close":
-                    # move the target so that the paper's pose sees it at 2 m: scale the points
-                    pts = pts * 5.0
-                    pose = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30.0, 10.0, 25.0])
                 proj = hullnav.project(CAM, pose, pts)
                 vis = proj.visible
                 t_dop = per_call(lambda: hullnav.dop(CAM, pose, pts[vis]), a.reps)

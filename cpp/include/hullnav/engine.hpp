@@ -185,26 +185,31 @@ inline int resolve_threads(int threads) {
   return T;
 }
 
-// Method arena (after the engine's own buffers): enough for any algorithm, its exchange incumbent,
-// and a certify relaxation (run after the method, in the same memory).
-inline void method_arena(std::int64_t n, std::int64_t k, int T, std::size_t& nd, std::size_t& ni) {
-  nd = optimal_workspace_doubles(n, k) + relax_workspace_doubles(n) + greedy_workspace_doubles(n) +
-       max_area_workspace_doubles(n, k) + 64;
-  ni = optimal_workspace_ints(n, k) + brute_force_workspace_ints(k, T) + greedy_workspace_ints(n) +
-       max_area_workspace_ints(n, k) + 2 * static_cast<std::size_t>(n) + 64;
+// Method arena (after the engine's own buffers): enough for the algorithm, its exchange incumbent
+// and greedy starts, and a certify relaxation (run after the method, in the same memory).  Linear
+// in n for every method but max-area, whose dynamic programme needs (k + 1) h entries.
+inline void method_arena(Method method, std::int64_t n, std::int64_t k, int T, std::size_t& nd, std::size_t& ni) {
+  nd = optimal_workspace_doubles(n, k) + relax_workspace_doubles(n) + greedy_workspace_doubles(n) + 64;
+  ni = optimal_workspace_ints(n, k) + greedy_workspace_ints(n) + 2 * static_cast<std::size_t>(n) + 64;
+  if (method == Method::brute_force) ni += brute_force_workspace_ints(k, T);
+  if (method == Method::max_area) {
+    nd += max_area_workspace_doubles(n, k);
+    ni += max_area_workspace_ints(n, k) + static_cast<std::size_t>(k);
+  }
 }
 
 }  // namespace engine_detail
 
-// Workspace for a call with m input points.  k: the settings' k (0, the hull size, sizes for the
-// worst case k = m).  Depends on settings.threads (brute force) only through the thread count.
+// Workspace for a call with m input points, for settings.method.  k: the settings' k (0, the hull
+// size, sizes for the worst case k = m).  Linear in m except for max-area (quadratic); brute force
+// adds 2k + 2 integers per thread.
 inline SelectWorkspaceSize select_workspace_size(const SelectSettings& s, std::int64_t m) {
   SelectWorkspaceSize w;
   if (m < 0) m = 0;
   const std::int64_t k = engine_detail::clamp_k_max(m, s.k);
   const int T = s.method == Method::brute_force ? engine_detail::resolve_threads(s.threads) : 1;
   std::size_t nd, ni;
-  engine_detail::method_arena(m, k, T, nd, ni);
+  engine_detail::method_arena(s.method, m, k, T, nd, ni);
   const std::size_t M = static_cast<std::size_t>(m);
   w.doubles = 12 * M + 2 * M + 2 * M + nd;  // rows, image coordinates, hull coordinates, method arena
   // hull points: the monotone chain's (the largest); hull ints: Chan's groups for any cap k >= 1
