@@ -4,6 +4,8 @@
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
 
+#include <cmath>
+#include <cstdio>
 #include <vector>
 
 #include "common.hpp"
@@ -13,15 +15,32 @@
 namespace hullnav::py {
 
 namespace {
+std::string fmt_g(double v) {
+  char b[32];
+  std::snprintf(b, sizeof b, "%.3g", v);
+  return b;
+}
+
 struct PyEstimate {
   PoseEx pose;
   Mat6 covariance;
   double rms, cost;
   int iterations;
   bool converged;
+  std::string chart;
+  int candidate;
+  double rms_ratio;   // reprojection RMS / stated sigma (weighted: RMS of the whitened residuals)
+  bool fit_ok;        // rms_ratio <= kFitRatio
+  std::int64_t n_points;
 };
 
-PyEstimate to_py(const Estimate& e, double sigma, bool weighted) {
+// A pose whose reprojection RMS is this many times the stated sigma is flagged (fit_ok = False).
+// For Gaussian noise the whitened RMS over 2m coordinates is about sqrt((2m - 6) / 2m) < 1, and
+// above 3 only with negligible probability for m >= 4; anything above is an inconsistent model:
+// wrong camera, wrong pixel convention, wrong matches, or a wrong sigma.
+constexpr double kFitRatio = 3.0;
+
+PyEstimate to_py(const Estimate& e, double sigma, bool weighted, std::int64_t m) {
   PyEstimate r;
   r.pose = make_pose(e.pose.t, e.pose.R, nullptr);
   r.covariance = weighted ? e.G : Mat6(sigma * sigma * e.G);
@@ -29,6 +48,11 @@ PyEstimate to_py(const Estimate& e, double sigma, bool weighted) {
   r.cost = e.cost;
   r.iterations = e.iterations;
   r.converged = e.converged;
+  r.chart = e.chart == Attitude::euler_paper ? "euler" : "rotvec";
+  r.candidate = e.candidate;
+  r.n_points = m;
+  r.rms_ratio = weighted ? std::sqrt(e.cost / (2.0 * double(m))) : e.rms / sigma;
+  r.fit_ok = r.rms_ratio <= kFitRatio;
   return r;
 }
 }  // namespace
@@ -42,10 +66,30 @@ void register_estimate(nb::module_& m) {
       .def_ro("cost", &PyEstimate::cost)
       .def_ro("iterations", &PyEstimate::iterations)
       .def_ro("converged", &PyEstimate::converged)
+      .def_ro("covariance_attitude", &PyEstimate::chart,
+              "The attitude chart of the covariance: the requested one, or 'rotvec' where the Euler chart is "
+              "singular at the solution (gimbal lock).")
+      .def_ro("candidate", &PyEstimate::candidate,
+              "Which start won: 0 DLT/homography, 1 its planar mirror, 2 plane-fit homography, 3 its mirror, "
+              "-1 the initial pose.")
+      .def_ro("rms_ratio", &PyEstimate::rms_ratio,
+              "reprojection RMS / sigma_px (per-point sigma: RMS of the whitened residuals); about 1 for a "
+              "consistent fit.")
+      .def_ro("fit_ok", &PyEstimate::fit_ok,
+              "False when rms_ratio > 3: the pose does not fit the correspondences at the stated sigma "
+              "(wrong camera or pixel convention, mismatches, or sigma too small). Never a plain success.")
+      .def_prop_ro("ok", [](const PyEstimate& e) { return e.converged && e.fit_ok; },
+                   "converged and fit_ok.")
+      .def_prop_ro("warning", [](const PyEstimate& e) -> std::string {
+        if (e.fit_ok) return "";
+        return "reprojection RMS " + fmt_g(e.rms) + " px is " + fmt_g(e.rms_ratio) +
+               " x the stated sigma: the pose does not fit (check the camera, pixels='opencv' vs 'centered', "
+               "the matches, sigma_px)";
+      })
       .def("__repr__", [](const PyEstimate& e) {
         return "PoseEstimate(position=[" + std::to_string(e.pose.pose.t(0)) + ", " + std::to_string(e.pose.pose.t(1)) +
                ", " + std::to_string(e.pose.pose.t(2)) + "], rms=" + std::to_string(e.rms) +
-               " px, iterations=" + std::to_string(e.iterations) + ")";
+               " px, iterations=" + std::to_string(e.iterations) + (e.fit_ok ? "" : ", POOR FIT") + ")";
       });
 
   m.def(
@@ -56,7 +100,9 @@ void register_estimate(nb::module_& m) {
         if (pts.shape(1) != 3) throw InvalidInput("points must have shape (m, 3)");
         if (xy.shape(0) != pts.shape(0) || xy.shape(1) != 2)
           throw InvalidInput("image_xy must have shape (m, 2) matching points (m = " + std::to_string(n) + ")");
-        if (n < 4) throw TooFewPoints("pose estimation needs at least 4 correspondences, got " + std::to_string(n));
+        if (n < (initial ? 3 : 4))
+          throw TooFewPoints("pose estimation needs at least 4 correspondences (3 with an initial pose), got " +
+                             std::to_string(n));
         if (!cam.valid()) throw InvalidInput("invalid camera");
         std::vector<double> w;
         if (sigmas) {
@@ -92,8 +138,9 @@ void register_estimate(nb::module_& m) {
                            "correspondences (near-degenerate geometry or inconsistent matches)");
         check(s, "pose estimation");
         std::vector<PyEstimate> out;
-        out.push_back(to_py(best, sigma, sigmas.has_value()));
-        if (both && second.iterations >= 0 && second.converged) out.push_back(to_py(second, sigma, sigmas.has_value()));
+        out.push_back(to_py(best, sigma, sigmas.has_value(), n));
+        if (both && second.iterations >= 0 && second.converged)
+          out.push_back(to_py(second, sigma, sigmas.has_value(), n));
         return out;
       },
       nb::arg("camera"), nb::arg("points"), nb::arg("image_xy"), nb::arg("initial") = nb::none(),

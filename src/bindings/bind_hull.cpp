@@ -90,10 +90,24 @@ PyArrayObject* as_xy(nb::handle obj, nb::object& keep) {
   return a;
 }
 
-nb::object hull_py(nb::handle xy, nb::handle method, nb::handle k_) {
+nb::object hull_py(nb::handle xy, nb::handle method, nb::handle k_, nb::handle tol_) {
   numpy_ready();
   const HullMethod hm = parse_method(method);
   const std::int64_t k = parse_k(k_, hm);
+  double tol = 0.0;
+  if (!tol_.is_none()) {
+    if (PyBool_Check(tol_.ptr()) || !(PyFloat_Check(tol_.ptr()) || PyIndex_Check(tol_.ptr()) || PyNumber_Check(tol_.ptr())))
+      throw InvalidInput("convex_hull: tol_px must be a number >= 0, got " + std::string(nb::repr(tol_).c_str()));
+    tol = PyFloat_AsDouble(tol_.ptr());
+    if (tol == -1.0 && PyErr_Occurred()) {
+      PyErr_Clear();
+      throw InvalidInput("convex_hull: tol_px must be a number >= 0, got " + std::string(nb::repr(tol_).c_str()));
+    }
+    if (!(tol >= 0.0) || !std::isfinite(tol))
+      throw InvalidInput("convex_hull: tol_px must be finite and >= 0, got " + std::string(nb::repr(tol_).c_str()));
+    if (tol > 0.0 && k > 0)
+      throw InvalidInput("convex_hull: tol_px applies to the full hull, not to the capped wrap (k)");
+  }
   nb::object keep;
   PyArrayObject* a = as_xy(xy, keep);
   const std::int64_t n = static_cast<std::int64_t>(PyArray_DIM(a, 0));
@@ -133,6 +147,8 @@ nb::object hull_py(nb::handle xy, nb::handle method, nb::handle k_) {
                                PyArray_STRIDE(a, 0) / 8, PyArray_STRIDE(a, 1) / 8);
   if (s == Status::invalid_input) throw InvalidInput("convex_hull: coordinates must be finite (found NaN or inf)");
   check(s, "convex_hull");
+  if (tol > 0.0) check(simplify_hull(static_cast<const double*>(PyArray_DATA(a)), out, count, tol,
+                                     PyArray_STRIDE(a, 0) / 8, PyArray_STRIDE(a, 1) / 8), "convex_hull");
   npy_intp dim = static_cast<npy_intp>(count);
   nb::object res = nb::steal(PyArray_SimpleNew(1, &dim, NPY_INT64));
   if (!res.is_valid()) throw nb::python_error();
@@ -145,6 +161,7 @@ nb::object hull_py(nb::handle xy, nb::handle method, nb::handle k_) {
 
 void register_hull(nb::module_& m) {
   m.def("convex_hull", &hull_py, nb::arg("xy").none(), nb::arg("method").none() = "monotone", nb::arg("k").none() = nb::none(),
+        nb::arg("tol_px").none() = nb::none(),
         R"(Indices (int64) of the strict convex hull of the points xy (shape (n, 2)), counter-clockwise,
 starting at the vertex with the lowest x (then the lowest y).
 
@@ -152,6 +169,11 @@ method: "monotone" (Andrew's monotone chain, the default and fastest), "graham" 
 the paper describes it) or "chan" (Chan's algorithm; with k, the paper's two-stage variant: groups
 of at most k points, Graham's scan in each, then a wrap over the group hulls from the lowest-x
 point that stops after k vertices). k applies to "chan" only.
+
+tol_px (default None = 0: the strict exact hull): drop vertices within tol_px of the line through
+their two neighbours, repeated round the polygon until none is (at least 3 vertices are kept;
+docs/hull.md "Tolerance"); for noisy measured points, where nearly collinear edge points
+otherwise become vertices.
 
 Defined answers for every input: points on an edge are not vertices; coincident points count once
 (the smallest index); all points collinear -> the two end points; one or two distinct points ->

@@ -69,6 +69,16 @@ Mat3 read_mat3(nb::handle h, const char* what) {
   return R;
 }
 
+void set_distortion(Camera& cam, const std::vector<double>& d, const char* who) {
+  if (!(d.empty() || d.size() == 4 || d.size() == 5 || d.size() == 8))
+    throw InvalidInput(std::string(who) + ": distortion must have 4, 5 or 8 coefficients "
+                       "(k1, k2, p1, p2[, k3[, k4, k5, k6]]), got " + std::to_string(d.size()) +
+                       " (thin-prism and tilt terms are not modelled)");
+  for (double v : d)
+    if (!std::isfinite(v)) throw InvalidInput(std::string(who) + ": distortion coefficients must be finite");
+  for (int i = 0; i < 8; ++i) cam.dist[i] = i < static_cast<int>(d.size()) ? d[i] : 0.0;
+}
+
 NpF64 vec_to_np(const std::vector<double>& v, std::initializer_list<size_t> shape) {
   double* d;
   auto a = new_array<double>(shape, d);
@@ -85,7 +95,8 @@ void register_model(nb::module_& m) {
       .def(
           "__init__",
           [](Camera* c, double fx, std::optional<double> fy, std::optional<double> cx,
-             std::optional<double> cy, double width, double height) {
+             std::optional<double> cy, double width, double height, double skew,
+             std::optional<std::vector<double>> distortion) {
             Camera cam;
             cam.fx = fx;
             cam.fy = fy ? *fy : fx;
@@ -93,12 +104,96 @@ void register_model(nb::module_& m) {
             cam.height = height;
             cam.cx = cx ? *cx : 0.5 * width;
             cam.cy = cy ? *cy : 0.5 * height;
+            cam.skew = skew;
+            if (distortion) set_distortion(cam, *distortion, "Camera");
             if (!cam.valid())
-              throw InvalidInput("Camera: focal lengths must be finite and > 0, image size finite and >= 0");
+              throw InvalidInput("Camera: focal lengths must be finite and > 0, image size finite and >= 0, "
+                                 "skew and distortion finite");
             new (c) Camera(cam);
           },
           nb::arg("focal_px"), nb::arg("fy") = nb::none(), nb::arg("cx") = nb::none(),
-          nb::arg("cy") = nb::none(), nb::arg("width") = 0.0, nb::arg("height") = 0.0)
+          nb::arg("cy") = nb::none(), nb::arg("width") = 0.0, nb::arg("height") = 0.0,
+          nb::arg("skew") = 0.0, nb::arg("distortion") = nb::none())
+      .def_static(
+          "from_opencv",
+          [](nb::handle K_, nb::handle dist_, nb::handle size_) {
+            const Mat3 K = read_mat3(K_, "Camera.from_opencv: K");
+            if (!K.allFinite()) throw InvalidInput("Camera.from_opencv: K must be finite");
+            if (K(1, 0) != 0.0 || K(2, 0) != 0.0 || K(2, 1) != 0.0 || K(2, 2) != 1.0)
+              throw InvalidInput("Camera.from_opencv: K must be [[fx, s, cx], [0, fy, cy], [0, 0, 1]]");
+            Camera cam;
+            cam.fx = K(0, 0);
+            cam.fy = K(1, 1);
+            cam.skew = K(0, 1);
+            cam.cx = K(0, 2);
+            cam.cy = K(1, 2);
+            std::vector<double> d;
+            if (!dist_.is_none()) {
+              std::vector<std::vector<double>> d2;
+              if (nb::try_cast(dist_, d2)) {  // (1, n) or (n, 1) as OpenCV returns it
+                for (auto& r : d2) d.insert(d.end(), r.begin(), r.end());
+              } else if (!nb::try_cast(dist_, d)) {
+                throw InvalidInput("Camera.from_opencv: dist must be a sequence of 4, 5 or 8 numbers (or None)");
+              }
+            }
+            set_distortion(cam, d, "Camera.from_opencv");
+            std::vector<double> sz;
+            if (!nb::try_cast(size_, sz) || sz.size() != 2)
+              throw InvalidInput("Camera.from_opencv: image_size must be (width, height) in pixels");
+            cam.width = sz[0];
+            cam.height = sz[1];
+            if (!(cam.width > 0) || !(cam.height > 0))
+              throw InvalidInput("Camera.from_opencv: image_size must be (width, height), both > 0");
+            if (!cam.valid())
+              throw InvalidInput("Camera.from_opencv: fx, fy must be finite and > 0, everything finite");
+            return cam;
+          },
+          nb::arg("K"), nb::arg("dist").none(), nb::arg("image_size"),
+          "Camera from OpenCV's intrinsics: K (3x3, [[fx, s, cx], [0, fy, cy], [0, 0, 1]]), the distortion "
+          "vector (k1, k2, p1, p2[, k3[, k4, k5, k6]]) as cv2.calibrateCamera returns it (or None), and "
+          "image_size (width, height) in pixels. Thin-prism and tilt terms are not modelled.")
+      .def_ro("skew", &Camera::skew)
+      .def_prop_ro("distortion", [](const Camera& c) {
+        Eigen::Matrix<double, 8, 1> d;
+        for (int i = 0; i < 8; ++i) d(i) = c.dist[i];
+        return d;
+      }, "OpenCV distortion coefficients (k1, k2, p1, p2, k3, k4, k5, k6).")
+      .def_prop_ro("K", [](const Camera& c) {
+        Mat3 K;
+        K << c.fx, c.skew, c.cx, 0.0, c.fy, c.cy, 0.0, 0.0, 1.0;
+        return K;
+      }, "OpenCV's 3x3 camera matrix.")
+      .def("to_opencv", [](const Camera& c) {
+        Mat3 K;
+        K << c.fx, c.skew, c.cx, 0.0, c.fy, c.cy, 0.0, 0.0, 1.0;
+        const bool rational = c.dist[5] != 0.0 || c.dist[6] != 0.0 || c.dist[7] != 0.0;
+        const size_t nd = rational ? 8 : 5;
+        double* d;
+        auto a = new_array<double>({nd}, d);
+        for (size_t i = 0; i < nd; ++i) d[i] = c.dist[i];
+        return nb::make_tuple(K, a, nb::make_tuple(c.width, c.height));
+      }, "(K (3x3), dist (5 or 8: k1, k2, p1, p2, k3[, k4, k5, k6]), (width, height)) for cv2 functions.")
+      .def_prop_ro("is_pinhole", [](const Camera& c) { return c.pinhole(); },
+                   "True without skew and distortion (the paper's camera).")
+      .def("undistort_points", [](const Camera& c, CArr<double, 2> xy) {
+        if (xy.shape(1) != 2) throw InvalidInput("undistort_points: xy must have shape (n, 2)");
+        const size_t n = xy.shape(0);
+        double* o;
+        auto a = new_array<double>({n, 2}, o);
+        for (size_t i = 0; i < n; ++i)
+          if (!c.undistort(xy.data()[2 * i], xy.data()[2 * i + 1], o[2 * i], o[2 * i + 1]))
+            o[2 * i] = o[2 * i + 1] = NAN;
+        return a;
+      }, nb::arg("xy"), "Centred pixels (n, 2) -> normalised undistorted coordinates (x_c/z_c, y_c/z_c); "
+                        "NaN where the distortion model cannot be inverted.")
+      .def("distort_points", [](const Camera& c, CArr<double, 2> xn) {
+        if (xn.shape(1) != 2) throw InvalidInput("distort_points: xn must have shape (n, 2)");
+        const size_t n = xn.shape(0);
+        double* o;
+        auto a = new_array<double>({n, 2}, o);
+        for (size_t i = 0; i < n; ++i) c.to_pixels(xn.data()[2 * i], xn.data()[2 * i + 1], o[2 * i], o[2 * i + 1]);
+        return a;
+      }, nb::arg("xn"), "Normalised coordinates (n, 2) -> centred pixels, through skew and distortion.")
       .def_static(
           "from_sensor",
           [](double focal_mm, nb::object pixel_um, double width, double height) {
@@ -131,8 +226,15 @@ void register_model(nb::module_& m) {
       .def_ro("height", &Camera::height)
       .def_prop_ro("focal_px", [](const Camera& c) { return c.fx; })
       .def("__repr__", [](const Camera& c) {
-        return "Camera(fx=" + fmt(c.fx) + ", fy=" + fmt(c.fy) + ", cx=" + fmt(c.cx) +
-               ", cy=" + fmt(c.cy) + ", width=" + fmt(c.width) + ", height=" + fmt(c.height) + ")";
+        std::string r = "Camera(fx=" + fmt(c.fx) + ", fy=" + fmt(c.fy) + ", cx=" + fmt(c.cx) +
+                        ", cy=" + fmt(c.cy) + ", width=" + fmt(c.width) + ", height=" + fmt(c.height);
+        if (c.skew != 0.0) r += ", skew=" + fmt(c.skew);
+        if (c.distorted()) {
+          r += ", distortion=[";
+          for (int i = 0; i < 8; ++i) r += (i ? ", " : "") + fmt(c.dist[i]);
+          r += "]";
+        }
+        return r + ")";
       });
 
   nb::class_<PoseEx>(m, "Pose",
@@ -224,6 +326,23 @@ void register_model(nb::module_& m) {
                fmt(p.angles(2) / kDeg) + "]";
         return s + ")";
       });
+
+  m.def(
+      "project",
+      [](const Camera& cam, const PoseEx& pose, CArr<double, 2> pts) {
+        Linearizer lin;
+        check(Linearizer::make_for_projection(cam, pose.pose, lin), "pose");
+        const size_t n = pts.shape(0);
+        if (pts.shape(1) != 3) throw InvalidInput("points must have shape (m, 3)");
+        double* xy;
+        std::uint8_t* vis;
+        auto axy = new_array<double>({n, 2}, xy);
+        auto av = new_array<std::uint8_t>({n}, vis);
+        project_points(lin, pts.data(), static_cast<std::int64_t>(n), xy, vis);
+        return nb::make_tuple(axy, av);
+      },
+      nb::arg("camera"), nb::arg("pose"), nb::arg("points"),
+      "Project points (no attitude chart involved): returns (xy (m,2) centred pixels, visibility (m,) uint8).");
 
   m.def(
       "linearise",

@@ -199,7 +199,8 @@ void register_select(nb::module_& m) {
          std::optional<CArr<double, 1>> sigma, int attitude, bool certify, double time_limit, double gap_tol,
          std::uint64_t seed, int threads, ExchangeStart start, std::int64_t both_below, int direction,
          std::int64_t max_nodes, double max_subsets, double rel_tol, std::int64_t max_iter,
-         std::optional<CArr<double, 2>> image_xy, std::optional<CArr<std::int64_t, 1>> candidates, bool clamp_k) {
+         std::optional<CArr<double, 2>> image_xy, std::optional<CArr<std::int64_t, 1>> candidates, bool clamp_k,
+         double hull_tol_px) {
         const std::int64_t m_ = static_cast<std::int64_t>(pts.shape(0));
         if (pts.shape(1) != 3) throw InvalidInput("points must have shape (m, 3)");
         if (sigma && static_cast<std::int64_t>(sigma->shape(0)) != m_)
@@ -238,6 +239,9 @@ void register_select(nb::module_& m) {
         s.max_subsets = max_subsets;
         s.rel_tol = rel_tol;
         s.max_iter = max_iter;
+        if (!(hull_tol_px >= 0.0) || !std::isfinite(hull_tol_px))
+          throw InvalidInput("hull_tol_px must be finite and >= 0, got " + std::to_string(hull_tol_px));
+        s.hull_tol_px = hull_tol_px;
         SelectInput in;
         in.camera = cam;
         in.pose = pose.pose;
@@ -339,7 +343,7 @@ void register_select(nb::module_& m) {
       nb::arg("criterion"), nb::arg("sigma").none(), nb::arg("attitude"), nb::arg("certify"), nb::arg("time_limit"),
       nb::arg("gap_tol"), nb::arg("seed"), nb::arg("threads"), nb::arg("start"), nb::arg("both_below"),
       nb::arg("direction"), nb::arg("max_nodes"), nb::arg("max_subsets"), nb::arg("rel_tol"), nb::arg("max_iter"),
-      nb::arg("image_xy").none(), nb::arg("candidates").none(), nb::arg("clamp_k"),
+      nb::arg("image_xy").none(), nb::arg("candidates").none(), nb::arg("clamp_k"), nb::arg("hull_tol_px") = 0.0,
       "The selection engine (hullnav::select): use hullnav.select / hullnav.select_from_image.");
 
   m.def(

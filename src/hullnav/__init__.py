@@ -17,7 +17,8 @@ from .errors import (
 from .hull import convex_hull
 from .model import Camera, Dop, DopBatch, Pose, Projection, dop, jacobian, project
 from .select import Criterion, ExchangeStart, Method, Selection, methods, select
-from .estimate import PoseEstimate, estimate_pose
+from .estimate import PoorFitWarning, PoseEstimate, estimate_pose
+from .camera_io import read_camera, write_camera
 from .robust import Consensus, reject_outliers
 from .pipeline import ImagePose, pose_from_image, select_from_image
 
@@ -36,6 +37,9 @@ __all__ = [
     "select",
     "estimate_pose",
     "PoseEstimate",
+    "PoorFitWarning",
+    "read_camera",
+    "write_camera",
     "reject_outliers",
     "Consensus",
     "select_from_image",

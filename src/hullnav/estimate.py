@@ -12,13 +12,20 @@ import numpy as np
 
 from . import _core
 from .errors import InvalidInputError
-from .model import Camera, Pose, _attitude, _sigma, as_points
+import warnings
+
+from .model import Camera, Pose, _attitude, _sigma, as_points, to_centered
+
+
+class PoorFitWarning(UserWarning):
+    """A pose was found but its reprojection RMS is far above the stated sigma (fit_ok is False)."""
 
 PoseEstimate = _core.PoseEstimate
 
 
-def check_correspondences(camera, points, image_xy) -> tuple[np.ndarray, np.ndarray]:
-    """Validate a camera and m target points (m, 3) with their image points (m, 2)."""
+def check_correspondences(camera, points, image_xy, pixels: str = "centered") -> tuple[np.ndarray, np.ndarray]:
+    """Validate a camera and m target points (m, 3) with their image points (m, 2); returns the
+    image points in centred pixels (converted from OpenCV pixels for ``pixels="opencv"``)."""
     if not isinstance(camera, Camera):
         raise InvalidInputError(f"camera must be a hullnav.Camera, got {type(camera).__name__}")
     pts = as_points(points)
@@ -30,24 +37,34 @@ def check_correspondences(camera, points, image_xy) -> tuple[np.ndarray, np.ndar
         raise InvalidInputError(f"image_xy must have shape ({len(pts)}, 2), got {xy.shape}")
     if not np.isfinite(pts).all() or not np.isfinite(xy).all():
         raise InvalidInputError("points and image_xy must be finite (no NaN or inf)")
-    return pts, xy
+    return pts, to_centered(camera, xy, pixels)
 
 
 def estimate_pose(camera: Camera, points, image_xy, initial: Pose | None = None, sigma_px=1.0, *,
-                  attitude: str = "euler", both: bool = False, max_iterations: int = 50):
-    """Estimate the pose from target points (m, 3) [m] and their image points (m, 2) [px from the
-    principal point, as ``hullnav.project`` returns them].
+                  attitude: str = "euler", both: bool = False, max_iterations: int = 50,
+                  pixels: str = "centered", warn: bool = True):
+    """Estimate the pose from target points (m, 3) [m] and their image points (m, 2): pixels from
+    the principal point (``pixels="centered"``, as ``hullnav.project`` returns them) or raw OpenCV
+    pixels (``pixels="opencv"``: u, v from the top-left corner, distorted, as cv2 detectors return
+    them; the camera's distortion is in the model, so do not undistort them by hand).
 
-    Returns a :class:`PoseEstimate` (``.pose``, ``.covariance``, ``.reprojection_rms``,
-    ``.iterations``, ``.converged``).  ``both=True`` returns a list with the planar target's two
+    Without ``initial`` the best of several starts is refined (homography or DLT, the planar
+    mirror, the best-fit plane's homography for nearly planar targets; docs/cameras.md); with
+    ``initial`` only that pose is refined, and 3 correspondences suffice.
+    Returns a :class:`PoseEstimate` (``.pose``, ``.covariance`` in ``.covariance_attitude``'s chart,
+    ``.reprojection_rms``, ``.rms_ratio``, ``.fit_ok``, ``.ok``, ``.iterations``, ``.converged``).
+    A pose whose reprojection RMS is above 3 sigma has ``fit_ok=False`` and, with ``warn=True``,
+    emits a :class:`PoorFitWarning`.  ``both=True`` returns a list with the planar target's two
     candidates of the two-fold ambiguity (best first; one item if the second does not exist).
     Too few points, degenerate geometry or a failure to converge raise a :class:`HullnavError`.
     """
-    pts, xy = check_correspondences(camera, points, image_xy)
+    pts, xy = check_correspondences(camera, points, image_xy, pixels)
     if initial is not None and not isinstance(initial, Pose):
         raise InvalidInputError(f"initial must be a hullnav.Pose or None, got {type(initial).__name__}")
     if not isinstance(max_iterations, (int, np.integer)) or max_iterations < 1:
         raise InvalidInputError("max_iterations must be a positive integer")
     s, sa = _sigma(sigma_px, len(pts))
     res = _core.estimate_pose(camera, pts, xy, initial, s, sa, _attitude(attitude), both, int(max_iterations))
+    if warn and not res[0].fit_ok:
+        warnings.warn(PoorFitWarning(res[0].warning), stacklevel=2)
     return res if both else res[0]

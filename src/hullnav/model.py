@@ -1,7 +1,8 @@
 """The measurement model: camera, pose, projection, Jacobian and DOP (numpy in, numpy out).
 
 All computation happens in the C++ core (``hullnav._core``); this module only normalises inputs.
-Units: image coordinates in pixels from the principal point, positions in metres, angles in
+Units: image coordinates in pixels from the principal point (``pixels="centered"``, the default) or
+OpenCV pixels (``pixels="opencv"``), positions in metres, angles in
 radians (``Pose.from_euler`` takes degrees for convenience).  DOP is per pixel of image noise.
 """
 
@@ -21,6 +22,32 @@ Dop = _core.Dop
 DopBatch = _core.DopBatch
 
 ATTITUDES = {"euler": 0, "rotvec": 1}
+
+#: Pixel conventions of image coordinates at every entry point (``pixels=``):
+#: "centered": (x, y) = (u - cx, v - cy), pixels from the principal point (the paper's frame; for a
+#: camera with distortion, of the real distorted image); "opencv": (u, v) from the image's top-left
+#: corner as cv2 detectors return them (distorted, not undistorted by hand).
+PIXELS = ("centered", "opencv")
+
+
+def check_pixels(pixels) -> str:
+    if pixels == "centered" or pixels == "opencv":
+        return pixels
+    raise InvalidInputError(f"pixels must be 'centered' or 'opencv', got {pixels!r}")
+
+
+def to_centered(camera, xy: np.ndarray, pixels: str) -> np.ndarray:
+    """Image points in ``pixels`` convention -> centred pixels (a new array for "opencv")."""
+    if check_pixels(pixels) == "centered":
+        return xy
+    return np.ascontiguousarray(xy - np.array([camera.cx, camera.cy]))
+
+
+def from_centered(camera, xy: np.ndarray, pixels: str) -> np.ndarray:
+    """Centred pixels -> ``pixels`` convention."""
+    if check_pixels(pixels) == "centered":
+        return xy
+    return xy + np.array([camera.cx, camera.cy])
 
 
 class SensorCamera:
@@ -120,12 +147,16 @@ class Projection:
         return len(self.xy)
 
 
-def project(camera: Camera, pose: Pose, points) -> Projection:
-    """Project target-frame points (m, 3) [m] to the image (m, 2) [px from the principal point]."""
+def project(camera: Camera, pose: Pose, points, *, pixels: str = "centered") -> Projection:
+    """Project target-frame points (m, 3) [m] to the image (m, 2): pixels from the principal point
+    (``pixels="centered"``) or OpenCV pixels from the top-left corner (``pixels="opencv"``), through
+    the camera's skew and distortion.  Depends only on the rotation (no attitude chart: works at
+    theta = +-90 deg)."""
     _check(camera, pose)
+    check_pixels(pixels)
     pts = as_points(points)
-    _, xy, status = _core.linearise(camera, pose, pts, 0)
-    return Projection(xy=xy, status=status)
+    xy, status = _core.project(camera, pose, pts)
+    return Projection(xy=from_centered(camera, xy, pixels), status=status)
 
 
 def jacobian(camera: Camera, pose: Pose, points, *, attitude: str = "euler",

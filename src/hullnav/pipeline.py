@@ -25,7 +25,13 @@ from .errors import InvalidInputError, TooFewPointsError
 from .estimate import PoseEstimate, estimate_pose
 from .model import Camera, Pose
 from .robust import Consensus, _check_inputs, reject_outliers
-from .select import Selection, engine_args, min_points
+from .select import Selection, check_hull_tol, engine_args, min_points
+
+#: Default hull tolerance on *measured* image points (px): see docs/cameras.md.  Sub-pixel corner
+#: detectors have sigma ~0.05-0.3 px, and lens distortion bows a straight target edge by pixels;
+#: 1 px drops the nearly collinear edge points that noise turns into hull vertices while keeping
+#: every corner of a target that spans more than a few pixels.
+MEASURED_HULL_TOL_PX = 1.0
 
 
 def _candidates(inliers, m: int) -> np.ndarray:
@@ -53,7 +59,8 @@ def select_from_image(camera: Camera, points, image_xy, method: str = "hull", k:
                       gap_tol: float = 1e-4, seed: int | None = None, threads: int | None = None,
                       start: str = "auto", both_below: int = 40, direction: str = "backward",
                       max_nodes: int | None = None, max_subsets: float = 2e9, rel_tol: float = 1e-7,
-                      max_iter: int | None = None, **unknown) -> Selection:
+                      max_iter: int | None = None, pixels: str = "centered", hull_tol_px=None,
+                      **unknown) -> Selection:
     """Select k of the measured correspondences with ``method`` (one call into the C++ engine).
 
     ``points`` (m, 3) target-frame metres, ``image_xy`` (m, 2) *measured* pixels from the principal
@@ -64,12 +71,17 @@ def select_from_image(camera: Camera, points, image_xy, method: str = "hull", k:
     behind the camera are dropped; a k above the candidates takes them all.  Returns a
     :class:`Selection` whose ``indices`` index the input rows and whose DOP is evaluated at that pose;
     ``extra["n_candidates"]`` counts the candidates.  The options are :func:`hullnav.select`'s.
+    ``pixels``: "centered" or "opencv" (raw cv2 detections).  ``hull_tol_px`` (default None:
+    :data:`MEASURED_HULL_TOL_PX`): the hull drops vertices within this distance of the line through
+    their neighbours, so noisy detections of a straight edge do not all become hull vertices
+    (docs/cameras.md); 0 gives the strict exact hull.
     """
     if pose is not None and not isinstance(pose, Pose):
         raise InvalidInputError(f"pose must be a hullnav.Pose or None, got {type(pose).__name__}")
-    pts, xy = _check_inputs(camera, points, image_xy)
+    pts, xy = _check_inputs(camera, points, image_xy, pixels)
     m = len(pts)
     cand = _candidates(inliers, m)
+    tol = MEASURED_HULL_TOL_PX if hull_tol_px is None else check_hull_tol(hull_tol_px)
     args = engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit, gap_tol, seed, threads,
                        start, both_below, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown,
                        "select_from_image")
@@ -77,8 +89,8 @@ def select_from_image(camera: Camera, points, image_xy, method: str = "hull", k:
     if len(cand) < need:
         raise TooFewPointsError(f"need at least {need} candidate correspondences, got {len(cand)} of {m}")
     if pose is None:
-        pose = estimate_pose(camera, pts[cand], xy[cand], sigma_px=1.0).pose
-    sel = _core.select(camera, pose, pts, *args, xy, cand, True)
+        pose = estimate_pose(camera, pts[cand], xy[cand], sigma_px=1.0, warn=False).pose
+    sel = _core.select(camera, pose, pts, *args, xy, cand, True, tol)
     sel.extra["n_candidates"] = int(len(cand))
     return sel
 
@@ -104,7 +116,7 @@ class ImagePose:
 def pose_from_image(camera: Camera, points, image_xy, method: str = "hull", k: int | None = None,
                     criterion: str = "pdop", *, robust: bool = True, initial: Pose | None = None,
                     sigma_px=1.0, threshold_px: float = 3.0, seed: int = 0, ransac: dict | None = None,
-                    **options) -> ImagePose:
+                    pixels: str = "centered", **options) -> ImagePose:
     """The whole chain from measured correspondences to a pose.
 
     1. ``robust=True``: :func:`reject_outliers` (``threshold_px``, ``seed`` and the keyword
@@ -116,9 +128,13 @@ def pose_from_image(camera: Camera, points, image_xy, method: str = "hull", k: i
        than cold matters on planar targets: a small, DOP-optimal subset can make the two branches of
        the planar two-fold ambiguity almost equally good, and a cold start then picks the wrong one
        (docs/pipeline.md).  ``robust=False`` without ``initial`` starts cold.
+
+    ``pixels="opencv"`` takes raw cv2 detections (u, v from the top-left corner, distorted).
+    The result's ``estimate.fit_ok`` is False (and ``.ok`` too) when the reprojection RMS is far
+    above ``sigma_px``.
     """
     t0 = time.perf_counter()
-    pts, xy = _check_inputs(camera, points, image_xy)
+    pts, xy = _check_inputs(camera, points, image_xy, pixels)
     cons = None
     if robust:
         cons = reject_outliers(camera, pts, xy, threshold_px=threshold_px, seed=seed, **(ransac or {}))
@@ -126,7 +142,7 @@ def pose_from_image(camera: Camera, points, image_xy, method: str = "hull", k: i
     lin = initial if initial is not None else (cons.pose if cons is not None else None)
     if lin is None:
         lin = estimate_pose(camera, pts if cons is None else pts[cons.mask],
-                            xy if cons is None else xy[cons.mask]).pose
+                            xy if cons is None else xy[cons.mask], warn=False).pose
     sel = select_from_image(camera, pts, xy, method, k, criterion, pose=lin, inliers=cons, sigma_px=sigma_px,
                             **options)
     t2 = time.perf_counter()
@@ -134,6 +150,11 @@ def pose_from_image(camera: Camera, points, image_xy, method: str = "hull", k: i
     sig = sigma_px if np.ndim(sigma_px) == 0 else np.asarray(sigma_px)[idx]
     start = initial if initial is not None else (cons.pose if cons is not None else None)
     est = estimate_pose(camera, pts[idx], xy[idx], initial=start, sigma_px=sig)
+    if not est.fit_ok:
+        import warnings
+
+        from .estimate import PoorFitWarning
+        warnings.warn(PoorFitWarning(est.warning), stacklevel=2)
     t3 = time.perf_counter()
     return ImagePose(pose=est.pose, estimate=est, selection=sel, consensus=cons, linearised_at=lin,
                      seconds={"reject": t1 - t0, "select": t2 - t1, "estimate": t3 - t2, "total": t3 - t0})

@@ -110,18 +110,20 @@ def _projections(X, u):
 def reject_outliers(camera: Camera, points, image_xy, *, model: str = "auto", threshold_px: float = 3.0,
                     confidence: float = 0.999, min_iterations: int = 50, max_iterations: int = 5000,
                     refine: int = 5, min_inliers: int | None = None, seed: int = 0,
-                    batch: int = 128) -> Consensus:
+                    batch: int = 128, pixels: str = "centered") -> Consensus:
     """Find the correspondences consistent with one pose (RANSAC/MSAC; see the module docstring).
 
     ``points`` (m, 3) target-frame metres (or (m, 2): z = 0), ``image_xy`` (m, 2) measured pixels
-    from the principal point.  ``model``: "auto" (homography if every z = 0, else "dlt"),
+    from the principal point (``pixels="centered"``) or OpenCV pixels (``pixels="opencv"``).
+    Hypotheses are formed on undistorted normalised coordinates (the camera's distortion model);
+    the consensus pose's residuals are in the real, distorted image.  ``model``: "auto" (homography if every z = 0, else "dlt"),
     "homography" (planar targets only) or "dlt" (needs points that are not coplanar).
     ``min_inliers`` (default: the minimal sample + 2, i.e. 6 for a homography, 8 for the DLT) is the
     least support a consensus must have: a minimal sample always fits itself.  Returns a
     :class:`Consensus`.
     """
     t_start = time.perf_counter()
-    pts, xy = _check_inputs(camera, points, image_xy)
+    pts, xy = _check_inputs(camera, points, image_xy, pixels)
     m = len(pts)
     planar_pts = bool(np.all(pts[:, 2] == 0.0))
     if model == "auto":
@@ -150,7 +152,12 @@ def reject_outliers(camera: Camera, points, image_xy, *, model: str = "auto", th
         raise InvalidInputError(f"min_inliers must be at least {s_min} for model {model!r}, got {need_in}")
 
     fx, fy = camera.fx, camera.fy
-    u = xy / np.array([fx, fy])                       # normalised image coordinates
+    if camera.is_pinhole:
+        u = xy / np.array([fx, fy])                   # normalised image coordinates
+    else:
+        u = camera.undistort_points(xy)               # through skew and distortion
+        if not np.isfinite(u).all():
+            raise InvalidInputError("image_xy: some points lie outside the camera's invertible distortion domain")
     T2 = threshold_px**2
     # Scale for the degeneracy tests: a sample triangle must have at least this fraction of the
     # bounding-box area (about 1e-4 of it).
@@ -215,7 +222,7 @@ def reject_outliers(camera: Camera, points, image_xy, *, model: str = "auto", th
         if mask.sum() < need:
             break
         try:
-            est = estimate_pose(camera, pts[mask], xy[mask], initial=pose)
+            est = estimate_pose(camera, pts[mask], xy[mask], initial=pose, warn=False)
         except HullnavError:
             break
         pr = project(camera, est.pose, pts)

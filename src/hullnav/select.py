@@ -15,7 +15,17 @@ import numpy as np
 
 from . import _core
 from .errors import InvalidInputError
-from .model import Camera, Pose, _check, as_points
+from .model import Camera, Pose, _check, as_points, check_pixels
+
+
+def check_hull_tol(tol) -> float:
+    """hull_tol_px as a float: finite and >= 0."""
+    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.integer, np.floating)):
+        raise InvalidInputError(f"hull_tol_px must be a number >= 0, got {tol!r}")
+    t = float(tol)
+    if not (math.isfinite(t) and t >= 0):
+        raise InvalidInputError(f"hull_tol_px must be finite and >= 0, got {tol!r}")
+    return t
 
 Selection = _core.Selection
 Method = _core.Method
@@ -180,7 +190,8 @@ def select(camera: Camera, pose: Pose, points, method: str = "hull", k: int | No
            time_limit: float | None = None, gap_tol: float = 1e-4, seed: int | None = None,
            threads: int | None = None, start: str = "auto", both_below: int = 40, direction: str = "backward",
            max_nodes: int | None = None, max_subsets: float = 2e9, rel_tol: float = 1e-7,
-           max_iter: int | None = None, **unknown) -> Selection:
+           max_iter: int | None = None, hull_tol_px: float = 0.0, pixels: str = "centered",
+           **unknown) -> Selection:
     """Select k of the visible feature points with ``method`` (one call into the C++ engine).
 
     Points behind the camera or outside the image are never selected (they are not visible).
@@ -195,12 +206,21 @@ def select(camera: Camera, pose: Pose, points, method: str = "hull", k: int | No
     ``both_below``: with "auto", backward greedy too when n <= it.  ``direction``: greedy.
     ``max_nodes``: optimal.  ``max_subsets``: brute-force refuses more subsets without a time limit.
     ``rel_tol``, ``max_iter``: relaxation and certificate.  Unknown options are refused.
+    ``hull_tol_px`` (default 0: the exact strict hull, the paper's selection): the hull drops
+    vertices within this distance (px) of the line through their neighbours (docs/hull.md); at a
+    known pose the projections are exact, so 0 is the default here, while
+    :func:`select_from_image` defaults to 1 px for measured points (docs/cameras.md).
+    ``pixels``: accepted for the same signature as the image-based calls; ``select`` takes no
+    image coordinates, so it changes nothing here.
     See :func:`methods` and docs/selection.md.
     """
     if type(camera) is not Camera or type(pose) is not Pose:
         _check(camera, pose)
+    if pixels != "centered":
+        check_pixels(pixels)
+    tol = 0.0 if type(hull_tol_px) is float and hull_tol_px == 0.0 else check_hull_tol(hull_tol_px)
     pts = as_points(points)
     a = engine_args(method, k, criterion, sigma_px, pts.shape[0], attitude, certify, time_limit, gap_tol, seed,
                     threads, start, both_below, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown,
                     "select")
-    return _core.select(camera, pose, pts, *a, None, None, False)
+    return _core.select(camera, pose, pts, *a, None, None, False, tol)

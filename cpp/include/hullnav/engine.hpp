@@ -113,6 +113,8 @@ struct SelectSettings {
   double max_subsets = 2e9;             // brute-force: refuse more subsets unless a time limit is set
   double rel_tol = 1e-7;                // relaxation / certify: relative convergence of the bound
   std::int64_t max_iter = 0;            // relaxation: iterations (0: automatic)
+  double hull_tol_px = 0.0;             // hull: drop vertices within this distance of their neighbours' line
+                                        // (simplify_hull, hull.hpp); 0: the strict exact hull
 };
 
 // The problem: target-frame points (m x 3, metres) seen by `camera` at `pose`.
@@ -378,6 +380,7 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
   std::int64_t h = 0;
   if (need_hull) {
     s = convex_hull(xy, n, HullMethod::monotone, -1, hws, hull, h);
+    if (s == Status::ok) s = simplify_hull(xy, hull, h, set.hull_tol_px);
     if (s != Status::ok) return fail(out, s, SelectReason::method_failed);
     out.hull_size = h;
   }

@@ -37,6 +37,11 @@ struct Estimate {
   double cost = 0.0;               // sum of weighted squared residuals
   int iterations = 0;
   bool converged = false;
+  Attitude chart = Attitude::euler_paper;  // the chart G is in: covariance_chart, or rotvec when the
+                                           // Euler chart is singular at the solution (gimbal lock)
+  int candidate = 0;                       // which start won (estimate_pose: 0 the DLT/homography
+                                           // start, 1 its planar mirror, 2 the plane-fit homography,
+                                           // 3 its mirror, -1 the caller's initial pose)
 };
 
 inline Mat3 rodrigues(const Vec3& w) {
@@ -192,10 +197,53 @@ inline Status reprojection_cost(const Camera& cam, const Mat3& R, const Vec3& t,
   for (std::int64_t i = 0; i < m; ++i) {
     const Vec3 s = R * Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]) + t;
     if (!(s(2) > 0.0)) return Status::behind_camera;
-    const double ex = xy[2 * i] - cam.fx * s(0) / s(2), ey = xy[2 * i + 1] - cam.fy * s(1) / s(2);
+    double px, py;
+    if (cam.pinhole()) {
+      px = cam.fx * s(0) / s(2);
+      py = cam.fy * s(1) / s(2);
+    } else {
+      cam.to_pixels(s(0) / s(2), s(1) / s(2), px, py);
+    }
+    const double ex = xy[2 * i] - px, ey = xy[2 * i + 1] - py;
     cost += (w ? w[i] : 1.0) * (ex * ex + ey * ey);
   }
   return Status::ok;
+}
+
+// (H^T W H)^{-1} at (R, t) in the chart `att`.
+inline Status covariance_at(const Camera& cam, const Mat3& R, const Vec3& t, const double* P, const double* w,
+                            std::int64_t m, Attitude att, Mat6& G) {
+  Pose pose;
+  pose.R = R;
+  pose.t = t;
+  Linearizer lin;
+  Status s = Linearizer::make(cam, pose, att, nullptr, lin);
+  if (s != Status::ok) return s;
+  Mat6 A = Mat6::Zero();
+  for (std::int64_t i = 0; i < m; ++i) {
+    Mat26 J;
+    Vec2 q;
+    if (lin.jacobian(Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]), J, q) != Status::ok) return Status::behind_camera;
+    A.noalias() += (w ? w[i] : 1.0) * J.transpose() * J;
+  }
+  return invert_information(A, G);
+}
+
+// Chirality repair of a start: when (R, t) puts a point on or behind the camera plane, move the
+// target back along the optical axis until the nearest point is in front by a margin (a tenth of
+// the target's extent, at least 1e-6 of the distance).  LM then pulls it back in.
+inline void push_in_front(const double* P, std::int64_t m, const Vec3& centroid, Mat3& R, Vec3& t) {
+  double zmin = INFINITY, ext = 0.0;
+  for (std::int64_t i = 0; i < m; ++i) {
+    const Vec3 p(P[3 * i], P[3 * i + 1], P[3 * i + 2]);
+    const double z = (R * p + t)(2);
+    zmin = z < zmin ? z : zmin;
+    const double e = (p - centroid).norm();
+    ext = e > ext ? e : ext;
+  }
+  if (zmin > 0.0) return;
+  const double margin = std::max(0.1 * ext, 1e-6 * (t.norm() + ext)) + 1e-12;
+  t(2) += margin - zmin;
 }
 
 // Levenberg–Marquardt refinement from (R, t) in `out.pose`.
@@ -268,21 +316,14 @@ inline Status refine_pose(const Camera& cam, const double* P, const double* xy, 
   out.pose.t = t;
   out.cost = cost;
   out.rms = std::sqrt(cost / (2.0 * double(m)));
-  // covariance at the solution in the requested chart
-  Pose pose;
-  pose.R = R;
-  pose.t = t;
-  Linearizer lin;
-  s = Linearizer::make(cam, pose, opt.covariance_chart, nullptr, lin);
-  if (s != Status::ok) return s;
-  Mat6 A = Mat6::Zero();
-  for (std::int64_t i = 0; i < m; ++i) {
-    Mat26 J;
-    Vec2 q;
-    if (lin.jacobian(Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]), J, q) != Status::ok) return Status::behind_camera;
-    A.noalias() += (w ? w[i] : 1.0) * J.transpose() * J;
+  // covariance at the solution in the requested chart; where the Euler chart is singular (gimbal
+  // lock, or H^T H singular only in that chart) the rotation-vector chart, which has no singularity
+  s = covariance_at(cam, R, t, P, w, m, opt.covariance_chart, out.G);
+  out.chart = opt.covariance_chart;
+  if (s != Status::ok && opt.covariance_chart == Attitude::euler_paper) {
+    s = covariance_at(cam, R, t, P, w, m, Attitude::rotvec_camera, out.G);
+    out.chart = Attitude::rotvec_camera;
   }
-  s = invert_information(A, out.G);
   if (s != Status::ok) return s;
   return out.converged ? Status::ok : Status::not_converged;
 }
@@ -302,71 +343,162 @@ inline void planar_flip(const Pose& p, const Vec3& centroid, const Vec3& normal_
   q.t = cc - q.R * centroid;
 }
 
-// Full estimate: initialise (unless `use_initial`), refine; for planar targets optionally also
-// the second candidate. P: target points (m x 3), xy: image points, px from the principal point.
+// Refine one start and keep it when it beats `best` (lower cost; a converged result beats one
+// that is not).  Returns the refinement's status.
+inline Status try_candidate(const Camera& cam, const double* P, const double* xy, const double* w,
+                            std::int64_t m, const EstimateOptions& opt, const Pose& start, int id,
+                            Estimate& best, bool& have, Estimate* runner_up, Pose* refined = nullptr) {
+  Estimate e;
+  e.pose = start;
+  const Status s = refine_pose(cam, P, xy, w, m, opt, e);
+  if (s != Status::ok && s != Status::not_converged) return s;
+  if (refined) *refined = e.pose;
+  e.candidate = id;
+  const bool better = !have || (e.converged && !best.converged) ||
+                      (e.converged == best.converged && e.cost < best.cost);
+  if (better) {
+    if (have && runner_up) *runner_up = best;
+    best = e;
+    have = true;
+  } else if (runner_up && (runner_up->iterations < 0 || e.cost < runner_up->cost)) {
+    *runner_up = e;
+  }
+  return s;
+}
+
+// Homography start for a (near-)planar point set: local plane coordinates from the frame (c, B).
+inline Status init_planar(const Camera&, const double* P, const double* uv, std::int64_t m, const Vec3& c,
+                          const Mat3& B, double* Q, Mat3& R, Vec3& t) {
+  for (std::int64_t i = 0; i < m; ++i) {
+    const Vec3 d = B.transpose() * (Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]) - c);
+    Q[2 * i] = d(0);
+    Q[2 * i + 1] = d(1);
+  }
+  Mat3 Rl;
+  Vec3 tl;
+  const Status s = init_homography(Q, uv, m, Rl, tl);
+  if (s != Status::ok) return s;
+  // local frame -> target frame: S^c = Rl B^T (S^t - c) + tl
+  R = Rl * B.transpose();
+  if (R.determinant() < 0) return Status::singular;
+  t = tl - R * c;
+  return Status::ok;
+}
+
+// Full estimate: initialise (unless `use_initial`), refine; the best of several starts.
+// P: target points (m x 3), xy: image points in centred pixels (camera.hpp).
+//   * planar target: the homography start and its mirror (the two-fold ambiguity);
+//   * general target: the DLT start; and, when the DLT fails or the points are nearly coplanar
+//     (smallest spread below 5 % of the largest), also the homography of the best-fit plane and
+//     its mirror;
+//   * every start is pushed in front of the camera first (push_in_front), so a start that puts a
+//     point behind the camera is repaired, not refused.
+// With `use_initial`, the caller's pose is refined alone (>= 3 points: refinement only).
+// `second` (optional) receives the runner-up of the planar ambiguity (iterations = -1: none).
 inline Status estimate_pose(const Camera& cam, const double* P, const double* xy, const double* w,
                             std::int64_t m, bool use_initial, const EstimateOptions& opt,
                             Estimate& best, Estimate* second, double* work /* 4*m doubles */) {
-  if (m < 4) return Status::too_few_points;
+  if (m < (use_initial ? 3 : 4)) return Status::too_few_points;
   for (std::int64_t i = 0; i < 3 * m; ++i)
     if (!std::isfinite(P[i])) return Status::invalid_input;
   for (std::int64_t i = 0; i < 2 * m; ++i)
     if (!std::isfinite(xy[i])) return Status::invalid_input;
+  if (!cam.valid()) return Status::invalid_input;
   Vec3 c;
   Mat3 B;
   bool planar;
   plane_frame(P, m, c, B, planar);
-  if (!use_initial) {
-    double* uv = work;
-    for (std::int64_t i = 0; i < m; ++i) {
-      uv[2 * i] = xy[2 * i] / cam.fx;
-      uv[2 * i + 1] = xy[2 * i + 1] / cam.fy;
-    }
-    Mat3 R;
-    Vec3 t;
-    Status s;
-    if (planar) {
-      double* Q = work + 2 * m;
-      for (std::int64_t i = 0; i < m; ++i) {
-        const Vec3 d = B.transpose() * (Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]) - c);
-        Q[2 * i] = d(0);
-        Q[2 * i + 1] = d(1);
+  if (second) second->iterations = -1;
+  if (use_initial) {
+    Estimate e;
+    e.pose = best.pose;
+    const Status s = refine_pose(cam, P, xy, w, m, opt, e);
+    if (s != Status::ok && s != Status::not_converged) return s;
+    e.candidate = -1;
+    best = e;
+    if (planar && second && m >= 4) {  // the other branch of the planar ambiguity, on request
+      Pose q;
+      planar_flip(best.pose, c, B.col(2), q);
+      second->pose = q;
+      const Status s2 = refine_pose(cam, P, xy, w, m, opt, *second);
+      if (s2 != Status::ok && s2 != Status::not_converged) {
+        second->iterations = -1;
+      } else if (second->cost < best.cost) {
+        const Estimate tmp = best;
+        best = *second;
+        *second = tmp;
       }
-      Mat3 Rl;
-      Vec3 tl;
-      s = init_homography(Q, uv, m, Rl, tl);
-      // local frame -> target frame: S^c = Rl B^T (S^t - c) + tl
-      R = Rl * B.transpose();
-      if (R.determinant() < 0) return Status::singular;
-      t = tl - R * c;
-    } else {
-      s = init_dlt(P, uv, m, R, t);
     }
-    if (s != Status::ok) return s;
-    best.pose.R = R;
-    best.pose.t = t;
+    return best.converged ? Status::ok : Status::not_converged;
   }
-  Status s = refine_pose(cam, P, xy, w, m, opt, best);
-  if (s != Status::ok && s != Status::not_converged) return s;
-  // For a planar target without an initial pose always try the mirrored candidate: the
-  // homography start can fall in the basin of the wrong one of the two-fold ambiguity.
-  Estimate local;
-  if (planar && !second && !use_initial) second = &local;
-  if (planar && second) {
+  double* uv = work;
+  double* Q = work + 2 * m;
+  for (std::int64_t i = 0; i < m; ++i)
+    if (!cam.undistort(xy[2 * i], xy[2 * i + 1], uv[2 * i], uv[2 * i + 1])) return Status::invalid_input;
+  if (!planar && m < 6) return Status::too_few_points;
+  // near-planarity of a general target: spread along the plane normal vs. in the plane
+  double thin = 0.0;
+  {
+    double sn = 0.0, s1 = 0.0;
+    for (std::int64_t i = 0; i < m; ++i) {
+      const Vec3 d = B.transpose() * (Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]) - c);
+      sn += d(2) * d(2);
+      s1 += d(0) * d(0);
+    }
+    thin = s1 > 0 ? std::sqrt(sn / s1) : 0.0;
+  }
+  bool have = false;
+  Status last = Status::singular;
+  Estimate runner;
+  runner.iterations = -1;
+  Estimate* ru = planar ? &runner : nullptr;
+  auto run = [&](const Mat3& R0, const Vec3& t0, int id) {
+    Pose p0, r0;
+    p0.R = R0;
+    p0.t = t0;
+    push_in_front(P, m, c, p0.R, p0.t);
+    const Status s = try_candidate(cam, P, xy, w, m, opt, p0, id, best, have, ru, &r0);
+    if (s != Status::ok && s != Status::not_converged) {
+      last = s;
+      r0 = p0;
+    }
+    // the mirrored candidate of the refined pose (the planar two-fold ambiguity)
     Pose q;
-    planar_flip(best.pose, c, B.col(2), q);
-    second->pose = q;
-    const Status s2 = refine_pose(cam, P, xy, w, m, opt, *second);
-    if (s2 == Status::ok && second->cost < best.cost) {
-      const Estimate tmp = best;
-      best = *second;
-      *second = tmp;
-    } else if (s2 != Status::ok && s2 != Status::not_converged) {
-      second->converged = false;
-      second->iterations = -1;  // no second candidate
+    planar_flip(r0, c, B.col(2), q);
+    push_in_front(P, m, c, q.R, q.t);
+    const Status s2 = try_candidate(cam, P, xy, w, m, opt, q, id + 1, best, have, ru);
+    if (s2 != Status::ok && s2 != Status::not_converged) last = s2;
+  };
+  Mat3 R;
+  Vec3 t;
+  Status s0;
+  if (planar) {
+    s0 = init_planar(cam, P, uv, m, c, B, Q, R, t);
+    if (s0 == Status::ok) run(R, t, 0);
+    else last = s0;
+  } else {
+    s0 = init_dlt(P, uv, m, R, t);
+    if (s0 == Status::ok) {
+      Pose p0;
+      p0.R = R;
+      p0.t = t;
+      push_in_front(P, m, c, p0.R, p0.t);
+      const Status s = try_candidate(cam, P, xy, w, m, opt, p0, 0, best, have, nullptr);
+      if (s != Status::ok && s != Status::not_converged) last = s;
+    } else {
+      last = s0;
+    }
+    const bool dlt_good = have && best.converged && s0 == Status::ok;
+    if (!dlt_good || thin < 0.05) {
+      if (init_planar(cam, P, uv, m, c, B, Q, R, t) == Status::ok) {
+        ru = nullptr;
+        run(R, t, 2);
+      }
     }
   }
-  return s;
+  if (!have) return last;
+  if (second && planar) *second = runner;
+  return best.converged ? Status::ok : Status::not_converged;
 }
 
 }  // namespace hullnav

@@ -473,4 +473,54 @@ inline Status convex_hull(const double* xy, std::int64_t n, HullMethod method, s
   return Status::invalid_input;
 }
 
+// ---- tolerance for noisy hulls ---------------------------------------------------------------
+// Drop hull vertices that lie within `tol` (same units as xy, e.g. pixels) of the line through
+// their two neighbours, in place on the hull `out[0..count)` from convex_hull.  Passes run round
+// the polygon (each vertex judged against its current neighbours) until a full pass drops nothing,
+// so on return every remaining vertex is farther than tol from the line through its neighbours.
+// At least three vertices are kept.  tol <= 0 (or a hull of <= 3 vertices) changes nothing: the
+// strict, exact hull.  The result is still counter-clockwise and starts at its lowest-x (then
+// lowest-y) vertex.  The kept vertices are a subset of the exact hull's, chosen by floating-point
+// distances; everything the exact predicates decided (which points are on the hull) stands.
+// Several drops along one nearly straight run may together move the boundary by more than tol.
+inline Status simplify_hull(const double* xy, std::int64_t* out, std::int64_t& count, double tol,
+                            std::int64_t row_stride = 2, std::int64_t col_stride = 1) {
+  if (!(tol >= 0.0) || !std::isfinite(tol)) return Status::invalid_input;
+  if (tol == 0.0 || count <= 3) return Status::ok;
+  auto X = [&](std::int64_t i) { return xy[i * row_stride]; };
+  auto Y = [&](std::int64_t i) { return xy[i * row_stride + col_stride]; };
+  auto near_line = [&](std::int64_t a, std::int64_t b, std::int64_t c) {
+    const double ux = X(c) - X(a), uy = Y(c) - Y(a);
+    const double vx = X(b) - X(a), vy = Y(b) - Y(a);
+    const double L = std::hypot(ux, uy);
+    const double cr = std::abs(ux * vy - uy * vx);
+    return !(L > 0.0) ? std::hypot(vx, vy) <= tol : cr <= tol * L;
+  };
+  for (bool changed = true; changed && count > 3;) {
+    changed = false;
+    std::int64_t w = 0;  // compaction: out[0..w) kept so far in this pass
+    for (std::int64_t j = 0; j < count; ++j) {
+      const std::int64_t remaining = w + (count - j);  // vertices still in the polygon
+      if (remaining <= 3) {
+        out[w++] = out[j];
+        continue;
+      }
+      const std::int64_t a = w > 0 ? out[w - 1] : out[count - 1];
+      const std::int64_t c = j + 1 < count ? out[j + 1] : out[0];
+      if (near_line(a, out[j], c)) {
+        changed = true;
+        continue;
+      }
+      out[w++] = out[j];
+    }
+    count = w;
+  }
+  // restart at the lowest (x, y) vertex
+  std::int64_t s0 = 0;
+  for (std::int64_t j = 1; j < count; ++j)
+    if (X(out[j]) < X(out[s0]) || (X(out[j]) == X(out[s0]) && Y(out[j]) < Y(out[s0]))) s0 = j;
+  std::rotate(out, out + s0, out + count);
+  return Status::ok;
+}
+
 }  // namespace hullnav
