@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from . import _core
+from .. import _core
 from .errors import InvalidInputError, VisibilityError
 
 Camera = _core.Camera
@@ -49,12 +49,6 @@ def from_centered(camera, xy: np.ndarray, pixels: str) -> np.ndarray:
         return xy
     return xy + np.array([camera.cx, camera.cy])
 
-
-class SensorCamera:
-    """Mixin for configuration dataclasses with the fields focal_mm, pixel_um, width, height."""
-
-    def camera(self) -> "Camera":
-        return Camera.from_sensor(self.focal_mm, self.pixel_um, self.width, self.height)
 
 #: Values of :attr:`Projection.status`.
 VISIBLE, OUTSIDE_IMAGE, BEHIND_CAMERA, NOT_FINITE = 0, 1, 2, 3

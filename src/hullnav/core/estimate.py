@@ -8,11 +8,12 @@ Jacobian.  See docs/validation.md.
 
 from __future__ import annotations
 
+import warnings
+
 import numpy as np
 
-from . import _core
+from .. import _core
 from .errors import InvalidInputError
-import warnings
 
 from .model import Camera, Pose, _attitude, _sigma, as_points, to_centered
 

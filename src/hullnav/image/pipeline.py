@@ -20,12 +20,19 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import _core
-from .errors import InvalidInputError, TooFewPointsError
-from .estimate import PoseEstimate, estimate_pose
-from .model import Camera, Pose
+from .. import _core
+from ..core.errors import InvalidInputError, TooFewPointsError
+from ..core.estimate import PoseEstimate, estimate_pose
+from ..core.model import Camera, Pose
+from ..core.select import Selection, engine_args, min_points
 from .robust import Consensus, _check_inputs, reject_outliers
-from .select import Selection, check_hull_tol, engine_args, min_points
+from ..core.select import check_hull_tol
+
+#: Default hull tolerance on *measured* image points (px): see docs/cameras.md.  Sub-pixel corner
+#: detectors have sigma ~0.05-0.3 px, and lens distortion bows a straight target edge by pixels;
+#: 1 px drops the nearly collinear edge points that noise turns into hull vertices while keeping
+#: every corner of a target that spans more than a few pixels.
+MEASURED_HULL_TOL_PX = 1.0
 
 #: Default hull tolerance on *measured* image points (px): see docs/cameras.md.  Sub-pixel corner
 #: detectors have sigma ~0.05-0.3 px, and lens distortion bows a straight target edge by pixels;
@@ -153,7 +160,7 @@ def pose_from_image(camera: Camera, points, image_xy, method: str = "hull", k: i
     if not est.fit_ok:
         import warnings
 
-        from .estimate import PoorFitWarning
+        from ..core.estimate import PoorFitWarning
         warnings.warn(PoorFitWarning(est.warning), stacklevel=2)
     t3 = time.perf_counter()
     return ImagePose(pose=est.pose, estimate=est, selection=sel, consensus=cons, linearised_at=lin,
