@@ -41,6 +41,19 @@ MEASURED_HULL_TOL_PX = 1.0
 MEASURED_HULL_TOL_PX = 1.0
 
 
+def _hull_coordinates(camera: Camera, xy: np.ndarray) -> np.ndarray:
+    """Measured centred pixels -> the coordinates the hull is taken in: the same for a pinhole
+    camera; for a camera with distortion the undistorted (pinhole-equivalent) centred pixels, where
+    the target's straight edges are straight again (barrel distortion bows the edge of a chessboard
+    by several pixels, which no small tolerance absorbs)."""
+    if camera.is_pinhole:
+        return xy
+    n = camera.undistort_points(xy)
+    if not np.isfinite(n).all():
+        raise InvalidInputError("image_xy: some points lie outside the camera's invertible distortion domain")
+    return np.ascontiguousarray(np.c_[camera.fx * n[:, 0] + camera.skew * n[:, 1], camera.fy * n[:, 1]])
+
+
 def _candidates(inliers, m: int) -> np.ndarray:
     if inliers is None:
         return np.arange(m, dtype=np.int64)
@@ -81,7 +94,8 @@ def select_from_image(camera: Camera, points, image_xy, method: str = "hull", k:
     ``pixels``: "centered" or "opencv" (raw cv2 detections).  ``hull_tol_px`` (default None:
     :data:`MEASURED_HULL_TOL_PX`): the hull drops vertices within this distance of the line through
     their neighbours, so noisy detections of a straight edge do not all become hull vertices
-    (docs/cameras.md); 0 gives the strict exact hull.
+    (docs/cameras.md); 0 gives the strict exact hull.  With a distorted camera the hull is taken
+    in the undistorted image (straight edges stay straight); the DOP is the distorted image's.
     """
     if pose is not None and not isinstance(pose, Pose):
         raise InvalidInputError(f"pose must be a hullnav.Pose or None, got {type(pose).__name__}")
@@ -97,7 +111,7 @@ def select_from_image(camera: Camera, points, image_xy, method: str = "hull", k:
         raise TooFewPointsError(f"need at least {need} candidate correspondences, got {len(cand)} of {m}")
     if pose is None:
         pose = estimate_pose(camera, pts[cand], xy[cand], sigma_px=1.0, warn=False).pose
-    sel = _core.select(camera, pose, pts, *args, xy, cand, True, tol)
+    sel = _core.select(camera, pose, pts, *args, _hull_coordinates(camera, xy), cand, True, tol)
     sel.extra["n_candidates"] = int(len(cand))
     return sel
 
