@@ -88,7 +88,7 @@ def python_select(c):
               seed=c["seed"], start=c["start"], both_below=c["both_below"], direction=c["direction"], threads=1)
     cam = hullnav.Camera.paper()
     if c["image"] is not None:
-        return hullnav.select_from_image(cam, c["pts"], c["image"], c["method"], c["k"], c["crit"], pose=c["pose"], **kw)
+        return hullnav.select_from_image(cam, c["pts"], c["image"], c["method"], c["k"], c["crit"], pose=c["pose"], hull_tol_px=0.0, **kw)
     return hullnav.select(cam, c["pose"], c["pts"], c["method"], c["k"], c["crit"], **kw)
 
 
