@@ -90,6 +90,12 @@ def add_camera_pose_options(p: argparse.ArgumentParser) -> None:
                    help=f"image width, px ({PAPER_SENSOR['width']})")
     g.add_argument("--height", type=positive_int, default=PAPER_SENSOR["height"],
                    help=f"image height, px ({PAPER_SENSOR['height']})")
+    g.add_argument("--camera", metavar="FILE", default=None,
+                   help="calibration file (OpenCV FileStorage YAML with camera_matrix, distortion_coefficients, "
+                        "image_width, image_height; or hullnav's JSON form); overrides the sensor options")
+    g.add_argument("--pixels", choices=("centered", "opencv"), default="centered",
+                   help="pixel convention of image coordinates read or printed (centered: from the principal "
+                        "point; opencv: u, v from the top-left corner)")
     g = p.add_argument_group("pose (default: the paper's Table 1 pose)")
     g.add_argument("--position", type=float_list(3, "--position"), default=list(PAPER_POSITION),
                    metavar="X,Y,Z", help="target origin in the camera frame, m (0.5,1,10)")
@@ -101,7 +107,16 @@ def add_camera_pose_options(p: argparse.ArgumentParser) -> None:
 def camera_pose(args):
     from ..core.model import Camera, Pose
 
-    cam = Camera.from_sensor(args.focal_mm, args.pixel_um, args.width, args.height)
+    if getattr(args, "camera", None):
+        from ..core.camera_io import read_camera
+        from ..core.errors import HullnavError
+
+        try:
+            cam = read_camera(args.camera)
+        except HullnavError as exc:
+            raise CliError(f"--camera: {exc}") from None
+    else:
+        cam = Camera.from_sensor(args.focal_mm, args.pixel_um, args.width, args.height)
     pose = Pose.from_euler(args.position, args.attitude_deg)
     return cam, pose
 
