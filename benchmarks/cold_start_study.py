@@ -44,7 +44,13 @@ def trial(t: int, seed: int):
             except hullnav.HullnavError:
                 fits = False
             return ("false failure" if fits else "true failure"), str(exc)[:60]
-    return ("ok" if est.fit_ok else "poor fit (flagged)"), None
+    if est.fit_ok:
+        return "ok", None
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore")
+        ref = hullnav.estimate_pose(cam, pts, xy, initial=pose, sigma_px=sigma)
+    return ("poor fit, wrong basin (flagged)" if ref.rms_ratio <= 3 else "poor fit, none better"), \
+        f"m={m} planar={planar} rms_ratio={est.rms_ratio:.2f} (from truth {ref.rms_ratio:.2f})"
 
 
 def main():
