@@ -17,7 +17,8 @@ from .core.errors import (
 from .core.hull import convex_hull
 from .core.model import Camera, Dop, DopBatch, Pose, Projection, dop, jacobian, project
 from .core.select import Criterion, ExchangeStart, Method, Selection, methods, select
-from .core.estimate import PoseEstimate, estimate_pose
+from .core.estimate import PoorFitWarning, PoseEstimate, estimate_pose
+from .core.camera_io import read_camera, write_camera
 from .image.robust import Consensus, reject_outliers
 from .image.pipeline import ImagePose, pose_from_image, select_from_image
 
@@ -44,6 +45,9 @@ __all__ = [
     "select",
     "estimate_pose",
     "PoseEstimate",
+    "PoorFitWarning",
+    "read_camera",
+    "write_camera",
     "reject_outliers",
     "Consensus",
     "select_from_image",
