@@ -323,3 +323,17 @@ def test_example_script_writes_json_table_and_figures(tmp_path):
     assert "exchange:gdop" in (tmp_path / "table.md").read_text()
     for name in ("basilisk_errors.png", "basilisk_nees.png", "basilisk_times.png"):
         assert (tmp_path / name).stat().st_size > 10_000
+
+
+def test_cli_approach_engine_basilisk(tmp_path):
+    """`hullnav approach --engine basilisk` runs the closed loop and writes approach.json."""
+    pytest.importorskip("Basilisk")
+    import json
+
+    from hullnav.cli import main
+
+    out = tmp_path / "bsk"
+    assert main(["approach", "--engine", "basilisk", "--quick", "--methods", "exchange:gdop", "--start", "10",
+                 "--out", str(out), "--quiet"]) == 0
+    data = json.loads((out / "approach.json").read_text())
+    assert "exchange:gdop" in data["methods"]

@@ -19,8 +19,8 @@ def add_parser(sub) -> None:
                                    "outliers, select with each method, estimate the pose. Writes approach_error.png, "
                                    "approach_time.png and summary.json.")
     p.add_argument("--out", default="out/approach", help="output folder (out/approach)")
-    p.add_argument("--start", type=positive_float, default=c.start_m, help="initial range, m (20)")
-    p.add_argument("--end", type=positive_float, default=c.end_m, help="final range, m (2)")
+    p.add_argument("--start", type=positive_float, default=None, help="initial range, m (20; basilisk: 50)")
+    p.add_argument("--end", type=positive_float, default=None, help="final range, m (2)")
     p.add_argument("--frames", type=positive_int, default=c.frames, help="frames, geometrically spaced in range (40)")
     p.add_argument("--points", type=positive_int, default=c.n_points, help="feature points on the target (60)")
     p.add_argument("--target-size", type=positive_float, default=c.target_size, help="side of the square target, m (2)")
@@ -30,15 +30,58 @@ def add_parser(sub) -> None:
     p.add_argument("--trials", type=positive_int, default=c.trials, help="noise draws per frame (5)")
     p.add_argument("--init", choices=("consensus", "cold", "tracking"), default=c.init,
                    help="estimator start: the RANSAC pose, the core's DLT (cold) or the previous frame (consensus)")
-    p.add_argument("--methods", default=",".join(DEFAULT_METHODS), help="comma-separated selection methods")
+    p.add_argument("--methods", default=None,
+                   help=f"comma-separated selection methods (kinematic: {','.join(DEFAULT_METHODS)}; basilisk: "
+                        "all,hull,hull@predicted,exchange:gdop,optimal:gdop,random)")
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--quiet", action="store_true")
+    p.add_argument("--engine", choices=("kinematic", "basilisk"), default="kinematic",
+                   help="kinematic (default, light): hand-written motion, one pose per frame; basilisk: the closed "
+                        "loop inside a Basilisk simulation with the relative-navigation filter (pip install "
+                        "'hullnav[basilisk]'; docs/basilisk.md)")
+    p.add_argument("--quick", action="store_true", help="basilisk: one approach per method (about 1 minute)")
+    p.add_argument("--runs", type=positive_int, default=None, help="basilisk: approaches per method (1 quick, else 10)")
+    p.add_argument("--workers", type=positive_int, default=1, help="basilisk: processes (1)")
     p.set_defaults(func=run)
 
 
-def run(args) -> int:
-    from ..studies.approach import ApproachConfig, run_approach
+def run_basilisk(args) -> int:
+    from ..basilisk import available
 
+    if not available():
+        raise CliError("--engine basilisk needs Basilisk: pip install 'hullnav[basilisk]'")
+    from dataclasses import replace
+
+    from ..basilisk import ScenarioConfig, run_approach
+    from ..basilisk.scenario import DEFAULT_METHODS as BSK_METHODS
+    from ..report.basilisk import table, write
+
+    methods = BSK_METHODS if args.methods is None else [m.strip() for m in args.methods.split(",") if m.strip()]
+    if not methods:
+        raise CliError("--methods: no method given")
+    runs = args.runs if args.runs is not None else (1 if args.quick else 10)
+    base = ScenarioConfig()
+    cfg = replace(base, seed=args.seed, start_m=base.start_m if args.start is None else args.start,
+                  end_m=base.end_m if args.end is None else args.end)
+    log = None if args.quiet else (lambda s: print(f"[approach] {s}", file=sys.stderr, flush=True))
+    res = run_approach(cfg, list(methods), runs=runs, workers=args.workers, progress=log)
+    files = write(res, args.out)
+    if not args.quiet:
+        print(table(res))
+        print(f"wrote {files['json']}, {files['table']} and {len(files['figures'])} figures")
+    return 0
+
+
+def run(args) -> int:
+    if args.engine == "basilisk":
+        return run_basilisk(args)
+    from ..studies.approach import DEFAULT_METHODS, ApproachConfig, run_approach
+
+    if args.methods is None:
+        args.methods = ",".join(DEFAULT_METHODS)
+    c = ApproachConfig()
+    args.start = c.start_m if args.start is None else args.start
+    args.end = c.end_m if args.end is None else args.end
     if args.points < 6:
         raise CliError("--points must be at least 6")
     if not (0 <= args.outliers < 0.6):
