@@ -77,8 +77,7 @@ def test_outside_project_links_hullnav_core(tmp_path):
     assert (prefix / "include" / "hullnav" / "core.hpp").is_file()
     # 2. an outside project finds it and links hullnav::core
     src = consumer(tmp_path)
-    sh("cmake", "-S", src, "-B", tmp_path / "app-build", f"-DCMAKE_PREFIX_PATH={prefix};{eigen_prefix}",
-       "-DCMAKE_BUILD_TYPE=Release")
+    sh("cmake", "-S", src, "-B", tmp_path / "app-build", f"-DCMAKE_PREFIX_PATH={prefix};{eigen_prefix}")
     sh("cmake", "--build", tmp_path / "app-build")
     exe = next(p for p in (tmp_path / "app-build").rglob("app") if p.is_file())
     k, pdop = sh(exe).split()

@@ -96,7 +96,8 @@ exe = program_fixture(ROOT / "tests" / "cpp" / "test_engine.cpp")
 
 
 def test_cpp_engine_and_python_select_agree(exe):
-    cases = instances()
+    # under the sanitizers (about 10x slower) a quarter of the calls, every method still covered
+    cases = instances()[: N_CASES // 4] if exe.name.endswith("_san") else instances()
     out = run(exe, input=text(cases)).splitlines()
     assert len(out) == len(cases)
     n_ok = n_err = 0
@@ -124,5 +125,6 @@ def test_cpp_engine_and_python_select_agree(exe):
         n_ok += 1
         per_method[c["method"]] += 1
     # the instances exercise every method, and refusals as well as selections
-    assert n_ok >= 900 and n_err >= 20, (n_ok, n_err)
-    assert min(per_method.values()) >= 60, per_method
+    full = len(cases) == N_CASES
+    assert n_ok >= (900 if full else 200) and n_err >= (20 if full else 5), (n_ok, n_err)
+    assert min(per_method.values()) >= (60 if full else 15), per_method

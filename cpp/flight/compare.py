@@ -179,6 +179,7 @@ def python_reference(fr: Frame) -> dict:
     for method in METHODS:
         kw = {}
         if method == "optimal":
+            kw["gap_tol"] = 0.0   # as frame.cpp: a completed search is proven exact
             kw["time_limit"] = fr.spec["time_limit"]
             if fr.spec["max_nodes"] > 0:
                 kw["max_nodes"] = fr.spec["max_nodes"]

@@ -184,6 +184,7 @@ SelectSettings frame_settings(Method method, const FrameSpec& F) {
   if (method == Method::optimal) {  // the budget: a time limit and a node limit
     set.time_limit_s = F.time_limit_s;
     set.max_nodes = F.max_nodes;
+    set.gap_tol = 0.0;  // a completed search is proven exact: its bound is the optimum on every target
   }
   return set;
 }

@@ -165,8 +165,10 @@ def measure(camera: hullnav.Camera, features: FeatureModel, truth: hullnav.Pose,
             pr = None if prior is None else (_to_local(prior, *plane) if plane is not None else prior)
             lin = _fallback_pose(camera, PL, xy, cons.mask, features.normals[vis], pr)
         if select_on == "measured":
+            # hull_tol_px=0: the strict hull of the measured points (the measurements of docs/basilisk.md;
+            # select_from_image's 1 px default can leave a 3-D target's hull with fewer than 6 vertices)
             sel = hullnav.select_from_image(camera, PL, xy, method, k, criterion, pose=lin, inliers=cons.mask,
-                                            sigma_px=sigma_px, time_limit=time_budget, seed=seed)
+                                            sigma_px=sigma_px, time_limit=time_budget, seed=seed, hull_tol_px=0.0)
             idx = sel.indices
         else:   # "predicted": select on the inliers' model points projected at the consensus pose
             inl = cons.inliers

@@ -84,15 +84,17 @@ def study_config(*, quick: bool = False, trials: int | None = None, seed: int = 
         sz["trials"] = int(trials)
 
     one = {"threads": 1}  # one thread per selection: timings comparable to the paper's single-threaded search
+    # the paper's reference is the exact optimum: branch and bound with gap_tol = 0 (proven exact)
+    ex = {"threads": 1, "gap_tol": 0.0} if exact == "optimal" else one
     m: dict = {
         "all": {"method": "all"},
         "hull": {"method": "hull"},
-        "best4_all_pdop": {"method": exact, "k": 4, "criterion": "pdop", "options": one},
-        "best4_all_adop": {"method": exact, "k": 4, "criterion": "adop", "options": one},
-        "best4_hull_pdop": {"method": exact, "k": 4, "criterion": "pdop", "from": "hull", "options": one},
-        "best4_hull_adop": {"method": exact, "k": 4, "criterion": "adop", "from": "hull", "options": one},
-        "optimal_pdop": {"method": exact, "criterion": "pdop", "options": one},   # k = hull size
-        "optimal_adop": {"method": exact, "criterion": "adop", "options": one},
+        "best4_all_pdop": {"method": exact, "k": 4, "criterion": "pdop", "options": ex},
+        "best4_all_adop": {"method": exact, "k": 4, "criterion": "adop", "options": ex},
+        "best4_hull_pdop": {"method": exact, "k": 4, "criterion": "pdop", "from": "hull", "options": ex},
+        "best4_hull_adop": {"method": exact, "k": 4, "criterion": "adop", "from": "hull", "options": ex},
+        "optimal_pdop": {"method": exact, "criterion": "pdop", "options": ex},   # k = hull size
+        "optimal_adop": {"method": exact, "criterion": "adop", "options": ex},
     }
     extra_vs_n = []
     if "exchange" in have:
