@@ -36,3 +36,19 @@ def test_quickstart_runs():
     res = subprocess.run([sys.executable, str(ROOT / "examples" / "quickstart.py")], capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
     assert "optimal" in res.stdout and "pose from" in res.stdout
+
+
+def test_readme_worked_example_prints_what_the_readme_shows():
+    """The README's worked example output is what examples/quickstart.py prints (times masked)."""
+    import re
+    import subprocess
+    import sys
+
+    readme = (ROOT / "README.md").read_text()
+    i = readme.index("## Worked example")
+    block = readme[readme.index("```console\n", i) + len("```console\n"):]
+    block = block[:block.index("```")]
+    res = subprocess.run([sys.executable, str(ROOT / "examples" / "quickstart.py")], capture_output=True, text=True)
+    assert res.returncode == 0, res.stderr
+    mask = lambda t: re.sub(r"\(\d+ µs\)", "(… µs)", t).strip().splitlines()  # noqa: E731
+    assert mask(res.stdout) == mask(block)
