@@ -274,8 +274,10 @@ void register_select(nb::module_& m) {
         std::int64_t* idx = wout.data();
         PySelection res;
         res.o.indices = idx;
-        const bool slow = method == Method::exchange || method == Method::optimal || method == Method::brute_force ||
-                          method == Method::relaxation || method == Method::greedy || certify;
+        // the DOP-aware methods (they minimise the surrogate phi): the GIL is released while they run
+        const bool dop_aware = method == Method::exchange || method == Method::optimal ||
+                               method == Method::brute_force || method == Method::relaxation || method == Method::greedy;
+        const bool slow = dop_aware || certify;
         Status st;
         if (slow) {
           nb::gil_scoped_release release;
@@ -301,6 +303,10 @@ void register_select(nb::module_& m) {
         res.criterion = crit;
         res.direction = direction;
         nb::dict& e = res.extra;
+        if (dop_aware) {
+          e["phi"] = res.o.phi;
+          e["evaluated"] = res.o.evaluated;
+        }
         switch (method) {
           case Method::hull:
             e["hull_size"] = res.o.hull_size;
@@ -313,30 +319,20 @@ void register_select(nb::module_& m) {
             else e["area_px2"] = res.o.area_px2;
             break;
           case Method::exchange:
-            e["phi"] = res.o.phi;
-            e["evaluated"] = res.o.evaluated;
             e["start"] = start_name(res.o.start);
             e["passes"] = res.o.iterations;
             break;
           case Method::optimal:
-            e["phi"] = res.o.phi;
-            e["evaluated"] = res.o.evaluated;
             e["proven"] = res.o.proven_optimal;
             break;
           case Method::brute_force:
-            e["phi"] = res.o.phi;
-            e["evaluated"] = res.o.evaluated;
             e["proven"] = res.o.proven_optimal;
             e["subsets"] = binom_sat(res.o.n_candidates, res.o.k);
             break;
           case Method::relaxation:
-            e["phi"] = res.o.phi;
-            e["evaluated"] = res.o.evaluated;
             e["iterations"] = res.o.iterations;
             break;
           case Method::greedy:
-            e["phi"] = res.o.phi;
-            e["evaluated"] = res.o.evaluated;
             e["direction"] = direction > 0 ? "forward" : "backward";
             break;
           default: break;
