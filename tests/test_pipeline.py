@@ -155,6 +155,11 @@ def test_demo_cli(run_cli, tmp_path):
     assert d["position_error_m"] < 0.06 and d["attitude_error_deg"] < 3.0
     assert d["dop"]["pdop"] > d["dop_all_inliers"]["pdop"] > 0
     np.testing.assert_allclose(d["true"]["position"], [0.2, -0.1, 2.5])
+    # the σ·DOP prediction is printed beside the measured error, and agrees with it in scale
+    assert "predicted" in out and "σ·PDOP" in out
+    np.testing.assert_allclose(d["predicted_position_sigma_m"], d["sigma_px"] * d["dop"]["pdop"])
+    assert d["predicted_position_sigma_all_inliers_m"] < d["predicted_position_sigma_m"]
+    assert 0.05 < d["position_error_m"] / d["predicted_position_sigma_m"] < 5
 
 
 def test_approach_runs_and_is_deterministic():

@@ -65,5 +65,9 @@ def run(args) -> int:
         print(f"error     {summary['position_error_m']:.4f} m, {summary['attitude_error_deg']:.3f} deg "
               f"(all {summary['n_inliers']} inliers: {summary['position_error_all_inliers_m']:.4f} m, "
               f"{summary['attitude_error_all_inliers_deg']:.3f} deg)")
+        print(f"predicted {summary['predicted_position_sigma_m']:.4f} m, {summary['predicted_attitude_sigma_deg']:.3f} deg "
+              f"(σ·PDOP, σ·ADOP at σ = {summary['sigma_px']:.3g} px; all inliers: "
+              f"{summary['predicted_position_sigma_all_inliers_m']:.4f} m, "
+              f"{summary['predicted_attitude_sigma_all_inliers_deg']:.3f} deg)")
         print(f"wrote {out}/demo.png and {out}/demo.json")
     return 0

@@ -49,11 +49,28 @@ def demo_figure(arrays: dict, summary: dict, path: Path) -> str:
             label=f"selected ({len(sel)}, {summary['method']})")
     L = 0.4 * s
     axes = np.array([[0, 0, 0], [L, 0, 0], [0, L, 0], [0, 0, -L]])
-    for pose, ls, lab in ((est, "-", "estimated"), (truth, "--", "true")):
+    from matplotlib.lines import Line2D
+
+    axis_colors = ("red", "lime", "dodgerblue")
+    # the estimate first, thick and translucent; the truth on top, thin and dashed, so both show
+    for pose, style in ((est, dict(ls="-", lw=3.0, alpha=0.55, zorder=3)),
+                        (truth, dict(ls=(0, (4, 2)), lw=1.4, alpha=1.0, zorder=4))):
         a = project(cam, pose, axes).xy + off
-        for j, c in zip(range(1, 4), ("red", "lime", "dodgerblue")):
-            ax.plot([a[0, 0], a[j, 0]], [a[0, 1], a[j, 1]], ls, color=c, lw=2.2 if ls == "-" else 1.3,
-                    label=(f"target axes x, y, −z ({lab})" if j == 1 else None))
+        for j, c in zip(range(1, 4), axis_colors):
+            ax.plot([a[0, 0], a[j, 0]], [a[0, 1], a[j, 1]], color=c, **style)
+    handles, labels = ax.get_legend_handles_labels()
+    for c, name in zip(axis_colors, ("x", "y", "−z")):
+        handles.append(Line2D([], [], color=c, lw=2.2))
+        labels.append(f"target {name} axis")
+    handles += [Line2D([], [], color="k", lw=3.0, alpha=0.55), Line2D([], [], color="k", lw=1.4, ls=(0, (4, 2)))]
+    labels += ["axes at the estimated pose", "axes at the true pose"]
+    pred = (f"error (measured): {100 * summary['position_error_m']:.2f} cm, {summary['attitude_error_deg']:.3f}°\n"
+            f"σ·DOP (predicted RMS): {100 * summary['predicted_position_sigma_m']:.2f} cm, "
+            f"{summary['predicted_attitude_sigma_deg']:.3f}°\n"
+            f"σ = {summary['sigma_px']:.3g} px (consensus RMS), PDOP {summary['dop']['pdop']:.3g} m/px, "
+            f"ADOP {summary['dop']['adop']:.3g} rad/px")
+    ax.text(0.99, 0.01, pred, transform=ax.transAxes, ha="right", va="bottom", fontsize=7.5, family="monospace",
+            bbox=dict(boxstyle="round", fc="white", alpha=0.8))
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(hi[1], lo[1])
     ax.set_xlabel("u (px)")
@@ -61,7 +78,7 @@ def demo_figure(arrays: dict, summary: dict, path: Path) -> str:
     ax.set_title(f"{summary['n_features']} matches, {summary['n_inliers']} inliers, {summary['n_selected']} selected; "
                  f"error {100 * summary['position_error_m']:.1f} cm, {summary['attitude_error_deg']:.2f}°\n"
                  f"(crop of the {int(cam.width)}×{int(cam.height)} frame; plate at {truth.position[2]:.1f} m)", fontsize=10)
-    ax.legend(loc="lower left", fontsize=7, framealpha=0.7)
+    ax.legend(handles, labels, loc="lower left", fontsize=7, framealpha=0.7)
     return _save(fig, path)
 
 

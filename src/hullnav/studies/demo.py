@@ -114,6 +114,10 @@ def run_demo(cfg: DemoConfig = DemoConfig()) -> tuple[dict, dict]:
         "sigma_px": sigma,
         "predicted_position_sigma_m": sigma * res.selection.pdop,
         "predicted_attitude_sigma_deg": float(np.degrees(sigma * res.selection.adop)),
+        "predicted_position_sigma_all_inliers_m": sigma * d_all.pdop,
+        "predicted_attitude_sigma_all_inliers_deg": float(np.degrees(sigma * d_all.adop)),
+        "predicted": "σ·PDOP and σ·ADOP: the RMS of the 3-D position error and of the attitude error "
+                     "(Euler angles) that σ px of independent image noise gives; σ = the consensus RMS",
         "reprojection_rms_px": float(res.estimate.reprojection_rms),
         "matching": info,
         "ransac": res.consensus.as_dict(),
