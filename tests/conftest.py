@@ -17,10 +17,60 @@ import campaign_trials  # noqa: E402,F401  (registers the test-only trial functi
 import cpp_build  # noqa: E402
 
 
+#: The integration checks: whole-system runs that take minutes (cross-compiled flight targets under
+#: emulation, real Basilisk simulations, an outside CMake project against the installed package).
+#: They carry the ``integration`` marker, run after every unit test, and are timed on their own:
+#: ``pytest -m "not integration"`` runs the unit tests alone.
+INTEGRATION = {"test_flight.py", "test_basilisk.py", "test_cmake_package.py"}
+
+
+def pytest_configure(config):
+    config.addinivalue_line("markers", "integration: a whole-system check (flight targets, Basilisk, "
+                                       "CMake consumer); timed apart from the unit tests")
+
+
 def pytest_collection_modifyitems(items):
-    """The modules that need C++ builds run last, so their builds compile while the rest runs."""
+    """Unit tests first, integration checks last; among the unit tests the modules that need C++
+    builds run last, so their builds compile (in the background) while the rest runs."""
     cpp = cpp_build.modules_with_builds()
-    items.sort(key=lambda item: str(Path(item.path).resolve()) in cpp)
+    for item in items:
+        if Path(item.path).name in INTEGRATION:
+            item.add_marker(pytest.mark.integration)
+    items.sort(key=lambda item: (item.get_closest_marker("integration") is not None,
+                                 str(Path(item.path).resolve()) in cpp))
+
+
+class _Timing:
+    """Wall time of the unit tests and of the integration checks, each measured on its own."""
+
+    def __init__(self):
+        self.start = {}     # group -> first test start (perf_counter)
+        self.end = {}       # group -> last test end
+        self.count = {}
+
+    def group(self, item) -> str:
+        return "integration" if item.get_closest_marker("integration") else "unit"
+
+    def report(self, tr):
+        parts = [f"{g} tests: {self.count[g]} in {self.end[g] - self.start[g]:.0f} s wall"
+                 for g in ("unit", "integration") if g in self.start]
+        if parts:
+            tr.write_line("; ".join(parts) + " (unit: from the first test to the last unit test, "
+                          "C++ builds included)")
+
+
+_timing = _Timing()
+
+
+@pytest.hookimpl(hookwrapper=True)
+def pytest_runtest_protocol(item, nextitem):
+    import time
+
+    g = _timing.group(item)
+    _timing.start.setdefault(g, time.perf_counter())
+    yield
+    _timing.end[g] = time.perf_counter()
+    _timing.count[g] = _timing.count.get(g, 0) + 1
 
 
 def pytest_collection_finish(session):
@@ -34,9 +84,12 @@ def pytest_sessionfinish(session):
 
 def pytest_terminal_summary(terminalreporter):
     if cpp_build.compiled:
-        secs = sum(s for _, s in cpp_build.compiled)
+        wall = sum(w for _, w, _ in cpp_build.compiled)
+        cpu = sum(c for _, _, c in cpp_build.compiled)
         terminalreporter.write_line(f"C++ test programs: {len(cpp_build.compiled)} builds "
-                                    f"({len({k for k, _ in cpp_build.compiled})} distinct), {secs:.0f} s of compiler time")
+                                    f"({len({k for k, _, _ in cpp_build.compiled})} distinct), "
+                                    f"{cpu:.0f} s of compiler CPU time ({wall:.0f} s of compiler wall time)")
+    _timing.report(terminalreporter)
 
 
 @pytest.fixture
