@@ -172,6 +172,8 @@ def prebuild(source: Path, sanitize: bool = False, extra: list[str] | None = Non
     """Declare (at import) a build that this test module will ask for: compiled in the background
     once collection ends, if any of the module's tests were collected."""
     caller = sys._getframe(1).f_globals.get("__file__", "")
+    if not extra:
+        _programs.add(Path(source).name)   # goes into the bundle of its flag set
     _registered.setdefault((str(Path(source).resolve()), bool(sanitize), tuple(extra or ())), str(caller))
 
 
