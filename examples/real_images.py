@@ -25,7 +25,7 @@ On OpenCV's chessboard calibration photographs (examples/data/opencv-chessboard,
      k-subsets per image (a delete-(m-k) jackknife over the real detections: no synthetic noise).
      Normalised errors d^T Cov(d)^-1 d (NEES) should average 3 (position) / 6 (pose).
 
-Writes ``real_images.json`` and figures (``real_images_*.png``) to ``--out``.
+Writes ``real_images.json``, ``camera.yml`` and figures (``real_images_*.png``/``.jpg``) to ``--out``.
 
     python examples/real_images.py --out out/real_images            # all 13 images, ~1 min
     python examples/real_images.py --out /tmp/ri --images 3 --draws 20   # a quick run
@@ -60,8 +60,8 @@ def board_points(square: float = SQUARE_M) -> np.ndarray:
 def detect(cv2, path: Path, win: int = 7):
     """Grey image and the refined corners (54, 2) in OpenCV pixels, or None when not found.
     ``win``: cornerSubPix's half window (the window is 2 win + 1 px wide).  OpenCV's calibration
-    sample uses 11 (23 x 23 px), wider than one square on the farther views here (squares of about
-    20-35 px): the window then takes in the neighbouring corners and the board's border and biases
+    sample uses 11 (23 x 23 px), about one square on the farther views here (squares of 22-37 px
+    between neighbouring corners): the window then takes in the neighbouring corners and the board's border and biases
     the outer corners by up to 2.7 px (docs/cameras.md); 7 (15 x 15 px) is the default."""
     gray = cv2.imread(str(path), cv2.IMREAD_GRAYSCALE)
     if gray is None:
@@ -309,8 +309,8 @@ def figures(out: Path, images, grays, detections, cam_info):
         ax.set_axis_off()
     axes[0][0].legend(fontsize=7, loc="lower left", framealpha=0.8)
     fig.tight_layout()
-    p = out / "real_images_corners.png"
-    fig.savefig(p, dpi=110)
+    p = out / "real_images_corners.jpg"            # photographs: JPEG keeps the file small
+    fig.savefig(p, dpi=100, pil_kwargs={"quality": 85})
     plt.close(fig)
     paths.append(p)
 

@@ -103,7 +103,7 @@ def test_script_runs_end_to_end(tmp_path):
         assert im["sets"]["hull"]["optimal"]["pdop"] <= im["sets"]["hull"]["hull"]["pdop"] * (1 + 1e-9)
         assert im["sets"]["hull"]["random"]["draws"] == 8
     assert d["calibration"]["read_back_max_abs_diff"] == 0.0 and d["calibration"]["opencv_reads_it"]
-    for fig in ("real_images_corners.png", "real_images_solvepnp.png", "real_images_dop.png"):
+    for fig in ("real_images_corners.jpg", "real_images_solvepnp.png", "real_images_dop.png"):
         assert (out / fig).stat().st_size > 10_000
     bad = subprocess.run([sys.executable, str(SCRIPT), "--out", str(out), "--images", "2"],
                          capture_output=True, text=True, timeout=120)
