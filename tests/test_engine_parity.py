@@ -1,8 +1,9 @@
 """One selection engine: a compiled C++ program calling hullnav::select (engine.hpp, on-board flags,
 no Python) and hullnav.select return the same indices and values for every method, on 1 200 random
 instances (planar and non-planar targets, every criterion, per-point sigma, points off the image,
-measured image coordinates), with no heap allocation on the C++ path and a capacity error (never an
-overrun) for a workspace one element short."""
+measured image coordinates, hull tolerances hull_tol_px > 0 in about 30 % of the calls), with no
+heap allocation on the C++ path and a capacity error (never an overrun) for a workspace one element
+short."""
 
 from __future__ import annotations
 
@@ -55,8 +56,19 @@ def instances():
         out.append(dict(pose=pose, pts=pts, method=method, k=k, crit=crit, sigma=sigma, image=image,
                         attitude="euler" if rng.random() < 0.85 else "rotvec", certify=bool(rng.random() < 0.3),
                         seed=int(rng.integers(2 ** 63)), start=STARTS[int(rng.integers(4))] if rng.random() < 0.3 else "auto",
-                        both_below=int(rng.integers(0, 60)), direction="forward" if rng.random() < 0.3 else "backward"))
+                        both_below=int(rng.integers(0, 60)), direction="forward" if rng.random() < 0.3 else "backward",
+                        hull_tol=hull_tol(c)))
     return out
+
+
+def hull_tol(c: int) -> float:
+    """hull_tol_px for call c: 0 (the strict hull) in about 70 % of the calls, else a tolerance from
+    1e-9 px (rounding only) to 10 px (which drops true vertices too).  Its own stream, so the other
+    fields of every call are unchanged."""
+    rng = np.random.default_rng([c, 11])
+    if rng.random() < 0.7:
+        return 0.0
+    return float([1e-9, 1e-6, 0.3, 1.0, 3.0, 10.0][int(rng.integers(6))])
 
 
 def text(cases) -> str:
@@ -72,7 +84,7 @@ def text(cases) -> str:
             len(c["pts"]), METHODS.index(c["method"]), 0 if c["k"] is None else (c["k"] if c["k"] > 0 else 1),
             CRITERIA.index(c["crit"]), 0 if c["attitude"] == "euler" else 1, int(c["certify"]), c["seed"],
             STARTS.index(c["start"]), c["both_below"], 1 if c["direction"] == "forward" else -1,
-            int(c["sigma"] is not None), int(c["image"] is not None))))
+            int(c["sigma"] is not None), int(c["image"] is not None))) + " " + repr(c["hull_tol"]))
         for i, q in enumerate(c["pts"]):
             row = [repr(float(v)) for v in q]
             if c["sigma"] is not None:
@@ -85,10 +97,11 @@ def text(cases) -> str:
 
 def python_select(c):
     kw = dict(sigma_px=1.0 if c["sigma"] is None else c["sigma"], attitude=c["attitude"], certify=c["certify"],
-              seed=c["seed"], start=c["start"], both_below=c["both_below"], direction=c["direction"], threads=1)
+              seed=c["seed"], start=c["start"], both_below=c["both_below"], direction=c["direction"], threads=1,
+              hull_tol_px=c["hull_tol"])
     cam = hullnav.Camera.paper()
     if c["image"] is not None:
-        return hullnav.select_from_image(cam, c["pts"], c["image"], c["method"], c["k"], c["crit"], pose=c["pose"], hull_tol_px=0.0, **kw)
+        return hullnav.select_from_image(cam, c["pts"], c["image"], c["method"], c["k"], c["crit"], pose=c["pose"], **kw)
     return hullnav.select(cam, c["pose"], c["pts"], c["method"], c["k"], c["crit"], **kw)
 
 
@@ -100,7 +113,7 @@ def test_cpp_engine_and_python_select_agree(exe):
     cases = instances()[: N_CASES // 4] if exe.name.endswith("_san") else instances()
     out = run(exe, input=text(cases)).splitlines()
     assert len(out) == len(cases)
-    n_ok = n_err = 0
+    n_ok = n_err = n_tol = n_tol_changed = 0
     per_method = dict.fromkeys(METHODS, 0)
     for c, line in zip(cases, out):
         f = line.split()
@@ -124,7 +137,13 @@ def test_cpp_engine_and_python_select_agree(exe):
             assert float(f[8]) == pytest.approx(s.lower_bound, rel=1e-12, abs=1e-300)
         n_ok += 1
         per_method[c["method"]] += 1
+        if c["hull_tol"] > 0:
+            n_tol += 1
+            if c["method"] in ("hull", "chan", "max-area") and c["hull_tol"] >= 0.3:   # not a no-op
+                strict = python_select(dict(c, hull_tol=0.0))
+                n_tol_changed += strict.indices.tolist() != s.indices.tolist()
     # the instances exercise every method, and refusals as well as selections
     full = len(cases) == N_CASES
     assert n_ok >= (900 if full else 200) and n_err >= (20 if full else 5), (n_ok, n_err)
     assert min(per_method.values()) >= (60 if full else 15), per_method
+    assert n_tol >= (200 if full else 50) and n_tol_changed >= (8 if full else 1), (n_tol, n_tol_changed)

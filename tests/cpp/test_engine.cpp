@@ -7,7 +7,7 @@
 //         per call:
 //           fx fy cx cy width height
 //           R00 .. R22 (9)  tx ty tz  has_euler phi theta psi
-//           m method k criterion attitude certify seed start both_below direction has_sigma has_image
+//           m method k criterion attitude certify seed start both_below direction has_sigma has_image hull_tol_px
 //           m lines: x y z [sigma] [u v]
 // stdout: per call one line
 //           status reason k value pdop adop gdop has_bound lower_bound gap allocations idx...
@@ -49,8 +49,9 @@ int main() {
     int method, crit, att, certify, start, direction, has_sigma, has_image;
     unsigned long long seed;
     long both_below;
-    if (std::scanf("%ld %d %ld %d %d %d %llu %d %ld %d %d %d", &m, &method, &k, &crit, &att, &certify, &seed, &start,
-                   &both_below, &direction, &has_sigma, &has_image) != 12 ||
+    double hull_tol;
+    if (std::scanf("%ld %d %ld %d %d %d %llu %d %ld %d %d %d %lf", &m, &method, &k, &crit, &att, &certify, &seed, &start,
+                   &both_below, &direction, &has_sigma, &has_image, &hull_tol) != 13 ||
         m < 0 || m > kMax)
       return 3;
     for (long i = 0; i < m; ++i) {
@@ -74,6 +75,7 @@ int main() {
     s.start = static_cast<ExchangeStart>(start);
     s.both_below = both_below;
     s.direction = direction;
+    s.hull_tol_px = hull_tol;
     const SelectWorkspaceSize need = select_workspace_size(s, m);
     if (need.doubles > sizeof(g_wd) / sizeof(double) || need.ints > sizeof(g_wi) / sizeof(std::int64_t) ||
         need.hull_points > sizeof(g_hp) / sizeof(HullPoint))
