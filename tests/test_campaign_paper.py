@@ -13,6 +13,7 @@ from hullnav.studies import paper
 from hullnav.campaign.executors import InProcess
 from hullnav.campaign.results import Results
 from hullnav.report.paper import paper_report
+from hullnav.studies.paper_stats import fig7_hist, paper_summary
 from hullnav.campaign.store import Store
 from hullnav.cli import main
 
@@ -28,8 +29,12 @@ def tiny_cfg(seed=2019):
 
 
 def summary(d):
+    """The study's statistics (what summary.json holds, figures aside: test_reproduce_summary_keys_and_files
+    checks those), timings removed."""
     with Store(d, create=False) as st:
-        s = paper_report(Results(st), d)
+        res = Results(st)
+        s = paper_summary(res)
+        s["fig7_hist"] = fig7_hist(res)
     s.pop("timing")
     return json.dumps(s, sort_keys=True)
 

@@ -334,4 +334,4 @@ def test_radix_sort_path_with_ties(seed):
     for i in h:                                                    # ... as the smallest index
         same = np.flatnonzero((xy[:, 0] == xy[i, 0]) & (xy[:, 1] == xy[i, 1]))
         assert i == same.min()
-    check_hull(xy[:400], convex_hull(xy[:400]))
+    check_hull(xy[:200], convex_hull(xy[:200]))

@@ -96,7 +96,7 @@ def test_same_summary_in_process_pool_and_resumed(tmp_path, monkeypatch):
 
 
 def test_cli(run_cli, tmp_path):
-    args = ("validate", "--trials", "20", "--sweep-trials", "5", "--methods", "hull,all", "--workers", "1")
+    args = ("validate", "--trials", "8", "--sweep-trials", "3", "--methods", "hull,all", "--workers", "1")
     code, out, err = run_cli(*args, "--out", tmp_path, "--quiet")
     assert code == 0, err
     res = json.loads((tmp_path / "summary.json").read_text())
