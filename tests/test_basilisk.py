@@ -337,3 +337,118 @@ def test_cli_approach_engine_basilisk(tmp_path):
                  "--out", str(out), "--quiet"]) == 0
     data = json.loads((out / "approach.json").read_text())
     assert "exchange:gdop" in data["methods"]
+
+
+# -- the Monte Carlo on the campaign engine ------------------------------------------------------
+
+#: a short approach (26 frames at 0.5 Hz) with the scenario's physics: enough to run the campaign end to end
+_TINY = dict(start_m=5.0, end_m=2.0, approach_s=40.0, hold_s=10.0, frame_hz=0.5)
+#: per-frame records and run figures that are timings (machine-dependent: never compared)
+_TIMINGS = {"reject_s", "select_s", "estimate_s", "select_estimate_s", "in_budget", "wall_s", "estimate_s_total",
+            "select_estimate_s_total", "in_budget_share"}
+
+
+def _deterministic(extra: dict) -> dict:
+    return {"run": {k: v for k, v in extra["run"].items() if k not in _TIMINGS},
+            "frames": {k: v for k, v in extra["frames"].items() if k not in _TIMINGS}}
+
+
+@needs_bsk
+def test_monte_carlo_trial_is_registered_and_checked():
+    from hullnav.basilisk import ScenarioConfig
+    from hullnav.basilisk.montecarlo import TRIAL, campaign_config
+    from hullnav.campaign import ConfigError, normalise, registered
+
+    assert TRIAL in registered()
+    cfg = campaign_config(ScenarioConfig(**_TINY), ["hull@predicted", "exchange:gdop"], runs=3, seed=5)
+    assert cfg["trial"] == TRIAL and cfg["trials"] == 3 and cfg["seed"] == 5
+    assert sorted(cfg["methods"]) == ["exchange_gdop", "hull_predicted"]
+    assert cfg["methods"]["hull_predicted"]["options"]["spec"] == "hull@predicted"
+    sc = cfg["methods"]["hull_predicted"]["options"]["scenario"]
+
+    def raw(options):      # the campaign as a user would write it, one label per entry of options
+        return {"seed": 5, "trials": 3, "trial": TRIAL,
+                "methods": {f"m{i}": {"method": "hull", "options": o} for i, o in enumerate(options)},
+                "grid": [{"points": [60], "methods": [f"m{i}" for i in range(len(options))]}]}
+
+    normalise(raw([{"spec": "hull", "scenario": sc}, {"spec": "all", "scenario": sc}]))
+    with pytest.raises(ConfigError, match="m1.options.scenario: differs from the first"):
+        normalise(raw([{"spec": "hull", "scenario": sc}, {"spec": "all", "scenario": {**sc, "start_m": 9.0}}]))
+    with pytest.raises(ConfigError, match="m0.options.spec"):
+        normalise(raw([{"spec": "exchange:volume", "scenario": sc}]))
+    with pytest.raises(ConfigError, match="nosuch"):
+        normalise(raw([{"spec": "hull", "scenario": {**sc, "nosuch": 1}}]))
+    with pytest.raises(ConfigError, match="exactly 'spec' and 'scenario'"):
+        normalise(raw([{"spec": "hull"}]))
+    with pytest.raises(ConfigError, match="start_m > end_m"):
+        normalise(raw([{"spec": "hull", "scenario": {**sc, "end_m": 7.0}}]))
+
+
+@needs_bsk
+def test_monte_carlo_trial_is_deterministic_and_shares_the_noise():
+    from hullnav.basilisk import ScenarioConfig
+    from hullnav.basilisk.montecarlo import approach_trial, campaign_config
+    from hullnav.campaign import expand, trial_rng
+
+    cfg = campaign_config(ScenarioConfig(**_TINY), ["exchange:gdop", "all"], runs=2, seed=3)
+    exp = expand(cfg)[0].as_dict()
+    a = approach_trial(cfg, exp, 1, trial_rng(1, exp["id"], cfg["seed"]))
+    b = approach_trial(cfg, exp, 1, trial_rng(1, exp["id"], cfg["seed"]))
+    c = approach_trial(cfg, exp, 0, trial_rng(0, exp["id"], cfg["seed"]))
+    assert [r["status"] for r in a] == ["ok", "ok"]
+    for ra, rb in zip(a, b):
+        assert _deterministic(ra["extra"]) == _deterministic(rb["extra"])
+    # the methods of a run share the run's seed (noise, initial velocity); another run does not
+    assert a[0]["extra"]["run"]["run_seed"] == a[1]["extra"]["run"]["run_seed"] != c[0]["extra"]["run"]["run_seed"]
+    assert a[0]["extra"]["frames"]["range_m"][0] == pytest.approx(5.0, abs=0.05)
+    assert a[0]["extra"]["frames"]["filt_pos_err"] != c[0]["extra"]["frames"]["filt_pos_err"]
+    fig = a[0]["extra"]["run"]
+    assert fig["frames"] == 26 and fig["valid_share"] == 1.0 and fig["final_range_m"] == pytest.approx(2.0, abs=0.3)
+    assert 0.5 < fig["mean_meas_nees"] < 20 and fig["final_filt_rms_pos_m"] < 0.01
+
+
+@needs_bsk
+def test_monte_carlo_campaign_end_to_end_resume_and_cli(tmp_path):
+    """A 2-run campaign: the stored runs equal the trial function's, a store with a run removed
+    resumes to the same numbers, and `hullnav approach --engine basilisk --runs 2` writes the table."""
+    import json
+    import shutil
+    import sqlite3
+
+    from hullnav.basilisk import ScenarioConfig
+    from hullnav.basilisk.montecarlo import load, run_campaign
+    from hullnav.cli import main
+
+    scen = ScenarioConfig(**_TINY)
+    res = run_campaign(tmp_path / "a", scen, ["exchange:gdop", "all"], runs=2, seed=1, progress="quiet")
+    assert res["runs"] == 2 and res["trials"] == [0, 1] and not res["failed"]
+    mc = res["monte_carlo"]["exchange:gdop"]
+    assert mc["runs"] == 2 and mc["mean_pos_nees"]["bounds"][0] < 3 < mc["mean_pos_nees"]["bounds"][1]
+    assert 0 < res["monte_carlo"]["all"]["estimate_time_vs_all"] == pytest.approx(1.0)
+    assert len(res["per_method"]["all"][1]["t"]) == 26 and "filt_pos_nees" in res["summary"]["all"]
+
+    shutil.copytree(tmp_path / "a", tmp_path / "b")
+    db = sqlite3.connect(tmp_path / "b" / "results.sqlite")
+    with db:
+        db.execute("DELETE FROM results WHERE trial = 1")
+    db.close()
+    assert load(tmp_path / "b")["runs"] == 1
+    res_b = run_campaign(tmp_path / "b", scen, ["exchange:gdop", "all"], runs=2, seed=1, resume=True, progress="quiet")
+
+    def rows(d):
+        db = sqlite3.connect(d / "results.sqlite")
+        out = {(t, m): _deterministic(json.loads(x)) for t, m, x in db.execute("SELECT trial, method, extra FROM results")}
+        db.close()
+        return out
+    assert rows(tmp_path / "a") == rows(tmp_path / "b")
+    assert res_b["monte_carlo"]["exchange:gdop"]["mean_pos_nees"] == mc["mean_pos_nees"]
+
+    out = tmp_path / "cli"
+    argv = ["approach", "--engine", "basilisk", "--runs", "2", "--methods", "exchange:gdop,all", "--start", "5",
+            "--approach-s", "40", "--hold-s", "10", "--frame-hz", "0.5", "--seed", "1", "--out", str(out), "--quiet"]
+    assert main(argv) == 0
+    data = json.loads((out / "approach.json").read_text())
+    assert data["runs"] == 2 and data["monte_carlo"]["exchange:gdop"]["mean_pos_nees"] == mc["mean_pos_nees"]
+    assert "run mean" in (out / "table.md").read_text()
+    assert main(argv) == 2                        # the store is there: refused without --resume
+    assert main(argv + ["--resume"]) == 0         # nothing left to run

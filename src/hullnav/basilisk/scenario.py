@@ -90,9 +90,13 @@ class ScenarioConfig:
         return self.approach_s + self.hold_s
 
 
-def _sim_one(cfg: ScenarioConfig, method: str, run: int) -> dict:
-    """One closed-loop approach; returns per-frame arrays."""
+def _sim_one(cfg: ScenarioConfig, method: str, run: int, noise_seed: int | None = None) -> dict:
+    """One closed-loop approach; returns per-frame arrays.  The run's random draws (the chaser's
+    initial velocity, each frame's pixel noise and mismatches) come from ``default_rng([run, ...,
+    noise_seed])``; ``noise_seed`` defaults to ``cfg.seed`` (which also fixes the feature model).  The
+    Monte Carlo campaign (:mod:`hullnav.basilisk.montecarlo`) derives it per trial."""
     parse_method(method)
+    noise_seed = cfg.seed if noise_seed is None else int(noise_seed)
     sim = SimulationBaseClass.SimBaseClass()
     proc = sim.CreateNewProcess("bskProcess")
     dyn_ns = macros.sec2nano(cfg.dynamics_step_s)
@@ -129,7 +133,7 @@ def _sim_one(cfg: ScenarioConfig, method: str, run: int) -> dict:
     n = math.sqrt(mu / oe.a**3)
     r0_H = np.array([0.0, -cfg.start_m, 0.0])                       # chaser behind the target on V-bar
     rC = rT + HN.T @ r0_H
-    v0_H = np.random.default_rng([run, 0x5630, cfg.seed]).normal(0.0, cfg.sigma_v0, 3)
+    v0_H = np.random.default_rng([run, 0x5630, noise_seed]).normal(0.0, cfg.sigma_v0, 3)
     vC = vT + HN.T @ (v0_H + np.cross([0.0, 0.0, n], r0_H))          # v0_H relative to the Hill frame
     target.hub.r_CN_NInit, target.hub.v_CN_NInit = rT.tolist(), vT.tolist()
     chaser.hub.r_CN_NInit, chaser.hub.v_CN_NInit = rC.tolist(), vC.tolist()
@@ -145,7 +149,7 @@ def _sim_one(cfg: ScenarioConfig, method: str, run: int) -> dict:
     sensor.cameraPos_B, sensor.sigma_CB = [0.0, 0.0, 0.0], list(SIGMA_CB)
     sensor.method, sensor.sigmaPx = method, cfg.sigma_px
     sensor.outlierFraction, sensor.thresholdPx = cfg.outlier_fraction, cfg.threshold_px
-    sensor.frameBudget, sensor.seed, sensor.runId = cfg.frame_budget_s, cfg.seed, run
+    sensor.frameBudget, sensor.seed, sensor.runId = cfg.frame_budget_s, noise_seed, run
     sensor.selectOn = cfg.select_on
     sensor.chaserStateInMsg.subscribeTo(chaser.scStateOutMsg)
     sensor.targetStateInMsg.subscribeTo(target.scStateOutMsg)

@@ -39,9 +39,17 @@ def add_parser(sub) -> None:
                    help="kinematic (default, light): hand-written motion, one pose per frame; basilisk: the closed "
                         "loop inside a Basilisk simulation with the relative-navigation filter (pip install "
                         "'hullnav[basilisk]'; docs/basilisk.md)")
-    p.add_argument("--quick", action="store_true", help="basilisk: one approach per method (about 1 minute)")
-    p.add_argument("--runs", type=positive_int, default=None, help="basilisk: approaches per method (1 quick, else 10)")
-    p.add_argument("--workers", type=positive_int, default=1, help="basilisk: processes (1)")
+    b = p.add_argument_group("basilisk engine (a Monte Carlo campaign: resumable, local or on Dask)")
+    b.add_argument("--quick", action="store_true", help="one approach per method (about 1 minute)")
+    b.add_argument("--runs", type=positive_int, default=None, help="approaches per method (1 quick, else 10)")
+    b.add_argument("--frame-hz", type=positive_float, default=None, help="camera frame rate, Hz (1)")
+    b.add_argument("--approach-s", type=positive_float, default=None, help="duration of the approach, s (240)")
+    b.add_argument("--hold-s", type=float, default=None, help="time held at the final range, s (20)")
+    x = b.add_mutually_exclusive_group()
+    x.add_argument("--workers", type=positive_int, default=1, help="local worker processes (1: this process)")
+    x.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster, e.g. tcp://host:8786")
+    b.add_argument("--resume", action="store_true",
+                   help="continue the campaign stored in --out (only the missing runs; refused if the set-up differs)")
     p.set_defaults(func=run)
 
 
@@ -52,23 +60,47 @@ def run_basilisk(args) -> int:
         raise CliError("--engine basilisk needs Basilisk: pip install 'hullnav[basilisk]'")
     from dataclasses import replace
 
-    from ..basilisk import ScenarioConfig, run_approach
+    from ..basilisk import ScenarioConfig
+    from ..basilisk.montecarlo import run_campaign
     from ..basilisk.scenario import DEFAULT_METHODS as BSK_METHODS
-    from ..report.basilisk import table, write
+    from ..campaign.store import StoreError
+    from ..core.errors import HullnavError
+    from ..report.basilisk import mc_table, table, write
 
     methods = BSK_METHODS if args.methods is None else [m.strip() for m in args.methods.split(",") if m.strip()]
     if not methods:
         raise CliError("--methods: no method given")
+    if len(set(methods)) != len(methods):
+        raise CliError("--methods: a method is listed twice")
+    if args.hold_s is not None and args.hold_s < 0:
+        raise CliError(f"--hold-s must be >= 0, got {args.hold_s}")
     runs = args.runs if args.runs is not None else (1 if args.quick else 10)
     base = ScenarioConfig()
-    cfg = replace(base, seed=args.seed, start_m=base.start_m if args.start is None else args.start,
-                  end_m=base.end_m if args.end is None else args.end)
-    log = None if args.quiet else (lambda s: print(f"[approach] {s}", file=sys.stderr, flush=True))
-    res = run_approach(cfg, list(methods), runs=runs, workers=args.workers, progress=log)
+    pick = lambda v, d: d if v is None else v  # noqa: E731
+    scen = replace(base, start_m=pick(args.start, base.start_m), end_m=pick(args.end, base.end_m),
+                   frame_hz=pick(args.frame_hz, base.frame_hz), approach_s=pick(args.approach_s, base.approach_s),
+                   hold_s=pick(args.hold_s, base.hold_s))
+    if not scen.start_m > scen.end_m:
+        raise CliError(f"--start ({scen.start_m:g} m) must be beyond --end ({scen.end_m:g} m)")
+    try:
+        res = run_campaign(args.out, scen, list(methods), runs=runs, seed=args.seed, resume=args.resume,
+                           workers=args.workers, scheduler=args.scheduler,
+                           progress="quiet" if args.quiet else None)
+    except KeyboardInterrupt:
+        print(f"hullnav approach: interrupted; the finished runs are stored in {args.out}; continue with the same "
+              "command and --resume", file=sys.stderr)
+        return 130
+    except (StoreError, HullnavError) as exc:
+        raise CliError(str(exc)) from None
+    if not res["runs"]:
+        raise CliError(f"no run finished for every method (failed rows: {res['failed']})")
     files = write(res, args.out)
     if not args.quiet:
         print(table(res))
-        print(f"wrote {files['json']}, {files['table']} and {len(files['figures'])} figures")
+        print()
+        print(mc_table(res))
+        print(f"wrote {files['json']}, {files['table']} and {len(files['figures'])} figures; the runs are in "
+              f"{Path(args.out) / 'results.sqlite'}")
     return 0
 
 

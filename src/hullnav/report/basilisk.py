@@ -35,8 +35,12 @@ def compact(res: dict) -> dict:
                 for k, v in s.items()} for m, s in res["summary"].items()}
     nees = {m: {k: s[k]["per_frame"] for k in ("meas_nees", "filt_pos_nees", "filt_att_nees", "nis")}
             for m, s in res["summary"].items()}
-    return {"config": res["config"], "methods": res["methods"], "runs": res["runs"],
-            "seconds_total": res["seconds_total"], "summary": summ, "per_frame": per, "nees_per_frame": nees}
+    out = {"config": res["config"], "methods": res["methods"], "runs": res["runs"],
+           "seconds_total": res["seconds_total"], "summary": summ, "per_frame": per, "nees_per_frame": nees}
+    for k in ("campaign", "trials", "monte_carlo", "run_figures", "failed"):   # a Monte Carlo store's (load)
+        if k in res:
+            out[k] = res[k]
+    return out
 
 
 def table(res: dict) -> str:
@@ -56,6 +60,35 @@ def table(res: dict) -> str:
     rows.append("")
     rows.append(f"{res['runs']} runs per method; 95 % two-sided bounds of the run-averaged NEES: "
                 f"[{lo3:.2f}, {hi3:.2f}] (3 dof), [{lo6:.2f}, {hi6:.2f}] (6 dof); 'share' = frames inside them.")
+    return "\n".join(rows)
+
+
+def mc_table(res: dict) -> str:
+    """The Monte Carlo table (:func:`hullnav.basilisk.montecarlo.monte_carlo`): per method, the
+    average over the N runs of each run's mean NEES against chi2(N d)/N, the last frame's NEES
+    (one epoch: the exact test), and the per-method figures of the issue's second target."""
+    mc = res.get("monte_carlo") or {}
+    if not mc:
+        return ""
+    f = lambda c: f"{c['mean']:.2f}{'' if c['within'] else ' ✗'}"  # noqa: E731
+    rows = ["| method | runs | k | pos NEES (run mean) | att NEES (run mean) | NIS (run mean) | meas NEES (run mean) | "
+            "pos NEES (last frame) | att NEES (last frame) | final RMS pos (mm) meas / filter | "
+            "final RMS att (deg) meas / filter | frames in budget | estimator time vs all |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for m, s in mc.items():
+        rows.append(
+            f"| {m} | {s['runs']} | {s['mean_k']:.1f} | {f(s['mean_pos_nees'])} | {f(s['mean_att_nees'])} | "
+            f"{f(s['mean_nis'])} | {f(s['mean_meas_nees'])} | {f(s['final_pos_nees'])} | {f(s['final_att_nees'])} | "
+            f"{1e3 * s['final_meas_rms_pos_m']:.2f} / {1e3 * s['final_filt_rms_pos_m']:.2f} | "
+            f"{s['final_meas_rms_att_deg']:.3f} / {s['final_filt_rms_att_deg']:.3f} | "
+            f"{100 * s['in_budget_share']:.1f} % | {s.get('estimate_time_vs_all', float('nan')):.2f} |")
+    s0 = next(iter(mc.values()))
+    lo3, hi3 = s0["mean_pos_nees"]["bounds"]
+    lo6, hi6 = s0["mean_nis"]["bounds"]
+    rows += ["", f"{s0['runs']} runs per method; two-sided 95 % bounds of the average over the runs, chi2(N d)/N: "
+                 f"[{lo3:.2f}, {hi3:.2f}] (3 dof), [{lo6:.2f}, {hi6:.2f}] (6 dof); ✗ = outside. 'run mean' = "
+                 "each run's NEES averaged over its frames, then over the runs (the bound is conservative for a "
+                 "time average); 'last frame' = one epoch, the exact test."]
     return "\n".join(rows)
 
 
@@ -128,6 +161,7 @@ def write(res: dict, out) -> dict:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "approach.json").write_text(json.dumps(compact(res), indent=1))
-    (out / "table.md").write_text(table(res) + "\n")
+    mc = mc_table(res)
+    (out / "table.md").write_text(table(res) + "\n" + (f"\n{mc}\n" if mc else ""))
     files = figures(res, out)
     return {"json": out / "approach.json", "table": out / "table.md", "figures": files}
