@@ -40,6 +40,7 @@ def compact(res: dict) -> dict:
     for k in ("campaign", "trials", "monte_carlo", "run_figures", "failed"):   # a Monte Carlo store's (load)
         if k in res:
             out[k] = res[k]
+    out["phases"] = phases(res)
     return out
 
 
@@ -89,6 +90,54 @@ def mc_table(res: dict) -> str:
                  f"[{lo3:.2f}, {hi3:.2f}] (3 dof), [{lo6:.2f}, {hi6:.2f}] (6 dof); ✗ = outside. 'run mean' = "
                  "each run's NEES averaged over its frames, then over the runs (the bound is conservative for a "
                  "time average); 'last frame' = one epoch, the exact test."]
+    return "\n".join(rows)
+
+
+#: range bands of :func:`phase_table` (m; the last row is the hold at the final range)
+BANDS = ((20.0, float("inf")), (8.0, 20.0), (0.0, 8.0))
+
+
+def phases(res: dict) -> dict:
+    """Per method and range band (approach: range > 20 m, 8-20 m, < 8 m; then the hold): the
+    run-averaged NEES (position, attitude, velocity, rate, NIS, measurement NEES) averaged over the
+    band's frames, and the share of the band's frames whose run average is inside chi2(N d)/N."""
+    from ..basilisk.filter import nees_bounds
+
+    hold = res["config"]["approach_s"]
+    out = {}
+    for m, recs in res["per_method"].items():
+        N = len(recs)
+        t = np.asarray(recs[0]["t"], float)
+        rng = _avg(recs, "range_m")
+        masks = [(f"{lo:g}-{hi:g} m" if np.isfinite(hi) else f"> {lo:g} m", (t < hold - 1e-9) & (rng >= lo) & (rng < hi))
+                 for lo, hi in BANDS] + [("hold", t >= hold - 1e-9)]
+        d = {}
+        for name, mask in masks:
+            row = {"frames": int(mask.sum())}
+            for key, dof in (("filt_pos_nees", 3), ("filt_att_nees", 3), ("filt_vel_nees", 3), ("filt_rate_nees", 3),
+                             ("nis", 6), ("meas_nees", 6)):
+                A = np.array([r[key] for r in recs], float)[:, mask]
+                ok = np.all(np.isfinite(A), axis=0)
+                avg = A[:, ok].mean(axis=0) if ok.any() else np.array([])
+                lo, hi = nees_bounds(dof, N)
+                row[key] = {"mean": float(avg.mean()) if avg.size else float("nan"),
+                            "share_within": float(np.mean((avg >= lo) & (avg <= hi))) if avg.size else float("nan")}
+            d[name] = row
+        out[m] = d
+    return out
+
+
+def phase_table(res: dict) -> str:
+    ph = phases(res)
+    rows = ["| method | phase | frames | pos NEES | att NEES | vel NEES | rate NEES | NIS | meas NEES |",
+            "|---|---|---|---|---|---|---|---|---|"]
+    for m, d in ph.items():
+        for name, r in d.items():
+            f = lambda k: f"{r[k]['mean']:.2f} ({100 * r[k]['share_within']:.0f} %)"  # noqa: E731
+            rows.append(f"| {m} | {name} | {r['frames']} | {f('filt_pos_nees')} | {f('filt_att_nees')} | "
+                        f"{f('filt_vel_nees')} | {f('filt_rate_nees')} | {f('nis')} | {f('meas_nees')} |")
+    rows += ["", f"Run-averaged NEES ({res['runs']} runs) averaged over the phase's frames (share of those frames "
+                 "inside the chi2(N d)/N bounds); 3 dof except NIS and the measurement NEES (6)."]
     return "\n".join(rows)
 
 
@@ -162,6 +211,6 @@ def write(res: dict, out) -> dict:
     out.mkdir(parents=True, exist_ok=True)
     (out / "approach.json").write_text(json.dumps(compact(res), indent=1))
     mc = mc_table(res)
-    (out / "table.md").write_text(table(res) + "\n" + (f"\n{mc}\n" if mc else ""))
+    (out / "table.md").write_text(table(res) + "\n" + (f"\n{mc}\n" if mc else "") + f"\n{phase_table(res)}\n")
     files = figures(res, out)
     return {"json": out / "approach.json", "table": out / "table.md", "figures": files}
