@@ -341,8 +341,9 @@ def test_cli_approach_engine_basilisk(tmp_path):
 
 # -- the Monte Carlo on the campaign engine ------------------------------------------------------
 
-#: a short approach (26 frames at 0.5 Hz) with the scenario's physics: enough to run the campaign end to end
-_TINY = dict(start_m=5.0, end_m=2.0, approach_s=40.0, hold_s=10.0, frame_hz=0.5)
+#: a short approach (26 frames at 0.5 Hz) with the scenario's physics: enough to run the campaign end to end;
+#: the frame budget only accounted (as the time limit of exchange's search it makes the choice load-dependent)
+_TINY = dict(start_m=5.0, end_m=2.0, approach_s=40.0, hold_s=10.0, frame_hz=0.5, budget_limits_search=False)
 #: per-frame records and run figures that are timings (machine-dependent: never compared)
 _TIMINGS = {"reject_s", "select_s", "estimate_s", "select_estimate_s", "in_budget", "wall_s", "estimate_s_total",
             "select_estimate_s_total", "in_budget_share"}
@@ -445,7 +446,8 @@ def test_monte_carlo_campaign_end_to_end_resume_and_cli(tmp_path):
 
     out = tmp_path / "cli"
     argv = ["approach", "--engine", "basilisk", "--runs", "2", "--methods", "exchange:gdop,all", "--start", "5",
-            "--approach-s", "40", "--hold-s", "10", "--frame-hz", "0.5", "--seed", "1", "--out", str(out), "--quiet"]
+            "--approach-s", "40", "--hold-s", "10", "--frame-hz", "0.5", "--reproducible", "--seed", "1",
+            "--out", str(out), "--quiet"]
     assert main(argv) == 0
     data = json.loads((out / "approach.json").read_text())
     assert data["runs"] == 2 and data["monte_carlo"]["exchange:gdop"]["mean_pos_nees"] == mc["mean_pos_nees"]

@@ -70,6 +70,9 @@ class ScenarioConfig:
     threshold_px: float = 3.0
     select_on: str = "measured"                           # or "predicted" (HullnavPoseSensor.selectOn)
     frame_budget_s: float = 0.01                          # select + estimate
+    budget_limits_search: bool = True                     # the budget is also the searches' time_limit (exchange,
+                                                          # optimal: flight-like, but then their choice depends on the
+                                                          # machine's load); False: only accounted (reproducible)
     q_acc: float = 1e-10                                  # m^2/s^3
     nis_gate: float | None = None                         # RelNavFilterModule.nisGate (e.g. 22.46: chi2(6) 99.9 %)
     q_omega: float = 3e-7                                 # rad^2/s^3
@@ -151,6 +154,7 @@ def _sim_one(cfg: ScenarioConfig, method: str, run: int, noise_seed: int | None 
     sensor.outlierFraction, sensor.thresholdPx = cfg.outlier_fraction, cfg.threshold_px
     sensor.frameBudget, sensor.seed, sensor.runId = cfg.frame_budget_s, noise_seed, run
     sensor.selectOn = cfg.select_on
+    sensor.budgetLimitsSearch = bool(cfg.budget_limits_search)
     sensor.chaserStateInMsg.subscribeTo(chaser.scStateOutMsg)
     sensor.targetStateInMsg.subscribeTo(target.scStateOutMsg)
 

@@ -28,7 +28,8 @@ Settings are ordinary attributes (Basilisk style): ``camera`` (hullnav.Camera), 
 (FeatureModel), ``cameraPos_B``, ``sigma_CB``, ``method`` (e.g. ``"exchange:gdop"``; a suffix
 ``"@predicted"`` / ``"@measured"`` overrides ``selectOn``), ``k``,
 ``sigmaPx``, ``outlierFraction``, ``thresholdPx``, ``frameBudget`` (s, select + estimate; also the
-``time_limit`` of budgeted methods such as ``optimal``), ``selectOn`` (``"measured"``: select on the
+``time_limit`` of budgeted methods such as ``optimal`` and ``exchange`` unless ``budgetLimitsSearch``
+is False: then it is only accounted, and the choice no longer depends on the machine's load), ``selectOn`` (``"measured"``: select on the
 measured image points; ``"predicted"``: on the model points projected at the consensus pose — see
 :func:`hullnav.basilisk.frame.measure`), ``minPoints``, ``seed``, ``runId``.  Noise of frame f is
 drawn from ``numpy.random.default_rng([runId, f, seed])``, so runs with different methods share
@@ -81,6 +82,7 @@ class HullnavPoseSensor(sysModel.SysModel):
         self.outlierFraction = 0.0
         self.thresholdPx = 3.0
         self.frameBudget = None
+        self.budgetLimitsSearch = True
         self.seed = 0
         self.runId = 0
         self.minPoints = 8
@@ -118,7 +120,7 @@ class HullnavPoseSensor(sysModel.SysModel):
         m, crit = parse_method(self.method)
         res = measure(self.camera, self.features, truth, rng, method=m, criterion=crit, k=self.k,
                       sigma_px=self.sigmaPx, outlier_fraction=self.outlierFraction, threshold_px=self.thresholdPx,
-                      time_budget=self.frameBudget, seed=f, min_points=self.minPoints, prior=self._last_pose,
+                      time_budget=self.frameBudget if self.budgetLimitsSearch else None, seed=f, min_points=self.minPoints, prior=self._last_pose,
                       select_on=select_on_of(self.method, self.selectOn))
         if res.valid:
             self._last_pose = res.pose

@@ -45,6 +45,9 @@ def add_parser(sub) -> None:
     b.add_argument("--frame-hz", type=positive_float, default=None, help="camera frame rate, Hz (1)")
     b.add_argument("--approach-s", type=positive_float, default=None, help="duration of the approach, s (240)")
     b.add_argument("--hold-s", type=float, default=None, help="time held at the final range, s (20)")
+    b.add_argument("--reproducible", action="store_true",
+                   help="the 10 ms frame budget is only accounted, not the time limit of the searches (exchange, "
+                        "optimal): the numbers then do not depend on the machine's load")
     x = b.add_mutually_exclusive_group()
     x.add_argument("--workers", type=positive_int, default=1, help="local worker processes (1: this process)")
     x.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster, e.g. tcp://host:8786")
@@ -79,7 +82,7 @@ def run_basilisk(args) -> int:
     pick = lambda v, d: d if v is None else v  # noqa: E731
     scen = replace(base, start_m=pick(args.start, base.start_m), end_m=pick(args.end, base.end_m),
                    frame_hz=pick(args.frame_hz, base.frame_hz), approach_s=pick(args.approach_s, base.approach_s),
-                   hold_s=pick(args.hold_s, base.hold_s))
+                   hold_s=pick(args.hold_s, base.hold_s), budget_limits_search=not args.reproducible)
     if not scen.start_m > scen.end_m:
         raise CliError(f"--start ({scen.start_m:g} m) must be beyond --end ({scen.end_m:g} m)")
     try:
