@@ -5,8 +5,9 @@
     python examples/basilisk_approach.py --runs 50 --workers 2 --out basilisk-approach
 
 Writes approach.json, table.md and the figures basilisk_{errors,nees,times}.png to --out
-(docs/basilisk.md describes the scenario and the figures).  The lead wires this to
-``hullnav approach --engine basilisk``.
+(docs/basilisk.md describes the scenario and the figures).  This runs in one process pool without
+a store; ``hullnav approach --engine basilisk --runs N`` runs the same approaches as a resumable
+campaign (local or on Dask) and writes the Monte Carlo table too (docs/basilisk.md).
 """
 
 from __future__ import annotations
