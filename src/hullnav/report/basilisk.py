@@ -35,8 +35,13 @@ def compact(res: dict) -> dict:
                 for k, v in s.items()} for m, s in res["summary"].items()}
     nees = {m: {k: s[k]["per_frame"] for k in ("meas_nees", "filt_pos_nees", "filt_att_nees", "nis")}
             for m, s in res["summary"].items()}
-    return {"config": res["config"], "methods": res["methods"], "runs": res["runs"],
-            "seconds_total": res["seconds_total"], "summary": summ, "per_frame": per, "nees_per_frame": nees}
+    out = {"config": res["config"], "methods": res["methods"], "runs": res["runs"],
+           "seconds_total": res["seconds_total"], "summary": summ, "per_frame": per, "nees_per_frame": nees}
+    for k in ("campaign", "trials", "monte_carlo", "run_figures", "failed"):   # a Monte Carlo store's (load)
+        if k in res:
+            out[k] = res[k]
+    out["phases"] = phases(res)
+    return out
 
 
 def table(res: dict) -> str:
@@ -56,6 +61,83 @@ def table(res: dict) -> str:
     rows.append("")
     rows.append(f"{res['runs']} runs per method; 95 % two-sided bounds of the run-averaged NEES: "
                 f"[{lo3:.2f}, {hi3:.2f}] (3 dof), [{lo6:.2f}, {hi6:.2f}] (6 dof); 'share' = frames inside them.")
+    return "\n".join(rows)
+
+
+def mc_table(res: dict) -> str:
+    """The Monte Carlo table (:func:`hullnav.basilisk.montecarlo.monte_carlo`): per method, the
+    average over the N runs of each run's mean NEES against chi2(N d)/N, the last frame's NEES
+    (one epoch: the exact test), and the per-method figures of the issue's second target."""
+    mc = res.get("monte_carlo") or {}
+    if not mc:
+        return ""
+    f = lambda c: f"{c['mean']:.2f}{'' if c['within'] else ' ✗'}"  # noqa: E731
+    rows = ["| method | runs | k | pos NEES (run mean) | att NEES (run mean) | NIS (run mean) | meas NEES (run mean) | "
+            "pos NEES (last frame) | att NEES (last frame) | final RMS pos (mm) meas / filter | "
+            "final RMS att (deg) meas / filter | frames in budget | estimator time vs all |",
+            "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    for m, s in mc.items():
+        rows.append(
+            f"| {m} | {s['runs']} | {s['mean_k']:.1f} | {f(s['mean_pos_nees'])} | {f(s['mean_att_nees'])} | "
+            f"{f(s['mean_nis'])} | {f(s['mean_meas_nees'])} | {f(s['final_pos_nees'])} | {f(s['final_att_nees'])} | "
+            f"{1e3 * s['final_meas_rms_pos_m']:.2f} / {1e3 * s['final_filt_rms_pos_m']:.2f} | "
+            f"{s['final_meas_rms_att_deg']:.3f} / {s['final_filt_rms_att_deg']:.3f} | "
+            f"{100 * s['in_budget_share']:.1f} % | {s.get('estimate_time_vs_all', float('nan')):.2f} |")
+    s0 = next(iter(mc.values()))
+    lo3, hi3 = s0["mean_pos_nees"]["bounds"]
+    lo6, hi6 = s0["mean_nis"]["bounds"]
+    rows += ["", f"{s0['runs']} runs per method; two-sided 95 % bounds of the average over the runs, chi2(N d)/N: "
+                 f"[{lo3:.2f}, {hi3:.2f}] (3 dof), [{lo6:.2f}, {hi6:.2f}] (6 dof); ✗ = outside. 'run mean' = "
+                 "each run's NEES averaged over its frames, then over the runs (the bound is conservative for a "
+                 "time average); 'last frame' = one epoch, the exact test."]
+    return "\n".join(rows)
+
+
+#: range bands of :func:`phase_table` (m; the last row is the hold at the final range)
+BANDS = ((20.0, float("inf")), (8.0, 20.0), (0.0, 8.0))
+
+
+def phases(res: dict) -> dict:
+    """Per method and range band (approach: range > 20 m, 8-20 m, < 8 m; then the hold): the
+    run-averaged NEES (position, attitude, velocity, rate, NIS, measurement NEES) averaged over the
+    band's frames, and the share of the band's frames whose run average is inside chi2(N d)/N."""
+    from ..basilisk.filter import nees_bounds
+
+    hold = res["config"]["approach_s"]
+    out = {}
+    for m, recs in res["per_method"].items():
+        N = len(recs)
+        t = np.asarray(recs[0]["t"], float)
+        rng = _avg(recs, "range_m")
+        masks = [(f"{lo:g}-{hi:g} m" if np.isfinite(hi) else f"> {lo:g} m", (t < hold - 1e-9) & (rng >= lo) & (rng < hi))
+                 for lo, hi in BANDS] + [("hold", t >= hold - 1e-9)]
+        d = {}
+        for name, mask in masks:
+            row = {"frames": int(mask.sum())}
+            for key, dof in (("filt_pos_nees", 3), ("filt_att_nees", 3), ("filt_vel_nees", 3), ("filt_rate_nees", 3),
+                             ("nis", 6), ("meas_nees", 6)):
+                A = np.array([r[key] for r in recs], float)[:, mask]
+                ok = np.all(np.isfinite(A), axis=0)
+                avg = A[:, ok].mean(axis=0) if ok.any() else np.array([])
+                lo, hi = nees_bounds(dof, N)
+                row[key] = {"mean": float(avg.mean()) if avg.size else float("nan"),
+                            "share_within": float(np.mean((avg >= lo) & (avg <= hi))) if avg.size else float("nan")}
+            d[name] = row
+        out[m] = d
+    return out
+
+
+def phase_table(res: dict) -> str:
+    ph = phases(res)
+    rows = ["| method | phase | frames | pos NEES | att NEES | vel NEES | rate NEES | NIS | meas NEES |",
+            "|---|---|---|---|---|---|---|---|---|"]
+    for m, d in ph.items():
+        for name, r in d.items():
+            f = lambda k: f"{r[k]['mean']:.2f} ({100 * r[k]['share_within']:.0f} %)"  # noqa: E731
+            rows.append(f"| {m} | {name} | {r['frames']} | {f('filt_pos_nees')} | {f('filt_att_nees')} | "
+                        f"{f('filt_vel_nees')} | {f('filt_rate_nees')} | {f('nis')} | {f('meas_nees')} |")
+    rows += ["", f"Run-averaged NEES ({res['runs']} runs) averaged over the phase's frames (share of those frames "
+                 "inside the chi2(N d)/N bounds); 3 dof except NIS and the measurement NEES (6)."]
     return "\n".join(rows)
 
 
@@ -128,6 +210,7 @@ def write(res: dict, out) -> dict:
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "approach.json").write_text(json.dumps(compact(res), indent=1))
-    (out / "table.md").write_text(table(res) + "\n")
+    mc = mc_table(res)
+    (out / "table.md").write_text(table(res) + "\n" + (f"\n{mc}\n" if mc else "") + f"\n{phase_table(res)}\n")
     files = figures(res, out)
     return {"json": out / "approach.json", "table": out / "table.md", "figures": files}
