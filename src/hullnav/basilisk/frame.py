@@ -21,6 +21,7 @@ import numpy as np
 
 import hullnav
 
+from ..image.synthetic import add_mismatches
 from .features import FeatureModel
 
 
@@ -140,14 +141,7 @@ def measure(camera: hullnav.Camera, features: FeatureModel, truth: hullnav.Pose,
         res.status = f"only {len(vis)} features seen"
         return res
     xy = proj.xy[vis] + rng.normal(0.0, sigma_px, (len(vis), 2))
-    n_bad = int(round(outlier_fraction * len(vis)))
-    bad = np.zeros(len(vis), bool)
-    if n_bad:
-        j = rng.choice(len(vis), n_bad, replace=False)
-        lo, hi = xy.min(0), xy.max(0)
-        cen, h = (lo + hi) / 2, np.maximum((hi - lo) * 0.75, 5.0)
-        xy[j] = rng.uniform(cen - h, cen + h, (n_bad, 2))
-        bad[j] = True
+    bad = add_mismatches(xy, outlier_fraction, rng)
     P = features.points[vis]
     plane = _plane_frame(P)
     if plane is not None:

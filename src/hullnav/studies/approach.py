@@ -31,6 +31,7 @@ from ..core.model import Camera, Pose, dop, project
 from ._config import FOCAL_MM, HEIGHT, PIXEL_UM, WIDTH, SensorCamera, available_methods
 from ..image.pipeline import select_from_image
 from ..image.robust import reject_outliers
+from ..image.synthetic import add_mismatches
 
 DEFAULT_METHODS = ("hull", "exchange", "greedy", "random", "all")
 INITS = ("consensus", "cold", "tracking")
@@ -83,14 +84,7 @@ def measurements(cfg: ApproachConfig, cam: Camera, pose: Pose, pts: np.ndarray, 
     proj = project(cam, pose, pts)
     vis = proj.visible_indices
     xy = proj.xy[vis] + rng.normal(0.0, cfg.sigma_px, (len(vis), 2))
-    n_bad = int(round(cfg.outlier_fraction * len(vis)))
-    bad = np.zeros(len(vis), bool)
-    if n_bad:
-        j = rng.choice(len(vis), n_bad, replace=False)
-        lo, hi = xy.min(0), xy.max(0)
-        c, h = (lo + hi) / 2, np.maximum((hi - lo) * 0.75, 5.0)
-        xy[j] = rng.uniform(c - h, c + h, (n_bad, 2))
-        bad[j] = True
+    bad = add_mismatches(xy, cfg.outlier_fraction, rng)
     return vis, xy, bad
 
 
