@@ -13,7 +13,9 @@ Per family and n: median / max time of optimal (default gap_tol = 1e-4, capped b
 capped runs are counted, their time is the cap) and exchange, optimal's median nodes, mean / max
 zeta = value / best value found by any method (optimal's proven gap is reported separately), and
 the share of trials where exchange is not optimal (zeta > 1 + 1e-9).  Then the time-limit check:
-every method at n = 5000 with time_limit = 10 ms, the worst wall / limit.
+every method at n = 1000 and 5000 with time_limit = 1 ms and 10 ms: min / median / max wall time of
+the whole call from Python, and the worst wall / (1.2 x limit + 1 ms) (the issue's target: <= 1).
+--tl-only: only that table; --tl-reps: calls per row.
 """
 
 from __future__ import annotations
@@ -56,11 +58,14 @@ def families_main(a):
 
     sizes = [int(x) for x in a.sizes.split(",")]
     methods = ["exchange", "greedy", "relaxation", "hull"]
-    print(f"| family | n | k (median) | optimal median | optimal max | capped | nodes (median) | proven gap max "
-          f"| exchange median | exchange max | exchange mean ζ | exchange max ζ | exchange not optimal "
-          f"| greedy mean/max ζ | relaxation mean/max ζ | hull mean/max ζ |")
-    print("|:---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     fams = a.only.split(",") if a.only else list(FAMILIES)
+    if a.tl_only:
+        fams = []
+    if fams:
+        print(f"| family | n | k (median) | optimal median | optimal max | capped | nodes (median) | proven gap max "
+              f"| exchange median | exchange max | exchange mean ζ | exchange max ζ | exchange not optimal "
+              f"| greedy mean/max ζ | relaxation mean/max ζ | hull mean/max ζ |")
+        print("|:---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for fam in fams:
         for n in sizes:
             trials = a.trials if n <= 200 else max(2, a.trials // 2)
@@ -101,19 +106,26 @@ def families_main(a):
                   f"| {capped}/{len(ks)} | {np.median(nodes):.0f} | {np.nanmax(gaps):.1e} | {fmt(np.median(T['exchange']))} "
                   f"| {fmt(np.max(T['exchange']))} | {ze.mean():.5f} | {ze.max():.4f} | {np.mean(ze > 1 + 1e-9):.0%} "
                   f"| {mm('greedy')} | {mm('relaxation')} | {mm('hull')} |", flush=True)
-    # time limits at n = 5000
+    # time limits at n = 1000 and 5000: the whole call from Python (perf_counter) and the core's own
+    # wall time of the method (Selection.seconds); target: wall <= 1.2 x limit + 1 ms
     print()
-    print("| method | n | time_limit | max wall | max wall / limit | status |")
-    print("|:---|---:|---:|---:|---:|:---|")
-    rng = np.random.default_rng([0, 5000, 11])
-    pts = np.c_[rng.uniform(-0.5, 0.5, (5000, 2)), np.zeros(5000)]
-    for m in ["optimal", "exchange", "greedy", "relaxation", "brute-force"]:
-        walls, st = [], set()
-        for rep in range(3):
-            s = hullnav.select(CAM, POSE, pts, m, 5 if m == "brute-force" else None, time_limit=0.01, threads=1)
-            walls.append(s.seconds)  # the method's wall time (not linearising 5000 points / the DOP)
-            st.add(s.status)
-        print(f"| {m} | 5000 | 10 ms | {fmt(max(walls))} | {max(walls) / 0.01:.2f} | {', '.join(sorted(st))} |", flush=True)
+    print("| method | n | time_limit | wall min | wall median | wall max | max wall / (1.2 limit + 1 ms) | status |")
+    print("|:---|---:|---:|---:|---:|---:|---:|:---|")
+    for n in (1000, 5000):
+        rng = np.random.default_rng([0, n, 11])
+        pts = np.c_[rng.uniform(-0.5, 0.5, (n, 2)), np.zeros(n)]
+        for lim in (1e-3, 1e-2):
+            for m in ["optimal", "exchange", "greedy", "relaxation", "brute-force"]:
+                walls, st = [], set()
+                for rep in range(a.tl_reps):
+                    t0 = time.perf_counter()
+                    s = hullnav.select(CAM, POSE, pts, m, 5 if m == "brute-force" else None, time_limit=lim, threads=1)
+                    walls.append(time.perf_counter() - t0)
+                    assert s.k >= 4
+                    st.add(s.status)
+                w = np.array(walls)
+                print(f"| {m} | {n} | {fmt(lim)} | {fmt(w.min())} | {fmt(np.median(w))} | {fmt(w.max())} "
+                      f"| {w.max() / (1.2 * lim + 1e-3):.2f} | {', '.join(sorted(st))} |", flush=True)
 
 
 def main():
@@ -124,6 +136,8 @@ def main():
     ap.add_argument("--sizes", default="60,200,1000")
     ap.add_argument("--only", default="")
     ap.add_argument("--cap", type=float, default=2.0)
+    ap.add_argument("--tl-reps", type=int, default=7, help="--families: repeats of each time-limit call")
+    ap.add_argument("--tl-only", action="store_true", help="--families: only the time-limit table")
     a = ap.parse_args()
     if a.families:
         if a.trials == 30:

@@ -117,10 +117,14 @@ def test_time_limit_bounds_wall_time(method):
         t0 = time.perf_counter()
         s = hullnav.select(CAM, POSE, pts, method, k, time_limit=limit, threads=1)
         wall = time.perf_counter() - t0
-        best = min(best, s.seconds)
+        best = min(best, wall)  # the whole call: the limit counts from the call's start
         assert wall < 2.0, (method, wall)
+        # a stopped method still returns a complete subset of the asked size (greedy and relaxation
+        # used to come back empty with status time_limit)
+        assert s.status == "time_limit", method
+        assert s.k >= 4 and s.k == (k or s.hull_size or s.k) and len(set(s.indices.tolist())) == s.k, (method, s.k)
+        assert math.isfinite(s.value) and s.value > 0
     assert best <= 4 * limit + 0.02, (method, best)
-    assert s.k == (k or s.k) and len(set(s.indices.tolist())) == s.k
     if method == "optimal":
         assert s.status == "time_limit" and s.lower_bound is not None and s.lower_bound <= s.value
 

@@ -275,6 +275,9 @@ inline double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 inline Status select(const SelectInput& in, const SelectSettings& set, SelectWorkspace& ws, SelectOutput& out) {
   using namespace engine_detail;
+  // The time limit counts from here: linearisation, the hull and the method share it (the method gets
+  // what is left), so the whole call, not only the method, is bounded.
+  const auto t_call = std::chrono::steady_clock::now();
   const std::int64_t m = in.m;
   out.status = Status::ok;
   out.reason = SelectReason::none;
@@ -410,6 +413,10 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
   const SelectProblem P{U, n, set.criterion};
   SelectOptions o;
   o.time_limit_s = set.time_limit_s;
+  if (set.time_limit_s != kNoTimeLimit) {  // what the linearisation and the hull left of the limit
+    const double left = set.time_limit_s - seconds_since(t_call);
+    o.time_limit_s = left > 1e-9 ? left : 1e-9;
+  }
   o.gap_tol = set.gap_tol;
   o.restarts = set.restarts;
   o.threads = set.method == Method::brute_force ? resolve_threads(set.threads) : 1;
@@ -455,14 +462,14 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
         o.n_initial = h;
         o.direction = 1;
         s = select_greedy(P, k, o, A, R);
-        if (s != Status::ok) return fail(out, s, SelectReason::method_failed);
+        if (s != Status::ok && s != Status::time_limit) return fail(out, s, SelectReason::method_failed);
         out.grown = true;
       }
       break;
     }
     case Method::greedy:
-      s = select_greedy(P, k, o, A, R);
-      if (s != Status::ok) return fail(out, s, SelectReason::method_failed);
+      s = select_greedy(P, k, o, A, R);  // time_limit: a complete subset (the rest chosen at once)
+      if (s != Status::ok && s != Status::time_limit) return fail(out, s, SelectReason::method_failed);
       break;
     case Method::exchange:
     case Method::optimal: {
@@ -505,8 +512,8 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
       break;
     }
     case Method::relaxation:
-      s = select_relaxation(P, k, o, A, R);
-      if (s != Status::ok) return fail(out, s, SelectReason::method_failed);
+      s = select_relaxation(P, k, o, A, R);  // time_limit: a rounded subset and a certified bound
+      if (s != Status::ok && s != Status::time_limit) return fail(out, s, SelectReason::method_failed);
       method_bound = true;
       out.iterations = R.nodes;
       break;
@@ -561,7 +568,7 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
     SelectOptions co;
     co.rel_tol = set.rel_tol;
     if (set.time_limit_s != kNoTimeLimit) {  // the certificate shares the call's time budget
-      const double left = set.time_limit_s - seconds_since(t0);
+      const double left = set.time_limit_s - seconds_since(t_call);
       co.time_limit_s = left > 1e-9 ? left : 1e-9;
     }
     const Status cs = select_relaxation(P, ks, co, A, C);

@@ -65,6 +65,7 @@ inline Status exchange_from(const SelectProblem& P, std::int64_t* S, std::int64_
     std::int64_t nc = 0;
     for (std::int64_t i = 0; i < P.n; ++i) {
       if (member[i]) continue;
+      if ((i & 1023) == 1023 && dl.passed()) return Status::time_limit;  // S, G, phi: the current subset
       Rank2 r;
       const Mat62 Ui = point_U(P.U, i);
       rank2_delta(c, G, Ui, 1.0, r, -1.0);

@@ -31,7 +31,13 @@ inline Status backward_from(const SelectProblem& P, std::int64_t* S, std::int64_
     double best = std::numeric_limits<double>::infinity();
     std::int64_t bj = -1;
     Rank2 br;
+    bool cut = false;  // the deadline passed inside this pass: the members not yet costed are kept
     for (std::int64_t j = 0; j < m; ++j) {
+      if (cost && dl && (j & 511) == 511 && dl->passed()) {
+        for (std::int64_t q = j; q < m; ++q) cost[S[q]] = std::numeric_limits<double>::infinity();
+        cut = true;
+        break;
+      }
       Rank2 r;
       const bool ok = rank2_delta(P.crit, G, point_U(P.U, S[j]), -1.0, r);
       if (cost) cost[S[j]] = ok ? r.dphi : std::numeric_limits<double>::infinity();
@@ -42,8 +48,8 @@ inline Status backward_from(const SelectProblem& P, std::int64_t* S, std::int64_
         br = r;
       }
     }
-    if (bj < 0) return Status::singular;
-    if (cost && dl && dl->passed()) {  // out of time: keep the k points with the largest removal cost
+    if (bj < 0 && !cut) return Status::singular;
+    if (cost && dl && (cut || dl->passed())) {  // out of time: keep the k points with the largest removal cost
       std::nth_element(S, S + k, S + m, [&](std::int64_t x, std::int64_t y) { return cost[x] > cost[y]; });
       m = k;
       break;
@@ -83,8 +89,13 @@ inline Status forward_from(const SelectProblem& P, std::int64_t* S, std::int64_t
     double best = std::numeric_limits<double>::infinity();
     std::int64_t bi = -1;
     Rank2 br;
+    std::int64_t scan_end = P.n, scanned = 0;  // a deadline inside the pass cuts it at scan_end
     for (std::int64_t i = 0; i < P.n; ++i) {
       if (member[i]) continue;
+      if (gain && dl && (++scanned & 511) == 0 && scanned > k - m && dl->passed()) {
+        scan_end = i;
+        break;
+      }
       Rank2 r;
       rank2_delta(P.crit, G, point_U(P.U, i), 1.0, r, -1.0);
       if (gain) gain[i] = r.dphi;
@@ -95,12 +106,12 @@ inline Status forward_from(const SelectProblem& P, std::int64_t* S, std::int64_t
       }
     }
     if (bi < 0) return Status::invalid_input;
-    if (gain && dl && k - m > 1 && dl->passed()) {
+    if (gain && dl && k - m > 1 && (scan_end < P.n || dl->passed())) {
       // out of time: the k - m best of this pass, kept in a max-heap (by gain) in S[m..k)
       const std::int64_t r = k - m;
       std::int64_t h = 0;
       auto cmp = [&](std::int64_t x, std::int64_t y) { return gain[x] < gain[y]; };
-      for (std::int64_t i = 0; i < P.n; ++i) {
+      for (std::int64_t i = 0; i < scan_end; ++i) {
         if (member[i]) continue;
         if (h < r) {
           S[m + h++] = i;
