@@ -33,6 +33,7 @@ const char* start_name(int s) {
     case 2: return "forward";
     case 4: return "backward";
     case 8: return "restart";
+    case 16: return "relaxation";
   }
   return "?";
 }

@@ -63,7 +63,8 @@ inline const char* method_name(Method m) {
 }
 
 // Exchange / optimal start policy.  auto_: the hull (trimmed or grown to k) and greedy forward
-// selection, plus greedy backward elimination when n <= both_below; the best local optimum wins.
+// selection, plus greedy backward elimination when n <= both_below, else the rounded continuous
+// relaxation; the best local optimum wins (then the perturbation restarts, on the two best).
 enum class ExchangeStart : int { auto_ = 0, hull = 1, forward = 2, backward = 3 };
 
 // Why a call was refused (SelectOutput::reason), so that a caller can say exactly what is wrong.
@@ -164,7 +165,8 @@ struct SelectOutput {
   std::int64_t nodes = -1;              // optimal: nodes; brute-force: 0; -1: not applicable
   std::int64_t evaluated = 0;           // subsets (brute force) or swaps (exchange) evaluated
   std::int64_t iterations = 0;          // exchange passes / relaxation iterations
-  int start = 0;                        // exchange: the start that won (1 hull, 2 forward, 4 backward, 8 restart)
+  int start = 0;                        // exchange: the start that won (1 hull, 2 forward, 4 backward, 8 restart,
+                                        // 16 relaxation)
   std::int64_t n_points = 0, n_candidates = 0, hull_size = -1;
   bool capped = false;                  // hull/chan: fewer vertices than the hull kept (the paper's cap)
   bool grown = false;                   // max-area: k > hull size, grown by greedy forward selection
@@ -478,7 +480,10 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
         case ExchangeStart::hull: mask = 1; break;
         case ExchangeStart::forward: mask = 2; break;
         case ExchangeStart::backward: mask = 4; break;
-        default: mask = (h > 0 ? 1 : 0) | 2 | (n <= set.both_below ? 4 : 0); break;
+        // auto: hull, forward, and backward (n <= both_below) or the rounded relaxation (n > both_below:
+        // O(n) per iteration where backward elimination is O(n^2); measured on far-range n = 1000 it
+        // reaches the optimum where the other starts stop 0.2-0.3 % above it)
+        default: mask = (h > 0 ? 1 : 0) | 2 | (n <= set.both_below ? 4 : 16); break;
       }
       if (mask & 1) {
         o.initial = hull;

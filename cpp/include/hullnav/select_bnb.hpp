@@ -23,10 +23,65 @@
 namespace hullnav {
 
 inline std::size_t optimal_workspace_ints(std::int64_t n, std::int64_t k) {
-  return static_cast<std::size_t>(4 * n + 3 * n + 5 * (n + 2) + 2 * k);
+  return static_cast<std::size_t>(4 * n + 3 * n + 5 * (n + 2) + 2 * k + n);
 }
+
+namespace detail {
+
+// Clusters of near-duplicate points for branching on clusters: connected components of the graph
+// "rows i and j differ by less than tau relative" (single linkage, union-find in grp), for the
+// smallest tau in {0.003, 0.01, 0.03} that leaves 2..kMaxGroups components.  Returns the number of
+// groups (grp[i] in 0..ng-1), or 0 when no such partition exists or n is too large for the O(n^2)
+// test.  Any partition keeps the search exact; a good one only makes it faster.
+inline int find_clusters(const SelectProblem& P, std::int64_t* grp, std::int64_t* tmp) {
+  const std::int64_t n = P.n;
+  if (n > 200 || n < 2 * 2) return 0;
+  const double taus[3] = {0.003, 0.01, 0.03};
+  for (double tau : taus) {
+    for (std::int64_t i = 0; i < n; ++i) grp[i] = i;
+    auto root = [&](std::int64_t i) {
+      while (grp[i] != i) i = grp[i] = grp[grp[i]];
+      return i;
+    };
+    for (std::int64_t i = 0; i < n; ++i) {
+      const double* a = P.U + 12 * i;
+      double na = 0;
+      for (int c = 0; c < 12; ++c) na += a[c] * a[c];
+      for (std::int64_t j = i + 1; j < n; ++j) {
+        const double* b = P.U + 12 * j;
+        double nb = 0, d = 0;
+        for (int c = 0; c < 12; ++c) {
+          nb += b[c] * b[c];
+          d += (a[c] - b[c]) * (a[c] - b[c]);
+        }
+        if (d < tau * tau * std::max(na, nb)) {
+          const std::int64_t ri = root(i), rj = root(j);
+          if (ri != rj) grp[ri] = rj;
+        }
+      }
+    }
+    int ng = 0;
+    for (std::int64_t i = 0; i < n; ++i) tmp[i] = -1;
+    for (std::int64_t i = 0; i < n && ng <= kMaxGroups; ++i) {
+      const std::int64_t r = root(i);
+      if (tmp[r] < 0) tmp[r] = ng++;
+    }
+    if (ng > kMaxGroups) continue;
+    if (ng < 2) return 0;
+    // labels: roots carry theirs in tmp; every other point first records its root (encoded), since
+    // grp is the parent array until the last pass
+    for (std::int64_t i = 0; i < n; ++i)
+      if (tmp[i] < 0) tmp[i] = -2 - root(i);
+    for (std::int64_t i = 0; i < n; ++i) grp[i] = tmp[i] >= 0 ? tmp[i] : tmp[-2 - tmp[i]];
+    return ng;
+  }
+  return 0;
+}
+
+}  // namespace detail
 inline std::size_t optimal_workspace_doubles(std::int64_t n, std::int64_t k) {
-  return exchange_workspace_doubles(n, k) + relax_workspace_doubles(n) + static_cast<std::size_t>(n + 2);
+  return exchange_workspace_doubles(n, k) + relax_workspace_doubles(n) + static_cast<std::size_t>(n + 2) +
+         static_cast<std::size_t>(n);
 }
 
 inline Status select_optimal(const SelectProblem& P, std::int64_t k, const SelectOptions& opt, Arena& ws,
@@ -70,7 +125,10 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
   std::int64_t* fstage = ws.take_i(static_cast<std::size_t>(n + 2));
   std::int64_t* fval = ws.take_i(static_cast<std::size_t>(n + 2));
   double* flb = ws.take_d(static_cast<std::size_t>(n + 2));
-  if (!W.w || !W.g || !W.state || !W.scratch || !trail || !fmark || !fmark2 || !fvar || !fstage || !fval || !flb)
+  std::int64_t* grp = ws.take_i(static_cast<std::size_t>(n));
+  double* gsort = ws.take_d(static_cast<std::size_t>(n));
+  if (!W.w || !W.g || !W.state || !W.scratch || !trail || !fmark || !fmark2 || !fvar || !fstage || !fval || !flb ||
+      !grp || !gsort)
     return R.status = Status::capacity;
   for (std::int64_t i = 0; i < n; ++i) {
     W.state[i] = 0;
@@ -116,13 +174,17 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
     }
   };
   const std::int64_t maxit = opt.max_iter > 0 ? opt.max_iter : 200 + n;
-  std::int64_t depth = 0;
-  fstage[0] = 0;
-  flb[0] = -std::numeric_limits<double>::infinity();
   bool limited = false;
   double open_lb = std::numeric_limits<double>::infinity();
   R.nodes = 0;
   bool use_g = false;
+  RelaxGroups groups;
+  RelaxGroups* Gr = nullptr;  // set while searching one cluster-count composition
+  // Depth-first search of the subtree below the current fixings (all free) with root bound lb0.
+  auto search = [&](double lb0) {
+  std::int64_t depth = 0;
+  fstage[0] = 0;
+  flb[0] = lb0;
   while (depth >= 0) {
     const std::int64_t d = depth;
     if (fstage[d] == 0) {
@@ -150,11 +212,33 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
           pruned = true;
           break;
         }
+        if (Gr) {  // group counts: empty node, or a leaf (every group decided)
+          std::int64_t gin[kMaxGroups] = {}, gfree[kMaxGroups] = {};
+          for (std::int64_t i = 0; i < n; ++i) {
+            if (W.state[i] == 1) ++gin[grp[i]];
+            else if (W.state[i] == 0) ++gfree[grp[i]];
+          }
+          bool empty = false, leaf = true;
+          for (int c = 0; c < Gr->ng; ++c) {
+            const std::int64_t mc = Gr->cnt[c] - gin[c];
+            if (mc < 0 || gfree[c] < mc) empty = true;
+            if (mc != 0 && gfree[c] != mc) leaf = false;
+          }
+          if (empty) { pruned = true; break; }
+          if (leaf) {
+            std::int64_t q = 0;
+            for (std::int64_t i = 0; i < n; ++i)
+              if (W.state[i] == 1 || (W.state[i] == 0 && gfree[grp[i]] == Gr->cnt[grp[i]] - gin[grp[i]])) tmp[q++] = i;
+            if (q == k) try_subset(tmp);
+            pruned = true;
+            break;
+          }
+        }
         RelaxResult rr;
         ++R.nodes;
         // every node (the root included) stops 4 iterations after f(w) falls below the incumbent
         // (measured: running the root to its whole budget made uniform n = 1000 about 3x slower)
-        relax_solve(P, k, W, inc, slack(), maxit, 1e-9, use_g, rr, &dl, 4);
+        relax_solve(P, k, W, inc, slack(), maxit, 1e-9, use_g, rr, &dl, 4, Gr);
         use_g = true;
         if (rr.singular) { pruned = true; break; }
         node_lb = std::max(node_lb, rr.best_lb);
@@ -165,11 +249,27 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
             if (W.state[i] == 1) tmp[q++] = i;
             else if (W.state[i] == 0) W.scratch[f++] = i;
           }
-          std::nth_element(W.scratch, W.scratch + (m - 1), W.scratch + f, [&](std::int64_t x, std::int64_t y) {
-            return W.w[x] > W.w[y] || (W.w[x] == W.w[y] && W.g[x] < W.g[y]);
-          });
-          for (std::int64_t r = 0; r < m; ++r) tmp[q++] = W.scratch[r];
-          try_subset(tmp);
+          if (Gr) {  // per group, its m_c largest free weights
+            std::sort(W.scratch, W.scratch + f, [&](std::int64_t x, std::int64_t y) {
+              return grp[x] < grp[y] || (grp[x] == grp[y] && (W.w[x] > W.w[y] || (W.w[x] == W.w[y] && W.g[x] < W.g[y])));
+            });
+            std::int64_t r = 0;
+            for (int c = 0; c < Gr->ng; ++c) {
+              std::int64_t taken = 0;
+              for (; r < f && grp[W.scratch[r]] == c; ++r)
+                if (taken < Gr->m[c]) {
+                  tmp[q++] = W.scratch[r];
+                  ++taken;
+                }
+            }
+            if (q == k) try_subset(tmp);
+          } else {
+            std::nth_element(W.scratch, W.scratch + (m - 1), W.scratch + f, [&](std::int64_t x, std::int64_t y) {
+              return W.w[x] > W.w[y] || (W.w[x] == W.w[y] && W.g[x] < W.g[y]);
+            });
+            for (std::int64_t r = 0; r < m; ++r) tmp[q++] = W.scratch[r];
+            try_subset(tmp);
+          }
         }
         if (node_lb >= thr()) {
           note_prune(node_lb);
@@ -182,14 +282,21 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
         for (std::int64_t i = 0; i < n; ++i) {
           if (W.state[i] != 0) continue;
           const double gi = W.g[i];
-          if (gi <= rr.g_m) {  // (one of) the m best: test the child "i out"
-            if (std::isfinite(rr.g_m1) && lb + (rr.g_m1 - gi) >= thr()) {
-              note_prune(lb + (rr.g_m1 - gi));
+          // the m-th / (m+1)-th smallest free gradient of the LMO that i competes in (its group's)
+          const double g_m = Gr ? Gr->gm[grp[i]] : rr.g_m, g_m1 = Gr ? Gr->gm1[grp[i]] : rr.g_m1;
+          if (Gr && Gr->m[grp[i]] == 0) {  // the group is full: i is out in every subset of the node
+            fix(i, 2);
+            ++nfix;
+            continue;
+          }
+          if (gi <= g_m) {  // (one of) the m best: test the child "i out"
+            if (std::isfinite(g_m1) && lb + (g_m1 - gi) >= thr()) {
+              note_prune(lb + (g_m1 - gi));
               fix(i, 1);
               ++nfix;
             }
-          } else if (lb + (gi - rr.g_m) >= thr()) {
-            note_prune(lb + (gi - rr.g_m));
+          } else if (lb + (gi - g_m) >= thr()) {
+            note_prune(lb + (gi - g_m));
             fix(i, 2);
             ++nfix;
           }
@@ -245,6 +352,105 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
       --depth;
     }
   }
+  };
+  // Branching on clusters (n <= 200, 2..kMaxGroups clusters of near-duplicate points, see
+  // find_clusters): the root relaxation is weak there because it may split a cluster's count (e.g.
+  // 1.4 points from one cluster, 0.6 from another), and fixing single members cannot change that.
+  // So the root branches k ways at once: one subtree per composition (c_1..c_ng), sum = k, c_g <= |g|,
+  // each bounded first by the root linearisation (f(w*) + the best vertex with those counts - g.w*,
+  // valid by convexity) and searched only when that bound is below the pruning threshold.
+  // Exhaustive (every k-subset has exactly one composition), so exact; gap_tol applies as before.
+  int ng = 0;
+  if (k < n && !dl.passed()) ng = detail::find_clusters(P, grp, W.scratch);
+  if (ng >= 2) {
+    std::int64_t size[kMaxGroups] = {}, cnt[kMaxGroups] = {};
+    for (std::int64_t i = 0; i < n; ++i) ++size[grp[i]];
+    // root relaxation without groups, solved to convergence (its w* and gradient give every
+    // composition's bound)
+    RelaxResult rr;
+    relax_solve(P, k, W, std::numeric_limits<double>::infinity(), 0.0, maxit, 1e-9, false, rr, &dl, 4);
+    ++R.nodes;
+    use_g = true;
+    if (rr.singular) ng = 0;
+    double base = rr.phi, babs = std::abs(rr.phi);
+    for (std::int64_t i = 0; i < n && ng; ++i) {
+      base -= W.g[i] * W.w[i];
+      babs += std::abs(W.g[i]) * W.w[i];
+    }
+    // the root gradients sorted by (group, gradient) (gsort; group c from gstart[c]): the subtree
+    // searches overwrite W.g, the composition bounds need the root's
+    std::int64_t gstart[kMaxGroups + 1] = {};
+    if (ng) {
+      std::int64_t* ord = fvar;  // n + 2 ints, free until the first subtree search
+      for (std::int64_t i = 0; i < n; ++i) ord[i] = i;
+      std::sort(ord, ord + n, [&](std::int64_t x, std::int64_t y) {
+        return grp[x] < grp[y] || (grp[x] == grp[y] && W.g[x] < W.g[y]);
+      });
+      for (std::int64_t r = 0; r < n; ++r) gsort[r] = W.g[ord[r]];
+      for (int c = 0, r = 0; c < ng; ++c) {
+        gstart[c] = r;
+        while (r < n && grp[ord[r]] == c) ++r;
+      }
+      gstart[ng] = n;
+      // the number of compositions (at most C(k + ng - 1, ng - 1)) must stay small
+      double ncomp = 1;
+      for (int g = 1; g < ng; ++g) ncomp = ncomp * static_cast<double>(k + g) / g;
+      if (ncomp > 20000) ng = 0;
+    }
+    auto comp_bound = [&](const std::int64_t* c) {
+      double v = base, a = babs;
+      for (int g = 0; g < ng; ++g)
+        for (std::int64_t r = 0; r < c[g]; ++r) {
+          v += gsort[gstart[g] + r];
+          a += std::abs(gsort[gstart[g] + r]);
+        }
+      return v - 1e-11 * a;
+    };
+    // enumerate the compositions (odometer over the first ng - 1 counts; the last takes the rest);
+    // their bounds are computed first and kept only as the smallest (so the search needs no list):
+    // pass 1 searches the compositions whose bound is below the threshold, in odometer order.
+    std::int64_t nsub = 0;
+    bool more = ng >= 2;
+    for (int g = 0; g < ng; ++g) cnt[g] = 0;
+    while (more) {
+      std::int64_t rest = k;
+      for (int g = 0; g + 1 < ng; ++g) rest -= cnt[g];
+      if (rest >= 0 && rest <= size[ng - 1]) {
+        cnt[ng - 1] = rest;
+        const double b = comp_bound(cnt);
+        if (limited) {
+          open_lb = std::min(open_lb, b);
+        } else if (b >= thr()) {
+          note_prune(b);
+        } else {
+          // search this composition's subtree (its own relaxation, with the group counts)
+          ++nsub;
+          groups.grp = grp;
+          groups.ng = ng;
+          for (int g = 0; g < ng; ++g) groups.cnt[g] = cnt[g];
+          Gr = &groups;
+          undo_to(0);
+          search(b);
+          Gr = nullptr;
+          undo_to(0);
+        }
+      }
+      // next odometer state over cnt[0..ng-2]
+      int g = 0;
+      for (; g + 1 < ng; ++g) {
+        if (cnt[g] < size[g]) {
+          ++cnt[g];
+          std::int64_t sum = 0;
+          for (int h2 = g; h2 + 1 < ng; ++h2) sum += cnt[h2];
+          if (sum <= k) break;
+        }
+        cnt[g] = 0;
+      }
+      if (g + 1 >= ng) more = false;
+    }
+    (void)nsub;
+  }
+  if (ng < 2) search(-std::numeric_limits<double>::infinity());
   R.phi = inc;
   if (limited && !(open_lb > -std::numeric_limits<double>::infinity())) {
     // stopped before the root was solved: still certify the incumbent with a short root solve

@@ -67,8 +67,8 @@ struct SelectOptions {
   const std::int64_t* initial = nullptr;  // exchange/optimal: a start subset (indices), or nullptr
   std::int64_t n_initial = 0;
   int starts = 0;                      // exchange: bit 1 initial, 2 forward greedy, 4 backward greedy,
-                                       // 8 perturbation restarts from the best (0: initial when
-                                       // given, else backward greedy)
+                                       // 16 the rounded relaxation, 8 perturbation restarts from the
+                                       // two best (0: initial when given, else backward greedy)
   int restarts = 8;                    // exchange: number of perturbation restarts (bit 8 of starts)
   std::int64_t refactor_every = 32;    // brute-force: fresh factorisation period (and an error
                                        // estimate triggers one earlier: select_brute.hpp)
@@ -89,7 +89,7 @@ struct SelectResult {
   std::int64_t nodes = 0;
   std::int64_t evaluated = 0;   // subsets (brute force) or swaps (exchange) evaluated
   int start = 0;                // exchange: the start that won (1 initial, 2 forward, 4 backward,
-                                // 8 perturbation restart); relaxation: the rounding that won (0 the
+                                // 8 perturbation restart, 16 relaxation); relaxation: the rounding that won (0 the
                                 // k largest weights, 1 the warm start, 2 half + greedy, 3 repaired)
   bool proven = false;          // optimal / brute force: true when the subset is proven optimal (the
                                 // search closed, gap 0 up to ties); false when it is only proven
@@ -133,6 +133,12 @@ struct Deadline {
     }
   }
   bool passed() const { return active && std::chrono::steady_clock::now() >= end; }
+  // seconds left (kNoTimeLimit when inactive; at least 1e-9 so that it stays a valid limit)
+  double left() const {
+    if (!active) return std::numeric_limits<double>::infinity();
+    const double l = std::chrono::duration<double>(end - std::chrono::steady_clock::now()).count();
+    return l > 1e-9 ? l : 1e-9;
+  }
 };
 
 // U = sqrt(w) H (n x 12).  w == nullptr: unit weights.  Rejects non-finite values and w <= 0.

@@ -1,10 +1,10 @@
 // hullnav — best-improvement exchange (swap) local search ("exchange").
 //
 // Starts (opt.starts, a bit set; the best result wins; bit 8 adds opt.restarts perturbation restarts
-// from the best of them, see below): 1 = opt.initial (e.g. the image-plane hull) — trimmed to k points by greedy
+// from the two best of them, see below): 1 = opt.initial (e.g. the image-plane hull) — trimmed to k points by greedy
 // backward elimination when it has more, grown by greedy forward selection when it has fewer —
-// 2 = greedy forward selection, 4 = greedy backward elimination from all points.  0 means opt.initial
-// when given, else backward.  A singular initial start falls back to the backward-greedy start.
+// 2 = greedy forward selection, 4 = greedy backward elimination from all points, 16 = the continuous
+// relaxation rounded (select_relaxation).  0 means opt.initial when given, else backward.  A singular initial start falls back to the backward-greedy start.
 //
 // Each pass evaluates every swap (i out of S, j in S) exactly with two rank-2 steps on the current
 // covariance G (precomputed V_j = G U_j for the k members):
@@ -19,13 +19,14 @@
 
 #include <algorithm>
 
-#include "select_greedy.hpp"
+#include "select_relax.hpp"
 
 namespace hullnav {
 
-inline std::size_t exchange_workspace_ints(std::int64_t n) { return static_cast<std::size_t>(4 * n); }
+// S, member, order (3n), the second track of the restarts (k <= n), the relaxation start (2n)
+inline std::size_t exchange_workspace_ints(std::int64_t n) { return static_cast<std::size_t>(6 * n); }
 inline std::size_t exchange_workspace_doubles(std::int64_t n, std::int64_t k) {
-  return static_cast<std::size_t>(2 * n + 13 * k);
+  return static_cast<std::size_t>(2 * n + 13 * k) + relax_workspace_doubles(n);
 }
 
 namespace detail {
@@ -184,7 +185,9 @@ inline Status exchange_with_deadline(const SelectProblem& P, std::int64_t k, con
   double* addv = ws.take_d(static_cast<std::size_t>(P.n));
   double* gv = ws.take_d(static_cast<std::size_t>(P.n));
   double* Vs = ws.take_d(static_cast<std::size_t>(13 * k));
-  if (!S || !member || !order || !addv || !gv || !Vs) return R.status = Status::capacity;
+  std::int64_t* S2 = ws.take_i(static_cast<std::size_t>(k));  // the second-best start (restart track 2)
+  if (!S || !member || !order || !addv || !gv || !Vs || !S2) return R.status = Status::capacity;
+  double phi2 = std::numeric_limits<double>::infinity();
   int starts = opt.starts;
   if (starts == 0) starts = (opt.initial && opt.n_initial > 0) ? 1 : 4;
   if (!(opt.initial && opt.n_initial > 0)) starts &= ~1;
@@ -193,11 +196,23 @@ inline Status exchange_with_deadline(const SelectProblem& P, std::int64_t k, con
   Status last = Status::singular;
   R.evaluated = 0;
   R.phi = std::numeric_limits<double>::infinity();
-  for (int b = 1; b <= 4; b <<= 1) {
-    if (!(starts & b)) continue;
+  for (int b = 1; b <= 16; b <<= 1) {
+    if (!(starts & b) || b == 8) continue;
     SelectOptions so = opt;
     if (b != 1) so.initial = nullptr, so.n_initial = 0;
-    if (b == 2) {  // forward greedy start
+    if (b == 16) {  // the relaxation, rounded (select_relaxation, in the arena above this call's)
+      const std::size_t ui = ws.ui, ud = ws.ud;
+      SelectResult Rr;
+      Rr.idx = S;
+      so.time_limit_s = dl.left();
+      so.max_iter = 0;
+      s = select_relaxation(P, k, so, ws, Rr);
+      ws.ui = ui;
+      ws.ud = ud;
+      if (s != Status::ok && s != Status::time_limit) { last = s; continue; }
+      for (std::int64_t i = 0; i < P.n; ++i) member[i] = 0;
+      for (std::int64_t j = 0; j < k; ++j) member[S[j]] = 1;
+    } else if (b == 2) {  // forward greedy start
       for (std::int64_t i = 0; i < P.n; ++i) member[i] = 0;
       Mat6 G0;
       double phi0;
@@ -216,20 +231,30 @@ inline Status exchange_with_deadline(const SelectProblem& P, std::int64_t k, con
     if (s != Status::ok && s != Status::time_limit) { last = s; continue; }
     last = s;
     if (phi < R.phi) {
+      if (R.phi < std::numeric_limits<double>::infinity()) {  // the old best becomes the second
+        for (std::int64_t j = 0; j < k; ++j) S2[j] = R.idx[j];
+        phi2 = R.phi;
+      }
       any = true;
       R.phi = phi;
       R.nodes = passes;
       R.start = b;
       for (std::int64_t j = 0; j < k; ++j) R.idx[j] = S[j];
+    } else if (phi < phi2 && phi > R.phi * (1.0 + 1e-12)) {
+      for (std::int64_t j = 0; j < k; ++j) S2[j] = S[j];
+      phi2 = phi;
     }
     if (s == Status::time_limit || dl.passed()) {
       last = Status::time_limit;
       break;
     }
   }
-  // Perturbation restarts (bit 8; iterated local search): from the best subset, drop q = 1..3
-  // members chosen by a fixed-seed LCG, re-grow q points by greedy forward selection (the dropped
-  // points excluded), search again, keep the result when it is better.  Deterministic.
+  // Perturbation restarts (bit 8; iterated local search) on two tracks: odd restarts from the best
+  // start's local optimum, even ones from the second-best start's (when there is one; measured: on
+  // two-lines n = 60 the restarts from the best start stayed 0.3 % above the optimum that restarts
+  // from the forward start reach).  Each restart drops q = 1..3 members of its track's subset
+  // chosen by a fixed-seed LCG, re-grows q points by greedy forward selection (the dropped points
+  // excluded), searches again, and replaces the track's subset when better.  Deterministic.
   if (any && (starts & 8) && last != Status::time_limit && k > 1 && P.n > k) {
     std::uint64_t x = 0x9E3779B97F4A7C15ull ^ static_cast<std::uint64_t>(P.n * 131 + k);
     auto rnd = [&](std::int64_t m) {
@@ -242,9 +267,11 @@ inline Status exchange_with_deadline(const SelectProblem& P, std::int64_t k, con
         break;
       }
       const std::int64_t q = std::min<std::int64_t>(1 + t % 3, std::min<std::int64_t>(k - 1, P.n - k));
+      const bool second = (t & 1) && phi2 < std::numeric_limits<double>::infinity();
+      const std::int64_t* base = second ? S2 : R.idx;
       for (std::int64_t i = 0; i < P.n; ++i) member[i] = 0;
       for (std::int64_t j = 0; j < k; ++j) {
-        S[j] = R.idx[j];
+        S[j] = base[j];
         member[S[j]] = 1;
       }
       std::int64_t dropped[3];
@@ -263,11 +290,22 @@ inline Status exchange_with_deadline(const SelectProblem& P, std::int64_t k, con
       std::int64_t passes = 0;
       s = detail::exchange_from(P, S, k, member, order, addv, gv, Vs, dl, G, phi, R.evaluated, passes);
       if (s != Status::ok && s != Status::time_limit) continue;
-      if (phi < R.phi * (1.0 - 1e-12)) {
-        R.phi = phi;
+      if (second) {
+        if (phi < phi2 * (1.0 - 1e-12)) {
+          phi2 = phi;
+          for (std::int64_t j = 0; j < k; ++j) S2[j] = S[j];
+        }
+      }
+      if (phi < R.phi * (1.0 - 1e-12)) {  // a new best (from either track)
+        if (!second) {
+          R.phi = phi;
+          for (std::int64_t j = 0; j < k; ++j) R.idx[j] = S[j];
+        } else {  // the tracks swap: the best stays in R
+          for (std::int64_t j = 0; j < k; ++j) std::swap(R.idx[j], S2[j]);
+          std::swap(R.phi, phi2);
+        }
         R.nodes = passes;
         R.start = 8;
-        for (std::int64_t j = 0; j < k; ++j) R.idx[j] = S[j];
       }
       if (s == Status::time_limit) {
         last = Status::time_limit;

@@ -42,6 +42,21 @@ struct RelaxResult {
   bool singular = false;
 };
 
+// Group (cluster) constraints for branch and bound on clusters of near-duplicate points: the points
+// are partitioned into ng groups and the node fixes how many points each group contributes
+// (cnt[c]: fixed-in members plus the free weight of the group).  The polytope is then a product of
+// capped simplices; the Frank–Wolfe vertex takes, per group, the m_c free points with the most
+// negative gradient, and pairwise steps move weight inside one group.  The bound stays valid for
+// every subset with exactly cnt[c] members in group c.
+constexpr int kMaxGroups = 6;
+struct RelaxGroups {
+  const std::int64_t* grp = nullptr;  // n: the group of each point (0 .. ng-1)
+  int ng = 0;
+  std::int64_t cnt[kMaxGroups] = {};  // members required from each group
+  std::int64_t m[kMaxGroups] = {};    // out: free members still needed per group
+  double gm[kMaxGroups] = {}, gm1[kMaxGroups] = {};  // out: m-th / (m+1)-th smallest free gradient per group
+};
+
 namespace detail {
 
 inline bool relax_factor(const SelectProblem& P, const double* w, const std::int64_t* state, Mat6& A, Mat6& G,
@@ -180,6 +195,46 @@ inline bool relax_repair(const SelectProblem& P, std::int64_t m, RelaxWork& W, b
   return true;
 }
 
+// relax_repair with group counts (RelaxGroups): per group, the free weights are scaled / filled to
+// the group's m_c.  Returns false when a group cannot meet its count (the node is empty).
+inline bool relax_repair_groups(const SelectProblem& P, RelaxGroups& Gr, RelaxWork& W, bool force_uniform) {
+  double cur[kMaxGroups] = {};
+  std::int64_t nf[kMaxGroups] = {}, nin[kMaxGroups] = {};
+  for (std::int64_t i = 0; i < P.n; ++i) {
+    const std::int64_t c = Gr.grp[i];
+    if (W.state[i] == 1) { W.w[i] = 1.0; ++nin[c]; }
+    else if (W.state[i] == 2) W.w[i] = 0.0;
+    else {
+      W.w[i] = std::min(std::max(W.w[i], 0.0), 1.0);
+      cur[c] += W.w[i];
+      ++nf[c];
+    }
+  }
+  double sc[kMaxGroups], def[kMaxGroups];
+  for (int c = 0; c < Gr.ng; ++c) {
+    Gr.m[c] = Gr.cnt[c] - nin[c];
+    if (Gr.m[c] < 0 || nf[c] < Gr.m[c]) return false;
+    const double mc = static_cast<double>(Gr.m[c]);
+    sc[c] = force_uniform ? -1.0 : (cur[c] > mc ? mc / cur[c] : 1.0);
+    def[c] = force_uniform ? 0.0 : std::max(mc - cur[c], 0.0);
+  }
+  for (std::int64_t i = 0; i < P.n; ++i) {
+    if (W.state[i] != 0) continue;
+    const std::int64_t c = Gr.grp[i];
+    if (sc[c] < 0) {
+      W.w[i] = static_cast<double>(Gr.m[c]) / static_cast<double>(nf[c]);
+      continue;
+    }
+    W.w[i] *= sc[c];
+    if (def[c] > 0) {
+      const double add = std::min(1.0 - W.w[i], def[c]);
+      W.w[i] += add;
+      def[c] -= add;
+    }
+  }
+  return true;
+}
+
 // Solve the node relaxation from the warm start in W.w (repaired first).  inc: the incumbent's phi
 // (+inf for none).  Stops when the bound proves f* >= inc (pruning), when converged to rel_tol, after
 // a few iterations once f(w) < inc (pruning impossible), or after max_iter iterations.
@@ -187,7 +242,7 @@ inline bool relax_repair(const SelectProblem& P, std::int64_t m, RelaxWork& W, b
 // least one gradient evaluation is always made, so a bound is always returned).
 inline void relax_solve(const SelectProblem& P, std::int64_t k, RelaxWork& W, double inc, double prune_slack,
                         std::int64_t max_iter, double rel_tol, bool use_g, RelaxResult& out,
-                        const Deadline* dl = nullptr, std::int64_t below_max = 4) {
+                        const Deadline* dl = nullptr, std::int64_t below_max = 4, RelaxGroups* Gr = nullptr) {
   out = RelaxResult();
   std::int64_t nin = 0, nf = 0;
   for (std::int64_t i = 0; i < P.n; ++i) {
@@ -199,9 +254,17 @@ inline void relax_solve(const SelectProblem& P, std::int64_t k, RelaxWork& W, do
   Mat6 A, G, B;
   double phi;
   int rb = 6;
-  relax_repair(P, m, W, use_g, false);
+  if (Gr) {
+    if (!relax_repair_groups(P, *Gr, W, false)) {
+      out.singular = true;  // no subset meets the group counts
+      return;
+    }
+  } else {
+    relax_repair(P, m, W, use_g, false);
+  }
   if (!detail::relax_factor(P, W.w, W.state, A, G, phi, B, rb)) {
-    relax_repair(P, m, W, false, true);
+    if (Gr) relax_repair_groups(P, *Gr, W, true);
+    else relax_repair(P, m, W, false, true);
     if (!detail::relax_factor(P, W.w, W.state, A, G, phi, B, rb)) {
       out.singular = true;
       return;
@@ -222,7 +285,28 @@ inline void relax_solve(const SelectProblem& P, std::int64_t k, RelaxWork& W, do
         gabs += std::abs(W.g[i]) * W.w[i];
       }
     double gsel = 0, gm = -std::numeric_limits<double>::infinity(), gm1 = std::numeric_limits<double>::infinity();
-    if (m > 0 && nf > 0) {
+    if (Gr) {  // per group: the m_c smallest free gradients (free points sorted by group, then gradient)
+      std::sort(W.scratch, W.scratch + q, [&](std::int64_t x, std::int64_t y) {
+        return Gr->grp[x] < Gr->grp[y] || (Gr->grp[x] == Gr->grp[y] && W.g[x] < W.g[y]);
+      });
+      std::int64_t r = 0;
+      for (int c = 0; c < Gr->ng; ++c) {
+        Gr->gm[c] = -std::numeric_limits<double>::infinity();
+        Gr->gm1[c] = std::numeric_limits<double>::infinity();
+        std::int64_t taken = 0;
+        for (; r < q && Gr->grp[W.scratch[r]] == c; ++r) {
+          const double gr = W.g[W.scratch[r]];
+          if (taken < Gr->m[c]) {
+            gsel += gr;
+            gabs += std::abs(gr);
+            Gr->gm[c] = gr;
+            ++taken;
+          } else if (taken == Gr->m[c] && Gr->gm1[c] == std::numeric_limits<double>::infinity()) {
+            Gr->gm1[c] = gr;
+          }
+        }
+      }
+    } else if (m > 0 && nf > 0) {
       std::nth_element(W.scratch, W.scratch + (m - 1), W.scratch + nf,
                        [&](std::int64_t x, std::int64_t y) { return W.g[x] < W.g[y]; });
       for (std::int64_t r = 0; r < m; ++r) {
@@ -247,10 +331,28 @@ inline void relax_solve(const SelectProblem& P, std::int64_t k, RelaxWork& W, do
     if (dl && dl->passed()) return;
     // pairwise step
     std::int64_t t = -1, a = -1;
-    for (std::int64_t i = 0; i < P.n; ++i) {
-      if (W.state[i] != 0) continue;
-      if (W.w[i] < 1.0 && (t < 0 || W.g[i] < W.g[t])) t = i;
-      if (W.w[i] > 0.0 && (a < 0 || W.g[i] > W.g[a])) a = i;
+    if (Gr) {  // the pair inside one group with the largest gradient difference
+      std::int64_t tc[kMaxGroups], ac[kMaxGroups];
+      for (int c = 0; c < Gr->ng; ++c) tc[c] = ac[c] = -1;
+      for (std::int64_t i = 0; i < P.n; ++i) {
+        if (W.state[i] != 0) continue;
+        const std::int64_t c = Gr->grp[i];
+        if (W.w[i] < 1.0 && (tc[c] < 0 || W.g[i] < W.g[tc[c]])) tc[c] = i;
+        if (W.w[i] > 0.0 && (ac[c] < 0 || W.g[i] > W.g[ac[c]])) ac[c] = i;
+      }
+      double bestd = 0;
+      for (int c = 0; c < Gr->ng; ++c)
+        if (tc[c] >= 0 && ac[c] >= 0 && tc[c] != ac[c] && W.g[ac[c]] - W.g[tc[c]] > bestd) {
+          bestd = W.g[ac[c]] - W.g[tc[c]];
+          t = tc[c];
+          a = ac[c];
+        }
+    } else {
+      for (std::int64_t i = 0; i < P.n; ++i) {
+        if (W.state[i] != 0) continue;
+        if (W.w[i] < 1.0 && (t < 0 || W.g[i] < W.g[t])) t = i;
+        if (W.w[i] > 0.0 && (a < 0 || W.g[i] > W.g[a])) a = i;
+      }
     }
     if (t < 0 || a < 0 || t == a || !(W.g[t] < W.g[a])) return;  // stationary
     const double gmax = std::min(1.0 - W.w[t], W.w[a]);
@@ -274,7 +376,8 @@ inline void relax_solve(const SelectProblem& P, std::int64_t k, RelaxWork& W, do
     if (!detail::relax_factor(P, W.w, W.state, A2, G2, phi2, B2, rb2)) {
       // numerically singular after the step (should not happen): undo and stop
       if (step >= gmax) {
-        relax_repair(P, m, W, false, true);
+        if (Gr) relax_repair_groups(P, *Gr, W, true);
+        else relax_repair(P, m, W, false, true);
       } else {
         W.w[t] -= step;
         W.w[a] += step;
