@@ -30,12 +30,35 @@ namespace detail {
 
 // Clusters of near-duplicate points for branching on clusters: connected components of the graph
 // "rows i and j differ by less than tau relative" (single linkage, union-find in grp), for the
-// smallest tau in {0.003, 0.01, 0.03} that leaves 2..kMaxGroups components.  Returns the number of
-// groups (grp[i] in 0..ng-1), or 0 when no such partition exists or n is too large for the O(n^2)
-// test.  Any partition keeps the search exact; a good one only makes it faster.
-inline int find_clusters(const SelectProblem& P, std::int64_t* grp, std::int64_t* tmp) {
+// smallest tau in {0.003, 0.01, 0.03} that leaves 2..kMaxGroups components (pairs found by a sweep
+// along the row coordinate with the widest range; ord: n ints of scratch).  Returns the number of
+// groups (grp[i] in 0..ng-1), or 0 when no such partition exists, n > 2000, or the deadline passed.  Any partition keeps the search exact; a good one only makes it faster.
+inline int find_clusters(const SelectProblem& P, std::int64_t* grp, std::int64_t* tmp, std::int64_t* ord,
+                         const Deadline& dl) {
   const std::int64_t n = P.n;
-  if (n > 200 || n < 2 * 2) return 0;
+  if (n > 2000 || n < 2 * 2) return 0;
+  // sweep order: the row coordinate with the widest range (a pair closer than tau relative is closer
+  // than tau * the largest row norm in that coordinate)
+  int cs = 0;
+  double best_range = -1, maxn2 = 0;
+  for (int c = 0; c < 12; ++c) {
+    double lo = std::numeric_limits<double>::infinity(), hi = -lo;
+    for (std::int64_t i = 0; i < n; ++i) {
+      lo = std::min(lo, P.U[12 * i + c]);
+      hi = std::max(hi, P.U[12 * i + c]);
+    }
+    if (hi - lo > best_range) {
+      best_range = hi - lo;
+      cs = c;
+    }
+  }
+  for (std::int64_t i = 0; i < n; ++i) {
+    double na = 0;
+    for (int c = 0; c < 12; ++c) na += P.U[12 * i + c] * P.U[12 * i + c];
+    maxn2 = std::max(maxn2, na);
+    ord[i] = i;
+  }
+  std::sort(ord, ord + n, [&](std::int64_t x, std::int64_t y) { return P.U[12 * x + cs] < P.U[12 * y + cs]; });
   const double taus[3] = {0.003, 0.01, 0.03};
   for (double tau : taus) {
     for (std::int64_t i = 0; i < n; ++i) grp[i] = i;
@@ -43,12 +66,17 @@ inline int find_clusters(const SelectProblem& P, std::int64_t* grp, std::int64_t
       while (grp[i] != i) i = grp[i] = grp[grp[i]];
       return i;
     };
-    for (std::int64_t i = 0; i < n; ++i) {
+    const double win = tau * std::sqrt(maxn2);
+    for (std::int64_t p = 0; p < n; ++p) {
+      if ((p & 255) == 255 && dl.passed()) return 0;
+      const std::int64_t i = ord[p];
       const double* a = P.U + 12 * i;
       double na = 0;
       for (int c = 0; c < 12; ++c) na += a[c] * a[c];
-      for (std::int64_t j = i + 1; j < n; ++j) {
+      for (std::int64_t q = p + 1; q < n; ++q) {
+        const std::int64_t j = ord[q];
         const double* b = P.U + 12 * j;
+        if (b[cs] - a[cs] >= win) break;
         double nb = 0, d = 0;
         for (int c = 0; c < 12; ++c) {
           nb += b[c] * b[c];
@@ -60,7 +88,7 @@ inline int find_clusters(const SelectProblem& P, std::int64_t* grp, std::int64_t
         }
       }
     }
-    int ng = 0;
+  int ng = 0;
     for (std::int64_t i = 0; i < n; ++i) tmp[i] = -1;
     for (std::int64_t i = 0; i < n && ng <= kMaxGroups; ++i) {
       const std::int64_t r = root(i);
@@ -353,7 +381,7 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
     }
   }
   };
-  // Branching on clusters (n <= 200, 2..kMaxGroups clusters of near-duplicate points, see
+  // Branching on clusters (n <= 2000, 2..kMaxGroups clusters of near-duplicate points, see
   // find_clusters): the root relaxation is weak there because it may split a cluster's count (e.g.
   // 1.4 points from one cluster, 0.6 from another), and fixing single members cannot change that.
   // So the root branches k ways at once: one subtree per composition (c_1..c_ng), sum = k, c_g <= |g|,
@@ -361,7 +389,7 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
   // valid by convexity) and searched only when that bound is below the pruning threshold.
   // Exhaustive (every k-subset has exactly one composition), so exact; gap_tol applies as before.
   int ng = 0;
-  if (k < n && !dl.passed()) ng = detail::find_clusters(P, grp, W.scratch);
+  if (k < n && !dl.passed()) ng = detail::find_clusters(P, grp, W.scratch, fstage, dl);
   if (ng >= 2) {
     std::int64_t size[kMaxGroups] = {}, cnt[kMaxGroups] = {};
     for (std::int64_t i = 0; i < n; ++i) ++size[grp[i]];
