@@ -30,7 +30,7 @@ namespace detail {
 
 // Clusters of near-duplicate points for branching on clusters: connected components of the graph
 // "rows i and j differ by less than tau relative" (single linkage, union-find in grp), for the
-// smallest tau in {0.003, 0.01, 0.03} that leaves 2..kMaxGroups components (pairs found by a sweep
+// smallest tau in {0.003, 0.01, 0.03, 0.1} that leaves 2..kMaxGroups components (pairs found by a sweep
 // along the row coordinate with the widest range; ord: n ints of scratch).  Returns the number of
 // groups (grp[i] in 0..ng-1), or 0 when no such partition exists, n > 2000, or the deadline passed.  Any partition keeps the search exact; a good one only makes it faster.
 inline int find_clusters(const SelectProblem& P, std::int64_t* grp, std::int64_t* tmp, std::int64_t* ord,
@@ -59,7 +59,7 @@ inline int find_clusters(const SelectProblem& P, std::int64_t* grp, std::int64_t
     ord[i] = i;
   }
   std::sort(ord, ord + n, [&](std::int64_t x, std::int64_t y) { return P.U[12 * x + cs] < P.U[12 * y + cs]; });
-  const double taus[3] = {0.003, 0.01, 0.03};
+  const double taus[4] = {0.003, 0.01, 0.03, 0.1};
   for (double tau : taus) {
     for (std::int64_t i = 0; i < n; ++i) grp[i] = i;
     auto root = [&](std::int64_t i) {
