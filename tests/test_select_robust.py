@@ -44,6 +44,21 @@ def test_optimal_exact_and_within_gap_on_tight_clusters():
     assert o.gap <= 1e-4 + 1e-12
 
 
+@pytest.mark.parametrize("seed", [0, 2, 3])
+def test_optimal_branches_on_clusters(seed):
+    # 2 mm clusters, k = hull size: before the cluster branching the continuous relaxation split the
+    # clusters' counts and the search took 46 000-100 000 nodes without closing the gap in 5 s; with
+    # it, a few hundred nodes prove the optimum (gap_tol = 0) and the result matches brute force on k = 4
+    rng = np.random.default_rng([seed, 60, 11])
+    c = rng.uniform(-0.45, 0.45, (4, 2))
+    pts = np.c_[c[np.arange(60) % 4] + rng.normal(0, 0.002, (60, 2)), np.zeros(60)]
+    o = hullnav.select(CAM, POSE, pts, "optimal", gap_tol=0, max_nodes=5000)
+    assert o.status == "ok" and o.proven_optimal and o.nodes <= 2000, (o.status, o.nodes)
+    o4 = hullnav.select(CAM, POSE, pts, "optimal", 4, gap_tol=0)
+    b4 = hullnav.select(CAM, POSE, pts, "brute-force", 4, threads=1)
+    assert o4.value == pytest.approx(b4.value, rel=1e-12) and o4.proven_optimal
+
+
 def two_diagonals():
     s = np.linspace(-0.5, 0.5, 4)
     return np.c_[np.r_[np.c_[s, s], np.c_[s, -s]], np.zeros(8)]
