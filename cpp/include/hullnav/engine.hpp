@@ -63,7 +63,8 @@ inline const char* method_name(Method m) {
 }
 
 // Exchange / optimal start policy.  auto_: the hull (trimmed or grown to k) and greedy forward
-// selection, plus greedy backward elimination when n <= both_below; the best local optimum wins.
+// selection, plus greedy backward elimination when n <= both_below, else the rounded continuous
+// relaxation; the best local optimum wins (then the perturbation restarts, on the two best).
 enum class ExchangeStart : int { auto_ = 0, hull = 1, forward = 2, backward = 3 };
 
 // Why a call was refused (SelectOutput::reason), so that a caller can say exactly what is wrong.
@@ -164,7 +165,8 @@ struct SelectOutput {
   std::int64_t nodes = -1;              // optimal: nodes; brute-force: 0; -1: not applicable
   std::int64_t evaluated = 0;           // subsets (brute force) or swaps (exchange) evaluated
   std::int64_t iterations = 0;          // exchange passes / relaxation iterations
-  int start = 0;                        // exchange: the start that won (1 hull, 2 forward, 4 backward, 8 restart)
+  int start = 0;                        // exchange: the start that won (1 hull, 2 forward, 4 backward, 8 restart,
+                                        // 16 relaxation)
   std::int64_t n_points = 0, n_candidates = 0, hull_size = -1;
   bool capped = false;                  // hull/chan: fewer vertices than the hull kept (the paper's cap)
   bool grown = false;                   // max-area: k > hull size, grown by greedy forward selection
@@ -275,6 +277,9 @@ inline double seconds_since(std::chrono::steady_clock::time_point t0) {
 
 inline Status select(const SelectInput& in, const SelectSettings& set, SelectWorkspace& ws, SelectOutput& out) {
   using namespace engine_detail;
+  // The time limit counts from here: linearisation, the hull and the method share it (the method gets
+  // what is left), so the whole call, not only the method, is bounded.
+  const auto t_call = std::chrono::steady_clock::now();
   const std::int64_t m = in.m;
   out.status = Status::ok;
   out.reason = SelectReason::none;
@@ -410,6 +415,10 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
   const SelectProblem P{U, n, set.criterion};
   SelectOptions o;
   o.time_limit_s = set.time_limit_s;
+  if (set.time_limit_s != kNoTimeLimit) {  // what the linearisation and the hull left of the limit
+    const double left = set.time_limit_s - seconds_since(t_call);
+    o.time_limit_s = left > 1e-9 ? left : 1e-9;
+  }
   o.gap_tol = set.gap_tol;
   o.restarts = set.restarts;
   o.threads = set.method == Method::brute_force ? resolve_threads(set.threads) : 1;
@@ -455,14 +464,14 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
         o.n_initial = h;
         o.direction = 1;
         s = select_greedy(P, k, o, A, R);
-        if (s != Status::ok) return fail(out, s, SelectReason::method_failed);
+        if (s != Status::ok && s != Status::time_limit) return fail(out, s, SelectReason::method_failed);
         out.grown = true;
       }
       break;
     }
     case Method::greedy:
-      s = select_greedy(P, k, o, A, R);
-      if (s != Status::ok) return fail(out, s, SelectReason::method_failed);
+      s = select_greedy(P, k, o, A, R);  // time_limit: a complete subset (the rest chosen at once)
+      if (s != Status::ok && s != Status::time_limit) return fail(out, s, SelectReason::method_failed);
       break;
     case Method::exchange:
     case Method::optimal: {
@@ -471,7 +480,10 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
         case ExchangeStart::hull: mask = 1; break;
         case ExchangeStart::forward: mask = 2; break;
         case ExchangeStart::backward: mask = 4; break;
-        default: mask = (h > 0 ? 1 : 0) | 2 | (n <= set.both_below ? 4 : 0); break;
+        // auto: hull, forward, and backward (n <= both_below) or the rounded relaxation (n > both_below:
+        // O(n) per iteration where backward elimination is O(n^2); measured on far-range n = 1000 it
+        // reaches the optimum where the other starts stop 0.2-0.3 % above it)
+        default: mask = (h > 0 ? 1 : 0) | 2 | (n <= set.both_below ? 4 : 16); break;
       }
       if (mask & 1) {
         o.initial = hull;
@@ -505,8 +517,8 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
       break;
     }
     case Method::relaxation:
-      s = select_relaxation(P, k, o, A, R);
-      if (s != Status::ok) return fail(out, s, SelectReason::method_failed);
+      s = select_relaxation(P, k, o, A, R);  // time_limit: a rounded subset and a certified bound
+      if (s != Status::ok && s != Status::time_limit) return fail(out, s, SelectReason::method_failed);
       method_bound = true;
       out.iterations = R.nodes;
       break;
@@ -561,7 +573,7 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
     SelectOptions co;
     co.rel_tol = set.rel_tol;
     if (set.time_limit_s != kNoTimeLimit) {  // the certificate shares the call's time budget
-      const double left = set.time_limit_s - seconds_since(t0);
+      const double left = set.time_limit_s - seconds_since(t_call);
       co.time_limit_s = left > 1e-9 ? left : 1e-9;
     }
     const Status cs = select_relaxation(P, ks, co, A, C);
