@@ -63,9 +63,12 @@ inline const char* method_name(Method m) {
 }
 
 // Exchange / optimal start policy.  auto_: the hull (trimmed or grown to k) and greedy forward
-// selection, plus greedy backward elimination when n <= both_below, else the rounded continuous
-// relaxation; the best local optimum wins (then the perturbation restarts, on the two best).
+// selection, plus greedy backward elimination when n <= both_below, plus the rounded continuous
+// relaxation when n > kRelaxationStartAbove (200); the best local optimum wins (then the
+// perturbation restarts, on the two best).
 enum class ExchangeStart : int { auto_ = 0, hull = 1, forward = 2, backward = 3 };
+// auto start: the rounded continuous relaxation is a start only above this many candidate points
+inline constexpr std::int64_t kRelaxationStartAbove = 200;
 
 // Why a call was refused (SelectOutput::reason), so that a caller can say exactly what is wrong.
 enum class SelectReason : int {
@@ -171,7 +174,8 @@ struct SelectOutput {
   bool capped = false;                  // hull/chan: fewer vertices than the hull kept (the paper's cap)
   bool grown = false;                   // max-area: k > hull size, grown by greedy forward selection
   double area_px2 = 0;                  // max-area: the k-gon's area
-  double seconds = 0;                   // wall time of the method (not of the DOP evaluation)
+  double seconds = 0;                   // wall time of the selection: linearisation, visibility, hull and
+                                        // method (not the result's DOP); the paper's hull time includes its hull
   Status status = Status::ok;           // ok, time_limit (result valid), or the error
   SelectReason reason = SelectReason::none;
   std::int64_t reason_index = -1;       // the offending row / position, where one applies
@@ -431,7 +435,6 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
   std::int64_t ks = k;  // size of the selection
   bool method_bound = false;
   bool proven = false;  // optimal / brute force: the subset is proven optimal (not only within gap_tol)
-  const auto t0 = std::chrono::steady_clock::now();
   switch (meth) {
     case Method::hull:
     case Method::chan: {
@@ -480,10 +483,14 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
         case ExchangeStart::hull: mask = 1; break;
         case ExchangeStart::forward: mask = 2; break;
         case ExchangeStart::backward: mask = 4; break;
-        // auto: hull, forward, and backward (n <= both_below) or the rounded relaxation (n > both_below:
-        // O(n) per iteration where backward elimination is O(n^2); measured on far-range n = 1000 it
-        // reaches the optimum where the other starts stop 0.2-0.3 % above it)
-        default: mask = (h > 0 ? 1 : 0) | 2 | (n <= set.both_below ? 4 : 16); break;
+        // auto: hull, forward, and backward (n <= both_below); above kRelaxationStartAbove points also
+        // the rounded relaxation (O(n) per iteration where backward elimination is O(n^2); measured on
+        // far-range n = 1000 it reaches the optimum where the other starts stop 0.2-0.3 % above it; at
+        // n = 60 it cost up to 15 ms on paper-scenario instances where its solve needs 1500 iterations,
+        // 40x the rest of exchange, for no measured gain at n <= 200)
+        default:
+          mask = (h > 0 ? 1 : 0) | 2 | (n <= set.both_below ? 4 : 0) | (n > kRelaxationStartAbove ? 16 : 0);
+          break;
       }
       if (mask & 1) {
         o.initial = hull;
@@ -539,7 +546,7 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
       for (std::int64_t j = 0; j < k; ++j) sel[j] = j;
       break;
   }
-  out.seconds = seconds_since(t0);
+  out.seconds = seconds_since(t_call);
   const Status method_status = s == Status::time_limit ? Status::time_limit : Status::ok;
   if (meth == Method::exchange || meth == Method::optimal || meth == Method::brute_force ||
       meth == Method::relaxation || meth == Method::greedy || (meth == Method::max_area && out.grown))

@@ -13,7 +13,7 @@ Recorded per frame and method: RMS position / attitude error against the truth a
 sigma * DOP (DOP of the selected subset at the true pose), the number of points used, the estimator
 time (fastest of ``repeats`` calls, median over the trials), the selection time (``select_seconds``: the whole
 :func:`select_from_image` call, linearisation and DOP evaluation included; ``method_seconds``: the
-method alone, ``Selection.seconds``), and the gross errors
+linearisation, hull and method without the DOP evaluation, ``Selection.seconds``), and the gross errors
 (an error beyond 6 predicted standard deviations on any axis, e.g. the wrong branch of the planar
 ambiguity).  Numbers only; figures in ``hullnav.report.pipeline``.
 """
