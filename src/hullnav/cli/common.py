@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import argparse
 import csv
-import io
 import math
 import sys
 
@@ -21,6 +20,7 @@ PAPER_ATTITUDE_DEG = (30.0, 10.0, 25.0)
 MAX_CSV_BYTES = 64 << 20        # POINTS.csv: 64 MiB
 MAX_CSV_ROWS = 1_000_000        # points in POINTS.csv
 MAX_CELL_CHARS = 1000           # characters in one CSV cell
+MAX_LINE_CHARS = 3 * (MAX_CELL_CHARS + 3)   # characters in one line: three quoted cells and commas
 MAX_INT = 2 ** 31 - 1           # integer options (--width, --trials, --workers, ...)
 
 
@@ -172,34 +172,59 @@ def read_points(path: str) -> np.ndarray:
         text = raw.decode("utf-8")
     except UnicodeDecodeError:
         raise CliError(f"{path}: not a text CSV file (not UTF-8)") from None
+    nlines = raw.count(b"\n") + 1
     del raw
+    # Streamed, one line at a time, each checked as it is read: memory stays a small multiple of the
+    # file's size whatever its shape (a single row of 20 million cells once took 1.9 GB).  A line
+    # longer than three quoted cells is refused before the csv module splits it.
+
+    def lines():
+        pos, i, size = 0, 0, len(text)
+        while pos < size:
+            i += 1
+            end = text.find("\n", pos)
+            end = size if end < 0 else end + 1
+            if end - pos > MAX_LINE_CHARS + 2:
+                raise CliError(f"{path}: line {i}: longer than {MAX_LINE_CHARS} characters "
+                               f"(at most 3 cells of {MAX_CELL_CHARS} characters)")
+            yield text[pos:end]
+            pos = end
+
+    data = np.zeros((nlines, 3))
+    ncol = 0
+    n = 0
     try:
-        rows = list(csv.reader(io.StringIO(text, newline="")))
+        reader = csv.reader(lines())
+        for row in reader:
+            if not row or not any(c.strip() for c in row):
+                continue
+            i = reader.line_num
+            if not ncol:
+                header = [c.strip().lower() for c in row]
+                if header not in (["x", "y", "z"], ["x", "y"]):
+                    raise CliError(f"{path}: header must be 'x,y,z' or 'x,y', got {','.join(row)[:200]!r}")
+                ncol = len(header)
+                continue
+            if len(row) != ncol:
+                raise CliError(f"{path}: line {i}: expected {ncol} values, got {len(row)}")
+            for j, cell in enumerate(row):
+                if len(cell) > MAX_CELL_CHARS:
+                    raise CliError(f"{path}: line {i}: a cell is longer than {MAX_CELL_CHARS} characters")
+                try:
+                    v = float(cell)
+                except ValueError:
+                    raise CliError(f"{path}: line {i}: not a number: {cell.strip()!r}") from None
+                if not math.isfinite(v):
+                    raise CliError(f"{path}: line {i}: value is not finite: {cell.strip()!r}")
+                data[n, j] = v
+            n += 1
     except csv.Error as exc:
         if "field larger" in str(exc):
             raise CliError(f"{path}: a cell is longer than {MAX_CELL_CHARS} characters") from None
         raise CliError(f"{path}: not a valid CSV file ({exc})") from None
-    rows = [r for r in rows if r and any(c.strip() for c in r)]
-    if not rows:
+    if not ncol:
         raise CliError(f"{path}: empty file (expected a header x,y,z or x,y)")
-    header = [c.strip().lower() for c in rows[0]]
-    if header not in (["x", "y", "z"], ["x", "y"]):
-        raise CliError(f"{path}: header must be 'x,y,z' or 'x,y', got {','.join(rows[0])!r}")
-    ncol = len(header)
-    data = np.zeros((len(rows) - 1, 3))
-    for i, row in enumerate(rows[1:], start=2):
-        if len(row) != ncol:
-            raise CliError(f"{path}: line {i}: expected {ncol} values, got {len(row)}")
-        for j, cell in enumerate(row):
-            if len(cell) > MAX_CELL_CHARS:
-                raise CliError(f"{path}: line {i}: a cell is longer than {MAX_CELL_CHARS} characters")
-            try:
-                v = float(cell)
-            except ValueError:
-                raise CliError(f"{path}: line {i}: not a number: {cell.strip()!r}") from None
-            if not math.isfinite(v):
-                raise CliError(f"{path}: line {i}: value is not finite: {cell.strip()!r}")
-            data[i - 2, j] = v
+    data = data[:n].copy()
     if len(data) == 0:
         raise CliError(f"{path}: no points after the header")
     return data
