@@ -455,14 +455,14 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
         o.n_initial = h;
         o.direction = 1;
         s = select_greedy(P, k, o, A, R);
-        if (s != Status::ok) return fail(out, s, SelectReason::method_failed);
+        if (s != Status::ok && s != Status::time_limit) return fail(out, s, SelectReason::method_failed);
         out.grown = true;
       }
       break;
     }
-    case Method::greedy:
+    case Method::greedy:  // time_limit: a complete k-subset (the rest chosen at once), still a result
       s = select_greedy(P, k, o, A, R);
-      if (s != Status::ok) return fail(out, s, SelectReason::method_failed);
+      if (s != Status::ok && s != Status::time_limit) return fail(out, s, SelectReason::method_failed);
       break;
     case Method::exchange:
     case Method::optimal: {
@@ -505,8 +505,8 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
       break;
     }
     case Method::relaxation:
-      s = select_relaxation(P, k, o, A, R);
-      if (s != Status::ok) return fail(out, s, SelectReason::method_failed);
+      s = select_relaxation(P, k, o, A, R);  // time_limit: rounded subset and a valid (looser) bound
+      if (s != Status::ok && s != Status::time_limit) return fail(out, s, SelectReason::method_failed);
       method_bound = true;
       out.iterations = R.nodes;
       break;

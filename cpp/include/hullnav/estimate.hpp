@@ -207,7 +207,8 @@ inline Status reprojection_cost(const Camera& cam, const Mat3& R, const Vec3& t,
     const double ex = xy[2 * i] - px, ey = xy[2 * i + 1] - py;
     cost += (w ? w[i] : 1.0) * (ex * ex + ey * ey);
   }
-  return Status::ok;
+  // huge (finite) coordinates can overflow the projection or the sum: no cost, not a NaN one
+  return std::isfinite(cost) ? Status::ok : Status::invalid_input;
 }
 
 // (H^T W H)^{-1} at (R, t) in the chart `att`.
@@ -386,7 +387,9 @@ inline Status init_planar(const Camera&, const double* P, const double* uv, std:
 }
 
 // Full estimate: initialise (unless `use_initial`), refine; the best of several starts.
-// P: target points (m x 3), xy: image points in centred pixels (camera.hpp).
+// P: target points (m x 3), xy: image points in centred pixels (camera.hpp), w: per-point weights
+// 1/sigma^2 or nullptr (unit); any non-finite value, or a weight <= 0, is Status::invalid_input, and
+// so is a pose whose reprojection cost overflows (huge finite coordinates).
 //   * planar target: the homography start and its mirror (the two-fold ambiguity);
 //   * general target: the DLT start; and, when the DLT fails or the points are nearly coplanar
 //     (smallest spread below 5 % of the largest), also the homography of the best-fit plane and
@@ -403,6 +406,9 @@ inline Status estimate_pose(const Camera& cam, const double* P, const double* xy
     if (!std::isfinite(P[i])) return Status::invalid_input;
   for (std::int64_t i = 0; i < 2 * m; ++i)
     if (!std::isfinite(xy[i])) return Status::invalid_input;
+  if (w)
+    for (std::int64_t i = 0; i < m; ++i)
+      if (!(w[i] > 0.0) || !std::isfinite(w[i])) return Status::invalid_input;  // weights: finite > 0
   if (!cam.valid()) return Status::invalid_input;
   Vec3 c;
   Mat3 B;
