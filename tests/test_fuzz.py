@@ -1,0 +1,80 @@
+"""The core's entry points fuzzed under AddressSanitizer + UndefinedBehaviorSanitizer (issue #13).
+
+tests/cpp/fuzz_core.cpp decodes random byte strings into adversarial calls of hullnav::select (every
+method, bad settings, NaN/inf/huge/duplicate/collinear/off-image/behind-camera points, k out of range,
+short workspaces), convex_hull / simplify_hull (checked against the exact strict hull), the DOP and
+estimate_pose, and checks every call: a status (and a reason code) instead of a crash, no UB, no write
+outside the exactly sized buffers, no heap allocation, finite results on success.
+
+One sanitizer build per run (cpp_build's cache; the plain build is not needed: the sanitized one
+checks strictly more).  A fixed number of deterministic inputs, a few seconds; the driver's summary
+is checked so that a driver that stopped reaching the interesting paths fails the test too.  The same
+source builds under libFuzzer (clang++ -fsanitize=fuzzer -DHULLNAV_LIBFUZZER) for long runs; see
+docs/campaigns.md, "Hostile input".
+"""
+
+from __future__ import annotations
+
+import os
+import subprocess
+
+import pytest
+
+from cpp_build import ROOT, build, have_compiler, prebuild
+
+pytestmark = pytest.mark.skipif(not have_compiler(), reason="no C++ compiler")
+
+SRC = ROOT / "tests" / "cpp" / "fuzz_core.cpp"
+# float -> integer casts out of range are UB that GCC's -fsanitize=undefined does not check by default
+EXTRA = ["-fsanitize=float-cast-overflow"]
+ITERATIONS = int(os.environ.get("HULLNAV_FUZZ_ITERATIONS", "6000"))
+prebuild(SRC, sanitize=True, extra=EXTRA)
+
+
+@pytest.fixture(scope="module")
+def fuzz_exe(tmp_path_factory):
+    return build(SRC, tmp_path_factory.mktemp("fuzz"), sanitize=True, extra=EXTRA)
+
+
+def _run(exe, *args, timeout=240):
+    env = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=1",
+               UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1")
+    return subprocess.run([str(exe), *map(str, args)], capture_output=True, text=True, env=env, timeout=timeout)
+
+
+def _summary(stdout: str) -> dict[str, list[float]]:
+    out = {}
+    for line in stdout.splitlines():
+        name, *vals = line.split()
+        out[name] = [float(v) for v in vals]
+    return out
+
+
+def test_fuzz_core_under_sanitizers(fuzz_exe):
+    res = _run(fuzz_exe, ITERATIONS, 20261214)
+    assert res.returncode == 0, f"exit {res.returncode}\n{res.stdout[-3000:]}\n{res.stderr[-6000:]}"
+    s = _summary(res.stdout)
+    calls = s["calls"]
+    assert sum(calls) == ITERATIONS and min(calls) >= ITERATIONS // 4
+    # the driver reaches the interesting paths, not only the argument checks
+    status = s["select_status"]
+    assert status[0] > 0.1 * calls[0]                 # ok
+    assert status[1] > 0 and status[2] == 0           # invalid_input; behind_camera is a reason, not a status
+    assert status[3] > 0 and status[4] > 0 and status[7] > 0   # too_few_points, singular, capacity
+    assert status[8] > 0                               # time_limit
+    ok_method = s["select_ok_method"]
+    assert all(v > 0 for v in ok_method), ok_method   # every method succeeded on some input
+    reasons = s["select_reason"]
+    seen = sum(1 for v in reasons[1:23] if v > 0)
+    assert seen >= 18, reasons                         # most refusal reasons were produced
+    assert s["select_capacity_short"][0] > 0
+    hull_ok, polygons, capped, simplified, hull_capacity, hull_invalid = s["hull"]
+    assert polygons > 0.5 * calls[1] and capped > 0.5 * calls[1] and simplified > 0.3 * calls[1]
+    assert hull_capacity > 0 and hull_invalid > 0
+    assert min(s["dop"]) > 0 and min(s["estimate"]) > 0
+
+
+def test_replay_one_input(fuzz_exe):
+    """A failure report names the input (`fuzz_core --one IT SEED`); replaying one works."""
+    res = _run(fuzz_exe, "--one", 3, 20261214, timeout=60)
+    assert res.returncode == 0 and res.stdout.strip() == "ok", res.stderr
