@@ -80,6 +80,8 @@ CSV_CASES = [
     ("no header", lambda t: _csv(t, "1,2,3\n"), "header"),
     ("nan", lambda t: _csv(t, "x,y\n1,nan\n"), "finite"),
     ("too many rows", lambda t: _csv(t, "x,y\n" + "1,2\n" * 1_000_001), "rows"),
+    ("a line of 5000 cells", lambda t: _csv(t, "x,y\n" + "1," * 5000 + "1\n"), "line 2: longer than"),
+    ("rows of 900 cells", lambda t: _csv(t, "x,y\n" + ("1," * 900 + "1\n") * 50), "line 2: expected 2 values"),
 ]
 
 
@@ -328,3 +330,95 @@ def test_resume_after_store_deleted(tmp_path, capsys):
     with sqlite3.connect(out / "results.sqlite") as db2:
         rows = db2.execute("SELECT experiment_id, trial, method FROM results").fetchall()
     assert len(rows) == len(set(rows)) == 3
+
+
+# ---- memory: bounded (<= 1 GiB peak RSS) on every input that could blow up -----------------------
+
+_MEMORY_CHILD = r'''
+import json, math, sys
+import numpy as np
+import hullnav
+from hullnav.cli import main
+from hullnav.errors import HullnavError
+
+tmp = sys.argv[1]
+
+def hwm_kib():
+    for line in open("/proc/self/status"):
+        if line.startswith("VmHWM:"):
+            return int(line.split()[1])
+
+def write(name, text):
+    with open(f"{tmp}/{name}", "w") as fh:
+        fh.write(text)
+    return f"{tmp}/{name}"
+
+def toml(name, trials, points="[6]"):
+    return write(name, f'name = "m"\ntrials = {trials}\n[methods.m]\nmethod = "hull"\n'
+                       f'[[grid]]\npoints = {points}\nmethods = ["m"]\n')
+
+n = 15000
+circle = "x,y\n" + "".join(f"{0.5 * math.cos(2 * math.pi * i / n)!r},{0.5 * math.sin(2 * math.pi * i / n)!r}\n"
+                           for i in range(n))
+CAM = hullnav.Camera.paper()
+PTS = np.c_[np.random.default_rng(1).uniform(-1, 1, (12, 2)), np.zeros(12)]
+XY = hullnav.project(CAM, hullnav.Pose.from_euler([0.5, 1, 10], [30, 10, 25]), PTS).xy
+CASES = [
+    ("dop /dev/zero", lambda: ["dop", "/dev/zero"], "/dev/zero"),
+    ("one row of 21M cells (63 MB)", lambda: ["dop", write("wide.csv", "x,y\n" + "11," * 21_000_000 + "1\n")], "line 2"),
+    ("a 200 000-character cell", lambda: ["dop", write("cell.csv", "x,y,z\n" + "1" * 200_000 + ",0,0\n")], "cell"),
+    ("1 000 001 rows", lambda: ["dop", write("rows.csv", "x,y\n" + "1,2\n" * 1_000_001)], "rows"),
+    ("max-area, 15 000-vertex hull", lambda: ["select", write("circle.csv", circle), "--method", "max-area"], "max-area"),
+    ("TOML trials = 1e23", lambda: ["campaign", "check", toml("t1.toml", "99999999999999999999999")], "trials"),
+    ("TOML 4 x 9e6 trials (run)", lambda: ["campaign", "run", toml("t2.toml", 9_000_000, "[6, 7, 8, 9]"),
+                                           "--out", f"{tmp}/o", "--quiet"], "trials"),
+    ("reproduce --trials 1e12", lambda: ["reproduce", "--trials", "1000000000000", "--out", f"{tmp}/r"], "trials"),
+    ("reproduce --trials 500000", lambda: ["reproduce", "--trials", "500000", "--out", f"{tmp}/r"], "limit"),
+    ("reject_outliers batch=1e7", lambda: lambda: hullnav.reject_outliers(CAM, PTS, XY, batch=10 ** 7), "batch"),
+    ("select max-area k=None, 15 000 points", lambda: lambda: hullnav.select(
+        CAM, hullnav.Pose.from_euler([0.5, 1, 10], [30, 10, 25]),
+        np.c_[np.random.default_rng(2).uniform(-1, 1, (15000, 2)), np.zeros(15000)], "max-area"), "max-area"),
+]
+out = []
+for name, make, fragment in CASES:
+    arg = make()
+    with open("/proc/self/clear_refs", "w") as fh:   # reset the peak RSS to the current RSS
+        fh.write("5")
+    import contextlib, io
+    err = io.StringIO()
+    with contextlib.redirect_stderr(err), contextlib.redirect_stdout(io.StringIO()):
+        try:
+            code = arg() if callable(arg) else main(arg)
+            msg = err.getvalue()
+        except HullnavError as exc:
+            code, msg = 2, str(exc)
+        except SystemExit as exc:
+            code, msg = exc.code, err.getvalue()
+    out.append({"case": name, "code": code, "message": msg.strip(), "fragment": fragment, "peak_mib": hwm_kib() / 1024})
+print(json.dumps(out))
+'''
+
+
+@pytest.mark.skipif(not os.access("/proc/self/clear_refs", os.W_OK), reason="needs Linux /proc/self/clear_refs")
+def test_memory_bounded_on_hostile_inputs(tmp_path):
+    """Each input that could allocate without bound (endless or huge files, huge trial counts, a
+    quadratic workspace, a huge batch), run in one child process: refused with one line / a
+    HullnavError, and the child's peak RSS during the case (VmHWM, reset before each) stays under
+    1 GiB.  An address-space limit of 3 GiB keeps a regression from exhausting the machine."""
+    import json
+    import resource
+    import subprocess
+
+    def limit():
+        resource.setrlimit(resource.RLIMIT_AS, (3 << 30, 3 << 30))
+
+    res = subprocess.run([sys.executable, "-c", _MEMORY_CHILD, str(tmp_path)], capture_output=True, text=True,
+                         preexec_fn=limit, timeout=300)
+    assert res.returncode == 0, res.stderr[-4000:]
+    rows = json.loads(res.stdout.strip().splitlines()[-1])
+    print("\n".join(f"{r['peak_mib']:7.0f} MiB  {r['case']}: {r['message'][:90]}" for r in rows))
+    for r in rows:
+        assert r["code"] == 2, r
+        assert r["fragment"].lower() in r["message"].lower() and "Traceback" not in r["message"], r
+        assert "out of memory" not in r["message"], r       # refused by a limit, not by luck
+        assert r["peak_mib"] < 1024, r

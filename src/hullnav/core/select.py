@@ -95,6 +95,24 @@ def _num(value, what: str, kind=float):
 _SETTINGS_CACHE: dict = {}
 
 
+#: max-area's dynamic programme takes (k + 1) x m doubles and as many integers from the workspace
+#: (sized for k = m when k is None): at most this many entries, 512 MiB (the memory bound of issue #13).
+MAX_AREA_ENTRIES = 1 << 25
+
+
+def _check_max_area_memory(k, m) -> None:
+    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k is None:
+        kk = m    # None (the hull size; sized for the worst case) -- or invalid: the engine refuses it
+    else:
+        kk = m if not 0 < k <= m else int(k)
+    if (kk + 1) * m > MAX_AREA_ENTRIES:
+        need = (kk + 1) * m * 16 / 2 ** 30
+        raise InvalidInputError(
+            f"method 'max-area' with {m} points and k={'None' if k is None else k} needs (k + 1) x {m} workspace "
+            f"entries ({need:.1f} GiB), more than the limit of {MAX_AREA_ENTRIES} (512 MiB); pass a smaller k "
+            f"(k * points <= {MAX_AREA_ENTRIES}), or use method='exchange'")
+
+
 def engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit, gap_tol, seed, threads, start,
                 both_below, restarts, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown: dict, who: str) -> tuple:
     """Check and convert the selection arguments for the engine (shared by select and select_from_image).
@@ -102,6 +120,8 @@ def engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit
     Returns the engine's positional arguments from ``method`` on (k is passed through: the engine
     checks it).  Settings already seen are converted once (a small cache), so a repeated call costs
     one dictionary lookup here."""
+    if method == "max-area":
+        _check_max_area_memory(k, m)
     if not unknown and time_limit is None and seed is None and (type(sigma_px) is float or type(sigma_px) is int):
         key = (method, criterion, attitude, certify, gap_tol, threads, start, both_below, restarts, direction,
                max_nodes, max_subsets, rel_tol, max_iter)
