@@ -422,3 +422,43 @@ def test_memory_bounded_on_hostile_inputs(tmp_path):
         assert r["fragment"].lower() in r["message"].lower() and "Traceback" not in r["message"], r
         assert "out of memory" not in r["message"], r       # refused by a limit, not by luck
         assert r["peak_mib"] < 1024, r
+
+
+def test_second_writer_refused_within_1s_while_another_process_writes(tmp_path, capsys):
+    """A real `campaign run` process is writing; a second run on the same --out (resume, fresh, and
+    `reproduce`) is refused in < 1 s each (measured from the call, not the interpreter's start) with
+    one line naming the holder's pid, and the first run completes with every trial exactly once."""
+    import subprocess
+    import time
+
+    cfg = tmp_path / "s.toml"
+    cfg.write_text(SYNTH_TOML.format(trials=40, sleep=0.05))
+    out = tmp_path / "o"
+    cli = [sys.executable, "-c", "import sys, campaign_trials; from hullnav.cli import main; sys.exit(main())",
+           "campaign", "run", str(cfg), "--out", str(out), "--workers", "1", "--quiet", "--no-report"]
+    p = subprocess.Popen(cli, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        lock = out / "results.sqlite.lock"
+        end = time.monotonic() + 120
+        while not (lock.exists() and lock.read_text().strip() == str(p.pid)):
+            assert p.poll() is None and time.monotonic() < end, p.stderr.read() if p.poll() is not None else "timeout"
+            time.sleep(0.01)
+        times = []
+        for argv in (["campaign", "run", cfg, "--out", out, "--resume", "--workers", "1", "--quiet"],
+                     ["campaign", "run", cfg, "--out", out, "--workers", "1", "--quiet"],
+                     ["reproduce", "--quick", "--out", out]):
+            t0 = time.monotonic()
+            code, _, err = run(capsys, *argv)
+            times.append(time.monotonic() - t0)
+            one_line_2(code, err, f"another hullnav run (pid {p.pid})")
+        assert p.poll() is None, "the first run ended before the second writers were tried"
+        assert max(times) < 1.0, times
+        print(f"second writer refused in {', '.join(f'{t * 1e3:.0f}' for t in times)} ms")
+        assert p.wait(timeout=120) == 0, p.stderr.read()
+    finally:
+        p.kill()
+    with sqlite3.connect(out / "results.sqlite") as db:
+        keys = db.execute("SELECT experiment_id, trial, method FROM results").fetchall()
+        status = db.execute("SELECT status FROM runs").fetchall()
+    assert len(keys) == len(set(keys)) == 40
+    assert status == [("complete",)]

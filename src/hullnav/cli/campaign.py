@@ -45,7 +45,6 @@ def _store_dir(d: str) -> Path:
 
 def _run(args) -> int:
     from ..campaign import load, run
-    from ..report.campaign import generic_report
 
     cfg = load(args.config)
     out = Path(args.out or f"{Path(args.config).stem}-results")
@@ -57,6 +56,8 @@ def _run(args) -> int:
               file=sys.stderr)
         return 130
     if not args.no_report:
+        from ..report.campaign import generic_report   # matplotlib: imported only once the run is done,
+                                                       # so a refused second writer is refused at once
         generic_report(out)
         if not args.quiet:
             print(f"wrote {out}/report.md and summary.json")

@@ -28,7 +28,6 @@ def run(args) -> int:
     from ..campaign import run as run_campaign
     from ..studies import paper
     from ..campaign.results import Results
-    from ..report.paper import paper_report
     from ..campaign.store import Store
 
     if args.seed < 0:
@@ -46,6 +45,8 @@ def run(args) -> int:
     (out / "config.json").write_text(json.dumps(cfg, indent=1) + "\n")
     with Store(out, create=False) as st:
         res = Results(st)
+    from ..report.paper import paper_report   # matplotlib: only after the run (a refused writer stays quick)
+
     s = paper_report(res, out)
     if mode != "quiet":
         zp, za = s["zeta_p"], s["zeta_a"]
