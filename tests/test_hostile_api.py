@@ -138,6 +138,9 @@ BAD = [
     ("method list", lambda: hullnav.select(CAM, POSE, PTS, method=["hull"]), "method"),
     ("method none", lambda: hullnav.select(CAM, POSE, PTS, method=None), "method"),
     ("bogus option", lambda: hullnav.select(CAM, POSE, PTS, "hull", bogus=1), "bogus"),
+    # max-area's quadratic workspace is bounded before anything is allocated (15 000 points: 3.6 GB)
+    ("max-area 15000 points", lambda: hullnav.select(CAM, POSE, _points(15000), "max-area"), "max-area"),
+    ("max-area k*m too big", lambda: hullnav.select(CAM, POSE, _points(15000), "max-area", k=5000), "smaller k"),
     ("seed -1", lambda: hullnav.select(CAM, POSE, PTS, "random", k=6, seed=-1), "seed"),
     ("seed str", lambda: hullnav.select(CAM, POSE, PTS, "random", k=6, seed="abc"), "seed"),
     ("seed float", lambda: hullnav.select(CAM, POSE, PTS, "random", k=6, seed=1.5), "seed"),
@@ -208,3 +211,25 @@ def test_sigma_limits_still_accept_ordinary_values():
 def test_errors_are_invalid_input():
     with pytest.raises(InvalidInputError):
         hullnav.dop(CAM, POSE, Z)
+
+
+def test_max_area_with_a_small_k_on_many_points_still_works():
+    pts = _points(15000)
+    s = hullnav.select(CAM, POSE, pts, "max-area", k=6)
+    assert len(s.indices) == 6 and np.isfinite(s.pdop)
+
+
+@pytest.mark.parametrize("method,kw", [("greedy", {}), ("greedy", {"direction": "forward"}), ("relaxation", {}),
+                                       ("max-area", {"k": 300}), ("exchange", {}), ("optimal", {})])
+def test_time_limit_always_returns_a_complete_selection(method, kw):
+    """Found by the C++ fuzzer (tests/test_fuzz.py): a time limit that stopped greedy, relaxation or
+    max-area's greedy growth gave status 'time_limit' with an empty selection and PDOP 0 -- a
+    silently wrong answer.  A stopped method now returns its complete k-subset, like exchange."""
+    pts = _points(400, seed=5)
+    kw = {"k": 10, **kw}
+    s = hullnav.select(CAM, POSE, pts, method, time_limit=1e-6, **kw)
+    assert s.status in ("time_limit", "ok")
+    assert len(s.indices) == kw["k"] and len(set(s.indices.tolist())) == kw["k"]
+    assert np.isfinite(s.pdop) and s.pdop > 0
+    ref = hullnav.dop(CAM, POSE, pts, subset=s.indices)
+    assert s.pdop == pytest.approx(ref.pdop, rel=1e-9)
