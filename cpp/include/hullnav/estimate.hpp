@@ -207,8 +207,7 @@ inline Status reprojection_cost(const Camera& cam, const Mat3& R, const Vec3& t,
     const double ex = xy[2 * i] - px, ey = xy[2 * i + 1] - py;
     cost += (w ? w[i] : 1.0) * (ex * ex + ey * ey);
   }
-  // huge (finite) coordinates can overflow the projection or the sum: no cost, not a NaN one
-  return std::isfinite(cost) ? Status::ok : Status::invalid_input;
+  return Status::ok;
 }
 
 // (H^T W H)^{-1} at (R, t) in the chart `att`.
@@ -386,10 +385,16 @@ inline Status init_planar(const Camera&, const double* P, const double* uv, std:
   return Status::ok;
 }
 
+// A result worth returning: huge (finite) coordinates can overflow the projection or the cost.
+inline bool finite_estimate(const Estimate& e) {
+  return std::isfinite(e.cost) && std::isfinite(e.rms) && e.pose.R.allFinite() && e.pose.t.allFinite() &&
+         e.G.allFinite();
+}
+
 // Full estimate: initialise (unless `use_initial`), refine; the best of several starts.
 // P: target points (m x 3), xy: image points in centred pixels (camera.hpp), w: per-point weights
 // 1/sigma^2 or nullptr (unit); any non-finite value, or a weight <= 0, is Status::invalid_input, and
-// so is a pose whose reprojection cost overflows (huge finite coordinates).
+// so is a result that is not finite (huge finite coordinates can overflow the projection or the cost).
 //   * planar target: the homography start and its mirror (the two-fold ambiguity);
 //   * general target: the DLT start; and, when the DLT fails or the points are nearly coplanar
 //     (smallest spread below 5 % of the largest), also the homography of the best-fit plane and
@@ -435,6 +440,7 @@ inline Status estimate_pose(const Camera& cam, const double* P, const double* xy
         *second = tmp;
       }
     }
+    if (!finite_estimate(best)) return Status::invalid_input;
     return best.converged ? Status::ok : Status::not_converged;
   }
   double* uv = work;
@@ -503,6 +509,7 @@ inline Status estimate_pose(const Camera& cam, const double* P, const double* xy
     }
   }
   if (!have) return last;
+  if (!finite_estimate(best)) return Status::invalid_input;
   if (second && planar) *second = runner;
   return best.converged ? Status::ok : Status::not_converged;
 }
