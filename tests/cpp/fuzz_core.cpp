@@ -122,8 +122,10 @@ void print_replay() {
   std::fflush(stderr);
 }
 
+char g_ctx[256] = "";  // what the current call was (printed with a violation)
+
 [[noreturn]] void violation(const char* what, const char* detail = "") {
-  std::fprintf(stderr, "FUZZ VIOLATION: %s %s\n", what, detail);
+  std::fprintf(stderr, "FUZZ VIOLATION: %s %s\n  call: %s\n", what, detail, g_ctx);
   print_replay();
   std::fflush(stderr);
   std::abort();
@@ -352,6 +354,11 @@ void fuzz_select(Src& s) {
   } else {
     st = select(in, set, ws, out);
   }
+  std::snprintf(g_ctx, sizeof g_ctx, "select method %d k %lld m %lld crit %d tl %g certify %d clamp %d short %d -> "
+                "status %d reason %d k %lld", static_cast<int>(set.method), static_cast<long long>(set.k),
+                static_cast<long long>(m), static_cast<int>(set.criterion), set.time_limit_s, set.certify ? 1 : 0,
+                set.clamp_k ? 1 : 0, is_short ? 1 : 0, static_cast<int>(st), static_cast<int>(out.reason),
+                static_cast<long long>(out.k));
   CHECK(allocs == 0, "select allocated on the heap");
   CHECK(st == out.status, "select: returned status != out.status");
   const int si = clamp_status(st);
@@ -510,7 +517,10 @@ void fuzz_hull(Src& s) {
     const HullWorkspace ws{wp.p, need.points, wi.p, need.ints};
     std::int64_t h = -7;
     const Status st = convex_hull(buf.p, n, meth, -1, ws, out.p, h, rs, cs);
-    if (is_short && n > 0) {
+    std::snprintf(g_ctx, sizeof g_ctx, "convex_hull method %d n %lld layout %d shape %d short %d -> status %d h %lld",
+                  static_cast<int>(meth), static_cast<long long>(n), layout, shape, is_short ? 1 : 0,
+                  static_cast<int>(st), static_cast<long long>(h));
+    if (is_short) {  // checked before anything else, n = 0 included
       CHECK(st == Status::capacity, "hull: short workspace not refused");
       ++g.hull_capacity;
       continue;
@@ -544,6 +554,9 @@ void fuzz_hull(Src& s) {
     const HullWorkspace ws{wp.p, need.points, wi.p, need.ints};
     std::int64_t h = -7;
     const Status st = convex_hull(buf.p, n, HullMethod::chan, k, ws, out.p, h, rs, cs);
+    std::snprintf(g_ctx, sizeof g_ctx, "capped chan n %lld k %lld hull %lld layout %d shape %d -> status %d h %lld",
+                  static_cast<long long>(n), static_cast<long long>(k), static_cast<long long>(href), layout, shape,
+                  static_cast<int>(st), static_cast<long long>(h));
     CHECK(st == Status::ok, "capped chan failed");
     ++g.hull_capped;
     const std::int64_t want = k < href ? k : href;
@@ -562,6 +575,9 @@ void fuzz_hull(Src& s) {
     for (std::int64_t j = 0; j < href; ++j) hv.p[j] = ref.p[j];
     std::int64_t cnt = href;
     const Status st = simplify_hull(buf.p, hv.p, cnt, tol, rs, cs);
+    std::snprintf(g_ctx, sizeof g_ctx, "simplify_hull n %lld hull %lld tol %g shape %d -> status %d count %lld",
+                  static_cast<long long>(n), static_cast<long long>(href), tol, shape, static_cast<int>(st),
+                  static_cast<long long>(cnt));
     if (!(tol >= 0.0) || !std::isfinite(tol)) {
       CHECK(st == Status::invalid_input, "simplify_hull accepted a bad tolerance");
       return;
@@ -606,7 +622,7 @@ void fuzz_dop(Src& s) {
   const bool rank_def = s.one_in(5);
   for (std::int64_t i = 0; i < 12 * m; ++i) H.p[i] = s.mostly(hs, 40);
   if (rank_def)  // a zero column: singular whatever the subset
-    for (std::int64_t i = 0; i < 2 * m; ++i) H.p[6 * i + s.below(6) * 0 + 2] = 0.0;
+    for (std::int64_t i = 0; i < 2 * m; ++i) H.p[6 * i + 2] = 0.0;
   const bool use_w = s.one_in(3);
   for (std::int64_t i = 0; i < m; ++i) w.p[i] = s.one_in(20) ? s.dbl() : 0.1 + s.unit();
   const std::int64_t k = s.one_in(8) ? static_cast<std::int64_t>(s.below(40)) - 4 : m;
@@ -634,6 +650,9 @@ void fuzz_dop(Src& s) {
     Eigen::internal::set_is_malloc_allowed(true);
     CHECK(guard.allocations() == 0, "dop allocated on the heap");
   }
+  std::snprintf(g_ctx, sizeof g_ctx, "dop_of_subset m %lld k %lld idx %d weights %d min_points %lld -> status %d",
+                static_cast<long long>(m), static_cast<long long>(k), use_idx ? 1 : 0, use_w ? 1 : 0,
+                static_cast<long long>(minp), static_cast<int>(st));
   CHECK(clamp_status(st) <= static_cast<int>(Status::time_limit), "dop: status out of range");
   if (st != Status::ok) {
     ++g.dop_fail;
@@ -691,6 +710,9 @@ void fuzz_estimate(Src& s) {
     Eigen::internal::set_is_malloc_allowed(true);
     CHECK(guard.allocations() == 0, "estimate_pose allocated on the heap");
   }
+  std::snprintf(g_ctx, sizeof g_ctx, "estimate_pose m %lld initial %d weights %d iterations %d -> status %d cost %g",
+                static_cast<long long>(m), use_initial ? 1 : 0, use_w ? 1 : 0, opt.max_iterations,
+                static_cast<int>(st), best.cost);
   CHECK(clamp_status(st) <= static_cast<int>(Status::time_limit), "estimate_pose: status out of range");
   if (st != Status::ok && st != Status::not_converged) {
     ++g.est_fail;
