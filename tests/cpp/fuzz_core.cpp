@@ -601,7 +601,7 @@ void fuzz_hull(Src& s) {
       CHECK(ref.p[pos] == hv.p[j], "simplify_hull: not a cyclically ordered subset of the hull");
     }
     // nothing left within tol of its neighbours' line (the documented postcondition, same formula)
-    if (cnt > 3) {
+    if (cnt > 3 && tol > 0.0) {  // tol = 0: the exact hull, unchanged (tiny coordinates underflow cr to 0)
       for (std::int64_t j = 0; j < cnt; ++j) {
         const std::int64_t a = hv.p[(j + cnt - 1) % cnt], b = hv.p[j], c = hv.p[(j + 1) % cnt];
         const double ux = P.x(c) - P.x(a), uy = P.y(c) - P.y(a), vx = P.x(b) - P.x(a), vy = P.y(b) - P.y(a);
