@@ -385,8 +385,16 @@ inline Status init_planar(const Camera&, const double* P, const double* uv, std:
   return Status::ok;
 }
 
+// A result worth returning: huge (finite) coordinates can overflow the projection or the cost.
+inline bool finite_estimate(const Estimate& e) {
+  return std::isfinite(e.cost) && std::isfinite(e.rms) && e.pose.R.allFinite() && e.pose.t.allFinite() &&
+         e.G.allFinite();
+}
+
 // Full estimate: initialise (unless `use_initial`), refine; the best of several starts.
-// P: target points (m x 3), xy: image points in centred pixels (camera.hpp).
+// P: target points (m x 3), xy: image points in centred pixels (camera.hpp), w: per-point weights
+// 1/sigma^2 or nullptr (unit); any non-finite value, or a weight <= 0, is Status::invalid_input, and
+// so is a result that is not finite (huge finite coordinates can overflow the projection or the cost).
 //   * planar target: the homography start and its mirror (the two-fold ambiguity);
 //   * general target: the DLT start; and, when the DLT fails or the points are nearly coplanar
 //     (smallest spread below 5 % of the largest), also the homography of the best-fit plane and
@@ -403,6 +411,9 @@ inline Status estimate_pose(const Camera& cam, const double* P, const double* xy
     if (!std::isfinite(P[i])) return Status::invalid_input;
   for (std::int64_t i = 0; i < 2 * m; ++i)
     if (!std::isfinite(xy[i])) return Status::invalid_input;
+  if (w)
+    for (std::int64_t i = 0; i < m; ++i)
+      if (!(w[i] > 0.0) || !std::isfinite(w[i])) return Status::invalid_input;  // weights: finite > 0
   if (!cam.valid()) return Status::invalid_input;
   Vec3 c;
   Mat3 B;
@@ -429,6 +440,7 @@ inline Status estimate_pose(const Camera& cam, const double* P, const double* xy
         *second = tmp;
       }
     }
+    if (!finite_estimate(best)) return Status::invalid_input;
     return best.converged ? Status::ok : Status::not_converged;
   }
   double* uv = work;
@@ -497,6 +509,7 @@ inline Status estimate_pose(const Camera& cam, const double* P, const double* xy
     }
   }
   if (!have) return last;
+  if (!finite_estimate(best)) return Status::invalid_input;
   if (second && planar) *second = runner;
   return best.converged ? Status::ok : Status::not_converged;
 }
