@@ -254,7 +254,7 @@ def render_report(res: Results, s: dict) -> str:
           "run once for PDOP and once for ADOP |",
           f"| best 4 | exhaustive search | method `{exact}`, k = 4, over all points and over the hull's vertices, per criterion |",
           "| ζ | PDOP_CH / PDOP_best | per trial, hull's PDOP / optimum's PDOP at the same k (same points); trials where the hull has < 4 vertices are counted as failed and left out |",
-          "| timing | Matlab, Intel 2.67 GHz, 4 GB | C++ core via Python, wall time of `select()` per call (includes Python overhead ≈ tens of µs) |",
+          "| timing | Matlab, Intel 2.67 GHz, 4 GB | C++ core: `Selection.seconds`, the engine's wall time of one `select()` call (linearisation, visibility, hull and method; not the result's DOP nor the Python glue) |",
           "| random numbers | Matlab | `numpy.random.default_rng([trial, experiment_id, seed])`; experiment ids from the parameters |",
           ""]
     errs = s["failed_rows"]["by_error"]
