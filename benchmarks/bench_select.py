@@ -16,6 +16,8 @@ the share of trials where exchange is not optimal (zeta > 1 + 1e-9).  Then the t
 every method at n = 1000 and 5000 with time_limit = 1 ms and 10 ms: min / median / max wall time of
 the whole call from Python, and the worst wall / (1.2 x limit + 1 ms) (the issue's target: <= 1).
 --tl-only: only that table; --tl-reps: calls per row.
+--grid: instead of the tables above, the k sweep (4, 5, 6, hull - 3, hull, hull + 3, n/2) x every
+criterion (pdop, adop, gdop, logdet), one row per family and n (for logdet, ζ = (det_best/det)^(1/12)).
 """
 
 from __future__ import annotations
@@ -61,6 +63,9 @@ def families_main(a):
     fams = a.only.split(",") if a.only else list(FAMILIES)
     if a.tl_only:
         fams = []
+    if a.grid:
+        grid(a, fams, sizes, FAMILIES)
+        return
     if fams:
         print(f"| family | n | k (median) | optimal median | optimal max | capped | nodes (median) | proven gap max "
               f"| exchange median | exchange max | exchange mean ζ | exchange max ζ | exchange not optimal "
@@ -128,6 +133,65 @@ def families_main(a):
                       f"| {w.max() / (1.2 * lim + 1e-3):.2f} | {', '.join(sorted(st))} |", flush=True)
 
 
+K_SPECS = ("4", "5", "6", "hull-3", "hull", "hull+3", "n/2")
+CRITERIA = ("pdop", "adop", "gdop", "logdet")
+
+
+def k_of(spec: str, hull: int, n: int, need: int) -> int:
+    k = {"hull-3": hull - 3, "hull": hull, "hull+3": hull + 3, "n/2": n // 2}.get(spec)
+    k = int(spec) if k is None else k
+    return min(max(k, need), n)
+
+
+def grid(a, fams, sizes, FAMILIES):
+    """--grid: every family and n over the k sweep K_SPECS x every criterion, one row per (family, n):
+    optimal (default gap_tol, capped by --cap) median / max time and capped share, exchange's mean / max
+    zeta against the best of optimal and exchange, and how often exchange is not the best found."""
+    print(f"| family | n | calls (k x criterion x trial) | optimal median | optimal max | capped | proven gap max "
+          f"| exchange median | exchange max | exchange mean ζ | exchange max ζ | exchange not best |")
+    print("|:---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for fam in fams:
+        for n in sizes:
+            To, Te, Z, gaps, capped, calls = [], [], [], [], 0, 0
+            for t in range(a.trials):
+                rng = np.random.default_rng([t, n, 11])
+                cam, pose, pts, sig = FAMILIES[fam](rng, n)
+                try:
+                    h = hullnav.select(cam, pose, pts, "hull", sigma_px=sig)
+                except ValueError as e:
+                    print(f"<!-- {fam} n={n} trial {t}: {e} -->")
+                    continue
+                need = 4 if not np.any(pts[:, 2]) else 6
+                nvis = int(hullnav.project(cam, pose, pts).visible.sum())
+                for spec in K_SPECS:
+                    k = k_of(spec, h.k, nvis, need)
+                    for crit in CRITERIA:
+                        try:
+                            t0 = time.perf_counter()
+                            o = hullnav.select(cam, pose, pts, "optimal", k, crit, sigma_px=sig, time_limit=a.cap)
+                            To.append(time.perf_counter() - t0)
+                            t0 = time.perf_counter()
+                            e = hullnav.select(cam, pose, pts, "exchange", k, crit, sigma_px=sig)
+                            Te.append(time.perf_counter() - t0)
+                        except ValueError as err:  # e.g. a degenerate k-subset everywhere
+                            print(f"<!-- {fam} n={n} k={k} {crit}: {err} -->")
+                            continue
+                        calls += 1
+                        capped += o.status == "time_limit"
+                        gaps.append(o.gap if o.gap is not None else 0.0)
+                        best = min(o.value, e.value)
+                        if crit == "logdet":   # value = -log det: ζ = (det_best / det)^(1/12)
+                            Z.append(float(np.exp((e.value - best) / 12)))  # geometric-mean DOP ratio
+                        else:
+                            Z.append(e.value / best)
+            if not calls:
+                continue
+            Z = np.array(Z)
+            print(f"| {fam} | {n} | {calls} | {fmt(np.median(To))} | {fmt(np.max(To))} | {capped}/{calls} "
+                  f"| {np.max(gaps):.1e} | {fmt(np.median(Te))} | {fmt(np.max(Te))} | {Z.mean():.5f} | {Z.max():.4f} "
+                  f"| {np.mean(Z > 1 + 1e-9):.0%} |", flush=True)
+
+
 def main():
     ap = argparse.ArgumentParser()
     ap.add_argument("--trials", type=int, default=30)
@@ -135,6 +199,8 @@ def main():
     ap.add_argument("--families", action="store_true")
     ap.add_argument("--sizes", default="60,200,1000")
     ap.add_argument("--only", default="")
+    ap.add_argument("--grid", action="store_true",
+                    help="--families: the k sweep (4, 5, 6, hull-3, hull, hull+3, n/2) x every criterion, one row per family and n")
     ap.add_argument("--cap", type=float, default=2.0)
     ap.add_argument("--tl-reps", type=int, default=7, help="--families: repeats of each time-limit call")
     ap.add_argument("--tl-only", action="store_true", help="--families: only the time-limit table")
