@@ -42,6 +42,22 @@ FLAGS = ["-std=c++17", "-O2", "-Wall", "-Wextra", "-Werror", "-fno-exceptions", 
 SANITIZE = ["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer", "-O1", "-g"]
 
 
+def _is_gcc() -> bool:
+    try:
+        out = subprocess.run([CXX, "--version"], capture_output=True, text=True, timeout=30).stdout
+    except (OSError, subprocess.SubprocessError):
+        return False
+    return "clang" not in out.lower() and ("gcc" in out.lower() or "g++" in out.lower() or "free software" in out.lower())
+
+
+if _is_gcc():
+    # GCC 12 at -O1 with the sanitizers reports a false positive inside Eigen's assignment evaluator
+    # (AssignEvaluator.h: 'srcEvaluator' may be used uninitialized) once enough of the core is
+    # inlined into one translation unit (the sanitizer bundle, the fuzz driver); not a defect of
+    # ours, and the plain build keeps -Wmaybe-uninitialized.
+    SANITIZE.append("-Wno-maybe-uninitialized")
+
+
 def eigen_include() -> Path:
     """Eigen's headers, from cmeel-eigen (PyPI) or the system."""
     for p in sys.path:
