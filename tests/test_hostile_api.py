@@ -233,3 +233,17 @@ def test_time_limit_always_returns_a_complete_selection(method, kw):
     assert np.isfinite(s.pdop) and s.pdop > 0
     ref = hullnav.dop(CAM, POSE, pts, subset=s.indices)
     assert s.pdop == pytest.approx(ref.pdop, rel=1e-9)
+
+
+def test_brute_force_stopped_before_any_subset_is_an_error_not_an_empty_result():
+    """Found by the C++ fuzzer (tests/test_fuzz.py, input 4872): brute force stopped by its time limit
+    before it met a k-subset that gives a pose evaluated its unfilled index buffer (a crash in C++,
+    an empty 'time_limit' result from Python).  Now a clear error; without the limit it succeeds."""
+    pose = hullnav.Pose.from_euler([0, 0, 10.0], [10, 5, 3])
+    line = np.c_[np.linspace(-0.4, 0.4, 40), np.zeros(40), np.zeros(40)]   # every 4 of these: singular
+    rng = np.random.default_rng(0)
+    pts = np.r_[line, np.c_[rng.uniform(-0.4, 0.4, (4, 2)), np.zeros(4)]]
+    with pytest.raises(hullnav.HullnavError, match="ran out before any k-subset"):
+        hullnav.select(CAM, pose, pts, "brute-force", 4, time_limit=1e-6)
+    s = hullnav.select(CAM, pose, pts, "brute-force", 4)
+    assert s.k == 4 and s.status == "ok" and s.pdop > 0

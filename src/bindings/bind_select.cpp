@@ -100,6 +100,9 @@ std::string num(double v) {
     case SelectReason::singular_selection:
       throw Degenerate(meth + ": the selected points cannot give a pose (H^T H is numerically singular)");
     case SelectReason::method_failed: raise(o.status, meth);
+    case SelectReason::no_subset_in_time:
+      throw Error(meth + ": the time limit (" + num(time_limit) + " s) ran out before any k-subset that gives a "
+                  "pose was found; pass a longer time_limit, or use method='optimal' (it always has a subset)");
     default: raise(o.status, "select");
   }
 }
@@ -286,7 +289,7 @@ void register_select(nb::module_& m) {
         } else {
           st = hullnav::select(in, s, ws, res.o);
         }
-        if (st != Status::ok && st != Status::time_limit) refuse(res.o, s, user_k, in.image_xy != nullptr, time_limit);
+        if ((st != Status::ok && st != Status::time_limit) || res.o.reason != SelectReason::none) refuse(res.o, s, user_k, in.image_xy != nullptr, time_limit);
         // the result array: the first k entries
         {
           std::int64_t* d;

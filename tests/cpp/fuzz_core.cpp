@@ -318,7 +318,8 @@ void fuzz_select(Src& s) {
   if (s.one_in(8)) set.max_iter = s.one_in(3) ? -1 : s.below(30);
   if (s.one_in(6)) set.hull_tol_px = s.dbl(2.0);
   // bounded running time: an exhaustive search without a time limit is kept small
-  const bool no_limit = !(set.time_limit_s > 0 && set.time_limit_s < 1e7);
+  // a limit of a second or more bounds nothing a fuzz run can wait for: cap the subsets as without one
+  const bool no_limit = !(set.time_limit_s > 0 && set.time_limit_s < 1.0);
   if (no_limit && set.method == Method::brute_force && m > 16 && set.max_subsets > 2e4) set.max_subsets = 2e4;
   if (no_limit && set.method == Method::optimal && m > 16 && set.max_nodes == 0) set.max_nodes = 3000;
 
@@ -365,9 +366,9 @@ void fuzz_select(Src& s) {
   CHECK(si <= static_cast<int>(Status::time_limit), "select: status out of range");
   ++g.select_status[si];
   const int ri = static_cast<int>(out.reason);
-  CHECK(ri >= 0 && ri <= static_cast<int>(SelectReason::method_failed), "select: reason out of range");
+  CHECK(ri >= 0 && ri <= static_cast<int>(SelectReason::no_subset_in_time), "select: reason out of range");
   ++g.select_reason[ri];
-  const bool good = st == Status::ok || st == Status::time_limit;
+  const bool good = st == Status::ok || st == Status::time_limit;  // time_limit: a complete subset
   if (!good) {
     CHECK(out.reason != SelectReason::none, "select: a failure without a reason code");
     CHECK(out.reason_index >= -1, "select: reason_index");

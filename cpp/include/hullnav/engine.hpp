@@ -95,6 +95,8 @@ enum class SelectReason : int {
   singular_selection,  // the selection's H^T H is numerically singular
   capacity,            // the workspace is too small
   method_failed,       // the method itself failed (status says how)
+  no_subset_in_time,   // brute force: the time limit ran out before any non-singular k-subset was found
+                      // (status singular: every subset examined was)
 };
 
 struct SelectSettings {
@@ -518,6 +520,11 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
         return fail(out, Status::invalid_input, SelectReason::too_many_subsets);
       s = select_brute_force(P, k, o, A, R);
       if (s != Status::ok && s != Status::time_limit) return fail(out, s, SelectReason::method_failed);
+      // stopped before the first non-singular subset: there is no result to return (found by the fuzzer:
+      // the unfilled index buffer was evaluated).  A failure status (every subset examined was singular),
+      // so that the usual `st != ok && st != time_limit` check of a caller sees it.
+      if (s == Status::time_limit && !(R.phi < std::numeric_limits<double>::infinity()))
+        return fail(out, Status::singular, SelectReason::no_subset_in_time);
       method_bound = s == Status::ok;
       proven = s == Status::ok;
       out.nodes = R.nodes;
