@@ -10,7 +10,7 @@ One sanitizer build per run (cpp_build's cache; the plain build is not needed: t
 checks strictly more).  A fixed number of deterministic inputs, a few seconds; the driver's summary
 is checked so that a driver that stopped reaching the interesting paths fails the test too.  The same
 source builds under libFuzzer (clang++ -fsanitize=fuzzer -DHULLNAV_LIBFUZZER) for long runs; see
-docs/campaigns.md, "Hostile input".
+docs/hostile.md, "C++ fuzzing".
 """
 
 from __future__ import annotations
