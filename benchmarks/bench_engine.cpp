@@ -15,22 +15,30 @@
 
 using namespace hullnav;
 
+// The paper's Table 1 camera and pose over n points read from stdin (x y z each); false on bad input.
+static const double kDeg = 3.14159265358979323846 / 180.0;
+static const double kPaperAngles[3] = {30 * kDeg, 10 * kDeg, 25 * kDeg};
+
+static bool read_paper_input(long n, std::vector<double>& pts, SelectInput& in) {
+  pts.assign(3 * n, 0.0);
+  for (double& v : pts)
+    if (std::scanf("%lf", &v) != 1) return false;
+  in.camera = Camera::paper();
+  in.pose.R = euler_paper(kPaperAngles[0], kPaperAngles[1], kPaperAngles[2]);
+  in.pose.t = Vec3(0.5, 1.0, 10.0);
+  in.euler = kPaperAngles;
+  in.points = pts.data();
+  in.m = n;
+  return true;
+}
+
 static int time_limit_mode() {
   long n, reps;
   double limit;
   if (std::scanf("%ld %ld %lf", &n, &reps, &limit) != 3 || n <= 0) return 3;
-  std::vector<double> pts(3 * n);
-  for (double& v : pts)
-    if (std::scanf("%lf", &v) != 1) return 3;
-  const double deg = 3.14159265358979323846 / 180.0;
-  const double ang[3] = {30 * deg, 10 * deg, 25 * deg};
+  std::vector<double> pts;
   SelectInput in;
-  in.camera = Camera::paper();
-  in.pose.R = euler_paper(ang[0], ang[1], ang[2]);
-  in.pose.t = Vec3(0.5, 1.0, 10.0);
-  in.euler = ang;
-  in.points = pts.data();
-  in.m = n;
+  if (!read_paper_input(n, pts, in)) return 3;
   const Method methods[] = {Method::hull, Method::all, Method::greedy, Method::exchange, Method::relaxation,
                             Method::optimal, Method::brute_force};
   for (Method meth : methods) {
@@ -114,18 +122,9 @@ int main(int argc, char** argv) {
   long n, reps;
   int method;
   if (std::scanf("%ld %ld %d", &n, &reps, &method) != 3 || n <= 0) return 3;
-  std::vector<double> pts(3 * n);
-  for (double& v : pts)
-    if (std::scanf("%lf", &v) != 1) return 3;
-  const double deg = 3.14159265358979323846 / 180.0;
-  const double ang[3] = {30 * deg, 10 * deg, 25 * deg};
+  std::vector<double> pts;
   SelectInput in;
-  in.camera = Camera::paper();
-  in.pose.R = euler_paper(ang[0], ang[1], ang[2]);
-  in.pose.t = Vec3(0.5, 1.0, 10.0);
-  in.euler = ang;
-  in.points = pts.data();
-  in.m = n;
+  if (!read_paper_input(n, pts, in)) return 3;
   SelectSettings s;
   s.method = static_cast<Method>(method);
   s.threads = 1;
