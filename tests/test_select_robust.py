@@ -59,6 +59,54 @@ def test_optimal_branches_on_clusters(seed):
     assert o4.value == pytest.approx(b4.value, rel=1e-12) and o4.proven_optimal
 
 
+
+def test_optimal_regions_exact_where_used():
+    # the partition into regions of the root relaxation's support (taken when the plain search passes
+    # its node budget) is exact: optimal(gap_tol = 0) equals brute force on every instance of the
+    # families where it is used, and it is used on some of them
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from select_families import FAMILIES
+
+    used, bad = 0, []
+    for fam in ("clusters-2cm", "two-lines", "close-range", "rim", "crossing-lines"):
+        for n in (20, 24, 30):
+            for t in range(6):
+                cam, pose, pts, sig = FAMILIES[fam](np.random.default_rng([t, n, 99]), n)
+                for k in (4, 5, 6):
+                    try:
+                        o = hullnav.select(cam, pose, pts, "optimal", k, sigma_px=sig, gap_tol=0)
+                    except ValueError:  # too few visible points (close range)
+                        continue
+                    b = hullnav.select(cam, pose, pts, "brute-force", k, sigma_px=sig, threads=1)
+                    used += o.extra["partition"] == "regions"
+                    if not (o.value <= b.value * (1 + 1e-10) and o.proven_optimal):
+                        bad.append((fam, n, t, k, o.value, b.value, o.extra))
+    assert used >= 10, used
+    assert not bad, bad[:5]
+
+
+@pytest.mark.parametrize("trial", [0, 1])
+def test_optimal_close_range_1000_solved(trial):
+    # close range, n = 1000, k = hull size (issue #11's remaining miss): the plain search needed > 20 s
+    # (192 000 nodes to reach the default gap_tol on trial 0, not within 20 s on trial 1); branching
+    # on the regions of the root relaxation's support solves both within a few hundred compositions
+    import sys
+    from pathlib import Path
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "benchmarks"))
+    from select_families import FAMILIES
+
+    cam, pose, pts, sig = FAMILIES["close-range"](np.random.default_rng([trial, 1000, 11]), 1000)
+    o = hullnav.select(cam, pose, pts, "optimal", time_limit=20.0)
+    assert o.status == "ok" and o.gap <= 1e-4 + 1e-12, (o.status, o.gap, o.nodes)
+    assert o.extra["partition"] == "regions" and o.nodes <= 5000, (o.extra, o.nodes)
+    ex = hullnav.select(cam, pose, pts, "exchange", o.k)
+    assert o.value <= ex.value * (1 + 1e-12)
+
+
 def two_diagonals():
     s = np.linspace(-0.5, 0.5, 4)
     return np.c_[np.r_[np.c_[s, s], np.c_[s, -s]], np.zeros(8)]

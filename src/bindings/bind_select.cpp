@@ -328,6 +328,7 @@ void register_select(nb::module_& m) {
             break;
           case Method::optimal:
             e["proven"] = res.o.proven_optimal;
+            e["partition"] = res.o.partition == 1 ? "clusters" : (res.o.partition == 2 ? "regions" : "none");
             break;
           case Method::brute_force:
             e["proven"] = res.o.proven_optimal;

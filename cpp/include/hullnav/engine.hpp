@@ -168,6 +168,7 @@ struct SelectOutput {
   double gap = 0;                       // value / lower_bound - 1 (log det: value - lower_bound)
   bool proven_optimal = false;          // optimal/brute-force: proven optimal (not only within gap_tol)
   std::int64_t nodes = -1;              // optimal: nodes; brute-force: 0; -1: not applicable
+  int partition = 0;                    // optimal: the root's partition (0 none, 1 clusters, 2 regions)
   std::int64_t evaluated = 0;           // subsets (brute force) or swaps (exchange) evaluated
   std::int64_t iterations = 0;          // exchange passes / relaxation iterations
   int start = 0;                        // exchange: the start that won (1 hull, 2 forward, 4 backward, 8 restart,
@@ -294,6 +295,7 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
   out.has_bound = false;
   out.proven_optimal = false;
   out.nodes = -1;
+  out.partition = 0;
   out.evaluated = 0;
   out.iterations = 0;
   out.start = 0;
@@ -506,6 +508,7 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
         s = select_optimal(P, k, o, A, R);
         method_bound = true;
         out.nodes = R.nodes;
+        out.partition = R.partition;
         proven = R.proven;
       }
       if (s != Status::ok && s != Status::time_limit) return fail(out, s, SelectReason::method_failed);

@@ -91,6 +91,8 @@ struct SelectResult {
   int start = 0;                // exchange: the start that won (1 initial, 2 forward, 4 backward,
                                 // 8 perturbation restart, 16 relaxation); relaxation: the rounding that won (0 the
                                 // k largest weights, 1 the warm start, 2 half + greedy, 3 repaired)
+  int partition = 0;            // optimal: what the root branched on (0 nothing, 1 clusters of
+                                // near-duplicate points, 2 regions of the root relaxation's support)
   bool proven = false;          // optimal / brute force: true when the subset is proven optimal (the
                                 // search closed, gap 0 up to ties); false when it is only proven
                                 // within gap_tol (optimal) or was stopped (time_limit).

@@ -285,26 +285,31 @@ inline void relax_solve(const SelectProblem& P, std::int64_t k, RelaxWork& W, do
         gabs += std::abs(W.g[i]) * W.w[i];
       }
     double gsel = 0, gm = -std::numeric_limits<double>::infinity(), gm1 = std::numeric_limits<double>::infinity();
-    if (Gr) {  // per group: the m_c smallest free gradients (free points sorted by group, then gradient)
-      std::sort(W.scratch, W.scratch + q, [&](std::int64_t x, std::int64_t y) {
-        return Gr->grp[x] < Gr->grp[y] || (Gr->grp[x] == Gr->grp[y] && W.g[x] < W.g[y]);
-      });
-      std::int64_t r = 0;
+    if (Gr) {  // per group: the m_c smallest free gradients (free points partitioned by group, O(ng n))
+      std::int64_t* seg = W.scratch;
+      std::int64_t left = q;
       for (int c = 0; c < Gr->ng; ++c) {
+        std::int64_t* end = c + 1 < Gr->ng
+                                ? std::partition(seg, seg + left, [&](std::int64_t x) { return Gr->grp[x] == c; })
+                                : seg + left;
+        const std::int64_t len = end - seg, mc = Gr->m[c];
         Gr->gm[c] = -std::numeric_limits<double>::infinity();
         Gr->gm1[c] = std::numeric_limits<double>::infinity();
-        std::int64_t taken = 0;
-        for (; r < q && Gr->grp[W.scratch[r]] == c; ++r) {
-          const double gr = W.g[W.scratch[r]];
-          if (taken < Gr->m[c]) {
+        if (mc > 0 && mc <= len) {
+          auto less = [&](std::int64_t x, std::int64_t y) { return W.g[x] < W.g[y]; };
+          if (mc < len) std::nth_element(seg, seg + (mc - 1), end, less);
+          for (std::int64_t r = 0; r < mc; ++r) {
+            const double gr = W.g[seg[r]];
             gsel += gr;
             gabs += std::abs(gr);
-            Gr->gm[c] = gr;
-            ++taken;
-          } else if (taken == Gr->m[c] && Gr->gm1[c] == std::numeric_limits<double>::infinity()) {
-            Gr->gm1[c] = gr;
+            Gr->gm[c] = std::max(Gr->gm[c], gr);
           }
+          for (std::int64_t r = mc; r < len; ++r) Gr->gm1[c] = std::min(Gr->gm1[c], W.g[seg[r]]);
+        } else if (mc == 0) {
+          for (std::int64_t r = 0; r < len; ++r) Gr->gm1[c] = std::min(Gr->gm1[c], W.g[seg[r]]);
         }
+        seg = end;
+        left -= len;
       }
     } else if (m > 0 && nf > 0) {
       std::nth_element(W.scratch, W.scratch + (m - 1), W.scratch + nf,
