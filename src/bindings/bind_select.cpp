@@ -4,7 +4,9 @@
 #include <nanobind/stl/optional.h>
 #include <nanobind/stl/string.h>
 
+#include <chrono>
 #include <cmath>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -12,6 +14,27 @@
 #include "common.hpp"
 #include "hullnav/engine.hpp"
 #include "model_glue.hpp"
+
+namespace {
+// A grow-only buffer that is not value-initialised (std::vector::resize would clear it).
+template <class T>
+struct Scratch {
+  std::unique_ptr<T[]> p;
+  std::size_t n = 0;
+  void reserve(std::size_t m) {
+    if (m > n) {
+      p.reset(new T[m]);
+      n = m;
+    }
+  }
+  void release() {
+    p.reset();
+    n = 0;
+  }
+  T* data() { return p.get(); }
+  std::size_t size() const { return n; }
+};
+}  // namespace
 
 namespace hullnav::py {
 
@@ -206,6 +229,7 @@ void register_select(nb::module_& m) {
          std::int64_t max_nodes, double max_subsets, double rel_tol, std::int64_t max_iter,
          std::optional<CArr<double, 2>> image_xy, std::optional<CArr<std::int64_t, 1>> candidates, bool clamp_k,
          double hull_tol_px) {
+        const auto t_entry = std::chrono::steady_clock::now();  // time_limit counts from here
         const std::int64_t m_ = static_cast<std::int64_t>(pts.shape(0));
         if (pts.shape(1) != 3) throw InvalidInput("points must have shape (m, 3)");
         if (sigma && static_cast<std::int64_t>(sigma->shape(0)) != m_)
@@ -264,17 +288,24 @@ void register_select(nb::module_& m) {
             in.candidates = &none;
           }
         }
-        // workspace: per-thread buffers, grown as needed (released after a very large call)
+        // workspace: per-thread buffers, grown as needed (released after a very large call); not
+        // zero-filled (the core needs no initialised workspace: a first call at n = 5 000 spent 2 ms
+        // clearing 4 MB it did not use with a 1 ms limit)
         const SelectWorkspaceSize need = select_workspace_size(s, m_);
-        static thread_local std::vector<double> wd;
-        static thread_local std::vector<std::int64_t> wi;
-        static thread_local std::vector<HullPoint> wh;
-        if (wd.size() < need.doubles) wd.resize(need.doubles);
-        if (wi.size() < need.ints) wi.resize(need.ints);
-        if (wh.size() < need.hull_points) wh.resize(need.hull_points);
+        static thread_local Scratch<double> wd;
+        static thread_local Scratch<std::int64_t> wi;
+        static thread_local Scratch<HullPoint> wh;
+        static thread_local Scratch<std::int64_t> wout;
+        wd.reserve(need.doubles);
+        wi.reserve(need.ints);
+        wh.reserve(need.hull_points);
+        wout.reserve(static_cast<size_t>(m_) + 1);
         SelectWorkspace ws{wd.data(), wd.size(), wi.data(), wi.size(), wh.data(), wh.size()};
-        static thread_local std::vector<std::int64_t> wout;
-        if (wout.size() < static_cast<size_t>(m_) + 1) wout.resize(static_cast<size_t>(m_) + 1);
+        // the limit bounds the whole call: what the checks and the workspace took comes off it
+        if (std::isfinite(time_limit) && time_limit > 0) {
+          const double spent = std::chrono::duration<double>(std::chrono::steady_clock::now() - t_entry).count();
+          s.time_limit_s = std::max(time_limit - spent, 1e-9);
+        }
         std::int64_t* idx = wout.data();
         PySelection res;
         res.o.indices = idx;
@@ -298,10 +329,10 @@ void register_select(nb::module_& m) {
           res.indices = nb::cast(a);
         }
         if (need.doubles > (std::size_t(1) << 22)) {  // do not pin a huge workspace to the thread
-          std::vector<double>().swap(wd);
-          std::vector<std::int64_t>().swap(wi);
-          std::vector<HullPoint>().swap(wh);
-          std::vector<std::int64_t>().swap(wout);
+          wd.release();
+          wi.release();
+          wh.release();
+          wout.release();
         }
         res.method = method;
         res.criterion = crit;
