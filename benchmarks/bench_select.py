@@ -114,23 +114,32 @@ def families_main(a):
     # time limits at n = 1000 and 5000: the whole call from Python (perf_counter) and the core's own
     # wall time of the method (Selection.seconds); target: wall <= 1.2 x limit + 1 ms
     print()
-    print("| method | n | time_limit | wall min | wall median | wall max | max wall / (1.2 limit + 1 ms) | status |")
-    print("|:---|---:|---:|---:|---:|---:|---:|:---|")
-    for n in (1000, 5000):
-        rng = np.random.default_rng([0, n, 11])
-        pts = np.c_[rng.uniform(-0.5, 0.5, (n, 2)), np.zeros(n)]
-        for lim in (1e-3, 1e-2):
-            for m in ["optimal", "exchange", "greedy", "relaxation", "brute-force"]:
-                walls, st = [], set()
-                for rep in range(a.tl_reps):
-                    t0 = time.perf_counter()
-                    s = hullnav.select(CAM, POSE, pts, m, 5 if m == "brute-force" else None, time_limit=lim, threads=1)
-                    walls.append(time.perf_counter() - t0)
-                    assert s.k >= 4
-                    st.add(s.status)
-                w = np.array(walls)
-                print(f"| {m} | {n} | {fmt(lim)} | {fmt(w.min())} | {fmt(np.median(w))} | {fmt(w.max())} "
-                      f"| {w.max() / (1.2 * lim + 1e-3):.2f} | {', '.join(sorted(st))} |", flush=True)
+    tl_fams = a.tl_families.split(",")
+    fam_col = "family | " if len(tl_fams) > 1 else ""
+    print(f"| {fam_col}method | n | time_limit | wall min | wall median | wall max | max wall / (1.2 limit + 1 ms) | status |")
+    print("|:---|" + ("---|" if fam_col else "") + "---:|---:|---:|---:|---:|---:|:---|")
+    for fam in tl_fams:
+        for n in (1000, 5000):
+            rng = np.random.default_rng([0, n, 11])
+            if fam == "uniform":  # the paper pose, as before the family option
+                cam, pose, pts, sig = CAM, POSE, np.c_[rng.uniform(-0.5, 0.5, (n, 2)), np.zeros(n)], 1.0
+            else:
+                cam, pose, pts, sig = FAMILIES[fam](rng, n)
+            need = 4 if not np.any(pts[:, 2]) else 6
+            for lim in (1e-3, 1e-2):
+                for m in ["optimal", "exchange", "greedy", "relaxation", "brute-force"]:
+                    walls, st = [], set()
+                    for rep in range(a.tl_reps):
+                        t0 = time.perf_counter()
+                        s = hullnav.select(cam, pose, pts, m, need + 1 if m == "brute-force" else None, sigma_px=sig,
+                                           time_limit=lim, threads=1)
+                        walls.append(time.perf_counter() - t0)
+                        assert s.k >= need
+                        st.add(s.status)
+                    w = np.array(walls)
+                    fc = f"{fam} | " if fam_col else ""
+                    print(f"| {fc}{m} | {n} | {fmt(lim)} | {fmt(w.min())} | {fmt(np.median(w))} | {fmt(w.max())} "
+                          f"| {w.max() / (1.2 * lim + 1e-3):.2f} | {', '.join(sorted(st))} |", flush=True)
 
 
 K_SPECS = ("4", "5", "6", "hull-3", "hull", "hull+3", "n/2")
@@ -204,6 +213,8 @@ def main():
     ap.add_argument("--cap", type=float, default=2.0)
     ap.add_argument("--tl-reps", type=int, default=7, help="--families: repeats of each time-limit call")
     ap.add_argument("--tl-only", action="store_true", help="--families: only the time-limit table")
+    ap.add_argument("--tl-families", default="uniform",
+                    help="--families: comma-separated families of the time-limit table (uniform: the paper pose)")
     a = ap.parse_args()
     if a.families:
         if a.trials == 30:

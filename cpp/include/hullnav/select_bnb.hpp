@@ -113,10 +113,12 @@ inline int find_clusters(const SelectProblem& P, std::int64_t* grp, std::int64_t
 // points in a few regions (e.g. the image corners and centre), and its integrality gap is mostly the
 // fractional count it gives each region.  The support (w > 1e-6, the kMaxSupport largest) is split by
 // single linkage in row space (its minimum spanning tree, Prim, cut at its ng - 1 longest edges, ng in
-// 2..kMaxGroups where the cut is the most pronounced) and every point joins the region of its nearest
-// support point.  Any partition keeps the search exact.  Returns ng (0: no support to split).
-// sup: kMaxSupport ints of scratch is on the stack (kMaxSupport = 48: 1.2 KB).
-inline int support_regions(const SelectProblem& P, const double* w, const std::int64_t* state, std::int64_t* grp) {
+// 2..kMaxGroups where the cut is the most pronounced, else the finest) and every point joins the
+// region of its nearest support point.  Any partition keeps the search exact.  Returns ng (0: fewer
+// than 2 support points).  Its arrays live on the stack (kMaxSupport = 48: about 2 KB).
+constexpr std::int64_t kFinestRegionsMaxK = 8;
+inline int support_regions(const SelectProblem& P, std::int64_t k, const double* w, const std::int64_t* state,
+                           std::int64_t* grp) {
   constexpr int kMaxSupport = 48;
   const std::int64_t n = P.n;
   std::int64_t sup[kMaxSupport];
@@ -137,7 +139,7 @@ inline int support_regions(const SelectProblem& P, const double* w, const std::i
       }
     }
   }
-  if (s < 3) return 0;
+  if (s < 2) return 0;
   auto dist = [&](std::int64_t a, std::int64_t b) {
     const double* x = P.U + 12 * a;
     const double* y = P.U + 12 * b;
@@ -191,7 +193,13 @@ inline int support_regions(const SelectProblem& P, const double* w, const std::i
       ng = g;
     }
   }
-  if (ng < 2 || !(best > 1.5)) return 0;
+  // no pronounced cut (ratio <= 1.5): for small k the finest partition (measured: box, k = 6, GDOP,
+  // n = 1 000, whose support has no gaps: plain search 9.3 s / 2.3 s, these regions 0.12 s / 0.12 s),
+  // else none (rim, k = 30 of 60: 476 -> 1 680 nodes with the finest)
+  if (ng < 2 || !(best > 1.5)) {
+    if (k > kFinestRegionsMaxK) return 0;
+    ng = std::min(s, kMaxGroups);
+  }
   const double cut = e[ng - 1 - 1];
   // components of the MST without the edges of length >= cut (union by walking to the root)
   int comp[kMaxSupport];
@@ -644,7 +652,7 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
     } else if (!r0.singular && !dl.passed()) {
       // regions of the support first; clusters at any level where the support has no regions
       // (measured: the regions searched faster than the clusters on every family where both exist)
-      ng = detail::support_regions(P, W.w, W.state, grp);
+      ng = detail::support_regions(P, k, W.w, W.state, grp);
       if (ng >= 2) kind = 2;
       else if (!dl.passed()) ng = detail::find_clusters(P, grp, W.scratch, fstage, dl);
     }
