@@ -12,6 +12,9 @@
 //      a child whose bound reaches the incumbent is empty of better subsets, and i is fixed the other
 //      way (then the node is solved again);
 //   5. otherwise branch on the most fractional free weight (the nearer value first).
+// The root may instead branch k ways on how many points each group of a partition contributes
+// (clusters of near-duplicate points, or regions of the root relaxation's support, taken when the
+// plain search passes a small node budget); see "Branching on a partition" below.
 // The incumbent starts from exchange (select_exchange.hpp).  A time or node limit returns the
 // incumbent with the smallest bound among the open nodes (status time_limit); without a limit the
 // returned subset is optimal and phi_lower = phi.
@@ -301,15 +304,6 @@ inline bool composition_bounds(std::int64_t n, std::int64_t k, const std::int64_
   return true;
 }
 
-// How many compositions of a partition the root bound leaves open (bound below thr), at most cap.
-inline std::int64_t open_compositions(const CompositionBounds& C, std::int64_t k, double thr, std::int64_t cap) {
-  std::int64_t open = 0;
-  for_each_composition(C.size, C.ng, k, [&](const std::int64_t* c) {
-    if (C(c) < thr) ++open;
-    return open < cap;
-  });
-  return open;
-}
 
 }  // namespace detail
 inline std::size_t optimal_workspace_doubles(std::int64_t n, std::int64_t k) {
@@ -616,10 +610,11 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
   // 0.003) are taken at once: cheap, and decisive where they exist.  Otherwise the plain search runs
   // first, with a node budget (kPlainWork / n, clamped to [kPlainNodesMin, kPlainNodesMax]): most
   // instances finish there (the paper's scenario in about 10 nodes).  Past the budget it is abandoned
-  // (its fixings undone, its incumbent kept), the root relaxation is solved, and of the two candidate
-  // partitions, the regions of its support (support_regions) and the clusters at any level
-  // (find_clusters), the one whose root bound leaves fewer compositions open is searched.  Measured on
-  // the scenario families (docs/benchmarks.md).
+  // (its fixings undone, its incumbent kept), the root relaxation is solved, and the search restarts
+  // on the regions of its support (support_regions), else on clusters at any level (find_clusters),
+  // else plain without a budget.  (Scoring the two candidates by how many compositions their root
+  // bound leaves open chose useless 2-way clusters on two-lines and close range at n = 1 000.)
+  // Measured on the scenario families (docs/selection.md, docs/benchmarks.md).
   int ng = 0;
   bool root_pruned = false;
   bool partition = false, plain_done = false;
@@ -659,7 +654,6 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
   }
   R.partition = 0;
   if (ng >= 2) {
-    R.partition = kind;
     // root relaxation without groups, solved to convergence (its w* and gradient give every
     // composition's bound; warm where the partition step solved it)
     RelaxResult rr;
@@ -668,6 +662,7 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
     use_g = true;
     detail::CompositionBounds C;
     if (rr.singular || !detail::composition_bounds(n, k, grp, ng, W.w, W.g, rr.phi, fvar, gsort, C)) ng = 0;
+    if (ng >= 2) R.partition = kind;
     // the subtree searches overwrite W.g; the composition bounds keep the root's (gsort)
     if (ng >= 2)
       detail::for_each_composition(C.size, ng, k, [&](const std::int64_t* cnt) {
