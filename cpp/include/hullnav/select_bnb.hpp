@@ -492,21 +492,14 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
             else if (W.state[i] == 0) W.scratch[f++] = i;
           }
           if (Gr) {  // per group, its m_c largest free weights (free points partitioned by group)
-            std::int64_t* seg = W.scratch;
-            std::int64_t left = f;
-            for (int c = 0; c < Gr->ng; ++c) {
-              std::int64_t* end = c + 1 < Gr->ng
-                                      ? std::partition(seg, seg + left, [&](std::int64_t x) { return grp[x] == c; })
-                                      : seg + left;
+            for_each_group(W.scratch, f, grp, Gr->ng, [&](int c, std::int64_t* seg, std::int64_t* end) {
               const std::int64_t len = end - seg, mc = std::min(Gr->m[c], len);
               if (mc > 0 && mc < len)
                 std::nth_element(seg, seg + (mc - 1), end, [&](std::int64_t x, std::int64_t y) {
                   return W.w[x] > W.w[y] || (W.w[x] == W.w[y] && W.g[x] < W.g[y]);
                 });
               for (std::int64_t r = 0; r < mc; ++r) tmp[q++] = seg[r];
-              seg = end;
-              left -= len;
-            }
+            });
             if (q == k) try_subset(tmp);
           } else {
             std::nth_element(W.scratch, W.scratch + (m - 1), W.scratch + f, [&](std::int64_t x, std::int64_t y) {
@@ -627,7 +620,7 @@ inline Status select_optimal(const SelectProblem& P, std::int64_t k, const Selec
     if (opt.max_nodes > budget) plain_budget = budget;
     search(-std::numeric_limits<double>::infinity());
     plain_budget = std::numeric_limits<std::int64_t>::max();
-    partition = budget_hit && !limited;
+    partition = budget_hit;  // the budget check comes before the limit check: never both
     plain_done = !budget_hit;
     ng = 0;
   }

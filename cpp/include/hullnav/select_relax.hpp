@@ -57,6 +57,19 @@ struct RelaxGroups {
   double gm[kMaxGroups] = {}, gm1[kMaxGroups] = {};  // out: m-th / (m+1)-th smallest free gradient per group
 };
 
+// Visit idx[0..len) group by group: partitions idx in place (O(ng len), no allocation) and calls
+// fn(c, begin, end) for each group c = 0..ng-1 (grp: each point's group).
+template <class Fn>
+inline void for_each_group(std::int64_t* idx, std::int64_t len, const std::int64_t* grp, int ng, Fn&& fn) {
+  std::int64_t* seg = idx;
+  std::int64_t* const stop = idx + len;
+  for (int c = 0; c < ng; ++c) {
+    std::int64_t* end = c + 1 < ng ? std::partition(seg, stop, [&](std::int64_t x) { return grp[x] == c; }) : stop;
+    fn(c, seg, end);
+    seg = end;
+  }
+}
+
 namespace detail {
 
 inline bool relax_factor(const SelectProblem& P, const double* w, const std::int64_t* state, Mat6& A, Mat6& G,
@@ -286,31 +299,21 @@ inline void relax_solve(const SelectProblem& P, std::int64_t k, RelaxWork& W, do
       }
     double gsel = 0, gm = -std::numeric_limits<double>::infinity(), gm1 = std::numeric_limits<double>::infinity();
     if (Gr) {  // per group: the m_c smallest free gradients (free points partitioned by group, O(ng n))
-      std::int64_t* seg = W.scratch;
-      std::int64_t left = q;
-      for (int c = 0; c < Gr->ng; ++c) {
-        std::int64_t* end = c + 1 < Gr->ng
-                                ? std::partition(seg, seg + left, [&](std::int64_t x) { return Gr->grp[x] == c; })
-                                : seg + left;
+      for_each_group(W.scratch, q, Gr->grp, Gr->ng, [&](int c, std::int64_t* seg, std::int64_t* end) {
         const std::int64_t len = end - seg, mc = Gr->m[c];
         Gr->gm[c] = -std::numeric_limits<double>::infinity();
         Gr->gm1[c] = std::numeric_limits<double>::infinity();
-        if (mc > 0 && mc <= len) {
-          auto less = [&](std::int64_t x, std::int64_t y) { return W.g[x] < W.g[y]; };
-          if (mc < len) std::nth_element(seg, seg + (mc - 1), end, less);
-          for (std::int64_t r = 0; r < mc; ++r) {
-            const double gr = W.g[seg[r]];
-            gsel += gr;
-            gabs += std::abs(gr);
-            Gr->gm[c] = std::max(Gr->gm[c], gr);
-          }
-          for (std::int64_t r = mc; r < len; ++r) Gr->gm1[c] = std::min(Gr->gm1[c], W.g[seg[r]]);
-        } else if (mc == 0) {
-          for (std::int64_t r = 0; r < len; ++r) Gr->gm1[c] = std::min(Gr->gm1[c], W.g[seg[r]]);
+        if (mc > len) return;
+        if (mc > 0 && mc < len)
+          std::nth_element(seg, seg + (mc - 1), end, [&](std::int64_t x, std::int64_t y) { return W.g[x] < W.g[y]; });
+        for (std::int64_t r = 0; r < mc; ++r) {
+          const double gr = W.g[seg[r]];
+          gsel += gr;
+          gabs += std::abs(gr);
+          Gr->gm[c] = std::max(Gr->gm[c], gr);
         }
-        seg = end;
-        left -= len;
-      }
+        for (std::int64_t r = mc; r < len; ++r) Gr->gm1[c] = std::min(Gr->gm1[c], W.g[seg[r]]);
+      });
     } else if (m > 0 && nf > 0) {
       std::nth_element(W.scratch, W.scratch + (m - 1), W.scratch + nf,
                        [&](std::int64_t x, std::int64_t y) { return W.g[x] < W.g[y]; });
