@@ -40,16 +40,6 @@ namespace hullnav::py {
 
 namespace {
 
-const char* criterion_name(Criterion c) {
-  switch (c) {
-    case Criterion::pdop: return "pdop";
-    case Criterion::adop: return "adop";
-    case Criterion::gdop: return "gdop";
-    case Criterion::logdet: return "logdet";
-  }
-  return "?";
-}
-
 const char* start_name(int s) {
   switch (s) {
     case 1: return "hull";
@@ -94,10 +84,6 @@ std::string num(double v) {
                          num(time_limit));
     case SelectReason::bad_gap_tol:
       throw InvalidInput("gap_tol must be a finite number >= 0, got " + num(s.gap_tol));
-    case SelectReason::bad_option:
-      throw InvalidInput(
-          "invalid selection option: threads >= 0, max_nodes >= 0, 0 < rel_tol < 1, max_iter >= 0, "
-          "both_below >= 0, 0 <= restarts <= 1000, max_subsets >= 1 are required");
     case SelectReason::points_not_finite:
       throw InvalidInput("points are not finite (NaN or inf) at row " + std::to_string(o.reason_index));
     case SelectReason::image_not_finite:
@@ -126,7 +112,9 @@ std::string num(double v) {
     case SelectReason::no_subset_in_time:
       throw Error(meth + ": the time limit (" + num(time_limit) + " s) ran out before any k-subset that gives a "
                   "pose was found; pass a longer time_limit, or use method='optimal' (it always has a subset)");
-    default: raise(o.status, "select");
+    default:
+      if (o.status == Status::invalid_input) throw InvalidInput(reason_message(o.reason));
+      raise(o.status, "select");
   }
 }
 
@@ -265,7 +253,7 @@ void register_select(nb::module_& m) {
         s.both_below = both_below;
         s.restarts = restarts;
         s.direction = direction;
-        s.max_nodes = max_nodes;
+        if (max_nodes > 0) s.max_nodes = max_nodes;  // 0: the default
         s.max_subsets = max_subsets;
         s.rel_tol = rel_tol;
         s.max_iter = max_iter;

@@ -29,100 +29,10 @@
 #include "hull.hpp"
 #include "model.hpp"
 #include "select.hpp"
+#include "settings.hpp"
+#include "workspace.hpp"
 
 namespace hullnav {
-
-enum class Method : int {
-  hull = 0,         // the paper's selection: the image-plane convex hull (k caps it by the paper's wrap)
-  chan = 1,         // the paper's two-stage Chan/Graham hull, stopped after k vertices
-  max_area = 2,     // the largest-area k-gon among the hull vertices
-  greedy = 3,       // greedy backward elimination (or forward selection) with rank-2 updates
-  exchange = 4,     // best-improvement swaps from the hull / greedy starts (recommended)
-  relaxation = 5,   // the continuous relaxation rounded to the k largest weights, with its bound
-  optimal = 6,      // exact branch and bound (certified; gap_tol, time_limit)
-  brute_force = 7,  // every k-subset, revolving-door order, rank-2 updates, threads
-  random = 8,       // k candidates uniformly without replacement (a baseline; seed)
-  all = 9,          // every candidate (or the first k)
-};
-constexpr int kMethodCount = 10;
-
-inline const char* method_name(Method m) {
-  switch (m) {
-    case Method::hull: return "hull";
-    case Method::chan: return "chan";
-    case Method::max_area: return "max-area";
-    case Method::greedy: return "greedy";
-    case Method::exchange: return "exchange";
-    case Method::relaxation: return "relaxation";
-    case Method::optimal: return "optimal";
-    case Method::brute_force: return "brute-force";
-    case Method::random: return "random";
-    case Method::all: return "all";
-  }
-  return "?";
-}
-
-// Exchange / optimal start policy.  auto_: the hull (trimmed or grown to k) and greedy forward
-// selection, plus greedy backward elimination when n <= both_below, plus the rounded continuous
-// relaxation when n > kRelaxationStartAbove (200); the best local optimum wins (then the
-// perturbation restarts, on the two best).
-enum class ExchangeStart : int { auto_ = 0, hull = 1, forward = 2, backward = 3 };
-// auto start: the rounded continuous relaxation is a start only above this many candidate points
-inline constexpr std::int64_t kRelaxationStartAbove = 200;
-
-// Why a call was refused (SelectOutput::reason), so that a caller can say exactly what is wrong.
-enum class SelectReason : int {
-  none = 0,
-  bad_method,          // method out of range
-  bad_criterion,       // criterion out of range
-  bad_attitude,        // attitude out of range
-  bad_k,               // k < 0
-  k_below_minimum,     // k < 4 (planar) or 6
-  k_above_candidates,  // k > number of candidates (and not clamp_k)
-  bad_time_limit,      // time_limit_s not +inf and not finite > 0
-  bad_gap_tol,         // gap_tol not finite >= 0
-  bad_option,          // threads < 0, max_nodes < 0, rel_tol, max_iter, both_below, max_subsets, start, direction
-  bad_input,           // null pointers / negative m
-  points_not_finite,   // reason_index: the first such row
-  image_not_finite,    // a measured image coordinate is not finite (reason_index: the row)
-  bad_sigma,           // sigma_px not finite > 0 (reason_index: the row)
-  bad_candidate,       // a candidate index out of range or repeated (reason_index: its position)
-  bad_pose,            // pose or camera not finite / invalid
-  gimbal_lock,         // Euler attitude at theta = +-90 deg: use Attitude::rotvec_camera
-  too_few_candidates,  // fewer candidates than a pose needs
-  too_many_subsets,    // brute force: C(n, k) > max_subsets and no time limit
-  selection_too_small, // the method returned fewer points than a pose needs (e.g. a triangular hull)
-  singular_selection,  // the selection's H^T H is numerically singular
-  capacity,            // the workspace is too small
-  method_failed,       // the method itself failed (status says how)
-  no_subset_in_time,   // brute force: the time limit ran out before any non-singular k-subset was found
-                      // (status singular: every subset examined was)
-};
-
-struct SelectSettings {
-  Method method = Method::exchange;
-  std::int64_t k = 0;                   // 0: the hull size (the paper's convention)
-  Criterion criterion = Criterion::pdop;
-  Attitude attitude = Attitude::euler_paper;
-  bool certify = false;                 // add the relaxation's lower bound on the best k-subset
-  bool clamp_k = false;                 // a k above the candidates takes them all instead of failing
-  double time_limit_s = kNoTimeLimit;   // +inf: none; else finite > 0, checked in every phase of every
-                                        // method (wall time <= about 1.2 x the limit + 1 ms)
-  double gap_tol = 1e-4;                // optimal: stop once value <= (1 + gap_tol) x the proven bound
-                                        // (log det: additive); 0: proven exact
-  std::uint64_t seed = 0;               // random
-  int threads = 1;                      // brute-force: 0 = hardware concurrency; 1 never starts a thread
-  ExchangeStart start = ExchangeStart::auto_;  // exchange / optimal
-  std::int64_t both_below = 40;         // exchange auto start: also backward greedy when n <= both_below
-  int restarts = 8;                     // exchange: perturbation restarts from the best start (0: none)
-  int direction = -1;                   // greedy: -1 backward elimination, +1 forward selection
-  std::int64_t max_nodes = 0;           // optimal: node limit (0: the default, 1e7)
-  double max_subsets = 2e9;             // brute-force: refuse more subsets unless a time limit is set
-  double rel_tol = 1e-7;                // relaxation / certify: relative convergence of the bound
-  std::int64_t max_iter = 0;            // relaxation: iterations (0: automatic)
-  double hull_tol_px = 0.0;             // hull: drop vertices within this distance of their neighbours' line
-                                        // (simplify_hull, hull.hpp); 0: the strict exact hull
-};
 
 // The problem: target-frame points (m x 3, metres) seen by `camera` at `pose`.
 struct SelectInput {
@@ -140,18 +50,6 @@ struct SelectInput {
   std::int64_t n_candidates = 0;
 };
 
-struct SelectWorkspaceSize {
-  std::size_t doubles = 0, ints = 0, hull_points = 0;
-};
-
-struct SelectWorkspace {
-  double* d = nullptr;
-  std::size_t nd = 0;
-  std::int64_t* i = nullptr;
-  std::size_t ni = 0;
-  HullPoint* hp = nullptr;
-  std::size_t nhp = 0;
-};
 
 // What a selection achieved.  indices (capacity m, caller-provided) receive input row numbers:
 // counter-clockwise for hull/chan, ascending otherwise.  visibility (optional, m) receives each
@@ -185,49 +83,6 @@ struct SelectOutput {
   std::int64_t need = 4;                // the minimum subset size (4 planar, 6 otherwise)
 };
 
-namespace engine_detail {
-
-inline std::int64_t clamp_k_max(std::int64_t m, std::int64_t k) { return (k <= 0 || k > m) ? m : k; }
-
-inline int resolve_threads(int threads) {
-  int T = threads > 0 ? threads : hardware_threads();
-  if (T < 1) T = 1;
-  if (T > kMaxBruteThreads) T = kMaxBruteThreads;
-  return T;
-}
-
-// Method arena (after the engine's own buffers): enough for the algorithm, its exchange incumbent
-// and greedy starts, and a certify relaxation (run after the method, in the same memory).  Linear
-// in n for every method but max-area, whose dynamic programme needs (k + 1) h entries.
-inline void method_arena(Method method, std::int64_t n, std::int64_t k, int T, std::size_t& nd, std::size_t& ni) {
-  nd = optimal_workspace_doubles(n, k) + relax_workspace_doubles(n) + greedy_workspace_doubles(n) + 64;
-  ni = optimal_workspace_ints(n, k) + greedy_workspace_ints(n) + 2 * static_cast<std::size_t>(n) + 64;
-  if (method == Method::brute_force) ni += brute_force_workspace_ints(k, T);
-  if (method == Method::max_area) {
-    nd += max_area_workspace_doubles(n, k);
-    ni += max_area_workspace_ints(n, k) + static_cast<std::size_t>(k);
-  }
-}
-
-}  // namespace engine_detail
-
-// Workspace for a call with m input points, for settings.method.  k: the settings' k (0, the hull
-// size, sizes for the worst case k = m).  Linear in m except for max-area (quadratic); brute force
-// adds 2k + 2 integers per thread.
-inline SelectWorkspaceSize select_workspace_size(const SelectSettings& s, std::int64_t m) {
-  SelectWorkspaceSize w;
-  if (m < 0) m = 0;
-  const std::int64_t k = engine_detail::clamp_k_max(m, s.k);
-  const int T = s.method == Method::brute_force ? engine_detail::resolve_threads(s.threads) : 1;
-  std::size_t nd, ni;
-  engine_detail::method_arena(s.method, m, k, T, nd, ni);
-  const std::size_t M = static_cast<std::size_t>(m);
-  w.doubles = 12 * M + 2 * M + 2 * M + nd;  // rows, image coordinates, hull coordinates, method arena
-  // hull points: the monotone chain's (the largest); hull ints: Chan's groups for any cap k >= 1
-  w.hull_points = static_cast<std::size_t>(hull_workspace_size(m, HullMethod::monotone).points);
-  w.ints = 4 * M + (M + 2) + ni;  // map, hull, selection, flags, Chan's groups, method arena
-  return w;
-}
 
 namespace engine_detail {
 
@@ -241,21 +96,8 @@ inline Status fail(SelectOutput& out, Status s, SelectReason r, std::int64_t ind
 inline bool finite_pos(double v) { return v > 0 && v <= std::numeric_limits<double>::max(); }
 
 inline Status check_settings(const SelectSettings& s, SelectOutput& out) {
-  const int mi = static_cast<int>(s.method);
-  if (mi < 0 || mi >= kMethodCount) return fail(out, Status::invalid_input, SelectReason::bad_method);
-  const int ci = static_cast<int>(s.criterion);
-  if (ci < 0 || ci > 3) return fail(out, Status::invalid_input, SelectReason::bad_criterion);
-  const int ai = static_cast<int>(s.attitude);
-  if (ai < 0 || ai > 1) return fail(out, Status::invalid_input, SelectReason::bad_attitude);
-  if (s.k < 0) return fail(out, Status::invalid_input, SelectReason::bad_k);
-  if (!(s.time_limit_s == kNoTimeLimit || finite_pos(s.time_limit_s)))
-    return fail(out, Status::invalid_input, SelectReason::bad_time_limit);
-  if (!(s.gap_tol >= 0 && s.gap_tol <= std::numeric_limits<double>::max()))
-    return fail(out, Status::invalid_input, SelectReason::bad_gap_tol);
-  const int st = static_cast<int>(s.start);
-  if (s.threads < 0 || s.max_nodes < 0 || !(s.rel_tol > 0 && s.rel_tol < 1) || s.max_iter < 0 ||
-      s.both_below < 0 || s.restarts < 0 || s.restarts > 1000 || !(s.max_subsets >= 1) || st < 0 || st > 3 || (s.direction != 1 && s.direction != -1))
-    return fail(out, Status::invalid_input, SelectReason::bad_option);
+  SelectReason why = SelectReason::none;
+  if (!check(s, &why)) return fail(out, Status::invalid_input, why);
   return Status::ok;
 }
 
@@ -430,7 +272,7 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
   o.gap_tol = set.gap_tol;
   o.restarts = set.restarts;
   o.threads = set.method == Method::brute_force ? resolve_threads(set.threads) : 1;
-  if (set.max_nodes > 0) o.max_nodes = set.max_nodes;
+  o.max_nodes = set.max_nodes;
   o.direction = set.direction;
   o.max_iter = set.max_iter;
   o.rel_tol = set.rel_tol;

@@ -32,11 +32,10 @@
 
 #include "dop.hpp"
 #include "rotation.hpp"
+#include "settings.hpp"
 #include "status.hpp"
 
 namespace hullnav {
-
-enum class Criterion : int { pdop = 0, adop = 1, gdop = 2, logdet = 3 };
 
 using Mat2 = Eigen::Matrix<double, 2, 2>;
 using Mat62 = Eigen::Matrix<double, 6, 2>;
@@ -49,9 +48,6 @@ struct SelectProblem {
   std::int64_t n = 0;
   Criterion crit = Criterion::pdop;
 };
-
-// "No time limit" for SelectOptions::time_limit_s.
-constexpr double kNoTimeLimit = std::numeric_limits<double>::infinity();
 
 // A valid time limit: +infinity (none) or a finite value > 0.  0, negative and NaN are rejected by
 // every algorithm with Status::invalid_input.

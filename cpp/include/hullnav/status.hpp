@@ -34,4 +34,7 @@ inline const char* status_message(Status s) {
   return "unknown status";
 }
 
+// A result a caller may use: ok, or time_limit (a limit stopped the search; the result is still valid).
+constexpr bool usable(Status s) { return s == Status::ok || s == Status::time_limit; }
+
 }  // namespace hullnav
