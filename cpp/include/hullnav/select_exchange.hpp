@@ -31,29 +31,41 @@ inline std::size_t exchange_workspace_doubles(std::int64_t n, std::int64_t k) {
 
 namespace detail {
 
-// Local search from S (k entries, a non-singular subset).  member: n flags.  order: n ints,
-// addv: n doubles, Vs: 12 k doubles of scratch.
-inline Status exchange_from(const SelectProblem& P, std::int64_t* S, std::int64_t k, std::int64_t* member,
-                            std::int64_t* order, double* addv, double* gv, double* Vs, const Deadline& dl, Mat6& G,
-                            double& phi, std::int64_t& evaluated, std::int64_t& passes) {
-  Status s = evaluate_subset(P, S, k, G, phi);
-  if (s != Status::ok) return s;
-  const Criterion c = P.crit;
-  int r0, r1;
-  crit_block(c, r0, r1);
-  const bool tr = is_trace(c);
-  const std::int64_t max_pass = 50 * k + 100;
-  for (passes = 0; passes < max_pass; ++passes) {
-    if (dl.passed()) return Status::time_limit;
-    // V_j for members
-    // gradient of phi w.r.t. each point's weight: g_p = -||P G U_p||^2 (trace) or -tr(U_p^T G U_p)
-    // (logdet).  By convexity of phi in A, phi(S + i - j) >= phi(S) + g_i - g_j: a rigorous prune.
-    auto grad = [&](const Mat62& U, const Mat62& V) {
-      if (!tr) return -(U.transpose() * V).trace();
-      double t = 0;
-      for (int rr = r0; rr < r1; ++rr) t += V(rr, 0) * V(rr, 0) + V(rr, 1) * V(rr, 1);
-      return -t;
-    };
+// One local search's state: the subset S (k entries) and its flags, the scratch (order: n ints;
+// addv, gv: n doubles; Vs: 13 k doubles, V_j = G U_j of the members then their gradients), the
+// criterion's block.  The passes of exchange_from below.
+struct ExchangePass {
+  const SelectProblem& P;
+  std::int64_t* S;
+  const std::int64_t k;
+  std::int64_t* member;
+  std::int64_t* order;
+  double* addv;
+  double* gv;
+  double* Vs;
+  const Deadline& dl;
+  const Criterion c;
+  const bool tr;
+  int r0 = 0, r1 = 0;
+
+  ExchangePass(const SelectProblem& P_, std::int64_t* S_, std::int64_t k_, std::int64_t* member_,
+               std::int64_t* order_, double* addv_, double* gv_, double* Vs_, const Deadline& dl_)
+      : P(P_), S(S_), k(k_), member(member_), order(order_), addv(addv_), gv(gv_), Vs(Vs_), dl(dl_), c(P_.crit),
+        tr(is_trace(P_.crit)) {
+    crit_block(c, r0, r1);
+  }
+
+  // gradient of phi w.r.t. each point's weight: g_p = -||P G U_p||^2 (trace) or -tr(U_p^T G U_p)
+  // (logdet).  By convexity of phi in A, phi(S + i - j) >= phi(S) + g_i - g_j: a rigorous prune.
+  double grad(const Mat62& U, const Mat62& V) const {
+    if (!tr) return -(U.transpose() * V).trace();
+    double t = 0;
+    for (int rr = r0; rr < r1; ++rr) t += V(rr, 0) * V(rr, 0) + V(rr, 1) * V(rr, 1);
+    return -t;
+  }
+
+  // V_j = G U_j and the gradient gS[a] (Vs + 12 k) of every member; returns the largest gradient.
+  double members(const Mat6& G) {
     double* gS = Vs + 12 * k;
     double gmaxS = -std::numeric_limits<double>::infinity();
     for (std::int64_t a = 0; a < k; ++a) {
@@ -63,10 +75,16 @@ inline Status exchange_from(const SelectProblem& P, std::int64_t* S, std::int64_
       gS[a] = grad(Uj, Vj);
       gmaxS = std::max(gmaxS, gS[a]);
     }
-    std::int64_t nc = 0;
+    return gmaxS;
+  }
+
+  // phi(S + i) - phi(S) (addv) and the gradient (gv) of every non-member i, and order: the
+  // non-members by addv (nc of them).  false: the deadline passed.
+  bool additions(const Mat6& G, std::int64_t& nc) {
+    nc = 0;
     for (std::int64_t i = 0; i < P.n; ++i) {
       if (member[i]) continue;
-      if ((i & 1023) == 1023 && dl.passed()) return Status::time_limit;  // S, G, phi: the current subset
+      if ((i & 1023) == 1023 && dl.passed()) return false;
       Rank2 r;
       const Mat62 Ui = point_U(P.U, i);
       rank2_delta(c, G, Ui, 1.0, r, -1.0);
@@ -75,11 +93,16 @@ inline Status exchange_from(const SelectProblem& P, std::int64_t* S, std::int64_
       order[nc++] = i;
     }
     std::sort(order, order + nc, [&](std::int64_t x, std::int64_t y) { return addv[x] < addv[y]; });
-    const double thresh = 1e-12 * std::max(std::abs(phi), tr ? 0.0 : 1.0);
-    double best = -thresh;  // best change of phi found (must be < -thresh)
-    std::int64_t bi = -1, bj = -1;
+    return true;
+  }
+
+  // The best swap (i in, member a out) that changes phi by less than best (in: the threshold; out:
+  // the change), bi = -1 when none.  false: the deadline passed.
+  bool best_swap(const Mat6& G, std::int64_t nc, double gmaxS, double& best, std::int64_t& bi, std::int64_t& bj,
+                 std::int64_t& evaluated) const {
+    const double* gS = Vs + 12 * k;
     for (std::int64_t q = 0; q < nc; ++q) {
-      if ((q & 31) == 31 && dl.passed()) return Status::time_limit;  // S, G, phi: the current subset
+      if ((q & 31) == 31 && dl.passed()) return false;
       const std::int64_t i = order[q];
       const double da = addv[i];
       if (da >= best) break;  // phi(S+i-j) >= phi(S+i) = phi + da
@@ -120,7 +143,12 @@ inline Status exchange_from(const SelectProblem& P, std::int64_t* S, std::int64_
         }
       }
     }
-    if (bi < 0) return Status::ok;
+    return true;
+  }
+
+  // Apply the swap and re-factorise from scratch (no drift).  false: the exact phi disagrees (the
+  // swap is undone).
+  bool apply(std::int64_t bi, std::int64_t bj, Mat6& G, double& phi) {
     const std::int64_t out = S[bj];
     S[bj] = bi;
     member[out] = 0;
@@ -128,14 +156,37 @@ inline Status exchange_from(const SelectProblem& P, std::int64_t* S, std::int64_
     Mat6 G2;
     double phi2;
     if (evaluate_subset(P, S, k, G2, phi2) != Status::ok || !(phi2 < phi)) {
-      // numerical disagreement: undo and stop
       S[bj] = out;
       member[out] = 1;
       member[bi] = 0;
-      return Status::ok;
+      return false;
     }
     G = G2;
     phi = phi2;
+    return true;
+  }
+};
+
+// Local search from S (k entries, a non-singular subset).  member: n flags.  order: n ints,
+// addv: n doubles, Vs: 13 k doubles of scratch.  On time_limit, S, G and phi are the current subset.
+inline Status exchange_from(const SelectProblem& P, std::int64_t* S, std::int64_t k, std::int64_t* member,
+                            std::int64_t* order, double* addv, double* gv, double* Vs, const Deadline& dl, Mat6& G,
+                            double& phi, std::int64_t& evaluated, std::int64_t& passes) {
+  Status s = evaluate_subset(P, S, k, G, phi);
+  if (s != Status::ok) return s;
+  ExchangePass X(P, S, k, member, order, addv, gv, Vs, dl);
+  const std::int64_t max_pass = 50 * k + 100;
+  for (passes = 0; passes < max_pass; ++passes) {
+    if (dl.passed()) return Status::time_limit;
+    const double gmaxS = X.members(G);
+    std::int64_t nc = 0;
+    if (!X.additions(G, nc)) return Status::time_limit;
+    const double thresh = 1e-12 * std::max(std::abs(phi), X.tr ? 0.0 : 1.0);
+    double best = -thresh;  // best change of phi found (must be < -thresh)
+    std::int64_t bi = -1, bj = -1;
+    if (!X.best_swap(G, nc, gmaxS, best, bi, bj, evaluated)) return Status::time_limit;
+    if (bi < 0) return Status::ok;
+    if (!X.apply(bi, bj, G, phi)) return Status::ok;  // numerical disagreement: stop
   }
   return Status::ok;
 }
@@ -174,62 +225,69 @@ inline Status exchange_start(const SelectProblem& P, std::int64_t k, const Selec
 
 }  // namespace detail
 
-// Exchange under a given deadline (select_optimal shares its deadline with its incumbent search).
-inline Status exchange_with_deadline(const SelectProblem& P, std::int64_t k, const SelectOptions& opt, Arena& ws,
-                                     SelectResult& R, const Deadline& dl) {
-  Status s = check_problem(P, k, R);
-  if (s != Status::ok) return R.status = s;
-  std::int64_t* S = ws.take_i(static_cast<std::size_t>(P.n));
-  std::int64_t* member = ws.take_i(static_cast<std::size_t>(P.n));
-  std::int64_t* order = ws.take_i(static_cast<std::size_t>(P.n));
-  double* addv = ws.take_d(static_cast<std::size_t>(P.n));
-  double* gv = ws.take_d(static_cast<std::size_t>(P.n));
-  double* Vs = ws.take_d(static_cast<std::size_t>(13 * k));
-  std::int64_t* S2 = ws.take_i(static_cast<std::size_t>(k));  // the second-best start (restart track 2)
-  if (!S || !member || !order || !addv || !gv || !Vs || !S2) return R.status = Status::capacity;
-  double phi2 = std::numeric_limits<double>::infinity();
-  int starts = opt.starts;
-  if (starts == 0) starts = (opt.initial && opt.n_initial > 0) ? 1 : 4;
-  if (!(opt.initial && opt.n_initial > 0)) starts &= ~1;
-  if (starts == 0) starts = 4;
-  bool any = false;
+namespace detail {
+
+// One exchange call: the starts (each searched by exchange_from, the best in R, the second best in
+// S2 for the restarts' second track) and then the perturbation restarts.
+struct ExchangeRun {
+  const SelectProblem& P;
+  const std::int64_t k;
+  const SelectOptions& opt;
+  Arena& ws;
+  SelectResult& R;
+  const Deadline& dl;
+  std::int64_t *S = nullptr, *member = nullptr, *order = nullptr, *S2 = nullptr;
+  double *addv = nullptr, *gv = nullptr, *Vs = nullptr;
+  double phi2 = std::numeric_limits<double>::infinity();  // the second-best start's phi (S2)
+  bool any = false;                                       // some start completed
   Status last = Status::singular;
-  R.evaluated = 0;
-  R.phi = std::numeric_limits<double>::infinity();
-  for (int b = 1; b <= 16; b <<= 1) {
-    if (!(starts & b) || b == 8) continue;
+
+  bool take() {
+    const std::size_t N = static_cast<std::size_t>(P.n);
+    S = ws.take_i(N);
+    member = ws.take_i(N);
+    order = ws.take_i(N);
+    addv = ws.take_d(N);
+    gv = ws.take_d(N);
+    Vs = ws.take_d(static_cast<std::size_t>(13 * k));
+    S2 = ws.take_i(static_cast<std::size_t>(k));  // the second-best start (restart track 2)
+    return S && member && order && addv && gv && Vs && S2;
+  }
+
+  Status search(Mat6& G, double& phi, std::int64_t& passes) {
+    return exchange_from(P, S, k, member, order, addv, gv, Vs, dl, G, phi, R.evaluated, passes);
+  }
+
+  // Start b (1 initial, 2 forward greedy, 4 backward greedy, 16 the rounded relaxation) into S and
+  // member; ok, or the start's error.
+  Status build_start(int b) {
     SelectOptions so = opt;
     if (b != 1) so.initial = nullptr, so.n_initial = 0;
+    Mat6 G0;
+    double phi0;
     if (b == 16) {  // the relaxation, rounded (select_relaxation, in the arena above this call's)
       const std::size_t ui = ws.ui, ud = ws.ud;
       SelectResult Rr;
       Rr.idx = S;
       so.time_limit_s = dl.left();
       so.max_iter = 0;
-      s = select_relaxation(P, k, so, ws, Rr);
+      const Status s = select_relaxation(P, k, so, ws, Rr);
       ws.ui = ui;
       ws.ud = ud;
-      if (s != Status::ok && s != Status::time_limit) { last = s; continue; }
+      if (s != Status::ok && s != Status::time_limit) return s;
       for (std::int64_t i = 0; i < P.n; ++i) member[i] = 0;
       for (std::int64_t j = 0; j < k; ++j) member[S[j]] = 1;
-    } else if (b == 2) {  // forward greedy start
-      for (std::int64_t i = 0; i < P.n; ++i) member[i] = 0;
-      Mat6 G0;
-      double phi0;
-      s = detail::forward_from(P, S, 0, k, member, G0, phi0, &dl, addv);
-      if (s != Status::ok) { last = s; continue; }
-    } else {
-      Mat6 G0;
-      double phi0;
-      s = detail::exchange_start(P, k, so, S, member, G0, phi0, dl, addv);
-      if (s != Status::ok) { last = s; continue; }
+      return Status::ok;
     }
-    Mat6 G;
-    double phi;
-    std::int64_t passes = 0;
-    s = detail::exchange_from(P, S, k, member, order, addv, gv, Vs, dl, G, phi, R.evaluated, passes);
-    if (s != Status::ok && s != Status::time_limit) { last = s; continue; }
-    last = s;
+    if (b == 2) {  // forward greedy start
+      for (std::int64_t i = 0; i < P.n; ++i) member[i] = 0;
+      return forward_from(P, S, 0, k, member, G0, phi0, &dl, addv);
+    }
+    return exchange_start(P, k, so, S, member, G0, phi0, dl, addv);
+  }
+
+  // A start's local optimum (phi, S): the new best (the old best becomes the second), or the second.
+  void keep(int b, double phi, std::int64_t passes) {
     if (phi < R.phi) {
       if (R.phi < std::numeric_limits<double>::infinity()) {  // the old best becomes the second
         for (std::int64_t j = 0; j < k; ++j) S2[j] = R.idx[j];
@@ -244,18 +302,41 @@ inline Status exchange_with_deadline(const SelectProblem& P, std::int64_t k, con
       for (std::int64_t j = 0; j < k; ++j) S2[j] = S[j];
       phi2 = phi;
     }
-    if (s == Status::time_limit || dl.passed()) {
-      last = Status::time_limit;
-      break;
+  }
+
+  // Every start in the bit set (bit 8, the restarts, excepted), each searched; stops at the deadline.
+  void run_starts(int starts) {
+    for (int b = 1; b <= 16; b <<= 1) {
+      if (!(starts & b) || b == 8) continue;
+      Status s = build_start(b);
+      if (s != Status::ok) {
+        last = s;
+        continue;
+      }
+      Mat6 G;
+      double phi;
+      std::int64_t passes = 0;
+      s = search(G, phi, passes);
+      if (s != Status::ok && s != Status::time_limit) {
+        last = s;
+        continue;
+      }
+      last = s;
+      keep(b, phi, passes);
+      if (s == Status::time_limit || dl.passed()) {
+        last = Status::time_limit;
+        break;
+      }
     }
   }
+
   // Perturbation restarts (bit 8; iterated local search) on two tracks: odd restarts from the best
   // start's local optimum, even ones from the second-best start's (when there is one; measured: on
   // two-lines n = 60 the restarts from the best start stayed 0.3 % above the optimum that restarts
   // from the forward start reach).  Each restart drops q = 1..3 members of its track's subset
   // chosen by a fixed-seed LCG, re-grows q points by greedy forward selection (the dropped points
   // excluded), searches again, and replaces the track's subset when better.  Deterministic.
-  if (any && (starts & 8) && last != Status::time_limit && k > 1 && P.n > k) {
+  void run_restarts() {
     std::uint64_t x = 0x9E3779B97F4A7C15ull ^ static_cast<std::uint64_t>(P.n * 131 + k);
     auto rnd = [&](std::int64_t m) {
       x = x * 6364136223846793005ull + 1442695040888963407ull;
@@ -282,41 +363,64 @@ inline Status exchange_with_deadline(const SelectProblem& P, std::int64_t k, con
       }
       Mat6 G0;
       double phi0;
-      s = detail::forward_from(P, S, k - q, k, member, G0, phi0, &dl, addv);  // dropped stay flagged
+      Status s = forward_from(P, S, k - q, k, member, G0, phi0, &dl, addv);  // dropped stay flagged
       for (std::int64_t d = 0; d < q; ++d) member[dropped[d]] = 0;
       if (s != Status::ok) continue;
       Mat6 G;
       double phi;
       std::int64_t passes = 0;
-      s = detail::exchange_from(P, S, k, member, order, addv, gv, Vs, dl, G, phi, R.evaluated, passes);
+      s = search(G, phi, passes);
       if (s != Status::ok && s != Status::time_limit) continue;
-      if (second) {
-        if (phi < phi2 * (1.0 - 1e-12)) {
-          phi2 = phi;
-          for (std::int64_t j = 0; j < k; ++j) S2[j] = S[j];
-        }
-      }
-      if (phi < R.phi * (1.0 - 1e-12)) {  // a new best (from either track)
-        if (!second) {
-          R.phi = phi;
-          for (std::int64_t j = 0; j < k; ++j) R.idx[j] = S[j];
-        } else {  // the tracks swap: the best stays in R
-          for (std::int64_t j = 0; j < k; ++j) std::swap(R.idx[j], S2[j]);
-          std::swap(R.phi, phi2);
-        }
-        R.nodes = passes;
-        R.start = 8;
-      }
+      keep_restart(second, phi, passes);
       if (s == Status::time_limit) {
         last = Status::time_limit;
         break;
       }
     }
   }
-  if (!any) return R.status = last;
+
+  // A restart's local optimum (phi, S) on its track: replaces the track's subset when better, and
+  // becomes the best when better than the best (from either track; the tracks then swap).
+  void keep_restart(bool second, double phi, std::int64_t passes) {
+    if (second && phi < phi2 * (1.0 - 1e-12)) {
+      phi2 = phi;
+      for (std::int64_t j = 0; j < k; ++j) S2[j] = S[j];
+    }
+    if (phi < R.phi * (1.0 - 1e-12)) {  // a new best (from either track)
+      if (!second) {
+        R.phi = phi;
+        for (std::int64_t j = 0; j < k; ++j) R.idx[j] = S[j];
+      } else {  // the tracks swap: the best stays in R
+        for (std::int64_t j = 0; j < k; ++j) std::swap(R.idx[j], S2[j]);
+        std::swap(R.phi, phi2);
+      }
+      R.nodes = passes;
+      R.start = 8;
+    }
+  }
+};
+
+}  // namespace detail
+
+// Exchange under a given deadline (select_optimal shares its deadline with its incumbent search).
+inline Status exchange_with_deadline(const SelectProblem& P, std::int64_t k, const SelectOptions& opt, Arena& ws,
+                                     SelectResult& R, const Deadline& dl) {
+  Status s = check_problem(P, k, R);
+  if (s != Status::ok) return R.status = s;
+  detail::ExchangeRun X{P, k, opt, ws, R, dl};
+  if (!X.take()) return R.status = Status::capacity;
+  int starts = opt.starts;
+  if (starts == 0) starts = (opt.initial && opt.n_initial > 0) ? 1 : 4;
+  if (!(opt.initial && opt.n_initial > 0)) starts &= ~1;
+  if (starts == 0) starts = 4;
+  R.evaluated = 0;
+  R.phi = std::numeric_limits<double>::infinity();
+  X.run_starts(starts);
+  if (X.any && (starts & 8) && X.last != Status::time_limit && k > 1 && P.n > k) X.run_restarts();
+  if (!X.any) return R.status = X.last;
   sort_small(R.idx, k);
   R.k = k;
-  return R.status = (last == Status::time_limit ? Status::time_limit : Status::ok);
+  return R.status = (X.last == Status::time_limit ? Status::time_limit : Status::ok);
 }
 
 // Status time_limit (with the best complete subset so far) when opt.time_limit_s stopped it; every

@@ -248,6 +248,146 @@ inline bool relax_repair_groups(const SelectProblem& P, RelaxGroups& Gr, RelaxWo
   return true;
 }
 
+namespace detail {
+
+// Put the warm start into the node's polytope (relax_repair / relax_repair_groups) and factor A(w),
+// with the uniform weights where A(w) is singular.  false: no subset meets the group counts, or
+// even the uniform weights are singular.
+inline bool relax_start(const SelectProblem& P, std::int64_t m, RelaxWork& W, bool use_g, RelaxGroups* Gr, Mat6& A,
+                        Mat6& G, double& phi, Mat6& B, int& rb) {
+  if (Gr) {
+    if (!relax_repair_groups(P, *Gr, W, false)) return false;  // no subset meets the group counts
+  } else {
+    relax_repair(P, m, W, use_g, false);
+  }
+  if (relax_factor(P, W.w, W.state, A, G, phi, B, rb)) return true;
+  if (Gr) relax_repair_groups(P, *Gr, W, true);
+  else relax_repair(P, m, W, false, true);
+  return relax_factor(P, W.w, W.state, A, G, phi, B, rb);
+}
+
+// The linear minimisation oracle at the gradient W.g: the m smallest free gradients (per group: the
+// m_c smallest, free points partitioned by group, O(ng n)).  Returns the Frank–Wolfe bound at w
+// (reduced by the rounding margin); gm / gm1: the m-th / (m+1)-th smallest free gradient (per group
+// in Gr->gm / gm1).
+inline double relax_bound(const SelectProblem& P, std::int64_t m, std::int64_t nf, RelaxWork& W, RelaxGroups* Gr,
+                          double phi, double& gm, double& gm1) {
+  std::int64_t q = 0;
+  double gw = 0, gabs = 0;
+  for (std::int64_t i = 0; i < P.n; ++i)
+    if (W.state[i] == 0) {
+      W.scratch[q++] = i;
+      gw += W.g[i] * W.w[i];
+      gabs += std::abs(W.g[i]) * W.w[i];
+    }
+  double gsel = 0;
+  gm = -std::numeric_limits<double>::infinity();
+  gm1 = std::numeric_limits<double>::infinity();
+  if (Gr) {
+    for_each_group(W.scratch, q, Gr->grp, Gr->ng, [&](int c, std::int64_t* seg, std::int64_t* end) {
+      const std::int64_t len = end - seg, mc = Gr->m[c];
+      Gr->gm[c] = -std::numeric_limits<double>::infinity();
+      Gr->gm1[c] = std::numeric_limits<double>::infinity();
+      if (mc > len) return;
+      if (mc > 0 && mc < len)
+        std::nth_element(seg, seg + (mc - 1), end, [&](std::int64_t x, std::int64_t y) { return W.g[x] < W.g[y]; });
+      for (std::int64_t r = 0; r < mc; ++r) {
+        const double gr = W.g[seg[r]];
+        gsel += gr;
+        gabs += std::abs(gr);
+        Gr->gm[c] = std::max(Gr->gm[c], gr);
+      }
+      for (std::int64_t r = mc; r < len; ++r) Gr->gm1[c] = std::min(Gr->gm1[c], W.g[seg[r]]);
+    });
+  } else if (m > 0 && nf > 0) {
+    std::nth_element(W.scratch, W.scratch + (m - 1), W.scratch + nf,
+                     [&](std::int64_t x, std::int64_t y) { return W.g[x] < W.g[y]; });
+    for (std::int64_t r = 0; r < m; ++r) {
+      gsel += W.g[W.scratch[r]];
+      gabs += std::abs(W.g[W.scratch[r]]);
+      gm = std::max(gm, W.g[W.scratch[r]]);
+    }
+    for (std::int64_t r = m; r < nf; ++r) gm1 = std::min(gm1, W.g[W.scratch[r]]);
+  }
+  return phi + gsel - gw - 1e-11 * (std::abs(phi) + gabs);
+}
+
+// The pairwise direction e_t - e_a: t the free point below 1 with the smallest gradient, a the free
+// point with weight with the largest (with groups: the pair inside one group with the largest
+// gradient difference).  -1 where there is none.
+inline void relax_pair(const SelectProblem& P, const RelaxWork& W, const RelaxGroups* Gr, std::int64_t& t,
+                       std::int64_t& a) {
+  t = a = -1;
+  if (!Gr) {
+    for (std::int64_t i = 0; i < P.n; ++i) {
+      if (W.state[i] != 0) continue;
+      if (W.w[i] < 1.0 && (t < 0 || W.g[i] < W.g[t])) t = i;
+      if (W.w[i] > 0.0 && (a < 0 || W.g[i] > W.g[a])) a = i;
+    }
+    return;
+  }
+  std::int64_t tc[kMaxGroups], ac[kMaxGroups];
+  for (int c = 0; c < Gr->ng; ++c) tc[c] = ac[c] = -1;
+  for (std::int64_t i = 0; i < P.n; ++i) {
+    if (W.state[i] != 0) continue;
+    const std::int64_t c = Gr->grp[i];
+    if (W.w[i] < 1.0 && (tc[c] < 0 || W.g[i] < W.g[tc[c]])) tc[c] = i;
+    if (W.w[i] > 0.0 && (ac[c] < 0 || W.g[i] > W.g[ac[c]])) ac[c] = i;
+  }
+  double bestd = 0;
+  for (int c = 0; c < Gr->ng; ++c)
+    if (tc[c] >= 0 && ac[c] >= 0 && tc[c] != ac[c] && W.g[ac[c]] - W.g[tc[c]] > bestd) {
+      bestd = W.g[ac[c]] - W.g[tc[c]];
+      t = tc[c];
+      a = ac[c];
+    }
+}
+
+// The pairwise step from a to t with the exact line search, then A(w) re-accumulated and factored.
+// false: the iteration stops (no positive step, or A(w) numerically singular after the step, which
+// is then undone).
+inline bool relax_step(const SelectProblem& P, std::int64_t m, RelaxWork& W, RelaxGroups* Gr, std::int64_t t,
+                       std::int64_t a, Mat6& A, Mat6& G, double& phi, Mat6& B, int& rb) {
+  const double gmax = std::min(1.0 - W.w[t], W.w[a]);
+  const double step = relax_line_search(P, A, t, a, gmax);
+  if (!(step > 0)) return false;
+  if (step >= gmax) {
+    if (1.0 - W.w[t] <= W.w[a]) {
+      W.w[a] -= 1.0 - W.w[t];
+      W.w[t] = 1.0;
+    } else {
+      W.w[t] += W.w[a];
+      W.w[a] = 0.0;
+    }
+  } else {
+    W.w[t] += step;
+    W.w[a] -= step;
+  }
+  Mat6 G2, A2, B2;
+  double phi2;
+  int rb2;
+  if (!relax_factor(P, W.w, W.state, A2, G2, phi2, B2, rb2)) {
+    // numerically singular after the step (should not happen): undo and stop
+    if (step >= gmax) {
+      if (Gr) relax_repair_groups(P, *Gr, W, true);
+      else relax_repair(P, m, W, false, true);
+    } else {
+      W.w[t] -= step;
+      W.w[a] += step;
+    }
+    relax_factor(P, W.w, W.state, A, G, phi, B, rb);
+    return false;
+  }
+  A = A2;
+  G = G2;
+  phi = phi2;
+  B = B2;
+  rb = rb2;
+  return true;
+}
+
+}  // namespace detail
+
 // Solve the node relaxation from the warm start in W.w (repaired first).  inc: the incumbent's phi
 // (+inf for none).  Stops when the bound proves f* >= inc (pruning), when converged to rel_tol, after
 // a few iterations once f(w) < inc (pruning impossible), or after max_iter iterations.
@@ -267,64 +407,17 @@ inline void relax_solve(const SelectProblem& P, std::int64_t k, RelaxWork& W, do
   Mat6 A, G, B;
   double phi;
   int rb = 6;
-  if (Gr) {
-    if (!relax_repair_groups(P, *Gr, W, false)) {
-      out.singular = true;  // no subset meets the group counts
-      return;
-    }
-  } else {
-    relax_repair(P, m, W, use_g, false);
-  }
-  if (!detail::relax_factor(P, W.w, W.state, A, G, phi, B, rb)) {
-    if (Gr) relax_repair_groups(P, *Gr, W, true);
-    else relax_repair(P, m, W, false, true);
-    if (!detail::relax_factor(P, W.w, W.state, A, G, phi, B, rb)) {
-      out.singular = true;
-      return;
-    }
+  if (!detail::relax_start(P, m, W, use_g, Gr, A, G, phi, B, rb)) {
+    out.singular = true;
+    return;
   }
   std::int64_t below = 0;
   for (std::int64_t it = 0;; ++it) {
     out.iters = it + 1;
     if (rb == 3) detail::relax_gradient<3>(P, W.state, B, W.g);
     else detail::relax_gradient<6>(P, W.state, B, W.g);
-    // LMO: the m smallest free gradients
-    std::int64_t q = 0;
-    double gw = 0, gabs = 0;
-    for (std::int64_t i = 0; i < P.n; ++i)
-      if (W.state[i] == 0) {
-        W.scratch[q++] = i;
-        gw += W.g[i] * W.w[i];
-        gabs += std::abs(W.g[i]) * W.w[i];
-      }
-    double gsel = 0, gm = -std::numeric_limits<double>::infinity(), gm1 = std::numeric_limits<double>::infinity();
-    if (Gr) {  // per group: the m_c smallest free gradients (free points partitioned by group, O(ng n))
-      for_each_group(W.scratch, q, Gr->grp, Gr->ng, [&](int c, std::int64_t* seg, std::int64_t* end) {
-        const std::int64_t len = end - seg, mc = Gr->m[c];
-        Gr->gm[c] = -std::numeric_limits<double>::infinity();
-        Gr->gm1[c] = std::numeric_limits<double>::infinity();
-        if (mc > len) return;
-        if (mc > 0 && mc < len)
-          std::nth_element(seg, seg + (mc - 1), end, [&](std::int64_t x, std::int64_t y) { return W.g[x] < W.g[y]; });
-        for (std::int64_t r = 0; r < mc; ++r) {
-          const double gr = W.g[seg[r]];
-          gsel += gr;
-          gabs += std::abs(gr);
-          Gr->gm[c] = std::max(Gr->gm[c], gr);
-        }
-        for (std::int64_t r = mc; r < len; ++r) Gr->gm1[c] = std::min(Gr->gm1[c], W.g[seg[r]]);
-      });
-    } else if (m > 0 && nf > 0) {
-      std::nth_element(W.scratch, W.scratch + (m - 1), W.scratch + nf,
-                       [&](std::int64_t x, std::int64_t y) { return W.g[x] < W.g[y]; });
-      for (std::int64_t r = 0; r < m; ++r) {
-        gsel += W.g[W.scratch[r]];
-        gabs += std::abs(W.g[W.scratch[r]]);
-        gm = std::max(gm, W.g[W.scratch[r]]);
-      }
-      for (std::int64_t r = m; r < nf; ++r) gm1 = std::min(gm1, W.g[W.scratch[r]]);
-    }
-    const double lb = phi + gsel - gw - 1e-11 * (std::abs(phi) + gabs);
+    double gm, gm1;
+    const double lb = detail::relax_bound(P, m, nf, W, Gr, phi, gm, gm1);
     out.phi = phi;
     out.lb = lb;
     out.best_lb = std::max(out.best_lb, lb);
@@ -337,67 +430,10 @@ inline void relax_solve(const SelectProblem& P, std::int64_t k, RelaxWork& W, do
     if (inc < std::numeric_limits<double>::infinity() && phi < inc - prune_slack && ++below > below_max) return;
     if (it + 1 >= max_iter) return;
     if (dl && dl->passed()) return;
-    // pairwise step
-    std::int64_t t = -1, a = -1;
-    if (Gr) {  // the pair inside one group with the largest gradient difference
-      std::int64_t tc[kMaxGroups], ac[kMaxGroups];
-      for (int c = 0; c < Gr->ng; ++c) tc[c] = ac[c] = -1;
-      for (std::int64_t i = 0; i < P.n; ++i) {
-        if (W.state[i] != 0) continue;
-        const std::int64_t c = Gr->grp[i];
-        if (W.w[i] < 1.0 && (tc[c] < 0 || W.g[i] < W.g[tc[c]])) tc[c] = i;
-        if (W.w[i] > 0.0 && (ac[c] < 0 || W.g[i] > W.g[ac[c]])) ac[c] = i;
-      }
-      double bestd = 0;
-      for (int c = 0; c < Gr->ng; ++c)
-        if (tc[c] >= 0 && ac[c] >= 0 && tc[c] != ac[c] && W.g[ac[c]] - W.g[tc[c]] > bestd) {
-          bestd = W.g[ac[c]] - W.g[tc[c]];
-          t = tc[c];
-          a = ac[c];
-        }
-    } else {
-      for (std::int64_t i = 0; i < P.n; ++i) {
-        if (W.state[i] != 0) continue;
-        if (W.w[i] < 1.0 && (t < 0 || W.g[i] < W.g[t])) t = i;
-        if (W.w[i] > 0.0 && (a < 0 || W.g[i] > W.g[a])) a = i;
-      }
-    }
+    std::int64_t t, a;
+    detail::relax_pair(P, W, Gr, t, a);
     if (t < 0 || a < 0 || t == a || !(W.g[t] < W.g[a])) return;  // stationary
-    const double gmax = std::min(1.0 - W.w[t], W.w[a]);
-    const double step = detail::relax_line_search(P, A, t, a, gmax);
-    if (!(step > 0)) return;
-    if (step >= gmax) {
-      if (1.0 - W.w[t] <= W.w[a]) {
-        W.w[a] -= 1.0 - W.w[t];
-        W.w[t] = 1.0;
-      } else {
-        W.w[t] += W.w[a];
-        W.w[a] = 0.0;
-      }
-    } else {
-      W.w[t] += step;
-      W.w[a] -= step;
-    }
-    Mat6 G2, A2, B2;
-    double phi2;
-    int rb2;
-    if (!detail::relax_factor(P, W.w, W.state, A2, G2, phi2, B2, rb2)) {
-      // numerically singular after the step (should not happen): undo and stop
-      if (step >= gmax) {
-        if (Gr) relax_repair_groups(P, *Gr, W, true);
-        else relax_repair(P, m, W, false, true);
-      } else {
-        W.w[t] -= step;
-        W.w[a] += step;
-      }
-      detail::relax_factor(P, W.w, W.state, A, G, phi, B, rb);
-      return;
-    }
-    A = A2;
-    G = G2;
-    phi = phi2;
-    B = B2;
-    rb = rb2;
+    if (!detail::relax_step(P, m, W, Gr, t, a, A, G, phi, B, rb)) return;
   }
 }
 
