@@ -183,7 +183,7 @@ SelectSettings frame_settings(Method method, const FrameSpec& F) {
   set.threads = 1;
   if (method == Method::optimal) {  // the budget: a time limit and a node limit
     set.time_limit_s = F.time_limit_s;
-    set.max_nodes = F.max_nodes;
+    if (F.max_nodes > 0) set.max_nodes = F.max_nodes;  // 0 in a frame: the engine's default
     set.gap_tol = 0.0;  // a completed search is proven exact: its bound is the optimum on every target
   }
   return set;
