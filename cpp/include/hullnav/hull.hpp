@@ -46,7 +46,7 @@ struct HullWorkspace {
 };
 
 // Workspace needed by convex_hull for n points (k: the Chan cap, or -1 for none).
-inline HullWorkspaceSize hull_workspace_size(std::int64_t n, HullMethod method, std::int64_t k = -1) {
+constexpr HullWorkspaceSize hull_workspace_size(std::int64_t n, HullMethod method, std::int64_t k = -1) {
   HullWorkspaceSize s;
   if (n < 0) n = 0;
   switch (method) {

@@ -25,7 +25,7 @@
 
 namespace hullnav {
 
-inline std::size_t optimal_workspace_ints(std::int64_t n, std::int64_t k) {
+constexpr std::size_t optimal_workspace_ints(std::int64_t n, std::int64_t k) {
   return static_cast<std::size_t>(4 * n + 3 * n + 5 * (n + 2) + 2 * k + n);
 }
 
@@ -339,7 +339,7 @@ inline bool composition_bounds(std::int64_t n, std::int64_t k, const std::int64_
 
 
 }  // namespace detail
-inline std::size_t optimal_workspace_doubles(std::int64_t n, std::int64_t k) {
+constexpr std::size_t optimal_workspace_doubles(std::int64_t n, std::int64_t k) {
   return exchange_workspace_doubles(n, k) + relax_workspace_doubles(n) + static_cast<std::size_t>(n + 2) +
          static_cast<std::size_t>(n);
 }

@@ -203,7 +203,7 @@ inline void brute_range(const SelectProblem& P, std::int64_t k, const SelectOpti
 }  // namespace detail
 
 // Workspace: integers only, threads * (2k + 2).
-inline std::size_t brute_force_workspace_ints(std::int64_t k, int threads) {
+constexpr std::size_t brute_force_workspace_ints(std::int64_t k, int threads) {
   return static_cast<std::size_t>(threads) * static_cast<std::size_t>(2 * k + 2);
 }
 

@@ -24,8 +24,8 @@
 namespace hullnav {
 
 // S, member, order (3n), the second track of the restarts (k <= n), the relaxation start (2n)
-inline std::size_t exchange_workspace_ints(std::int64_t n) { return static_cast<std::size_t>(6 * n); }
-inline std::size_t exchange_workspace_doubles(std::int64_t n, std::int64_t k) {
+constexpr std::size_t exchange_workspace_ints(std::int64_t n) { return static_cast<std::size_t>(6 * n); }
+constexpr std::size_t exchange_workspace_doubles(std::int64_t n, std::int64_t k) {
   return static_cast<std::size_t>(2 * n + 13 * k) + relax_workspace_doubles(n);
 }
 

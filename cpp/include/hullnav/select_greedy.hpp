@@ -135,8 +135,8 @@ inline Status forward_from(const SelectProblem& P, std::int64_t* S, std::int64_t
 
 }  // namespace detail
 
-inline std::size_t greedy_workspace_ints(std::int64_t n) { return static_cast<std::size_t>(2 * n); }
-inline std::size_t greedy_workspace_doubles(std::int64_t n) { return static_cast<std::size_t>(n); }
+constexpr std::size_t greedy_workspace_ints(std::int64_t n) { return static_cast<std::size_t>(2 * n); }
+constexpr std::size_t greedy_workspace_doubles(std::int64_t n) { return static_cast<std::size_t>(n); }
 
 // Status time_limit (with a complete k-subset: the remaining points chosen at once from the last
 // pass) when opt.time_limit_s stopped it.

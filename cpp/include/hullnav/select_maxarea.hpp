@@ -18,10 +18,10 @@
 
 namespace hullnav {
 
-inline std::size_t max_area_workspace_doubles(std::int64_t h, std::int64_t k) {
+constexpr std::size_t max_area_workspace_doubles(std::int64_t h, std::int64_t k) {
   return static_cast<std::size_t>((k + 1) * h);
 }
-inline std::size_t max_area_workspace_ints(std::int64_t h, std::int64_t k) {
+constexpr std::size_t max_area_workspace_ints(std::int64_t h, std::int64_t k) {
   return static_cast<std::size_t>((k + 1) * h);
 }
 

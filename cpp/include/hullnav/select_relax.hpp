@@ -437,8 +437,8 @@ inline void relax_solve(const SelectProblem& P, std::int64_t k, RelaxWork& W, do
   }
 }
 
-inline std::size_t relax_workspace_doubles(std::int64_t n) { return static_cast<std::size_t>(2 * n); }
-inline std::size_t relax_workspace_ints(std::int64_t n) { return static_cast<std::size_t>(2 * n); }
+constexpr std::size_t relax_workspace_doubles(std::int64_t n) { return static_cast<std::size_t>(2 * n); }
+constexpr std::size_t relax_workspace_ints(std::int64_t n) { return static_cast<std::size_t>(2 * n); }
 
 // method "relaxation": solve the root relaxation (rel_tol, max_iter) from a greedy-forward vertex (or
 // opt.initial when it has k points), round to the k largest
