@@ -32,6 +32,19 @@ static bool read_paper_input(long n, std::vector<double>& pts, SelectInput& in) 
   return true;
 }
 
+// One call's buffers: the workspace carved from one byte buffer sized by select_workspace_size (the
+// benchmark may use the heap; flight code uses StaticSelectWorkspace), and the output indices.
+struct CallBuffers {
+  std::vector<unsigned char> bytes;
+  SelectWorkspace ws;
+  std::vector<std::int64_t> idx;
+  CallBuffers(const SelectSettings& s, long n) : idx(n) {
+    const SelectWorkspaceSize need = select_workspace_size(s, n);
+    bytes.resize(need.bytes());
+    ws = SelectWorkspace::carve(bytes.data(), bytes.size(), need);
+  }
+};
+
 static int time_limit_mode() {
   long n, reps;
   double limit;
@@ -47,19 +60,15 @@ static int time_limit_mode() {
     s.threads = 1;
     if (meth == Method::brute_force) s.k = 5;
     if (meth != Method::hull && meth != Method::all) s.time_limit_s = limit;
-    const SelectWorkspaceSize need = select_workspace_size(s, n);
-    std::vector<double> wd(need.doubles);
-    std::vector<std::int64_t> wi(need.ints), idx(n);
-    std::vector<HullPoint> wh(need.hull_points);
-    SelectWorkspace ws{wd.data(), wd.size(), wi.data(), wi.size(), wh.data(), wh.size()};
+    CallBuffers buf(s, n);
     SelectOutput out;
-    out.indices = idx.data();
+    out.indices = buf.idx.data();
     std::vector<double> t;
     bool limited = false;
     double msec = 0;
     for (long r = 0; r < reps; ++r) {
       const auto t0 = std::chrono::steady_clock::now();
-      const Status st = select(in, s, ws, out);
+      const Status st = select(in, s, buf.ws, out);
       t.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
       if (st != Status::ok && st != Status::time_limit) return 4;
       limited = limited || st == Status::time_limit;
@@ -96,18 +105,14 @@ static int bnb_mode() {
   s.threads = 1;
   s.gap_tol = gap;
   s.time_limit_s = 5.0;
-  const SelectWorkspaceSize need = select_workspace_size(s, n);
-  std::vector<double> wd(need.doubles);
-  std::vector<std::int64_t> wi(need.ints), idx(n);
-  std::vector<HullPoint> wh(need.hull_points);
-  SelectWorkspace ws{wd.data(), wd.size(), wi.data(), wi.size(), wh.data(), wh.size()};
+  CallBuffers buf(s, n);
   SelectOutput out;
-  out.indices = idx.data();
+  out.indices = buf.idx.data();
   double best = 1e9;
   Status st = Status::ok;
   for (long r = 0; r < reps; ++r) {
     const auto t0 = std::chrono::steady_clock::now();
-    st = select(in, s, ws, out);
+    st = select(in, s, buf.ws, out);
     best = std::min(best, std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
     if (st != Status::ok && st != Status::time_limit) return 4;
   }
@@ -128,13 +133,9 @@ int main(int argc, char** argv) {
   SelectSettings s;
   s.method = static_cast<Method>(method);
   s.threads = 1;
-  const SelectWorkspaceSize need = select_workspace_size(s, n);
-  std::vector<double> wd(need.doubles);
-  std::vector<std::int64_t> wi(need.ints), idx(n);
-  std::vector<HullPoint> wh(need.hull_points);
-  SelectWorkspace ws{wd.data(), wd.size(), wi.data(), wi.size(), wh.data(), wh.size()};
+  CallBuffers buf(s, n);
   SelectOutput out;
-  out.indices = idx.data();
+  out.indices = buf.idx.data();
   std::vector<double> t;
   for (long r = 0; r < reps; ++r) {
     // batches of calls long enough for the clock
@@ -142,7 +143,7 @@ int main(int argc, char** argv) {
     for (;;) {
       const auto t0 = std::chrono::steady_clock::now();
       for (long c = 0; c < calls; ++c)
-        if (select(in, s, ws, out) != Status::ok) return 4;
+        if (select(in, s, buf.ws, out) != Status::ok) return 4;
       const double dt = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
       if (dt > 2e-3 || calls > (1L << 24)) {
         t.push_back(dt / calls);

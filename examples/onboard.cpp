@@ -7,8 +7,8 @@
 // hullnav::select per method runs the whole selection policy — visibility, k = hull size, the
 // method, the DOP of the result — exactly as hullnav.select does in Python: the paper's convex hull,
 // the DOP-aware exchange, and the exact optimum by branch and bound with a time budget.  Every
-// buffer is static, sized for kMax points; every call returns a Status.  Prints the points and each
-// selection so that tests/test_examples.py can compare them with Python.
+// buffer is static, sized at compile time for kMax points; every call returns a Status.  Prints the
+// points and each selection so that tests/test_examples.py can compare them with Python.
 #include <cstdint>
 #include <cstdio>
 
@@ -17,40 +17,27 @@
 using namespace hullnav;
 
 constexpr std::int64_t kMax = 64;
-
-// Static working memory for kMax points: checked against select_workspace_size() at start-up.
 static double g_pts[3 * kMax];
-static std::int64_t g_sel[kMax];
-static std::uint8_t g_vis[kMax];
-static double g_wd[8192];
-static std::int64_t g_wi[4096];
-static HullPoint g_hp[2 * kMax + 2];
 
-static bool workspace_fits(const SelectSettings& s, std::int64_t n) {
-  const SelectWorkspaceSize need = select_workspace_size(s, n);
-  return need.doubles <= sizeof(g_wd) / sizeof(double) && need.ints <= sizeof(g_wi) / sizeof(std::int64_t) &&
-         need.hull_points <= sizeof(g_hp) / sizeof(HullPoint);
-}
-
+// One selection: the settings, then the call with its buffers (static, sized at compile time by
+// select_workspace_size for kMax points; every method but brute force and max-area needs the same
+// as the default settings).
 static int run(const char* name, Method method, const SelectInput& in) {
   SelectSettings s;
-  s.method = method;           // k = 0: the hull size, the paper's convention
-  s.threads = 1;               // never start a thread on board
-  s.time_limit_s = 0.05;       // a frame budget for the search (optimal stops with a certified gap)
-  if (!workspace_fits(s, in.m)) {
-    std::printf("%s error workspace too small\n", name);
-    return 1;
-  }
-  SelectWorkspace ws{g_wd, sizeof(g_wd) / sizeof(double), g_wi, sizeof(g_wi) / sizeof(std::int64_t), g_hp,
-                     sizeof(g_hp) / sizeof(HullPoint)};
+  s.method = method;      // k = 0: the hull size, the paper's convention; threads = 1: no thread
+  s.time_limit_s = 0.05;  // a frame budget for the search (optimal stops with a certified gap)
+
+  static StaticSelectWorkspace<select_workspace_size(SelectSettings{}, kMax).bytes()> buffer;
+  static std::int64_t sel[kMax];
+  SelectWorkspace ws = buffer.workspace(s, in.m);  // empty (Status::capacity) if in.m > kMax
   SelectOutput out;
-  out.indices = g_sel;
-  out.visibility = g_vis;
+  out.indices = sel;
   const Status st = select(in, s, ws, out);
-  if (st != Status::ok && st != Status::time_limit) {
-    std::printf("%s error %s (reason %d)\n", name, status_message(st), static_cast<int>(out.reason));
+  if (!usable(st)) {
+    std::printf("%s error %s: %s\n", name, status_message(st), reason_message(out.reason));
     return 1;
   }
+
   std::printf("%s %.17g %.17g", name, out.pdop, out.adop);
   for (std::int64_t j = 0; j < out.k; ++j) std::printf(" %lld", static_cast<long long>(out.indices[j]));
   std::printf("\n");

@@ -31,10 +31,10 @@ int main() {
   SelectSettings s;
   s.method = Method::optimal;
   s.k = 4;
-  const SelectWorkspaceSize need = select_workspace_size(s, 8);
-  static double wd[4096]; static std::int64_t wi[4096]; static HullPoint hp[64]; std::int64_t idx[8];
-  if (need.doubles > 4096 || need.ints > 4096 || need.hull_points > 64) return 2;
-  SelectWorkspace ws{wd, 4096, wi, 4096, hp, 64};
+  static StaticSelectWorkspace<select_workspace_size(SelectSettings{}, 8).bytes()> buffer;
+  SelectWorkspace ws = buffer.workspace(s, 8);
+  if (!ws.d) return 2;
+  std::int64_t idx[8];
   SelectOutput out;
   out.indices = idx;
   if (select(in, s, ws, out) != Status::ok) return 1;

@@ -14,7 +14,7 @@
 // time in ticks of the platform's clock (under emulation: emulated time, not the time on a real core).
 //
 // Output: one record per line, doubles as the hex of their IEEE-754 bits (exact, and no printf, whose
-// floating-point formatting allocates in newlib). cpp/flight/compare.py parses it.
+// floating-point formatting allocates in newlib). tools/flight/compare.py parses it.
 #include <cmath>
 #include <cstdint>
 #include <cstring>
@@ -161,12 +161,18 @@ double g_H[12 * kMax], g_xy[2 * kMax];                     // linearisation (for
 std::uint8_t g_vis[kMax];
 std::int64_t g_sel[kMax];                                  // a selection (input rows)
 std::uint8_t g_sel_vis[kMax];
-// The selection engine's workspace, sized (and checked at run time) by select_workspace_size() for
-// kMax points and the worst case k = kMax over the three methods used here.
-constexpr std::size_t kWsDoubles = 6530, kWsInts = 5838, kWsHullPoints = 2 * kMax + 2;  // 102 064 B
-double g_ws_d[kWsDoubles];
-std::int64_t g_ws_i[kWsInts];
-HullPoint g_ws_hp[kWsHullPoints];
+// The selection engine's workspace: one static buffer, sized at compile time by select_workspace_size
+// for kMax points (the worst case k = kMax) and the largest need of the three methods used here.
+constexpr SelectSettings method_settings(Method method) {
+  SelectSettings set;
+  set.method = method;
+  return set;
+}
+constexpr SelectWorkspaceSize kWs =
+    select_workspace_max(select_workspace_max(select_workspace_size(method_settings(Method::hull), kMax),
+                                              select_workspace_size(method_settings(Method::exchange), kMax)),
+                         select_workspace_size(method_settings(Method::optimal), kMax));
+StaticSelectWorkspace<kWs.bytes()> g_ws;
 double g_est_pts[3 * kMax], g_est_xy[2 * kMax], g_est_w[kMax], g_est_work[4 * kMax + 4];
 
 // ---------------------------------------------------------------------------------------------
@@ -191,14 +197,10 @@ SelectSettings frame_settings(Method method, const FrameSpec& F) {
 
 Status select_frame(Method method, const FrameSpec& F, const SelectInput& in, SelectOutput& out) {
   const SelectSettings set = frame_settings(method, F);
-  SelectWorkspace ws{g_ws_d, kWsDoubles, g_ws_i, kWsInts, g_ws_hp, kWsHullPoints};
+  SelectWorkspace ws = g_ws.workspace(set, in.m);  // the call's exact need, from the static buffer
   out.indices = g_sel;
   out.visibility = g_sel_vis;
   return hullnav::select(in, set, ws, out);
-}
-
-std::int64_t workspace_bytes(const SelectWorkspaceSize& w) {
-  return static_cast<std::int64_t>(8 * w.doubles + 8 * w.ints + sizeof(HullPoint) * w.hull_points);
 }
 
 int run_frame(int f, const FrameSpec& F) {
@@ -363,25 +365,13 @@ int main() {
     put("workspace");
     put_kv("n", nn);
     for (const Method method : kMethods) {
-      SelectSettings set;
-      set.method = method;
+      const SelectSettings set = method_settings(method);
       put(" ");
       put(method_name(method));
       put(" ");
-      put_i64(workspace_bytes(select_workspace_size(set, nn)));
+      put_i64(static_cast<std::int64_t>(select_workspace_size(set, nn).bytes()));
     }
     endl();
-  }
-  for (const Method method : kMethods) {  // this build's static workspace must hold every call
-    SelectSettings set;
-    set.method = method;
-    const SelectWorkspaceSize w = select_workspace_size(set, kMax);
-    if (w.doubles > kWsDoubles || w.ints > kWsInts || w.hull_points > kWsHullPoints) {
-      put("error workspace too small for ");
-      put(method_name(method));
-      endl();
-      return 1;
-    }
   }
   int bad = 0;
   int f = 0;

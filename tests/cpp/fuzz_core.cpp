@@ -150,6 +150,18 @@ struct Buf {
   Buf& operator=(const Buf&) = delete;
 };
 
+// A workspace whose regions are the separate blocks d, i and h (whole).
+SelectWorkspace separate_blocks(Buf<double>& d, Buf<std::int64_t>& i, Buf<HullPoint>& h) {
+  SelectWorkspace ws;
+  ws.d = d.p;
+  ws.nd = d.n;
+  ws.i = i.p;
+  ws.ni = i.n;
+  ws.hp = h.p;
+  ws.nhp = h.n;
+  return ws;
+}
+
 // ---- statistics (printed by the driver, checked by tests/test_fuzz.py) ------------------------
 
 struct Stats {
@@ -323,7 +335,10 @@ void fuzz_select(Src& s) {
   if (no_limit && set.method == Method::brute_force && m > 16 && set.max_subsets > 2e4) set.max_subsets = 2e4;
   if (no_limit && set.method == Method::optimal && m > 16 && set.max_nodes == 0) set.max_nodes = 3000;
 
-  // the workspace: exact, or short by one element of one kind, or empty
+  // the workspace: exact, or short by one element of one kind, or empty; its regions in separate
+  // heap blocks of exactly those sizes (ASan reports an access past any region), or (shortk 4..7)
+  // carved from one heap block of exactly their bytes (SelectWorkspace::carve; shortk 4: one byte
+  // short, so carve gives the empty workspace)
   const SelectWorkspaceSize need = select_workspace_size(set, m);
   SelectWorkspaceSize have = need;
   const int shortk = s.below(12);
@@ -332,10 +347,18 @@ void fuzz_select(Src& s) {
   if (shortk == 1 && need.ints) { have.ints -= 1; is_short = true; }
   if (shortk == 2 && need.hull_points) { have.hull_points -= 1; is_short = true; }
   if (shortk == 3 && (need.doubles || need.ints)) { have = SelectWorkspaceSize{}; is_short = true; }
-  Buf<double> wd(have.doubles);
-  Buf<std::int64_t> wi(have.ints);
-  Buf<HullPoint> whp(have.hull_points);
-  SelectWorkspace ws{wd.p, have.doubles, wi.p, have.ints, whp.p, have.hull_points};
+  const bool carved = shortk >= 4 && shortk <= 7;
+  const bool carve_short = shortk == 4 && (need.doubles || need.ints);
+  if (carve_short) is_short = true;
+  // malloc's blocks are aligned for every region: the regions' bytes without bytes()'s padding
+  const std::size_t exact_bytes = have.bytes() - 3 * (SelectWorkspaceSize::kMaxAlign - 1);
+  Buf<unsigned char> block(carved ? exact_bytes - (carve_short ? 1 : 0) : 0);
+  Buf<double> wd(carved ? 0 : have.doubles);
+  Buf<std::int64_t> wi(carved ? 0 : have.ints);
+  Buf<HullPoint> whp(carved ? 0 : have.hull_points);
+  const SelectWorkspace ws0 = carved ? SelectWorkspace::carve(block.p, block.n, have) : separate_blocks(wd, wi, whp);
+  if (carved) CHECK((ws0.d == nullptr) == carve_short, "carve: a buffer of the regions' bytes not carved (or a short one)");
+  SelectWorkspace ws = ws0;
   Buf<std::int64_t> idx(m);
   Buf<std::uint8_t> vis(m);
   SelectOutput out;

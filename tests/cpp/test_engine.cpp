@@ -23,9 +23,8 @@ using namespace hullnav;
 constexpr std::int64_t kMax = 256;
 static double g_pts[3 * kMax], g_sig[kMax], g_img[2 * kMax];
 static std::int64_t g_idx[kMax];
-static double g_wd[1 << 20];
-static std::int64_t g_wi[1 << 18];
-static HullPoint g_hp[4 * kMax];
+// one static buffer for every call (max-area at m = kMax needs about 1.1 MB of it)
+static StaticSelectWorkspace<std::size_t(4) << 20> g_ws;
 
 int main() {
   int N;
@@ -77,10 +76,9 @@ int main() {
     s.direction = direction;
     s.hull_tol_px = hull_tol;
     const SelectWorkspaceSize need = select_workspace_size(s, m);
-    if (need.doubles > sizeof(g_wd) / sizeof(double) || need.ints > sizeof(g_wi) / sizeof(std::int64_t) ||
-        need.hull_points > sizeof(g_hp) / sizeof(HullPoint))
-      return 5;
-    SelectWorkspace ws{g_wd, need.doubles, g_wi, need.ints, g_hp, need.hull_points};
+    if (need.bytes() > g_ws.kBytes) return 5;
+    SelectWorkspace ws = g_ws.workspace(need);
+    if (!ws.d || !ws.i || !ws.hp) return 5;
     SelectOutput out;
     out.indices = g_idx;
     long allocs;
@@ -98,12 +96,23 @@ int main() {
     if (st == Status::ok || st == Status::time_limit)
       for (std::int64_t j = 0; j < out.k; ++j) std::printf(" %" PRId64, out.indices[j]);
     std::printf("\n");
-    // a workspace one element short must be refused, never overrun
-    if (need.doubles > 0) {
-      SelectWorkspace small{g_wd, need.doubles - 1, g_wi, need.ints, g_hp, need.hull_points};
+    // a workspace one element short (of each region in turn) must be refused, never overrun; so
+    // must a buffer too small to carve (the empty workspace)
+    for (int r = 0; r < 4; ++r) {
+      SelectWorkspace small = ws;
+      if (r == 0) small.nd = need.doubles - 1;
+      if (r == 1) small.ni = need.ints - 1;
+      if (r == 2) small.nhp = need.hull_points - 1;
+      if (r == 3) {
+        const std::size_t exact = need.bytes() - 3 * (SelectWorkspaceSize::kMaxAlign - 1);  // g_ws is aligned
+        if (SelectWorkspace::carve(g_ws.data(), exact, need).d != ws.d) return 7;
+        small = SelectWorkspace::carve(g_ws.data(), exact - 1, need);
+        if (small.d || small.i || small.hp || small.nd || small.ni || small.nhp) return 7;
+      }
+      if ((r == 0 && !need.doubles) || (r == 1 && !need.ints) || (r == 2 && !need.hull_points)) continue;
       SelectOutput o2;
       o2.indices = g_idx;
-      if (select(in, s, small, o2) != Status::capacity) return 6;
+      if (select(in, s, small, o2) != Status::capacity || o2.reason != SelectReason::capacity) return 6;
     }
   }
   return 0;
