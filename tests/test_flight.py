@@ -1,6 +1,7 @@
-"""The core on flight processors (issue #16): cpp/flight/check.sh builds the frame program for the host,
-for aarch64 Linux (run under qemu-aarch64) and for a bare-metal Cortex-M7 (MPS2 AN500 under
-qemu-system-arm, semihosting), and every frame must agree with the host build and with Python.
+"""The core on flight processors (issue #16): tools/flight/check.sh builds the frame program
+(cpp/flight/) for the host, for aarch64 Linux (run under qemu-aarch64) and for a bare-metal Cortex-M7
+(MPS2 AN500 under qemu-system-arm, semihosting), and every frame must agree with the host build and
+with Python.
 
 The three builds run once per test session (one check.sh call, builds in parallel). The tests skip,
 naming the missing Debian packages, only where a cross toolchain or an emulator is not installed
@@ -19,7 +20,7 @@ import pytest
 
 from cpp_build import ROOT
 
-FLIGHT = ROOT / "cpp" / "flight"
+FLIGHT = ROOT / "tools" / "flight"  # check.sh and compare.py; the C++ sources are in cpp/flight/
 CHECK = FLIGHT / "check.sh"
 
 

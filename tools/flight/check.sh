@@ -1,21 +1,23 @@
 #!/usr/bin/env bash
-# hullnav flight check: build the frame program for the host, for aarch64 Linux and for a bare-metal
-# Cortex-M7, run the two cross builds under QEMU, compare every frame with the host build and with
-# Python (hullnav.select / dop / estimate_pose), and print one budget table.
+# hullnav flight check: build the frame program (cpp/flight/) for the host, for aarch64 Linux and for
+# a bare-metal Cortex-M7, run the two cross builds under QEMU, compare every frame with the host build
+# and with Python (hullnav.select / dop / estimate_pose; tools/flight/compare.py), and print one
+# budget table.
 #
-#   cpp/flight/check.sh [OUT_DIR]        (default: build/flight)
+#   tools/flight/check.sh [OUT_DIR]        (default: build/flight)
 #
 # Installs nothing. Needs (Debian/Ubuntu packages):
 #   g++ gcc-aarch64-linux-gnu g++-aarch64-linux-gnu gcc-arm-none-eabi libnewlib-arm-none-eabi
 #   libstdc++-arm-none-eabi-newlib qemu-user qemu-system-arm
 # plus a Python with hullnav installed (pip install ".[test]": it also brings the Eigen headers,
 # cmeel-eigen). Environment: PYTHON (default python3), EIGEN_INCLUDE (default: found from PYTHON).
-#   cpp/flight/check.sh --missing   prints the missing packages (one line, empty if none) and exits 0.
+#   tools/flight/check.sh --missing   prints the missing packages (one line, empty if none) and exits 0.
 # Exit status: 0 when every frame of every target matches; 1 on a mismatch or a failed run; 2 when a
 # tool is missing or a build fails.
 set -euo pipefail
 HERE="$(cd "$(dirname "$0")" && pwd)"
 ROOT="$(cd "$HERE/../.." && pwd)"
+SRC="$ROOT/cpp/flight"  # the flight program's C++ sources (frame, platforms, start-up, linker script)
 PYTHON="${PYTHON:-python3}"
 
 M7_ARCH=(-mcpu=cortex-m7 -mfpu=fpv5-d16 -mfloat-abi=hard -mthumb)
@@ -52,23 +54,23 @@ mkdir -p "$OUT"/host "$OUT"/aarch64 "$OUT"/m7
 EIGEN="${EIGEN_INCLUDE:-$("$PYTHON" -c 'import sys; sys.path.insert(0, sys.argv[1]); from cpp_build import eigen_include; print(eigen_include())' "$ROOT/tests")}"
 
 COMMON=(-std=c++17 -O2 -Wall -Wextra -Werror -fno-exceptions -fno-rtti -fstack-usage
-        -I "$ROOT/cpp/include" -I "$HERE" -isystem "$EIGEN")
+        -I "$ROOT/cpp/include" -I "$SRC" -isystem "$EIGEN")
 WRAP=-Wl,--wrap=malloc,--wrap=calloc,--wrap=realloc,--wrap=free
 
 build_linux() {  # $1 = dir, $2 = compiler, rest = extra flags
   local dir="$1" cxx="$2"
   shift 2
-  "$cxx" "${COMMON[@]}" "$@" -c "$HERE/frame.cpp" -o "$OUT/$dir/frame.o"
-  "$cxx" "${COMMON[@]}" "$@" -c "$HERE/platform_linux.cpp" -o "$OUT/$dir/platform_linux.o"
+  "$cxx" "${COMMON[@]}" "$@" -c "$SRC/frame.cpp" -o "$OUT/$dir/frame.o"
+  "$cxx" "${COMMON[@]}" "$@" -c "$SRC/platform_linux.cpp" -o "$OUT/$dir/platform_linux.o"
   "$cxx" "$@" "$OUT/$dir/frame.o" "$OUT/$dir/platform_linux.o" $WRAP -Wl,-Map="$OUT/$dir/frame.map" \
     -o "$OUT/$dir/frame"
 }
 
 build_m7() {
   local f=("${M7_ARCH[@]}" "${COMMON[@]}" -fno-threadsafe-statics -ffunction-sections -fdata-sections)
-  arm-none-eabi-g++ "${f[@]}" -c "$HERE/frame.cpp" -o "$OUT/m7/frame.o"
-  arm-none-eabi-g++ "${f[@]}" -c "$HERE/startup_m7.cpp" -o "$OUT/m7/startup_m7.o"
-  arm-none-eabi-g++ "${M7_ARCH[@]}" -nostartfiles -Wl,--gc-sections -T "$HERE/mps2_an500.ld" \
+  arm-none-eabi-g++ "${f[@]}" -c "$SRC/frame.cpp" -o "$OUT/m7/frame.o"
+  arm-none-eabi-g++ "${f[@]}" -c "$SRC/startup_m7.cpp" -o "$OUT/m7/startup_m7.o"
+  arm-none-eabi-g++ "${M7_ARCH[@]}" -nostartfiles -Wl,--gc-sections -T "$SRC/mps2_an500.ld" \
     -Wl,-Map="$OUT/m7/frame.map" "$OUT/m7/frame.o" "$OUT/m7/startup_m7.o" -o "$OUT/m7/frame.elf"
 }
 

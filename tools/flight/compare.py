@@ -1,6 +1,6 @@
 """Compare the flight frame program's outputs with the host build and with Python; print the budgets.
 
-    python3 cpp/flight/compare.py OUT_DIR        (what cpp/flight/check.sh runs after building)
+    python3 tools/flight/compare.py OUT_DIR        (what tools/flight/check.sh runs after building)
 
 OUT_DIR holds host/, aarch64/ and m7/, each with frame.out (the program's output) and rc (its exit
 status), plus the build products (frame.o, the linked image, frame.map, *.su). For every frame and
