@@ -81,7 +81,7 @@ def test_readme_cpp_call_has_one_cpp_block():
 def test_links_resolve(page):
     bad = []
     for url in LINK.findall(FENCE.sub("", page.read_text())):
-        if re.match(r"[a-z][a-z+.-]*:", url):   # http:, https:, mailto:
+        if re.match(r"[a-z][a-z+.-]*:", url):  # http:, https:, mailto:
             continue
         target, _, fragment = url.partition("#")
         dest = (page.parent / target).resolve() if target else page
@@ -110,7 +110,7 @@ def test_index_sorts_every_page():
     pages = {p.relative_to(DOCS).as_posix() for p in DOCS.glob("*.md") if p.name != "index.md"}
     pages |= {"reproduction/report.md", "api/"}
     assert not pages - listed, f"docs/index.md does not sort: {sorted(pages - listed)}"
-    for name in pages:   # each page once, in one of the three sections
+    for name in pages:  # each page once, in one of the three sections
         assert sum(f"]({name})" in body for body in sections.values()) == 1, name
 
 
@@ -134,8 +134,22 @@ DOC_TOOLS = ("sphinx", "numpydoc", "pydata_sphinx_theme")
 def test_api_reference_builds_without_warnings(tmp_path):
     t0 = time.perf_counter()
     res = subprocess.run(
-        [sys.executable, "-m", "sphinx", "-W", "--keep-going", "-n", "-q", "-b", "html", str(API), str(tmp_path / "html")],
-        capture_output=True, text=True, timeout=600,
+        [
+            sys.executable,
+            "-m",
+            "sphinx",
+            "-W",
+            "--keep-going",
+            "-n",
+            "-q",
+            "-b",
+            "html",
+            str(API),
+            str(tmp_path / "html"),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=600,
     )
     took = time.perf_counter() - t0
     assert res.returncode == 0 and "WARNING" not in res.stderr, res.stderr[-4000:]

@@ -27,9 +27,9 @@ extensions = [
 # The package is imported as installed (the extension is compiled); nothing is mocked.
 autodoc_default_options = {"members": True, "undoc-members": False}
 autodoc_member_order = "groupwise"
-autodoc_typehints = "none"      # numpydoc sections carry the types; nanobind's signatures carry them too
-autodoc_docstring_signature = True   # nanobind puts "name(args) -> result" on the docstring's first line
-autoclass_content = "both"     # the class docstring, then the constructor's (nanobind: its signature)
+autodoc_typehints = "none"  # numpydoc sections carry the types; nanobind's signatures carry them too
+autodoc_docstring_signature = True  # nanobind puts "name(args) -> result" on the docstring's first line
+autoclass_content = "both"  # the class docstring, then the constructor's (nanobind: its signature)
 
 
 # nanobind's static methods are ``nanobind.nb_func`` objects in the class ``__dict__``: neither
@@ -58,7 +58,7 @@ def _isstaticmethod_nb(obj, cls=None, name=None):
 sphinx_inspect.isroutine = _isroutine_nb
 sphinx_inspect.isstaticmethod = _isstaticmethod_nb
 
-numpydoc_show_class_members = False   # autodoc's :members: lists them once
+numpydoc_show_class_members = False  # autodoc's :members: lists them once
 numpydoc_class_members_toctree = False
 numpydoc_xref_param_type = False
 
@@ -67,11 +67,17 @@ numpydoc_xref_param_type = False
 # resolved here: they are ignored by name. References into hullnav itself are still checked.
 nitpick_ignore_regex = [
     (r"py:.*", r"(builtins\.)?(int|float|bool|str|bytes|object|list|tuple|dict|set|type|None|complex)"),
-    (r"py:.*", r"(numpy|np|numpy\.typing|collections|collections\.abc|typing|os|pathlib|enum|array|"
-               r"sqlite3|argparse|warnings|concurrent|datetime)(\..*)?"),
+    (
+        r"py:.*",
+        r"(numpy|np|numpy\.typing|collections|collections\.abc|typing|os|pathlib|enum|array|"
+        r"sqlite3|argparse|warnings|concurrent|datetime)(\..*)?",
+    ),
     (r"py:.*", r"(ArrayLike|NDArray|Sequence|Iterable|Mapping|Callable|Any|Optional|Union|Path|PathLike)"),
-    (r"py:.*", r"(ValueError|TypeError|RuntimeError|Exception|UserWarning|Warning|KeyError|OSError|"
-               r"NotImplementedError|DeprecationWarning)"),
+    (
+        r"py:.*",
+        r"(ValueError|TypeError|RuntimeError|Exception|UserWarning|Warning|KeyError|OSError|"
+        r"NotImplementedError|DeprecationWarning)",
+    ),
     # Today's docstring of hullnav.select_from_image (src/hullnav/image/pipeline.py) refers to the
     # module constant MEASURED_HULL_TOL_PX, which is not public; remove this line once it is a
     # literal there (or public).
@@ -88,7 +94,7 @@ html_show_sourcelink = False
 def _strip_self(app, what, name, obj, options, signature, return_annotation):
     """nanobind writes ``self`` into a constructor's signature; a class signature has none."""
     if what in ("class", "exception") and signature and signature.startswith("(self"):
-        signature = "(" + signature[len("(self"):].lstrip(", ")
+        signature = "(" + signature[len("(self") :].lstrip(", ")
     return signature, return_annotation
 
 
@@ -96,9 +102,9 @@ def _property_type(app, what, name, obj, options, lines):
     """A nanobind property without a docstring has only its getter's signature, ``(self) -> T``."""
     text = [line for line in lines if line.strip()]
     if what == "property" and len(text) == 1 and text[0].startswith("(self) -> "):
-        lines[:] = [f"``{text[0][len('(self) -> '):]}``"]
+        lines[:] = [f"``{text[0][len('(self) -> ') :]}``"]
 
 
 def setup(app):
     app.connect("autodoc-process-signature", _strip_self)
-    app.connect("autodoc-process-docstring", _property_type, priority=400)   # before numpydoc (500)
+    app.connect("autodoc-process-docstring", _property_type, priority=400)  # before numpydoc (500)
