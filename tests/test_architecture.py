@@ -6,8 +6,7 @@
 * the Python package's whole import graph (module-level, function-level/lazy, ``importlib``/
   ``__import__`` string imports and ``"module:function"`` trial strings) follows the layer order
   declared in :data:`LAYERS`: a module imports only its own package and packages of lower layers;
-* no import cycles between modules (except the one listed in :data:`KNOWN_CYCLES`, which names
-  the issue that removes it);
+* no import cycles between modules (lazy and string imports included);
 * matplotlib only in the report and CLI layers; every dynamic import site is declared.
 """
 
@@ -38,9 +37,6 @@ LAYERS: list[tuple[str, ...]] = [
     ("cli",),                    # the command line
     ("__main__",),               # python -m hullnav
 ]
-
-# Import cycles that are known and scheduled to go, each with the issue that removes it.
-KNOWN_CYCLES: list[tuple[frozenset[str], str]] = []
 
 # Third-party packages allowed only in some layers.
 RESTRICTED = {"matplotlib": ("report", "cli")}
@@ -202,7 +198,7 @@ def cycle_path(graph, comp: list[str], start: str | None = None) -> list[str]:
     return comp  # pragma: no cover - a component always closes
 
 
-def violations(graph, layers=LAYERS, known_cycles=KNOWN_CYCLES, restricted=RESTRICTED,
+def violations(graph, layers=LAYERS, restricted=RESTRICTED,
                dynamic=None, dynamic_ok=DYNAMIC_IMPORTS) -> list[str]:
     level = {p: i for i, layer in enumerate(layers) for p in layer}
     modules = set(graph)
@@ -235,11 +231,8 @@ def violations(graph, layers=LAYERS, known_cycles=KNOWN_CYCLES, restricted=RESTR
                 bad.append(f"{mod}:{line}: {src} imports {target} ({how}) of the same layer ({dst}); "
                            f"rule: packages that share a layer are independent")
     for comp in cycles(graph):
-        if not any(set(comp) <= allowed for allowed, _ in known_cycles):
-            known = set().union(*(allowed for allowed, _ in known_cycles))
-            start = next((m for m in comp if m not in known), comp[0])
-            bad.append(f"import cycle: {' -> '.join(cycle_path(graph, comp, start))} (modules in the cycle: "
-                       f"{', '.join(comp)}); rule: no import cycles between modules (lazy and string imports included)")
+        bad.append(f"import cycle: {' -> '.join(cycle_path(graph, comp, comp[0]))} (modules in the cycle: "
+                   f"{', '.join(comp)}); rule: no import cycles between modules (lazy and string imports included)")
     for mod, lines in sorted((dynamic or {}).items()):
         if mod not in dynamic_ok:
             bad.append(f"{mod}:{','.join(map(str, lines))}: import by a computed name; rule: name the target "
@@ -256,14 +249,6 @@ def test_import_graph_follows_the_layers():
     assert "hullnav.core.model" in graph and "hullnav.cli" in graph, "the package was not found"
     bad = violations(graph, dynamic=dynamic)
     assert not bad, "the import graph breaks the layer rules (tests/test_architecture.py LAYERS):\n" + "\n".join(bad)
-
-
-def test_known_cycles_still_exist():
-    """A listed cycle that is gone must leave the list (so the list only shrinks)."""
-    graph, _ = import_graph()
-    found = cycles(graph)
-    for allowed, issue in KNOWN_CYCLES:
-        assert any(set(c) <= allowed for c in found), f"the cycle of issue {issue} is gone: delete its KNOWN_CYCLES entry"
 
 
 def test_the_checker_catches_violations_and_cycles():

@@ -194,9 +194,10 @@ def test_bad_inputs():
         with pytest.raises(hullnav.InvalidInputError, match="seed"):
             hullnav.select(CAM, POSE, pts, "random", 4, seed=seed)
     with pytest.raises(hullnav.InvalidInputError, match="k must be at least 4"):
-        hullnav.select(CAM, POSE, pts, "exchange", 0)
-    with pytest.raises(hullnav.InvalidInputError, match="k must be an integer"):
-        hullnav.select(CAM, POSE, pts, "exchange", 4.0)
+        hullnav.select(CAM, POSE, pts, "exchange", 3)
+    for k in (0, -2, 4.0, True, "4"):   # None is the one way to say "the hull size"
+        with pytest.raises(hullnav.InvalidInputError, match=r"k must be None \(the hull size\) or an integer >= 1"):
+            hullnav.select(CAM, POSE, pts, "exchange", k)
     with pytest.raises(hullnav.InvalidInputError, match="unknown method"):
         hullnav.select(CAM, POSE, pts, "hul")
 

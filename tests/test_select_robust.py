@@ -142,9 +142,12 @@ def test_invalid_time_limit_rejected(bad):
 
 def _core_select(method, time_limit, gap_tol=1e-4):
     """The engine through its binding, bypassing the Python checks (the core must refuse by itself)."""
-    return _core.select(CAM, POSE, np.ascontiguousarray(two_diagonals(), dtype=float), _core.Method(method), 4,
-                        _core.Criterion.pdop, None, 0, False, time_limit, gap_tol, 0, 1, _core.ExchangeStart.auto,
-                        40, 8, -1, 0, 2e9, 1e-7, 0, None, None, False)
+    s = _core.SelectSettings()
+    s.method = _core.Method(method)
+    s.k = 4
+    s.time_limit = time_limit
+    s.gap_tol = gap_tol
+    return _core.select(CAM, POSE, np.ascontiguousarray(two_diagonals(), dtype=float), s)
 
 
 @pytest.mark.parametrize("algo", ["optimal", "exchange", "brute_force", "greedy", "relaxation"])

@@ -177,7 +177,9 @@ constexpr bool check(const SelectSettings& s, SelectReason* why = nullptr) {
 inline const char* reason_message(SelectReason r) {
   switch (r) {
     case SelectReason::none: return "ok";
-    case SelectReason::bad_method: return "method is not one of the selection methods";
+    case SelectReason::bad_method:
+      return "unknown method (choose from hull, chan, max-area, greedy, exchange, relaxation, optimal, "
+             "brute-force, random, all)";
     case SelectReason::bad_criterion: return "criterion must be pdop, adop, gdop or logdet";
     case SelectReason::bad_attitude: return "attitude must be euler or rotvec";
     case SelectReason::bad_k: return "k must be >= 0 (0: the hull size)";

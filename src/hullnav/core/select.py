@@ -3,42 +3,49 @@
 The whole selection policy — visibility, planarity, ``k=None`` as the hull size, the 4/6-point
 minimum, every method and the exchange start policy, the final DOP, the certificate — is the core's
 ``hullnav::select`` (cpp/include/hullnav/engine.hpp), the same function a flight program calls.
-This module only checks and converts the arguments and returns the engine's :class:`Selection`.
+
+The settings travel in one shape: the keywords of :func:`select` become one
+:class:`SelectSettings` (the C++ ``hullnav::SelectSettings`` itself, bound with nanobind) in
+:func:`select_settings`, and the engine checks it with the same C++ ``check()`` a flight program
+runs.  This module adds only what Python needs: names for the enums (strings or the exported
+enums), ``None`` where it means "no limit" or "the default", and type checks (a bool is not a
+number, a float is not an integer), every failure an :class:`InvalidInputError` naming the option.
 """
 
 from __future__ import annotations
 
-import math
 import secrets
 
 import numpy as np
 
 from .. import _core
 from .errors import InvalidInputError
-from .model import SIGMA_MAX, SIGMA_MIN, Camera, Pose, _check, _sigma, as_points, check_pixels
-
-
-def check_hull_tol(tol) -> float:
-    """hull_tol_px as a float: finite and >= 0."""
-    if isinstance(tol, bool) or not isinstance(tol, (int, float, np.integer, np.floating)):
-        raise InvalidInputError(f"hull_tol_px must be a number >= 0, got {tol!r}")
-    t = float(tol)
-    if not (math.isfinite(t) and t >= 0):
-        raise InvalidInputError(f"hull_tol_px must be finite and >= 0, got {tol!r}")
-    return t
+from .model import SIGMA_MAX, SIGMA_MIN, Camera, Pose, _check, _sigma, as_points
 
 Selection = _core.Selection
 Method = _core.Method
 Criterion = _core.Criterion
 ExchangeStart = _core.ExchangeStart
+Attitude = _core.Attitude
+SelectSettings = _core.SelectSettings
 
 CRITERIA = ("pdop", "adop", "gdop", "logdet")
 
+# The names a keyword may use for an enum value; each enum member stands for itself too.
 _METHOD = {
     "hull": Method.hull, "chan": Method.chan, "max-area": Method.max_area, "greedy": Method.greedy,
     "exchange": Method.exchange, "relaxation": Method.relaxation, "optimal": Method.optimal,
     "brute-force": Method.brute_force, "random": Method.random, "all": Method.all,
 }
+_CRIT = {"pdop": Criterion.pdop, "adop": Criterion.adop, "gdop": Criterion.gdop, "logdet": Criterion.logdet}
+_START = {"auto": ExchangeStart.auto, "hull": ExchangeStart.hull, "forward": ExchangeStart.forward,
+          "backward": ExchangeStart.backward, "greedy": ExchangeStart.backward}
+_ATT = {"euler": Attitude.euler, "rotvec": Attitude.rotvec}
+_DIRECTION = {"backward": -1, "forward": 1}
+for _table in (_METHOD, _CRIT, _START, _ATT):
+    _table.update({v: v for v in list(_table.values())})
+del _table
+
 _DOCS = {
     "hull": "convex hull of the visible image points (the paper's selection); k caps it by the paper's wrap",
     "chan": "the paper's two-stage Chan/Graham hull, stopped after k vertices",
@@ -47,22 +54,43 @@ _DOCS = {
     "exchange": "best-improvement swap search with rank-2 updates from the hull / greedy starts (recommended)",
     "relaxation": "continuous relaxation (Frank-Wolfe bound), rounded to the k largest weights",
     "optimal": "exact branch and bound on the continuous relaxation (certified; gap_tol, time_limit)",
-    "brute-force": "every k-subset in revolving-door order with rank-2 updates, multithreaded",
+    "brute-force": "every k-subset in revolving-door order with rank-2 updates (threads)",
     "random": "k visible points drawn uniformly without replacement (a baseline; seed)",
     "all": "every visible point (k is ignored unless given)",
 }
-_CRIT = {"pdop": Criterion.pdop, "adop": Criterion.adop, "gdop": Criterion.gdop, "logdet": Criterion.logdet}
-_START = {"auto": ExchangeStart.auto, "hull": ExchangeStart.hull, "forward": ExchangeStart.forward,
-          "backward": ExchangeStart.backward, "greedy": ExchangeStart.backward}
-_DIRECTION = {"backward": -1, "forward": 1}
-_ATT = {"euler": 0, "rotvec": 1}
-OPTIONS = ("sigma_px", "attitude", "certify", "time_limit", "gap_tol", "seed", "threads", "start", "both_below",
-           "restarts", "direction", "max_nodes", "max_subsets", "rel_tol", "max_iter", "hull_tol_px", "pixels")
+
+#: {option: (what it does, the methods that read it)}: the SelectSettings fields, from the binding.
+_OPTION_TABLE = SelectSettings.options()
+#: The options every method reads (besides method, k and criterion).
+COMMON_OPTIONS = tuple(n for n, (_, ms) in _OPTION_TABLE.items()
+                       if len(ms) == len(_DOCS) and n not in ("method", "k", "criterion"))
+#: Every keyword option of :func:`select` (the SelectSettings fields but method, k and criterion).
+OPTIONS = tuple(n for n in _OPTION_TABLE if n not in ("method", "k", "criterion"))
+_OPTION_SET = frozenset(OPTIONS)
+_DEFAULTS = SelectSettings()
 
 
 def methods() -> dict[str, str]:
-    """The selection methods and a one-line description of each."""
-    return dict(_DOCS)
+    """The selection methods: {name: one-line description, then the options it reads}.
+
+    Every method also reads the common options (``attitude``, ``certify``, ``clamp_k``); the list
+    after each description names the method-specific ones (scipy's ``show_options``, as a dict).
+    """
+    out = {}
+    for name, doc in _DOCS.items():
+        own = [o for o, (_, ms) in _OPTION_TABLE.items() if name in ms and len(ms) < len(_DOCS)]
+        out[name] = doc + (f" [options: {', '.join(own)}]" if own else "")
+    return out
+
+
+def method_options(method) -> tuple[str, ...]:
+    """The options ``method`` reads (a name or a :class:`Method`): its own and the common ones."""
+    name = _core_name(_enum(_METHOD, method, "method"))
+    return tuple(o for o, (_, ms) in _OPTION_TABLE.items() if name in ms and o not in ("method", "k", "criterion"))
+
+
+def _core_name(m) -> str:
+    return next(n for n, v in _METHOD.items() if v is m and type(n) is str)
 
 
 def min_points(planar: bool) -> int:
@@ -71,28 +99,128 @@ def min_points(planar: bool) -> int:
 
 
 def check_method(method) -> None:
-    if type(method) is not str or method not in _METHOD:
-        raise InvalidInputError(f"unknown method {method!r}; choose from {', '.join(sorted(_METHOD))}")
+    """Raise InvalidInputError unless ``method`` names a selection method (a name or a Method)."""
+    _enum(_METHOD, method, "method")
 
 
-def _lookup(table: dict, value, what: str):
+def _bad(name: str, value) -> InvalidInputError:
+    """The error for an option's value: the C++ text of what the option must be, and the value."""
+    return InvalidInputError(f"{SelectSettings.message(name)}, got {value!r}")
+
+
+def _enum(table: dict, value, name: str):
     try:
-        return table[value]
-    except (KeyError, TypeError):
-        raise InvalidInputError(f"{what} must be one of {', '.join(table)}; got {value!r}") from None
+        r = table.get(value)
+    except TypeError:   # unhashable
+        r = None
+    if r is None:
+        raise _bad(name, value)
+    return r
 
 
-def _num(value, what: str, kind=float):
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise InvalidInputError(f"{what} must be a real number, got {value!r}")
-    if kind is int:
-        if isinstance(value, (float, np.floating)):
-            raise InvalidInputError(f"{what} must be an integer, got {value!r}")
-        return int(value)
-    return float(value)
+def _k(k) -> int:
+    if (type(k) is int or isinstance(k, np.integer)) and k >= 1:
+        return min(int(k), 1 << 62)   # beyond any point count: the engine says k exceeds them (or clamps)
+    raise InvalidInputError(f"k must be None (the hull size) or an integer >= 1, got {k!r}")
 
 
-_SETTINGS_CACHE: dict = {}
+def _direction(v):
+    if type(v) is str and v in _DIRECTION:
+        return _DIRECTION[v]
+    raise InvalidInputError(f"direction must be 'backward' or 'forward', got {v!r}")
+
+
+def _time_limit(v):
+    if v is not None and isinstance(v, (float, np.floating)) and v == float("inf"):
+        raise _bad("time_limit", v)   # None is the one way to say "no limit"
+    return v
+
+
+# Options whose keyword is more than the field's C++ type: the enums' names, and what None means.
+_CONVERT = {
+    "method": lambda v: _enum(_METHOD, v, "method"),
+    "criterion": lambda v: _enum(_CRIT, v, "criterion"),
+    "start": lambda v: _enum(_START, v, "start"),
+    "attitude": lambda v: _enum(_ATT, v, "attitude"),
+    "direction": _direction,
+    "threads": lambda v: 0 if v is None else v,                       # None: all cores
+    "max_nodes": lambda v: _DEFAULTS.max_nodes if v is None else v,   # None: the default
+    "max_iter": lambda v: 0 if v is None else v,                      # None: automatic
+    "hull_tol_px": lambda v: _DEFAULTS.hull_tol_px if v is None else v,
+    "time_limit": _time_limit,                                        # None: no limit (the one spelling)
+    "seed": lambda v: v,                                              # None: fresh entropy (below)
+}
+_BOOL_FIELDS = frozenset(n for n in OPTIONS if type(getattr(_DEFAULTS, n)) is bool)
+_NUMBER = (int, float, np.integer, np.floating)
+
+
+def _set(s: SelectSettings, name: str, value) -> None:
+    """One option onto the settings, or an InvalidInputError naming it (never a binding TypeError)."""
+    conv = _CONVERT.get(name)
+    v = value if conv is None else conv(value)
+    if name in _BOOL_FIELDS:
+        if not isinstance(v, (bool, np.bool_)):
+            raise _bad(name, value)
+        v = bool(v)
+    elif isinstance(v, (bool, np.bool_)):   # a bool is not a number
+        raise _bad(name, value)
+    try:
+        setattr(s, name, v)
+    except (TypeError, OverflowError):   # a string, a float for an integer, an integer beyond the C++ type
+        raise _bad(name, value) from None
+
+
+def _settings(method, k, criterion, options: dict, who: str) -> SelectSettings:
+    """Keywords -> SelectSettings (types and names; the ranges are the C++ check()'s).  Nothing is
+    remembered between calls: the same keywords give the same settings or the same error."""
+    s = SelectSettings()
+    try:
+        m = _METHOD.get(method)
+    except TypeError:
+        m = None
+    s.method = m if m is not None else _enum(_METHOD, method, "method")
+    try:
+        c = _CRIT.get(criterion)
+    except TypeError:
+        c = None
+    s.criterion = c if c is not None else _enum(_CRIT, criterion, "criterion")
+    if k is not None:
+        s.k = _k(k)
+    for name, value in options.items():
+        if name not in _OPTION_SET:
+            unknown = sorted(n for n in options if n not in _OPTION_SET)
+            raise InvalidInputError(f"{who}: unknown option(s) {', '.join(unknown)}; "
+                                    f"valid options: {', '.join(OPTIONS)}")
+        if value is not None or name != "seed":
+            _set(s, name, value)
+    if s.method is Method.random and options.get("seed") is None:
+        s.seed = secrets.randbits(64)   # seed=None: fresh entropy (a fixed seed repeats the draw)
+    return s
+
+
+def select_settings(method="hull", k: int | None = None, criterion="pdop", **options) -> SelectSettings:
+    """The :class:`SelectSettings` that :func:`select` builds from these arguments, checked.
+
+    Parameters
+    ----------
+    method, k, criterion
+        As for :func:`select` (names or the exported enums).
+    **options
+        The keyword options of :func:`select` (the fields of :class:`SelectSettings`).
+
+    Returns
+    -------
+    SelectSettings
+        Valid settings (the C++ ``check()`` passed).
+
+    Raises
+    ------
+    InvalidInputError
+        Naming the first unknown option, wrong type or value out of range.
+    """
+    s = _settings(method, k, criterion, options, "select_settings")
+    s.check()
+    return s
 
 
 #: max-area's dynamic programme takes (k + 1) x m doubles and as many integers from the workspace
@@ -101,10 +229,7 @@ MAX_AREA_ENTRIES = 1 << 25
 
 
 def _check_max_area_memory(k, m) -> None:
-    if isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k is None:
-        kk = m    # None (the hull size; sized for the worst case) -- or invalid: the engine refuses it
-    else:
-        kk = m if not 0 < k <= m else int(k)
+    kk = m if k is None or not 0 < k <= m else int(k)
     if (kk + 1) * m > MAX_AREA_ENTRIES:
         need = (kk + 1) * m * 16 / 2 ** 30
         raise InvalidInputError(
@@ -113,144 +238,78 @@ def _check_max_area_memory(k, m) -> None:
             f"(k * points <= {MAX_AREA_ENTRIES}), or use method='exchange'")
 
 
-def engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit, gap_tol, seed, threads, start,
-                both_below, restarts, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown: dict, who: str) -> tuple:
-    """Check and convert the selection arguments for the engine (shared by select and select_from_image).
-
-    Returns the engine's positional arguments from ``method`` on (k is passed through: the engine
-    checks it).  Settings already seen are converted once (a small cache), so a repeated call costs
-    one dictionary lookup here."""
-    if method == "max-area":
-        _check_max_area_memory(k, m)
-    if not unknown and time_limit is None and seed is None and (type(sigma_px) is float or type(sigma_px) is int):
-        key = (method, criterion, attitude, certify, gap_tol, threads, start, both_below, restarts, direction,
-               max_nodes, max_subsets, rel_tol, max_iter)
-        try:
-            t = _SETTINGS_CACHE.get(key)
-        except TypeError:   # an unhashable argument: the full check says what is wrong
-            t = None
-        if t is not None and SIGMA_MIN <= sigma_px <= SIGMA_MAX:
-            return (t[0], k, *t[1])
-        r = _engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit, gap_tol, seed, threads,
-                         start, both_below, restarts, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown, who)
-        if r[0] is not Method.random and len(_SETTINGS_CACHE) < 256:
-            _SETTINGS_CACHE[key] = (r[0], r[2:])
-        return r
-    return _engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit, gap_tol, seed, threads,
-                        start, both_below, restarts, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown, who)
+def sigma_rows(sigma_px, m: int):
+    """sigma_px for the engine: None for a scalar (it scales every DOP alike: the selection and its
+    per-pixel DOP do not depend on it), else the checked (m,) array."""
+    if type(sigma_px) is float and SIGMA_MIN <= sigma_px <= SIGMA_MAX:
+        return None
+    return _sigma(sigma_px, m)[1]
 
 
-def _engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit, gap_tol, seed, threads, start,
-                 both_below, restarts, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown: dict, who: str) -> tuple:
-    if unknown:
-        raise InvalidInputError(f"{who}: unknown option(s) {', '.join(sorted(unknown))}; "
-                                f"valid options: {', '.join(OPTIONS)}")
-    meth = _METHOD.get(method) if type(method) is str else None
-    if meth is None:
-        check_method(method)
-    crit = _CRIT.get(criterion) if type(criterion) is str else None
-    if crit is None:
-        raise InvalidInputError(f"criterion must be one of {', '.join(CRITERIA)}; got {criterion!r}")
-    att = _ATT.get(attitude) if type(attitude) is str else None
-    if att is None:
-        raise InvalidInputError(f"attitude must be one of {sorted(_ATT)}, got {attitude!r}")
-    if time_limit is None:
-        tl = math.inf
-    else:
-        tl = _num(time_limit, "time_limit")
-        if not (math.isfinite(tl) and tl > 0):
-            raise InvalidInputError(f"time_limit must be a finite number of seconds > 0 (or None for no limit), "
-                                    f"got {time_limit!r}")
-    gap_tol = _num(gap_tol, "gap_tol")
-    if not (math.isfinite(gap_tol) and gap_tol >= 0):
-        raise InvalidInputError(f"gap_tol must be a finite number >= 0 (0: exact), got {gap_tol!r}")
-    rel_tol = _num(rel_tol, "rel_tol")
-    if not (math.isfinite(rel_tol) and 0 < rel_tol < 1):
-        raise InvalidInputError(f"rel_tol must be a finite number in (0, 1), got {rel_tol!r}")
-    max_subsets = _num(max_subsets, "max_subsets")
-    if not max_subsets > 0:   # inf: no cap; NaN and <= 0 refused
-        raise InvalidInputError(f"max_subsets must be > 0 (inf: no cap), got {max_subsets!r}")
-    if seed is None:
-        sd = secrets.randbits(64) if meth is Method.random else 0
-    else:
-        sd = _num(seed, "seed", int)
-        if not 0 <= sd < 2 ** 64:
-            raise InvalidInputError(f"seed must be an integer in [0, 2**64), got {seed!r}")
-    th = 0 if threads is None else _num(threads, "threads", int)
-    if not 0 <= th <= 1024:
-        raise InvalidInputError(f"threads must be None (all cores) or an integer in 0..1024, got {threads!r}")
-    st = _START[start] if start == "auto" else _lookup(_START, start, "start")
-    dirn = -1 if direction == "backward" else _lookup(_DIRECTION, direction, "direction")
-    if restarts is True or restarts is False:
-        restarts = 8 if restarts else 0
-    ints = []
-    for name, v in (("both_below", both_below), ("restarts", restarts), ("max_nodes", max_nodes),
-                    ("max_iter", max_iter)):
-        v = 0 if v is None else _num(v, name, int)
-        if not 0 <= v < 2 ** 62:
-            raise InvalidInputError(f"{name} must be an integer >= 0, got {v!r}")
-        ints.append(v)
-    return (meth, k, crit, _sigma(sigma_px, m)[1], att, bool(certify), tl, gap_tol, sd, th, st, ints[0], ints[1],
-            dirn, ints[2], max_subsets, rel_tol, ints[3])
+def engine_call(camera, pose, pts: np.ndarray, s: SelectSettings, sigma, **arrays) -> Selection:
+    """The one call into the engine (select and select_from_image): max-area's memory bound, then
+    ``_core.select`` (which runs the C++ check() on the settings)."""
+    if s.method is Method.max_area:
+        _check_max_area_memory(None if s.k == 0 else s.k, pts.shape[0])
+    return _core.select(camera, pose, pts, s, sigma, **arrays)
 
 
-def check_options(method, k=None, criterion: str = "pdop", *, who: str = "select", **options) -> None:
+def check_options(method, k=None, criterion="pdop", *, who: str = "select", **options) -> None:
     """Check selection arguments without selecting: the same checks and conversions as
-    :func:`select` (unknown options, types, ranges), for configurations that are validated before
-    anything runs (campaign files).  Raises InvalidInputError naming the argument."""
-    import inspect
-
-    params = {name: p.default for name, p in inspect.signature(select).parameters.items()
-              if p.kind is inspect.Parameter.KEYWORD_ONLY}
-    unknown = {name: v for name, v in options.items() if name not in params}
-    args = {**params, **{name: v for name, v in options.items() if name in params}}
-    sigma = args.pop("sigma_px")
-    _engine_args(method, k, criterion, sigma, np.size(sigma), args.pop("attitude"), args.pop("certify"),
-                 args.pop("time_limit"), args.pop("gap_tol"), args.pop("seed"), args.pop("threads"),
-                 args.pop("start"), args.pop("both_below"), args.pop("restarts"), args.pop("direction"), args.pop("max_nodes"),
-                 args.pop("max_subsets"), args.pop("rel_tol"), args.pop("max_iter"), unknown, who)
-    if k is not None and (isinstance(k, bool) or not isinstance(k, (int, np.integer)) or k < 1):
-        raise InvalidInputError(f"k must be None (the hull size) or an integer >= 1, got {k!r}")
+    :func:`select` (unknown options, types, ranges: :func:`select_settings`, plus ``sigma_px``), for
+    configurations that are validated before anything runs (campaign files).  Raises
+    InvalidInputError naming the argument."""
+    sigma = options.pop("sigma_px", 1.0)
+    _sigma(sigma, int(np.size(sigma)))
+    _settings(method, k, criterion, options, who).check()
 
 
-def select(camera: Camera, pose: Pose, points, method: str = "hull", k: int | None = None,
-           criterion: str = "pdop", *, sigma_px=1.0, attitude: str = "euler", certify: bool = False,
-           time_limit: float | None = None, gap_tol: float = 1e-4, seed: int | None = None,
-           threads: int | None = None, start: str = "auto", both_below: int = 40, restarts: int | bool = 8,
-           direction: str = "backward",
-           max_nodes: int | None = None, max_subsets: float = 2e9, rel_tol: float = 1e-7,
-           max_iter: int | None = None, hull_tol_px: float = 0.0, pixels: str = "centered",
-           **unknown) -> Selection:
+def select(camera: Camera, pose: Pose, points, method="hull", k: int | None = None, criterion="pdop", *,
+           sigma_px=1.0, **options) -> Selection:
     """Select k of the visible feature points with ``method`` (one call into the C++ engine).
 
     Points behind the camera or outside the image are never selected (they are not visible).
-    ``k=None`` means the number of vertices of the image-plane convex hull of the visible points
-    (raised to the 4 (planar) or 6 points a pose needs for the DOP-aware methods).
-    ``criterion``: pdop, adop, gdop or logdet, weighted by ``sigma_px`` when it is per point.
-    ``certify``: add a proven lower bound on the best k-subset (``.lower_bound``, ``.gap``).
-    ``time_limit`` (s, finite > 0, or None): bounds optimal, brute-force and exchange; a stopped
-    search returns its best subset with status "time_limit".  ``gap_tol``: optimal stops once the
-    proven relative gap is at most this (0: exact).  ``seed``: random.  ``threads``: brute-force
-    (None: all cores).  ``start``: exchange/optimal starts ("auto", "hull", "forward", "backward");
-    ``both_below``: with "auto", backward greedy too when n <= it.  ``restarts``: exchange's
-    perturbation restarts from its best start (8; 0 or False: none).  ``direction``: greedy.
-    ``max_nodes``: optimal.  ``max_subsets``: brute-force refuses more subsets without a time limit.
-    ``rel_tol``, ``max_iter``: relaxation and certificate.  Unknown options are refused.
-    ``hull_tol_px`` (default 0: the exact strict hull, the paper's selection): the hull drops
-    vertices within this distance (px) of the line through their neighbours (docs/hull.md); at a
-    known pose the projections are exact, so 0 is the default here, while
-    :func:`select_from_image` defaults to 1 px for measured points (docs/cameras.md).
-    ``pixels``: accepted for the same signature as the image-based calls; ``select`` takes no
-    image coordinates, so it changes nothing here.
+
+    Parameters
+    ----------
+    camera, pose
+        The camera and the pose (target to camera) the points are projected and linearised at.
+    points : (m, 3) array_like
+        Target-frame points, metres.
+    method : str or Method
+        One of :func:`methods` (default ``"hull"``, the paper's selection), or a :class:`Method`.
+    k : int or None
+        Subset size; None: the number of vertices of the image-plane convex hull of the visible
+        points (raised to the 4 (planar) or 6 points a pose needs for the DOP-aware methods).
+    criterion : str or Criterion
+        pdop, adop, gdop or logdet, weighted by ``sigma_px`` when it is per point.
+    sigma_px : float or (m,) array_like
+        Image noise (px); per point it weights the rows.
+    **options
+        The fields of :class:`SelectSettings` by name (docs/selection.md has the table;
+        :func:`method_options` says which a method reads): ``certify`` (add a proven lower bound,
+        ``.lower_bound``, ``.gap``), ``time_limit`` (s, finite > 0, or None: the whole call is
+        bounded; a stopped search returns its best subset with status "time_limit"), ``gap_tol``
+        (optimal), ``seed`` (random; None: fresh entropy), ``threads`` (brute-force; default 1,
+        None or 0: all cores), ``start`` (exchange/optimal: "auto", "hull", "forward", "backward"
+        or an :class:`ExchangeStart`), ``both_below``, ``restarts`` (exchange, 8; 0: none),
+        ``direction`` (greedy: "backward" or "forward"), ``max_nodes`` (optimal), ``max_subsets``
+        (brute-force refuses more subsets without a time limit; inf: no cap), ``rel_tol`` and
+        ``max_iter`` (relaxation, certificate), ``attitude`` ("euler" or "rotvec"), ``clamp_k``
+        (default False: a k above the visible points is an error; True takes them all) and
+        ``hull_tol_px`` (default 0, the exact strict hull: at a known pose the projections are exact;
+        :func:`select_from_image` defaults to 1 px for measured points, docs/cameras.md).
+        Unknown options are refused.
+
+    Returns
+    -------
+    Selection
+        The selected indices (into ``points``), their DOP, and the method's details.
+
     See :func:`methods` and docs/selection.md.
     """
     if type(camera) is not Camera or type(pose) is not Pose:
         _check(camera, pose)
-    if pixels != "centered":
-        check_pixels(pixels)
-    tol = 0.0 if type(hull_tol_px) is float and hull_tol_px == 0.0 else check_hull_tol(hull_tol_px)
     pts = as_points(points)
-    a = engine_args(method, k, criterion, sigma_px, pts.shape[0], attitude, certify, time_limit, gap_tol, seed,
-                    threads, start, both_below, restarts, direction, max_nodes, max_subsets, rel_tol, max_iter,
-                    unknown, "select")
-    return _core.select(camera, pose, pts, *a, None, None, False, tol)
+    s = _settings(method, k, criterion, options, "select")
+    return engine_call(camera, pose, pts, s, sigma_rows(sigma_px, pts.shape[0]))

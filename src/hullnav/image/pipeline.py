@@ -24,15 +24,8 @@ from .. import _core
 from ..core.errors import InvalidInputError, TooFewPointsError
 from ..core.estimate import PoseEstimate, estimate_pose
 from ..core.model import Camera, Pose
-from ..core.select import Selection, engine_args, min_points
+from ..core.select import Selection, _set, _settings, engine_call, min_points, sigma_rows
 from .robust import Consensus, _check_inputs, reject_outliers
-from ..core.select import check_hull_tol
-
-#: Default hull tolerance on *measured* image points (px): see docs/cameras.md.  Sub-pixel corner
-#: detectors have sigma ~0.05-0.3 px, and lens distortion bows a straight target edge by pixels;
-#: 1 px drops the nearly collinear edge points that noise turns into hull vertices while keeping
-#: every corner of a target that spans more than a few pixels.
-MEASURED_HULL_TOL_PX = 1.0
 
 #: Default hull tolerance on *measured* image points (px): see docs/cameras.md.  Sub-pixel corner
 #: detectors have sigma ~0.05-0.3 px, and lens distortion bows a straight target edge by pixels;
@@ -73,46 +66,67 @@ def _candidates(inliers, m: int) -> np.ndarray:
     return a.astype(np.int64)
 
 
-def select_from_image(camera: Camera, points, image_xy, method: str = "hull", k: int | None = None,
-                      criterion: str = "pdop", *, pose: Pose | None = None, inliers=None, sigma_px=1.0,
-                      attitude: str = "euler", certify: bool = False, time_limit: float | None = None,
-                      gap_tol: float = 1e-4, seed: int | None = None, threads: int | None = None,
-                      start: str = "auto", both_below: int = 40, restarts: int | bool = 8,
-                      direction: str = "backward",
-                      max_nodes: int | None = None, max_subsets: float = 2e9, rel_tol: float = 1e-7,
-                      max_iter: int | None = None, pixels: str = "centered", hull_tol_px=None,
-                      **unknown) -> Selection:
+def select_from_image(camera: Camera, points, image_xy, method="hull", k: int | None = None, criterion="pdop", *,
+                      pose: Pose | None = None, inliers=None, sigma_px=1.0, pixels: str = "centered",
+                      clamp_k: bool = True, hull_tol_px: float | None = MEASURED_HULL_TOL_PX,
+                      **options) -> Selection:
     """Select k of the measured correspondences with ``method`` (one call into the C++ engine).
 
-    ``points`` (m, 3) target-frame metres, ``image_xy`` (m, 2) *measured* pixels from the principal
-    point.  ``inliers`` (a boolean mask, an index array or a :class:`Consensus`) restricts the
-    candidates; ``None`` means all of them.  The hull-based methods work on the measured image points;
-    the Jacobian rows (for the DOP-aware methods and for the reported DOP) are evaluated at ``pose``,
-    or, when it is None, at the pose estimated from the candidates.  Candidates that this pose puts
-    behind the camera are dropped; a k above the candidates takes them all.  Returns a
-    :class:`Selection` whose ``indices`` index the input rows and whose DOP is evaluated at that pose;
-    ``extra["n_candidates"]`` counts the candidates.  The options are :func:`hullnav.select`'s.
-    ``pixels``: "centered" or "opencv" (raw cv2 detections).  ``hull_tol_px`` (default None:
-    :data:`MEASURED_HULL_TOL_PX`): the hull drops vertices within this distance of the line through
-    their neighbours, so noisy detections of a straight edge do not all become hull vertices
-    (docs/cameras.md); 0 gives the strict exact hull.  With a distorted camera the hull is taken
-    in the undistorted image (straight edges stay straight); the DOP is the distorted image's.
+    The hull-based methods work on the measured image points; the Jacobian rows (for the DOP-aware
+    methods and for the reported DOP) are evaluated at ``pose``, or, when it is None, at the pose
+    estimated from the candidates.  Candidates that this pose puts behind the camera are dropped.
+
+    Parameters
+    ----------
+    camera : Camera
+    points : (m, 3) array_like
+        Target-frame points, metres.
+    image_xy : (m, 2) array_like
+        Their *measured* image coordinates (``pixels``: "centered", px from the principal point, or
+        "opencv", raw cv2 detections).
+    method, k, criterion
+        As for :func:`hullnav.select`.
+    pose : Pose or None
+        Where to linearise (e.g. the consensus pose or a tracking filter's prediction); None: the
+        pose estimated from the candidates.
+    inliers : bool mask, index array, Consensus or None
+        Restricts the candidates; None means all of them.
+    sigma_px : float or (m,) array_like
+        Image noise (px).
+    clamp_k : bool
+        Default True, unlike :func:`hullnav.select`: a k above the candidates takes them all (the
+        number of inliers is not known in advance); False makes it an error.
+    hull_tol_px : float or None
+        Default :data:`MEASURED_HULL_TOL_PX` (1 px), unlike :func:`hullnav.select`'s 0: the hull drops
+        vertices within this distance of the line through their neighbours, so noisy detections of
+        a straight edge do not all become hull vertices (docs/cameras.md); 0 gives the strict exact
+        hull, None the 1 px default.  With a distorted camera the hull is taken in the undistorted
+        image (straight edges stay straight); the DOP is the distorted image's.
+    **options
+        :func:`hullnav.select`'s options (the fields of :class:`hullnav.SelectSettings`).
+
+    Returns
+    -------
+    Selection
+        ``indices`` index the input rows, the DOP is evaluated at the linearisation pose, and
+        ``extra["n_candidates"]`` counts the candidates.
     """
     if pose is not None and not isinstance(pose, Pose):
         raise InvalidInputError(f"pose must be a hullnav.Pose or None, got {type(pose).__name__}")
     pts, xy = _check_inputs(camera, points, image_xy, pixels)
     m = len(pts)
     cand = _candidates(inliers, m)
-    tol = MEASURED_HULL_TOL_PX if hull_tol_px is None else check_hull_tol(hull_tol_px)
-    args = engine_args(method, k, criterion, sigma_px, m, attitude, certify, time_limit, gap_tol, seed, threads,
-                       start, both_below, restarts, direction, max_nodes, max_subsets, rel_tol, max_iter, unknown,
-                       "select_from_image")
+    s = _settings(method, k, criterion, options, "select_from_image")
+    _set(s, "clamp_k", clamp_k)
+    _set(s, "hull_tol_px", MEASURED_HULL_TOL_PX if hull_tol_px is None else hull_tol_px)
+    s.check()
+    sig = sigma_rows(sigma_px, m)
     need = min_points(bool(np.all(pts[:, 2] == 0.0)))
     if len(cand) < need:
         raise TooFewPointsError(f"need at least {need} candidate correspondences, got {len(cand)} of {m}")
     if pose is None:
         pose = estimate_pose(camera, pts[cand], xy[cand], sigma_px=1.0, warn=False).pose
-    sel = _core.select(camera, pose, pts, *args, _hull_coordinates(camera, xy), cand, True, tol)
+    sel = engine_call(camera, pose, pts, s, sig, image_xy=_hull_coordinates(camera, xy), candidates=cand)
     sel.extra["n_candidates"] = int(len(cand))
     return sel
 
