@@ -16,7 +16,7 @@ from .core.errors import (
 )
 from .core.hull import convex_hull
 from .core.model import Camera, Dop, DopBatch, Pose, Projection, dop, jacobian, project
-from .core.select import Criterion, ExchangeStart, Method, Selection, methods, select
+from .core.select import Criterion, ExchangeStart, Method, SelectSettings, Selection, methods, select, select_settings
 from .core.estimate import PoorFitWarning, PoseEstimate, estimate_pose
 from .core.camera_io import read_camera, write_camera
 from .image.robust import Consensus, reject_outliers
@@ -54,6 +54,8 @@ __all__ = [
     "pose_from_image",
     "ImagePose",
     "Selection",
+    "SelectSettings",
+    "select_settings",
     "Method",
     "Criterion",
     "ExchangeStart",
