@@ -3,9 +3,11 @@
 //     Status hullnav::select(const SelectInput&, const SelectSettings&, SelectWorkspace&, SelectOutput&)
 //
 // This is the whole selection policy, shared by flight software and by the Python package
-// (hullnav.select and hullnav.select_from_image call it once, through one binding):
+// (hullnav.select and hullnav.select_from_image call it once, through one binding, with the same
+// SelectSettings).  Each step is one function of engine_detail, in this order (select() below is the
+// list): check_settings, reserve, classify, take_hull, resolve_k, run_method, evaluate, certify.
 //
-//   1. validate the settings (method, criterion, k, time limit, gap tolerance, options);
+//   1. validate the settings: check(settings) (settings.hpp), the same check a caller may run first;
 //   2. project and linearise every point at the pose; classify it: not finite (an error), behind the
 //      camera, outside the image, visible.  Candidates are the visible points (with measured image
 //      coordinates: every point in front of the camera), optionally restricted to a caller's list;
