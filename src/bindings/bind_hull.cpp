@@ -159,28 +159,48 @@ nb::object hull_py(nb::handle xy, nb::handle method, nb::handle k_, nb::handle t
   return res;
 }
 
+// hullnav.convex_hull's doc string (numpydoc: the API reference is built from it).
+constexpr const char* kConvexHullDoc = R"(Strict convex hull of planar points, counter-clockwise.
+
+Defined answers for every input: points on an edge are not vertices; coincident points count once
+(the smallest index); all points collinear give the two end points; one or two distinct points give
+those points; no points give an empty array. Orientation tests are exact.
+
+Parameters
+----------
+xy : array_like, shape (n, 2)
+    The points: real numbers (converted to float64 where needed; complex data is refused).
+method : {"monotone", "graham", "chan"}, optional
+    "monotone" (Andrew's monotone chain, the default and fastest), "graham" (Graham's scan as the
+    paper describes it) or "chan" (Chan's algorithm; with `k`, the paper's two-stage variant:
+    groups of at most k points, Graham's scan in each, then a wrap over the group hulls from the
+    lowest-x point that stops after k vertices).
+k : int, optional
+    Stop after k vertices (``method="chan"`` only).
+tol_px : float, optional
+    Drop vertices within tol_px of the line through their two neighbours, repeated round the
+    polygon until none is (at least 3 vertices are kept; docs/hull.md "Tolerance"); for noisy
+    measured points, where nearly collinear edge points otherwise become vertices. Default None
+    (0): the strict exact hull. Not with `k`.
+
+Returns
+-------
+numpy.ndarray of int64, shape (h,)
+    Indices into `xy` of the hull's vertices, counter-clockwise, starting at the vertex with the
+    lowest x (then the lowest y).
+
+Raises
+------
+InvalidInputError
+    NaN or inf coordinates, a bad shape, an unknown method, a bad `k` or `tol_px`.
+)";
+
 }  // namespace
 
 void register_hull(nb::module_& m) {
   m.def("convex_hull", &hull_py, nb::arg("xy").none(), nb::arg("method").none() = "monotone", nb::arg("k").none() = nb::none(),
         nb::arg("tol_px").none() = nb::none(),
-        R"(Indices (int64) of the strict convex hull of the points xy (shape (n, 2)), counter-clockwise,
-starting at the vertex with the lowest x (then the lowest y).
-
-method: "monotone" (Andrew's monotone chain, the default and fastest), "graham" (Graham's scan as
-the paper describes it) or "chan" (Chan's algorithm; with k, the paper's two-stage variant: groups
-of at most k points, Graham's scan in each, then a wrap over the group hulls from the lowest-x
-point that stops after k vertices). k applies to "chan" only.
-
-tol_px (default None = 0: the strict exact hull): drop vertices within tol_px of the line through
-their two neighbours, repeated round the polygon until none is (at least 3 vertices are kept;
-docs/hull.md "Tolerance"); for noisy measured points, where nearly collinear edge points
-otherwise become vertices.
-
-Defined answers for every input: points on an edge are not vertices; coincident points count once
-(the smallest index); all points collinear -> the two end points; one or two distinct points ->
-those points; no points -> empty. Orientation tests are exact. Raises InvalidInputError for NaN or
-inf coordinates, a bad shape, an unknown method or a bad k.)");
+        kConvexHullDoc);
   m.def("orient2d", [](double ax, double ay, double bx, double by, double cx, double cy) {
           return orient2d(ax, ay, bx, by, cx, cy);
         }, "Exact sign of the orientation of (a, b, c): +1 counter-clockwise, -1 clockwise, 0 collinear.");
