@@ -15,7 +15,7 @@ import hullnav
 from hullnav.image import vision
 
 cam = hullnav.Camera.from_sensor(3.8, 8.9, 1280, 768)          # f = 427 px, 1280 x 768
-truth = hullnav.Pose.from_euler([0.2, -0.1, 2.5], [20.0, -15.0, 10.0])
+truth = hullnav.Pose.from_euler([0.2, -0.1, 2.5], [20.0, -15.0, 10.0], degrees=True)
 
 # 1. The image: the textured plate warped through the camera model (plane-induced homography).
 tex = vision.texture("astronaut")
@@ -39,7 +39,7 @@ est = hullnav.estimate_pose(cam, points[sel.indices], xy[sel.indices], initial=c
 err_t = np.linalg.norm(est.pose.position - truth.position)
 err_a = np.degrees(np.abs(est.pose.euler_rad - truth.euler_rad))
 print(f"{len(points)} matches, {cons.n_inliers} inliers, {sel.k} selected (PDOP {sel.pdop:.4f} m/px)")
-print("true      ", np.round(truth.position, 4), np.round(truth.euler_deg, 3))
-print("estimated ", np.round(est.pose.position, 4), np.round(est.pose.euler_deg, 3))
+print("true      ", np.round(truth.position, 4), np.round(np.degrees(truth.euler_rad), 3))
+print("estimated ", np.round(est.pose.position, 4), np.round(np.degrees(est.pose.euler_rad), 3))
 print(f"error {100 * err_t:.2f} cm, attitude {np.round(err_a, 3)} deg; "
       f"predicted 1-sigma {100 * cons.rms_px * sel.pdop:.2f} cm")

@@ -5,7 +5,7 @@ import numpy as np
 import hullnav
 
 camera = hullnav.Camera.paper()                                 # Table 1: 3.8 mm, 8.9 µm, 1280×768
-pose = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30, 10, 25])  # position (m), (φ, θ, ψ) in degrees
+pose = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30, 10, 25], degrees=True)  # position (m), (φ, θ, ψ)
 rng = np.random.default_rng([0, 2019])
 points = rng.uniform(-0.5, 0.5, size=(40, 2))                   # a 1 m × 1 m planar target (z = 0)
 

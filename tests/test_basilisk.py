@@ -158,7 +158,7 @@ def test_hull_on_measured_points_biases_the_range_short():
     points projected at the consensus pose does not."""
     cam = hullnav.Camera(1000.0, width=1280, height=1024)
     box = FeatureModel.box((1.2, 1.0, 0.8), 10, seed=0)
-    pose = hullnav.Pose.from_euler([0.05, 0.02, 30.0], [20, 30, 40])
+    pose = hullnav.Pose.from_euler([0.05, 0.02, 30.0], [20, 30, 40], degrees=True)
     bias = {}
     for on in ("measured", "predicted"):
         z = []

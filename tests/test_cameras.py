@@ -51,7 +51,7 @@ def test_from_opencv_round_trip(cam):
 def test_projection_matches_cv2(rational):
     d = np.r_[DIST, 0.05, -0.02, 0.01] if rational else DIST
     cam = Camera.from_opencv(K, d, SIZE)
-    pose = Pose.from_euler([-0.08, -0.05, 0.42], [28.0, -17.0, 68.0])
+    pose = Pose.from_euler([-0.08, -0.05, 0.42], [28.0, -17.0, 68.0], degrees=True)
     ref, _ = cv2.projectPoints(BOARD, *cv_pose(pose), K, d)
     got = hullnav.project(cam, pose, BOARD, pixels="opencv")
     np.testing.assert_allclose(got.xy, ref.reshape(-1, 2), atol=1e-9)
@@ -68,7 +68,7 @@ def test_projection_matches_cv2(rational):
 def test_distorted_jacobian_against_finite_differences(cam):
     ang = np.array([0.3, -0.4, 0.2])
     pos = np.array([-0.05, 0.03, 0.45])
-    pose = Pose.from_euler_rad(pos, ang)
+    pose = Pose.from_euler(pos, ang, degrees=False)
     H = hullnav.jacobian(cam, pose, BOARD, only_visible=True)
     vis = hullnav.project(cam, pose, BOARD).visible
     h = 1e-6
@@ -78,8 +78,8 @@ def test_distorted_jacobian_against_finite_differences(cam):
         ap, am = ang.copy(), ang.copy()
         (dp if k < 3 else ap)[k % 3] += h
         (dm if k < 3 else am)[k % 3] -= h
-        xp = hullnav.project(cam, Pose.from_euler_rad(dp, ap), BOARD).xy[vis]
-        xm = hullnav.project(cam, Pose.from_euler_rad(dm, am), BOARD).xy[vis]
+        xp = hullnav.project(cam, Pose.from_euler(dp, ap, degrees=False), BOARD).xy[vis]
+        xm = hullnav.project(cam, Pose.from_euler(dm, am, degrees=False), BOARD).xy[vis]
         fd[:, :, k] = (xp - xm) / (2 * h)
     np.testing.assert_allclose(H, fd, rtol=1e-6, atol=1e-4)
     # and the DOP is that of the distorted image: it differs from the pinhole camera's
@@ -90,13 +90,13 @@ def test_distorted_jacobian_against_finite_differences(cam):
 def test_project_at_gimbal_lock_non_planar():
     cube = np.array([[x, y, z] for x in (-1, 1) for y in (-1, 1) for z in (-1, 1)], float)
     for theta in (90.0, -90.0):
-        pose = Pose.from_euler([0.0, 0.0, 10.0], [10.0, theta, 20.0])
+        pose = Pose.from_euler([0.0, 0.0, 10.0], [10.0, theta, 20.0], degrees=True)
         pr = hullnav.project(Camera.paper(), pose, cube)
         assert pr.n_visible == 8 and np.isfinite(pr.xy).all()
 
 
 def test_raw_opencv_pixels_agree_with_solvepnp(cam):
-    pose = Pose.from_euler([-0.08, -0.05, 0.42], [28.0, -17.0, 68.0])
+    pose = Pose.from_euler([-0.08, -0.05, 0.42], [28.0, -17.0, 68.0], degrees=True)
     rng = np.random.default_rng([12, 1])
     uv = hullnav.project(cam, pose, BOARD, pixels="opencv").xy + rng.normal(0, 0.2, (54, 2))
     ok, rvec, tvec = cv2.solvePnP(BOARD, uv, K, DIST, flags=cv2.SOLVEPNP_ITERATIVE)
@@ -111,7 +111,7 @@ def test_raw_opencv_pixels_agree_with_solvepnp(cam):
 
 
 def test_wrong_pixel_convention_is_flagged(cam):
-    pose = Pose.from_euler([-0.08, -0.05, 0.42], [28.0, -17.0, 68.0])
+    pose = Pose.from_euler([-0.08, -0.05, 0.42], [28.0, -17.0, 68.0], degrees=True)
     uv = hullnav.project(cam, pose, BOARD, pixels="opencv").xy
     with pytest.warns(hullnav.PoorFitWarning, match="does not fit"):
         est = hullnav.estimate_pose(cam, BOARD, uv, sigma_px=0.3)   # raw pixels, default "centered"
@@ -121,10 +121,10 @@ def test_wrong_pixel_convention_is_flagged(cam):
 
 
 def test_three_points_with_initial(cam):
-    truth = Pose.from_euler([-0.08, -0.05, 0.42], [28.0, -17.0, 68.0])
+    truth = Pose.from_euler([-0.08, -0.05, 0.42], [28.0, -17.0, 68.0], degrees=True)
     pts = BOARD[[0, 8, 49]]
     uv = hullnav.project(cam, truth, pts, pixels="opencv").xy
-    start = Pose.from_euler([-0.075, -0.052, 0.43], [27.0, -16.0, 69.0])
+    start = Pose.from_euler([-0.075, -0.052, 0.43], [27.0, -16.0, 69.0], degrees=True)
     est = hullnav.estimate_pose(cam, pts, uv, initial=start, pixels="opencv")
     np.testing.assert_allclose(est.pose.position, truth.position, atol=1e-9)
     with pytest.raises(hullnav.TooFewPointsError):
@@ -134,7 +134,7 @@ def test_three_points_with_initial(cam):
 def test_gimbal_lock_estimate_reports_rotvec_covariance():
     cam = Camera.paper()
     pts = np.random.default_rng([12, 2]).uniform(-1, 1, (12, 3))
-    pose = Pose.from_euler([0.0, 0.0, 10.0], [20.0, 90.0, 5.0])
+    pose = Pose.from_euler([0.0, 0.0, 10.0], [20.0, 90.0, 5.0], degrees=True)
     xy = hullnav.project(cam, pose, pts).xy
     est = hullnav.estimate_pose(cam, pts, xy)
     assert est.covariance_attitude == "rotvec" and np.isfinite(est.covariance).all()
@@ -143,7 +143,7 @@ def test_gimbal_lock_estimate_reports_rotvec_covariance():
 
 def test_hull_tolerance_on_exact_and_noisy_grid():
     cam = Camera.paper()
-    pose = Pose.from_euler([0.1, -0.05, 1.3], [20.0, 11.0, 29.0])
+    pose = Pose.from_euler([0.1, -0.05, 1.3], [20.0, 11.0, 29.0], degrees=True)
     xy = hullnav.project(cam, pose, BOARD).xy
     exact = hullnav.convex_hull(xy)
     assert len(exact) > 4            # rounding makes nearly collinear edge points vertices
@@ -163,7 +163,7 @@ def test_hull_tolerance_on_exact_and_noisy_grid():
 
 
 def test_select_from_image_and_pose_from_image_opencv_pixels(cam):
-    pose = Pose.from_euler([-0.08, -0.05, 0.42], [28.0, -17.0, 68.0])
+    pose = Pose.from_euler([-0.08, -0.05, 0.42], [28.0, -17.0, 68.0], degrees=True)
     rng = np.random.default_rng([12, 4])
     uv = hullnav.project(cam, pose, BOARD, pixels="opencv").xy + rng.normal(0, 0.1, (54, 2))
     sel = hullnav.select_from_image(cam, BOARD, uv, "hull", pixels="opencv")

@@ -20,7 +20,7 @@ def test_json_matches_api(run_cli):
     assert code == 0 and err == ""
     res = json.loads(out)
     pts = np.loadtxt(EXAMPLE, delimiter=",", skiprows=1)
-    d = hullnav.dop(hullnav.Camera.paper(), hullnav.Pose.from_euler([0.5, 1, 10], [30, 10, 25]), pts)
+    d = hullnav.dop(hullnav.Camera.paper(), hullnav.Pose.from_euler([0.5, 1, 10], [30, 10, 25], degrees=True), pts)
     assert res["pdop"] == pytest.approx(d.pdop, rel=1e-12)
     assert res["adop"] == pytest.approx(d.adop, rel=1e-12)
     assert res["gdop"] == pytest.approx(d.gdop, rel=1e-12)
@@ -34,7 +34,8 @@ def test_subset_pose_camera_options(run_cli):
     assert code == 0
     res = json.loads(out)
     pts = np.loadtxt(EXAMPLE, delimiter=",", skiprows=1)
-    d = hullnav.dop(hullnav.Camera.from_sensor(8, 5, 2048, 2048), hullnav.Pose.from_euler([0, 0, 8], [5, -5, 40]),
+    d = hullnav.dop(hullnav.Camera.from_sensor(8, 5, 2048, 2048),
+                    hullnav.Pose.from_euler([0, 0, 8], [5, -5, 40], degrees=True),
                     pts, subset=[0, 3, 5, 7, 9])
     assert res["pdop"] == pytest.approx(d.pdop, rel=1e-12) and res["n_used"] == 5
     assert res["position_sigma_m"] == pytest.approx(0.5 * d.pdop, rel=1e-12)

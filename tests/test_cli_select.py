@@ -12,7 +12,7 @@ import hullnav
 
 EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "points20.csv"
 CAM = hullnav.Camera.paper()
-POSE = hullnav.Pose.from_euler([0.5, 1, 10], [30, 10, 25])
+POSE = hullnav.Pose.from_euler([0.5, 1, 10], [30, 10, 25], degrees=True)
 
 
 def pts():

@@ -8,7 +8,7 @@ import pytest
 import hullnav
 
 CAM = hullnav.Camera.paper()
-POSE = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30, 10, 25])
+POSE = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30, 10, 25], degrees=True)
 
 
 def plane(rng, n):
@@ -28,12 +28,12 @@ def test_noiseless_recovery(kind):
     rng = np.random.default_rng([1, len(kind)])
     for trial in range(20):
         t = np.r_[rng.uniform(-1, 1, 2), rng.uniform(4, 25)]
-        pose = hullnav.Pose.from_euler(t, rng.uniform(-40, 40, 3))
+        pose = hullnav.Pose.from_euler(t, rng.uniform(-40, 40, 3), degrees=True)
         n = int(rng.integers(6, 40))
         if kind == "planar":
             pts = plane(rng, n)
         elif kind == "tilted-plane":
-            R = hullnav.Pose.from_euler([0, 0, 1], rng.uniform(-30, 30, 3)).rotation
+            R = hullnav.Pose.from_euler([0, 0, 1], rng.uniform(-30, 30, 3), degrees=True).rotation
             pts = plane(rng, n) @ R.T + rng.uniform(-0.3, 0.3, 3)
         else:
             pts = rng.uniform(-0.5, 0.5, (n, 3))
@@ -64,7 +64,7 @@ def test_initial_pose_for_few_general_points():
     xy = hullnav.project(CAM, POSE, pts).xy
     with pytest.raises(hullnav.TooFewPointsError, match="initial"):
         hullnav.estimate_pose(CAM, pts, xy)
-    guess = hullnav.Pose.from_euler([0.6, 0.9, 9.0], [27, 12, 22])
+    guess = hullnav.Pose.from_euler([0.6, 0.9, 9.0], [27, 12, 22], degrees=True)
     e = hullnav.estimate_pose(CAM, pts, xy, initial=guess)
     np.testing.assert_allclose(e.pose.position, POSE.position, atol=1e-7)
 

@@ -18,7 +18,7 @@ def test_onboard_example_matches_python(tmp_path):
     rows = {line.split()[0]: line.split()[1:] for line in out.splitlines()}
     pts = np.array(rows["points"], dtype=float).reshape(-1, 3)
     cam = hullnav.Camera.paper()
-    pose = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30, 10, 25])
+    pose = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30, 10, 25], degrees=True)
     for method in ("hull", "exchange", "optimal"):
         r = rows[method]
         pdop, adop = float(r[0]), float(r[1])

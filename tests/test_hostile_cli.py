@@ -362,7 +362,7 @@ circle = "x,y\n" + "".join(f"{0.5 * math.cos(2 * math.pi * i / n)!r},{0.5 * math
                            for i in range(n))
 CAM = hullnav.Camera.paper()
 PTS = np.c_[np.random.default_rng(1).uniform(-1, 1, (12, 2)), np.zeros(12)]
-XY = hullnav.project(CAM, hullnav.Pose.from_euler([0.5, 1, 10], [30, 10, 25]), PTS).xy
+XY = hullnav.project(CAM, hullnav.Pose.from_euler([0.5, 1, 10], [30, 10, 25], degrees=True), PTS).xy
 CASES = [
     ("dop /dev/zero", lambda: ["dop", "/dev/zero"], "/dev/zero"),
     ("one row of 21M cells (63 MB)", lambda: ["dop", write("wide.csv", "x,y\n" + "11," * 21_000_000 + "1\n")], "line 2"),
@@ -376,7 +376,7 @@ CASES = [
     ("reproduce --trials 500000", lambda: ["reproduce", "--trials", "500000", "--out", f"{tmp}/r"], "limit"),
     ("reject_outliers batch=1e7", lambda: lambda: hullnav.reject_outliers(CAM, PTS, XY, batch=10 ** 7), "batch"),
     ("select max-area k=None, 15 000 points", lambda: lambda: hullnav.select(
-        CAM, hullnav.Pose.from_euler([0.5, 1, 10], [30, 10, 25]),
+        CAM, hullnav.Pose.from_euler([0.5, 1, 10], [30, 10, 25], degrees=True),
         np.c_[np.random.default_rng(2).uniform(-1, 1, (15000, 2)), np.zeros(15000)], "max-area"), "max-area"),
 ]
 out = []

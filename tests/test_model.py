@@ -61,7 +61,7 @@ def test_euler_matrix_as_printed():
     for _ in range(20):
         a = rng.uniform(-np.pi, np.pi, 3)
         a[1] /= 2.0
-        pose = hullnav.Pose.from_euler_rad([0, 0, 1], a)
+        pose = hullnav.Pose.from_euler([0, 0, 1], a, degrees=False)
         R = pose.rotation
         np.testing.assert_allclose(R, ref.euler_paper(*a), atol=1e-15)
         np.testing.assert_allclose(R @ R.T, np.eye(3), atol=1e-14)
@@ -76,28 +76,31 @@ def test_euler_matrix_as_printed():
 
 
 def test_pose_constructors_agree():
-    p = hullnav.Pose.from_euler(PAPER_T, [30, 10, 25])
+    p = hullnav.Pose.from_euler(PAPER_T, [30, 10, 25], degrees=True)
     np.testing.assert_allclose(p.position, PAPER_T)
-    np.testing.assert_allclose(p.euler_deg, [30, 10, 25], atol=1e-12)
+    np.testing.assert_allclose(np.degrees(p.euler_rad), [30, 10, 25], atol=1e-12)
     q = hullnav.Pose.from_quaternion(PAPER_T, p.quaternion)
     np.testing.assert_allclose(q.rotation, p.rotation, atol=1e-14)
     r = hullnav.Pose.from_matrix(PAPER_T, p.rotation)
     np.testing.assert_allclose(r.euler_rad, p.euler_rad, atol=1e-12)
-    s = hullnav.Pose(np.array(PAPER_T), p.rotation.tolist())
+    s = hullnav.Pose.from_matrix(np.array(PAPER_T), p.rotation.tolist())
     np.testing.assert_allclose(s.rotation, p.rotation)
+    np.testing.assert_array_equal(hullnav.Pose.from_euler(PAPER_T, np.radians([30, 10, 25]), degrees=False).position,
+                                  p.position)
     # quaternion convention: Hamilton (w, x, y, z), a 90 deg turn about z
     z90 = hullnav.Pose.from_quaternion([0, 0, 1], [np.sqrt(0.5), 0, 0, np.sqrt(0.5)])
     np.testing.assert_allclose(z90.rotation @ [1, 0, 0], [0, 1, 0], atol=1e-15)
 
 
 @pytest.mark.parametrize("bad", [
-    lambda: hullnav.Pose.from_euler([0, 0], [0, 0, 0]),
-    lambda: hullnav.Pose.from_euler([0, 0, float("inf")], [0, 0, 0]),
-    lambda: hullnav.Pose.from_euler([0, 0, 1], "abc"),
+    lambda: hullnav.Pose.from_euler([0, 0], [0, 0, 0], degrees=True),
+    lambda: hullnav.Pose.from_euler([0, 0, float("inf")], [0, 0, 0], degrees=True),
+    lambda: hullnav.Pose.from_euler([0, 0, 1], "abc", degrees=True),
     lambda: hullnav.Pose.from_matrix([0, 0, 1], np.diag([1.0, 1.0, -1.0])),
     lambda: hullnav.Pose.from_matrix([0, 0, 1], 2 * np.eye(3)),
     lambda: hullnav.Pose.from_quaternion([0, 0, 1], [1, 1, 0, 0]),
-    lambda: hullnav.Pose([0, 0, 1], np.eye(2)),
+    lambda: hullnav.Pose.from_matrix([0, 0, 1], np.eye(2)),
+    lambda: hullnav.Pose.from_euler([0, 0, 1], [0, 0, float("nan")], degrees=False),
 ])
 def test_bad_pose(bad):
     with pytest.raises(hullnav.InvalidInputError):
@@ -106,7 +109,7 @@ def test_bad_pose(bad):
 
 # ---------------------------------------------------------------- projection
 def test_projection_and_visibility():
-    pose = hullnav.Pose.from_euler_rad(PAPER_T, PAPER_A)
+    pose = hullnav.Pose.from_euler(PAPER_T, PAPER_A, degrees=False)
     rng = np.random.default_rng(4)
     pts = plane_points(rng, 50)
     proj = hullnav.project(CAM, pose, pts)
@@ -114,7 +117,7 @@ def test_projection_and_visibility():
     assert proj.visible.all() and proj.n_visible == 50
     # one point far to the side (outside the image), one behind the camera
     extra = np.array([[30.0, 0.0, 0.0], [0.0, 0.0, -40.0]])
-    proj = hullnav.project(CAM, hullnav.Pose.from_euler([0, 0, 10], [0, 0, 0]), np.r_[pts, extra])
+    proj = hullnav.project(CAM, hullnav.Pose.from_euler([0, 0, 10], [0, 0, 0], degrees=True), np.r_[pts, extra])
     assert proj.status[-2] == 1 and proj.status[-1] == 2
     assert np.isnan(proj.xy[-1]).all() and np.isfinite(proj.xy[-2]).all()
     assert proj.in_front[-2] and not proj.in_front[-1]
@@ -125,7 +128,7 @@ def test_projection_and_visibility():
 
 def test_principal_point_offset():
     cam = hullnav.Camera(400.0, cx=100.0, cy=50.0, width=200, height=100)
-    pose = hullnav.Pose.from_euler([0, 0, 4], [0, 0, 0])
+    pose = hullnav.Pose.from_euler([0, 0, 4], [0, 0, 0], degrees=True)
     # x_p in [-cx, width - cx] is inside the image
     st = hullnav.project(cam, pose, [[0.99, 0.0, 0.0], [1.01, 0.0, 0.0], [-0.99, 0, 0], [-1.01, 0, 0]]).status
     assert st.tolist() == [0, 1, 0, 1]
@@ -150,7 +153,7 @@ def test_jacobian_matches_finite_differences_euler():
     rng = np.random.default_rng(5)
     for t, a in random_poses(rng, 60):
         pts = rng.uniform(-1, 1, (12, 3))
-        pose = hullnav.Pose.from_euler_rad(t, a)
+        pose = hullnav.Pose.from_euler(t, a, degrees=False)
         H = hullnav.jacobian(CAM, pose, pts, only_visible=False) if hullnav.project(CAM, pose, pts).visible.all() \
             else hullnav._core.linearise(CAM, pose, pts, 0)[0]
         Hn = ref.jacobian_numeric(CAM.fx, a, t, pts, h=1e-5)
@@ -186,7 +189,7 @@ def test_jacobian_matches_finite_differences_rotvec():
 
 
 def test_jacobian_visibility_rules():
-    pose = hullnav.Pose.from_euler([0, 0, 10], [0, 0, 0])
+    pose = hullnav.Pose.from_euler([0, 0, 10], [0, 0, 0], degrees=True)
     pts = np.array([[0, 0, 0], [0.1, 0, 0], [30, 0, 0], [0, 0.1, 0.0]])
     with pytest.raises(hullnav.VisibilityError, match="outside the image"):
         hullnav.jacobian(CAM, pose, pts)
@@ -202,7 +205,7 @@ def test_jacobian_visibility_rules():
 # ---------------------------------------------------------------- DOP
 def test_dop_matches_numpy_reference():
     rng = np.random.default_rng(7)
-    pose = hullnav.Pose.from_euler_rad(PAPER_T, PAPER_A)
+    pose = hullnav.Pose.from_euler(PAPER_T, PAPER_A, degrees=False)
     for n in (4, 5, 10, 60):
         pts = plane_points(rng, n)
         d = hullnav.dop(CAM, pose, pts)
@@ -215,7 +218,7 @@ def test_dop_matches_numpy_reference():
 
 def test_sigma_scalar_and_weighted():
     rng = np.random.default_rng(8)
-    pose = hullnav.Pose.from_euler_rad(PAPER_T, PAPER_A)
+    pose = hullnav.Pose.from_euler(PAPER_T, PAPER_A, degrees=False)
     pts = plane_points(rng, 20)
     d1 = hullnav.dop(CAM, pose, pts)
     d2 = hullnav.dop(CAM, pose, pts, sigma_px=0.5)
@@ -236,7 +239,7 @@ def test_sigma_scalar_and_weighted():
 
 def test_subset_and_batch():
     rng = np.random.default_rng(9)
-    pose = hullnav.Pose.from_euler_rad(PAPER_T, PAPER_A)
+    pose = hullnav.Pose.from_euler(PAPER_T, PAPER_A, degrees=False)
     pts = plane_points(rng, 30)
     subs = np.array([rng.choice(30, 6, replace=False) for _ in range(50)])
     b = hullnav.dop(CAM, pose, pts, subset=subs)
@@ -262,7 +265,7 @@ def test_subset_and_batch():
 
 
 def test_degenerate_geometry_raises():
-    pose = hullnav.Pose.from_euler_rad(PAPER_T, PAPER_A)
+    pose = hullnav.Pose.from_euler(PAPER_T, PAPER_A, degrees=False)
     rng = np.random.default_rng(10)
     pts = plane_points(rng, 10)
     with pytest.raises(hullnav.TooFewPointsError):
@@ -292,24 +295,24 @@ def test_degenerate_geometry_raises():
 
 
 def test_gimbal_lock_euler_vs_rotvec():
-    pose = hullnav.Pose.from_euler([0.1, 0.2, 8], [20, 90, 10])
+    pose = hullnav.Pose.from_euler([0.1, 0.2, 8], [20, 90, 10], degrees=True)
     pts = plane_points(np.random.default_rng(11), 10)
     with pytest.raises(hullnav.DegenerateGeometryError, match="gimbal"):
         hullnav.dop(CAM, pose, pts)
     d = hullnav.dop(CAM, pose, pts, attitude="rotvec")
     assert np.isfinite(d.pdop) and np.isfinite(d.adop)
     # position DOP does not depend on the attitude parameterisation
-    pose2 = hullnav.Pose.from_euler_rad(PAPER_T, PAPER_A)
+    pose2 = hullnav.Pose.from_euler(PAPER_T, PAPER_A, degrees=False)
     assert hullnav.dop(CAM, pose2, pts, attitude="rotvec").pdop == pytest.approx(hullnav.dop(CAM, pose2, pts).pdop, rel=1e-9)
 
 
 def test_dop_decreases_with_more_points_and_scales_with_range():
-    pose = hullnav.Pose.from_euler_rad(PAPER_T, PAPER_A)
+    pose = hullnav.Pose.from_euler(PAPER_T, PAPER_A, degrees=False)
     pts = plane_points(np.random.default_rng(12), 40)
     assert hullnav.dop(CAM, pose, pts).pdop < hullnav.dop(CAM, pose, pts[:20]).pdop
     # information only grows: adding points never increases any DOP
-    near = hullnav.dop(CAM, hullnav.Pose.from_euler([0, 0, 5], [0, 0, 0]), pts).pdop
-    far = hullnav.dop(CAM, hullnav.Pose.from_euler([0, 0, 10], [0, 0, 0]), pts).pdop
+    near = hullnav.dop(CAM, hullnav.Pose.from_euler([0, 0, 5], [0, 0, 0], degrees=True), pts).pdop
+    far = hullnav.dop(CAM, hullnav.Pose.from_euler([0, 0, 10], [0, 0, 0], degrees=True), pts).pdop
     assert far > 2 * near
 
 

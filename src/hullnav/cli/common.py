@@ -147,7 +147,7 @@ def camera_pose(args):
             raise CliError(f"--camera: {exc}") from None
     else:
         cam = Camera.from_sensor(args.focal_mm, args.pixel_um, args.width, args.height)
-    pose = Pose.from_euler(args.position, args.attitude_deg)
+    pose = Pose.from_euler(args.position, args.attitude_deg, degrees=True)
     return cam, pose
 
 

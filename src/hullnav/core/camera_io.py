@@ -115,7 +115,23 @@ def _parse_opencv_yaml(text: str, where: str) -> dict:
 
 
 def read_camera(path) -> Camera:
-    """Read a camera from an OpenCV FileStorage YAML file or the JSON form (by content)."""
+    """Read a camera from an OpenCV FileStorage YAML file or the JSON form.
+
+    Parameters
+    ----------
+    path : str or os.PathLike
+        The file; YAML or JSON is told by its content, not its name.
+
+    Returns
+    -------
+    Camera
+
+    Raises
+    ------
+    InvalidInputError
+        A missing or unreadable file, OpenCV XML, no camera matrix or image size, or values that
+        do not make a camera; the message names the file.
+    """
     where = os.fspath(path)
     try:
         with open(path, encoding="utf-8") as fh:
@@ -147,7 +163,22 @@ def _yaml_matrix(name: str, a: np.ndarray) -> str:
 
 
 def write_camera(camera: Camera, path, format: str | None = None) -> None:
-    """Write ``camera`` as OpenCV FileStorage YAML (``format="yaml"``, default for .yml/.yaml) or JSON."""
+    """Write a camera as OpenCV FileStorage YAML or as JSON.
+
+    Parameters
+    ----------
+    camera : Camera
+        The camera to write.
+    path : str or os.PathLike
+        The file (overwritten).
+    format : {"yaml", "json"}, optional
+        Default: "json" for a name ending in .json, else "yaml".
+
+    Raises
+    ------
+    InvalidInputError
+        `camera` not a :class:`Camera`, or an unknown `format`.
+    """
     if not isinstance(camera, Camera):
         raise InvalidInputError(f"camera must be a hullnav.Camera, got {type(camera).__name__}")
     where = os.fspath(path)

@@ -19,7 +19,11 @@ from .model import Camera, Pose, _attitude, _sigma, as_points, real_array, to_ce
 
 
 class PoorFitWarning(UserWarning):
-    """A pose was found but its reprojection RMS is far above the stated sigma (fit_ok is False)."""
+    """A pose was found but its reprojection RMS is far above the stated sigma.
+
+    Emitted by :func:`estimate_pose` (``warn=True``) when the estimate's ``fit_ok`` is False; the
+    text is the estimate's ``warning``.
+    """
 
 PoseEstimate = _core.PoseEstimate
 
@@ -44,20 +48,62 @@ def check_correspondences(camera, points, image_xy, pixels: str = "centered") ->
 def estimate_pose(camera: Camera, points, image_xy, initial: Pose | None = None, sigma_px=1.0, *,
                   attitude: str = "euler", both: bool = False, max_iterations: int = 50,
                   pixels: str = "centered", warn: bool = True):
-    """Estimate the pose from target points (m, 3) [m] and their image points (m, 2): pixels from
-    the principal point (``pixels="centered"``, as ``hullnav.project`` returns them) or raw OpenCV
-    pixels (``pixels="opencv"``: u, v from the top-left corner, distorted, as cv2 detectors return
-    them; the camera's distortion is in the model, so do not undistort them by hand).
+    """Estimate the pose from target points and their image points (Levenberg-Marquardt).
 
-    Without ``initial`` the best of several starts is refined (homography or DLT, the planar
-    mirror, the best-fit plane's homography for nearly planar targets; docs/cameras.md); with
-    ``initial`` only that pose is refined, and 3 correspondences suffice.
-    Returns a :class:`PoseEstimate` (``.pose``, ``.covariance`` in ``.covariance_attitude``'s chart,
-    ``.reprojection_rms``, ``.rms_ratio``, ``.fit_ok``, ``.ok``, ``.iterations``, ``.converged``).
-    A pose whose reprojection RMS is above 3 sigma has ``fit_ok=False`` and, with ``warn=True``,
-    emits a :class:`PoorFitWarning`.  ``both=True`` returns a list with the planar target's two
-    candidates of the two-fold ambiguity (best first; one item if the second does not exist).
-    Too few points, degenerate geometry or a failure to converge raise a :class:`HullnavError`.
+    Without `initial` the best of several starts is refined (homography or DLT, the planar mirror,
+    the best-fit plane's homography for nearly planar targets; docs/cameras.md); with `initial`
+    only that pose is refined, and 3 correspondences suffice.
+
+    Parameters
+    ----------
+    camera : Camera
+        The camera.
+    points : array_like, shape (m, 3) or (m, 2)
+        Target-frame points, metres ((m, 2) means z = 0).
+    image_xy : array_like, shape (m, 2)
+        Their image points, in the `pixels` convention.
+    initial : Pose, optional
+        Refine this pose only (no cold start).
+    sigma_px : float or array_like, optional
+        Image noise, px: one value, or one per point (shape (m,)) for the weighted fit.
+    attitude : {"euler", "rotvec"}, optional
+        The attitude chart of the covariance (the paper's Euler angles, or a small rotation
+        vector in the camera frame).
+    both : bool, optional
+        Return a list with the planar target's two candidates of the two-fold ambiguity (best
+        first; one item if the second does not exist).
+    max_iterations : int, optional
+        Iterations at most, 1 to 100 000.
+    pixels : {"centered", "opencv"}, optional
+        "centered": pixels from the principal point (as :func:`hullnav.project` returns them);
+        "opencv": u, v from the top-left corner, distorted, as cv2 detectors return them (the
+        camera's distortion is in the model, so do not undistort them by hand).
+    warn : bool, optional
+        Emit a :class:`PoorFitWarning` when the fit is poor.
+
+    Returns
+    -------
+    PoseEstimate or list of PoseEstimate
+        ``.pose``, ``.covariance`` (in ``.covariance_attitude``'s chart), ``.reprojection_rms``,
+        ``.rms_ratio``, ``.fit_ok`` (False when the RMS is above 3 sigma), ``.ok``,
+        ``.iterations``, ``.converged``; a list with ``both=True``.
+
+    Raises
+    ------
+    InvalidInputError
+        Bad shapes, values that are not finite, a bad `initial`, `sigma_px` or `max_iterations`.
+    TooFewPointsError
+        Fewer than 4 correspondences (3 with `initial`), or fewer than 6 for a non-coplanar
+        target without `initial`.
+    DegenerateGeometryError
+        No pose with every point in front of the camera fits.
+    NotConvergedError
+        No convergence within `max_iterations`.
+
+    Warns
+    -----
+    PoorFitWarning
+        With ``warn=True``, when the best estimate's ``fit_ok`` is False.
     """
     pts, xy = check_correspondences(camera, points, image_xy, pixels)
     if initial is not None and not isinstance(initial, Pose):

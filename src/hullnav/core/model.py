@@ -3,7 +3,7 @@
 All computation happens in the C++ core (``hullnav._core``); this module only normalises inputs.
 Units: image coordinates in pixels from the principal point (``pixels="centered"``, the default) or
 OpenCV pixels (``pixels="opencv"``), positions in metres, angles in
-radians (``Pose.from_euler`` takes degrees for convenience).  DOP is per pixel of image noise.
+radians (``Pose.from_euler(..., degrees=True)`` takes degrees).  DOP is per pixel of image noise.
 """
 
 from __future__ import annotations
@@ -144,10 +144,15 @@ def _sigma(sigma_px, m: int):
 
 @dataclass(frozen=True)
 class Projection:
-    """Image coordinates of target points and their visibility.
+    """Image coordinates of target points and their visibility (returned by :func:`project`).
 
-    ``xy`` is (m, 2) in pixels from the principal point; rows of points behind the camera are NaN.
-    ``status`` is per point: 0 visible, 1 outside the image, 2 behind the camera, 3 not finite.
+    Attributes
+    ----------
+    xy : numpy.ndarray, shape (m, 2)
+        Image coordinates in the convention :func:`project` was asked for; rows of points behind
+        the camera are NaN.
+    status : numpy.ndarray of uint8, shape (m,)
+        Per point: 0 visible, 1 outside the image, 2 behind the camera, 3 not finite.
     """
 
     xy: np.ndarray
@@ -160,14 +165,17 @@ class Projection:
 
     @property
     def in_front(self) -> np.ndarray:
+        """Boolean mask of points in front of the camera (inside the image or not)."""
         return (self.status == VISIBLE) | (self.status == OUTSIDE_IMAGE)
 
     @property
     def visible_indices(self) -> np.ndarray:
+        """Indices (int64) of the visible points."""
         return np.flatnonzero(self.visible).astype(np.int64)
 
     @property
     def n_visible(self) -> int:
+        """Number of visible points."""
         return int(np.count_nonzero(self.visible))
 
     def __len__(self) -> int:
@@ -175,10 +183,32 @@ class Projection:
 
 
 def project(camera: Camera, pose: Pose, points, *, pixels: str = "centered") -> Projection:
-    """Project target-frame points (m, 3) [m] to the image (m, 2): pixels from the principal point
-    (``pixels="centered"``) or OpenCV pixels from the top-left corner (``pixels="opencv"``), through
-    the camera's skew and distortion.  Depends only on the rotation (no attitude chart: works at
-    theta = +-90 deg)."""
+    """Project target-frame points to the image, through the camera's skew and distortion.
+
+    Depends only on the rotation (no attitude chart: works at theta = +-90 deg).
+
+    Parameters
+    ----------
+    camera : Camera
+        The camera.
+    pose : Pose
+        The target's pose in the camera frame.
+    points : array_like, shape (m, 3) or (m, 2)
+        Target-frame points, metres ((m, 2) means z = 0).
+    pixels : {"centered", "opencv"}, optional
+        "centered": pixels from the principal point; "opencv": pixels from the image's top-left
+        corner (as cv2 detectors return them).
+
+    Returns
+    -------
+    Projection
+        ``xy`` (m, 2) and the per-point visibility ``status``.
+
+    Raises
+    ------
+    InvalidInputError
+        A bad camera, pose, point array or `pixels`.
+    """
     _check(camera, pose)
     check_pixels(pixels)
     pts = as_points(points)
@@ -188,12 +218,36 @@ def project(camera: Camera, pose: Pose, points, *, pixels: str = "centered") -> 
 
 def jacobian(camera: Camera, pose: Pose, points, *, attitude: str = "euler",
              only_visible: bool = False) -> np.ndarray:
-    """Analytic Jacobian (m, 2, 6) of the image coordinates w.r.t. (t_x, t_y, t_z, a1, a2, a3).
+    """Analytic Jacobian of the image coordinates with respect to (t_x, t_y, t_z, a1, a2, a3).
 
-    The attitude coordinates are the paper's Euler angles (phi, theta, psi) [rad] by default, or a
-    small rotation vector in the camera frame with ``attitude="rotvec"``.  Points behind the
-    camera always raise :class:`VisibilityError`; points outside the image raise too unless
-    ``only_visible=True``, which returns the rows of the visible points only.
+    Parameters
+    ----------
+    camera : Camera
+        The camera.
+    pose : Pose
+        The target's pose in the camera frame.
+    points : array_like, shape (m, 3) or (m, 2)
+        Target-frame points, metres ((m, 2) means z = 0).
+    attitude : {"euler", "rotvec"}, optional
+        The attitude coordinates a: the paper's Euler angles (phi, theta, psi) in radians, or a
+        small rotation vector in the camera frame.
+    only_visible : bool, optional
+        Return the rows of the visible points only, instead of raising for points outside the
+        image.
+
+    Returns
+    -------
+    numpy.ndarray, shape (m, 2, 6)
+        d(x, y) / d(t, a) per point, pixels per metre and per radian.
+
+    Raises
+    ------
+    VisibilityError
+        Points behind the camera; points outside the image unless `only_visible`.
+    InvalidInputError
+        Points that are not finite, or a bad camera, pose or `attitude`.
+    DegenerateGeometryError
+        ``attitude="euler"`` at gimbal lock (theta = +-90 deg).
     """
     _check(camera, pose)
     pts = as_points(points)
@@ -213,14 +267,47 @@ def jacobian(camera: Camera, pose: Pose, points, *, attitude: str = "euler",
 
 def dop(camera: Camera, pose: Pose, points, subset=None, sigma_px=1.0, *,
         attitude: str = "euler", only_visible: bool = False, errors: str = "raise"):
-    """Dilution of precision of a point set.
+    """Dilution of precision of a point set, or of a batch of subsets.
 
-    ``subset``: None (all points), an index array (k,) or a batch of subsets (B, k), which returns
-    a :class:`DopBatch` with arrays ``pdop``, ``adop``, ``gdop`` (B,) and ``covariance`` (B, 6, 6).
-    ``sigma_px``: a scalar (the DOP does not depend on it; the covariance is sigma^2 G) or one value
-    per point, which gives the weighted DOP (G = (H^T W H)^-1, W = diag(1/sigma_i^2)).
-    Geometry that cannot give a pose raises; for a batch, ``errors="mask"`` instead marks such rows
-    invalid (``.valid``) and leaves them NaN.
+    Parameters
+    ----------
+    camera : Camera
+        The camera.
+    pose : Pose
+        The target's pose in the camera frame.
+    points : array_like, shape (m, 3) or (m, 2)
+        Target-frame points, metres ((m, 2) means z = 0).
+    subset : array_like of int, shape (k,) or (B, k), optional
+        None (all points), the indices of one subset, or a batch of B subsets.
+    sigma_px : float or array_like, optional
+        Image noise, px: a scalar (the DOP does not depend on it; the covariance is sigma^2 G), or
+        one value per point (shape (m,)), which gives the weighted DOP (G = (H^T W H)^-1,
+        W = diag(1/sigma_i^2)).
+    attitude : {"euler", "rotvec"}, optional
+        The attitude chart of the covariance (as :func:`jacobian`).
+    only_visible : bool, optional
+        Leave points outside the image out instead of raising (one subset or all points).
+    errors : {"raise", "mask"}, optional
+        For a batch: raise for a row whose geometry cannot give a pose, or mark it invalid
+        (``.valid``) and leave it NaN.
+
+    Returns
+    -------
+    Dop or DopBatch
+        A :class:`Dop` (``pdop``, ``adop``, ``gdop``, ``covariance``, ...) for one point set; a
+        :class:`DopBatch` with arrays ``pdop``, ``adop``, ``gdop`` (B,) and ``covariance``
+        (B, 6, 6) for a (B, k) `subset`.
+
+    Raises
+    ------
+    TooFewPointsError
+        Fewer than 4 usable points.
+    VisibilityError
+        Points behind the camera, or outside the image unless `only_visible`.
+    DegenerateGeometryError
+        Geometry that cannot give a pose (singular information matrix).
+    InvalidInputError
+        Bad shapes, indices, `sigma_px`, `attitude` or `errors`.
     """
     _check(camera, pose)
     pts = as_points(points)

@@ -44,7 +44,7 @@ class DemoConfig(SensorCamera):
     height: int = HEIGHT
 
     def pose(self) -> Pose:
-        return Pose.from_euler(list(self.position), list(self.attitude_deg))
+        return Pose.from_euler(list(self.position), list(self.attitude_deg), degrees=True)
 
 
 def rotation_error_deg(a: Pose, b: Pose) -> float:
@@ -54,7 +54,8 @@ def rotation_error_deg(a: Pose, b: Pose) -> float:
 
 
 def pose_dict(p: Pose) -> dict:
-    return {"position": [float(v) for v in p.position], "attitude_deg": [float(v) for v in p.euler_deg]}
+    deg = np.asarray(p.euler_rad) / (np.pi / 180)   # as the C++ Pose converts (bit for bit)
+    return {"position": [float(v) for v in p.position], "attitude_deg": [float(v) for v in deg]}
 
 
 def run_demo(cfg: DemoConfig = DemoConfig()) -> tuple[dict, dict]:
