@@ -41,26 +41,6 @@ class FrameResult:
     adop: float = float("nan")
 
 
-def parse_method(spec: str) -> tuple[str, str]:
-    """"exchange:gdop" -> ("exchange", "gdop"); "hull" -> ("hull", "pdop").  A suffix "@measured" or
-    "@predicted" (see :func:`select_on_of`) is ignored here."""
-    m, _, c = str(spec).partition("@")[0].partition(":")
-    hullnav.select  # noqa: B018
-    if not m:
-        raise hullnav.InvalidInputError(f"empty method in {spec!r}")
-    return m, (c or "pdop")
-
-
-def select_on_of(spec: str, default: str) -> str:
-    """"hull@predicted" -> "predicted"; no suffix -> ``default``."""
-    _, at, on = str(spec).partition("@")
-    if not at:
-        return default
-    if on not in ("measured", "predicted"):
-        raise hullnav.InvalidInputError(f"method suffix must be @measured or @predicted, got {spec!r}")
-    return on
-
-
 def _plane_frame(P: np.ndarray):
     """(Rf, c) with p' = Rf (p - c) having z' = 0 if P is coplanar, else None."""
     c = P.mean(0)

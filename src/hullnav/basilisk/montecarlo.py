@@ -67,7 +67,7 @@ def campaign_config(scen=None, methods=None, runs: int = 10, seed: int = 0, name
     one label per method spec.  ``seed`` is the campaign's root seed (the runs' noise);
     ``scen.seed`` fixes the feature model."""
     from ..campaign.config import normalise
-    from .frame import parse_method
+    from ..core.spec import parse_spec
     from .scenario import DEFAULT_METHODS, ScenarioConfig
 
     scen = ScenarioConfig() if scen is None else scen
@@ -76,7 +76,7 @@ def campaign_config(scen=None, methods=None, runs: int = 10, seed: int = 0, name
     sd = _scenario_dict(scen)
     mdefs = {}
     for spec in methods:
-        name_, crit = parse_method(spec)
+        name_, crit, _ = parse_spec(spec, points=True)
         mdefs[lab[spec]] = {"method": name_, "criterion": crit, "options": {"spec": spec, "scenario": sd}}
     feats = scen.features()
     raw = {"name": name, "seed": int(seed), "trials": int(runs), "trial": TRIAL,
@@ -95,7 +95,7 @@ def check_config(cfg: dict) -> None:
     from ..campaign.errors import ConfigError
     from ..core.errors import InvalidInputError
     from ..core.select import check_options
-    from .frame import parse_method, select_on_of
+    from ..core.spec import parse_spec
 
     first = None
     for label, m in cfg["methods"].items():
@@ -108,8 +108,7 @@ def check_config(cfg: dict) -> None:
         if not isinstance(o["spec"], str):
             raise ConfigError(f"{key}.spec: expected a method string such as 'exchange:gdop', got {o['spec']!r}")
         try:
-            name, crit = parse_method(o["spec"])
-            select_on_of(o["spec"], "measured")
+            name, crit, _ = parse_spec(o["spec"], points=True)
             check_options(name, None, crit, who=f"{key}.spec")
         except InvalidInputError as exc:
             raise ConfigError(f"{key}.spec: {exc}") from None

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import asdict, dataclass, replace
 
@@ -28,7 +29,7 @@ import hullnav
 from ._rot import dcm_to_mrp, hill_dcm, logm3, mrp_to_dcm
 from .features import FeatureModel
 from .filter import nees_bounds
-from .frame import parse_method
+from ..core.spec import POINTS, parse_spec
 from .modules import ApproachGuidance, RelNavFilterModule
 from .sensor import HullnavPoseSensor
 
@@ -68,7 +69,7 @@ class ScenarioConfig:
     sigma_px: float = 0.5
     outlier_fraction: float = 0.1
     threshold_px: float = 3.0
-    select_on: str = "measured"                           # or "predicted" (HullnavPoseSensor.selectOn)
+    select_on: str = "measured"                           # deprecated: "predicted" is the spec suffix "@predicted"
     frame_budget_s: float = 0.01                          # select + estimate
     budget_limits_search: bool = True                     # the budget is also the searches' time_limit (exchange,
                                                           # optimal: flight-like, but then their choice depends on the
@@ -77,6 +78,20 @@ class ScenarioConfig:
     nis_gate: float | None = None                         # RelNavFilterModule.nisGate (e.g. 22.46: chi2(6) 99.9 %)
     q_omega: float = 3e-7                                 # rad^2/s^3
     seed: int = 0
+
+    def __post_init__(self):
+        if self.select_on not in POINTS:
+            raise hullnav.InvalidInputError(f"select_on must be 'measured' or 'predicted', got {self.select_on!r}")
+        if self.select_on != "measured":
+            warnings.warn("ScenarioConfig.select_on is deprecated and will be removed in the next release; put the "
+                          "points in the method spec: 'hull@predicted'", DeprecationWarning, stacklevel=3)
+
+    def sensor_spec(self, method: str) -> str:
+        """The pose sensor's spec for ``method``: the deprecated ``select_on="predicted"`` becomes the
+        suffix of a spec without one."""
+        if self.select_on == "measured" or parse_spec(method, points=True).points is not None:
+            return method
+        return method + "@predicted"
 
     def camera(self) -> hullnav.Camera:
         return hullnav.Camera(self.focal_px, width=self.width, height=self.height)
@@ -98,7 +113,7 @@ def _sim_one(cfg: ScenarioConfig, method: str, run: int, noise_seed: int | None 
     initial velocity, each frame's pixel noise and mismatches) come from ``default_rng([run, ...,
     noise_seed])``; ``noise_seed`` defaults to ``cfg.seed`` (which also fixes the feature model).  The
     Monte Carlo campaign (:mod:`hullnav.basilisk.montecarlo`) derives it per trial."""
-    parse_method(method)
+    parse_spec(method, points=True)
     noise_seed = cfg.seed if noise_seed is None else int(noise_seed)
     sim = SimulationBaseClass.SimBaseClass()
     proc = sim.CreateNewProcess("bskProcess")
@@ -150,10 +165,9 @@ def _sim_one(cfg: ScenarioConfig, method: str, run: int, noise_seed: int | None 
     sensor.ModelTag = "hullnavPoseSensor"
     sensor.camera, sensor.features = cfg.camera(), cfg.features()
     sensor.cameraPos_B, sensor.sigma_CB = [0.0, 0.0, 0.0], list(SIGMA_CB)
-    sensor.method, sensor.sigmaPx = method, cfg.sigma_px
+    sensor.method, sensor.sigmaPx = cfg.sensor_spec(method), cfg.sigma_px
     sensor.outlierFraction, sensor.thresholdPx = cfg.outlier_fraction, cfg.threshold_px
     sensor.frameBudget, sensor.seed, sensor.runId = cfg.frame_budget_s, noise_seed, run
-    sensor.selectOn = cfg.select_on
     sensor.budgetLimitsSearch = bool(cfg.budget_limits_search)
     sensor.chaserStateInMsg.subscribeTo(chaser.scStateOutMsg)
     sensor.targetStateInMsg.subscribeTo(target.scStateOutMsg)
@@ -275,8 +289,7 @@ def run_approach(cfg: ScenarioConfig = ScenarioConfig(), methods=DEFAULT_METHODS
     ``per_method[method][run]`` and the summary of :func:`summarize`."""
     methods = list(methods)
     for m in methods:
-        mm, crit = parse_method(m)
-        hullnav.select  # noqa: B018 (the public API; the method name is checked in the sensor)
+        parse_spec(m, points=True)   # the method name is checked in the sensor
     jobs = [(cfg, m, r) for r in range(runs) for m in methods]
     per = {m: [None] * runs for m in methods}
     t0 = time.perf_counter()

@@ -25,18 +25,27 @@ Output messages (written every call; ``numObs = 0`` / ``timeTag`` of the frame w
   chaser's attitude from ``chaserStateInMsg``).
 
 Settings are ordinary attributes (Basilisk style): ``camera`` (hullnav.Camera), ``features``
-(FeatureModel), ``cameraPos_B``, ``sigma_CB``, ``method`` (e.g. ``"exchange:gdop"``; a suffix
-``"@predicted"`` / ``"@measured"`` overrides ``selectOn``), ``k``,
-``sigmaPx``, ``outlierFraction``, ``thresholdPx``, ``frameBudget`` (s, select + estimate; also the
-``time_limit`` of budgeted methods such as ``optimal`` and ``exchange`` unless ``budgetLimitsSearch``
-is False: then it is only accounted, and the choice no longer depends on the machine's load), ``selectOn`` (``"measured"``: select on the
-measured image points; ``"predicted"``: on the model points projected at the consensus pose — see
-:func:`hullnav.basilisk.frame.measure`), ``minPoints``, ``seed``, ``runId``.  Noise of frame f is
-drawn from ``numpy.random.default_rng([runId, f, seed])``, so runs with different methods share
-their noise.  ``frames`` keeps one record per frame (truth, estimate, timings) for analysis.
+(FeatureModel), ``cameraPos_B``, ``sigma_CB``, ``method``, ``k``, ``sigmaPx``, ``outlierFraction``,
+``thresholdPx``, ``frameBudget`` (s, select + estimate; also the ``time_limit`` of budgeted methods
+such as ``optimal`` and ``exchange`` unless ``budgetLimitsSearch`` is False: then it is only
+accounted, and the choice no longer depends on the machine's load), ``minPoints``, ``seed``,
+``runId``.  Noise of frame f is drawn from ``numpy.random.default_rng([runId, f, seed])``, so runs
+with different methods share their noise.  ``frames`` keeps one record per frame (truth, estimate,
+timings) for analysis.
+
+``method`` is a spec ``"method[:criterion][@points]"`` (:func:`hullnav.core.spec.parse_spec`), e.g.
+``"exchange:gdop"`` or ``"hull@predicted"``.  The suffix is the one way to say which points the
+selection sees: ``@measured`` (the default) the measured image points, ``@predicted`` the inliers'
+model points projected at the consensus pose (see :func:`hullnav.basilisk.frame.measure`).  It is
+part of the spec because it is part of what a Monte Carlo arm compares: ``["hull",
+"hull@predicted"]`` fly the same noise in one campaign, and the tables name the arms so.  The
+``selectOn`` attribute, which said the same, is deprecated (a DeprecationWarning when set; until it
+goes, it is the default of a spec without a suffix).
 """
 
 from __future__ import annotations
+
+import warnings
 
 import numpy as np
 from Basilisk.architecture import messaging, sysModel
@@ -45,7 +54,8 @@ import hullnav
 
 from ._rot import dcm_to_mrp, mrp_to_dcm
 from .features import FeatureModel
-from .frame import measure, parse_method, select_on_of
+from ..core.spec import parse_spec
+from .frame import measure
 
 
 def camera_geometry(chaser, cameraPos_B, sigma_CB):
@@ -86,10 +96,22 @@ class HullnavPoseSensor(sysModel.SysModel):
         self.seed = 0
         self.runId = 0
         self.minPoints = 8
-        self.selectOn = "measured"
+        self._select_on = "measured"   # the deprecated selectOn
         self.frames = []
         self._count = 0
         self._last_pose = None
+
+    @property
+    def selectOn(self) -> str:
+        """Deprecated: say it in the spec, ``method = "hull@predicted"`` (or ``"@measured"``)."""
+        return self._select_on
+
+    @selectOn.setter
+    def selectOn(self, value: str) -> None:
+        warnings.warn("HullnavPoseSensor.selectOn is deprecated and will be removed in the next release; "
+                      "put the points in the method spec: method = 'hull@predicted' (or 'hull@measured')",
+                      DeprecationWarning, stacklevel=2)
+        self._select_on = value
 
     def Reset(self, CurrentSimNanos):
         for name in ("chaserStateInMsg", "targetStateInMsg"):
@@ -97,7 +119,7 @@ class HullnavPoseSensor(sysModel.SysModel):
                 self.bskLogger.error(f"HullnavPoseSensor.{name} is not linked.")
         if not isinstance(self.features, FeatureModel):
             raise hullnav.InvalidInputError("HullnavPoseSensor.features must be a hullnav.basilisk.FeatureModel")
-        parse_method(self.method)
+        parse_spec(self.method, points=True)
         self.frames = []
         self._count = 0
         self._last_pose = None
@@ -117,11 +139,11 @@ class HullnavPoseSensor(sysModel.SysModel):
         f = self._count
         self._count += 1
         rng = np.random.default_rng([int(self.runId), f, int(self.seed)])
-        m, crit = parse_method(self.method)
+        m, crit, points = parse_spec(self.method, points=True)
         res = measure(self.camera, self.features, truth, rng, method=m, criterion=crit, k=self.k,
                       sigma_px=self.sigmaPx, outlier_fraction=self.outlierFraction, threshold_px=self.thresholdPx,
                       time_budget=self.frameBudget if self.budgetLimitsSearch else None, seed=f, min_points=self.minPoints, prior=self._last_pose,
-                      select_on=select_on_of(self.method, self.selectOn))
+                      select_on=points or self._select_on)
         if res.valid:
             self._last_pose = res.pose
         rec = {"t": CurrentSimNanos * 1e-9, "frame": f, "truth": truth, "result": res,

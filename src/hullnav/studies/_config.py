@@ -6,6 +6,7 @@ from ..core.errors import InvalidInputError
 from ..core.model import Camera
 from ..core.select import methods
 from ..core.sensor import PAPER_SENSOR
+from ..core.spec import parse_spec
 
 
 class SensorCamera:
@@ -22,16 +23,19 @@ WIDTH = int(PAPER_SENSOR["width"])
 HEIGHT = int(PAPER_SENSOR["height"])
 
 
-def split_spec(spec: str) -> tuple[str, str]:
-    """'method' or 'method:criterion' (e.g. 'exchange:gdop')."""
-    name, _, crit = spec.partition(":")
-    return name, crit or "pdop"
+def _method_of(spec) -> str | None:
+    """The method a spec names (:func:`hullnav.core.spec.parse_spec`), or None when it does not parse."""
+    try:
+        return parse_spec(spec).method
+    except InvalidInputError:
+        return None
 
 
 def available_methods(requested) -> list[str]:
+    """The specs of ``requested`` whose method exists (in order); raises when none does."""
     have = methods()
-    out = [m for m in requested if split_spec(m)[0] in have]
-    missing = [m for m in requested if split_spec(m)[0] not in have]
+    out = [m for m in requested if _method_of(m) in have]
+    missing = [m for m in requested if _method_of(m) not in have]
     if missing and not out:
         raise InvalidInputError(f"no such selection method(s): {', '.join(missing)}")
     return out

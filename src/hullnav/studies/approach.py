@@ -28,6 +28,7 @@ import numpy as np
 from ..core.errors import HullnavError, InvalidInputError
 from ..core.estimate import estimate_pose
 from ..core.model import Camera, Pose, dop, project
+from ..core.spec import parse_spec
 from ._config import FOCAL_MM, HEIGHT, PIXEL_UM, WIDTH, SensorCamera, available_methods
 from ..image.pipeline import select_from_image
 from ..image.robust import reject_outliers
@@ -67,7 +68,7 @@ class ApproachConfig(SensorCamera):
     def pose(self, frame: int) -> Pose:
         r = self.ranges()[frame]
         att = np.array(self.attitude0_deg) + frame * np.array(self.rate_deg)
-        return Pose.from_euler([self.offset[0] * r, self.offset[1] * r, r], list(att))
+        return Pose.from_euler([self.offset[0] * r, self.offset[1] * r, r], list(att), degrees=True)
 
 
 def target_points(cfg: ApproachConfig) -> np.ndarray:
@@ -102,6 +103,7 @@ def run_approach(cfg: ApproachConfig = ApproachConfig(), methods=DEFAULT_METHODS
     if not (cfg.start_m > 0 and cfg.end_m > 0):
         raise InvalidInputError("ranges must be > 0")
     methods = available_methods(methods)
+    specs = {m: parse_spec(m) for m in methods}
     cam, pts = cfg.camera(), target_points(cfg)
     ranges = cfg.ranges()
     keys = ("rms_position_m", "predicted_position_m", "rms_attitude_rad", "predicted_attitude_rad", "k",
@@ -136,8 +138,8 @@ def run_approach(cfg: ApproachConfig = ApproachConfig(), methods=DEFAULT_METHODS
                 a = acc[m]
                 try:
                     t1 = time.perf_counter()
-                    sel = select_from_image(cam, P, xy, m, pose=cons.pose, inliers=cons.mask, sigma_px=cfg.sigma_px,
-                                            seed=trial)
+                    sel = select_from_image(cam, P, xy, specs[m].method, criterion=specs[m].criterion, pose=cons.pose,
+                                            inliers=cons.mask, sigma_px=cfg.sigma_px, seed=trial)
                     tsel = time.perf_counter() - t1
                     idx = sel.indices
                     init = {"consensus": cons.pose, "cold": None, "tracking": prev[m][trial]}[cfg.init]

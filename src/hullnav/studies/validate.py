@@ -23,7 +23,8 @@ from pathlib import Path
 import numpy as np
 
 from ..core.errors import HullnavError, InvalidInputError
-from ._config import FOCAL_MM, HEIGHT, PIXEL_UM, WIDTH, available_methods, split_spec as _split
+from ..core.spec import parse_spec
+from ._config import FOCAL_MM, HEIGHT, PIXEL_UM, WIDTH, available_methods
 
 DEFAULT_METHODS = ("hull", "exchange", "exchange:gdop", "all")
 DEFAULT_SIGMAS = (0.1, 0.25, 0.5, 1, 2, 4, 8)
@@ -72,7 +73,7 @@ def validation_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator)
     cam = camera_of(cfg)
     pts = draw_points(exp["target"], exp["n"], rng)
     pose6 = draw_pose(exp, rng)
-    pose = Pose.from_euler(pose6[:3], pose6[3:])
+    pose = Pose.from_euler(pose6[:3], pose6[3:], degrees=True)
     posed = dict(zip(("tx", "ty", "tz", "phi", "theta", "psi"), pose6))
     xy_true = project(cam, pose, pts).xy
     noise = rng.standard_normal(xy_true.shape)   # one draw, shared by every method and noise level
@@ -157,7 +158,7 @@ def campaign_config(sc: Scenario, methods=DEFAULT_METHODS, trials: int = 1000, s
     mdefs: dict = {}
 
     def label(spec, init, sigma):
-        name, crit = _split(spec)
+        name, crit, _ = parse_spec(spec)
         ln = lab[spec] + ("" if init == "truth" else f"-{init}") \
             + ("" if float(sigma) == float(sc.sigma_px) else f"-s{_num_label(sigma)}")
         mdefs.setdefault(ln, {"method": name, "criterion": crit,
