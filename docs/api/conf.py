@@ -82,6 +82,10 @@ nitpick_ignore_regex = [
     # module constant MEASURED_HULL_TOL_PX, which is not public; remove this line once it is a
     # literal there (or public).
     ("py:data", "MEASURED_HULL_TOL_PX"),
+    # hullnav.select's docstring (src/hullnav/core/select.py) refers to method_options, a function of
+    # hullnav.core.select that is not in hullnav.__all__: remove once it is public (and listed in
+    # index.rst) or the docstring names it as a literal.
+    ("py:func", "method_options"),
 ]
 
 html_theme = "pydata_sphinx_theme"
@@ -93,8 +97,10 @@ html_show_sourcelink = False
 
 def _strip_self(app, what, name, obj, options, signature, return_annotation):
     """nanobind writes ``self`` into a constructor's signature; a class signature has none."""
-    if what in ("class", "exception") and signature and signature.startswith("(self"):
-        signature = "(" + signature[len("(self") :].lstrip(", ")
+    if what in ("class", "exception") and signature:
+        # one line per overload
+        lines = ["(" + s[len("(self") :].lstrip(", ") if s.startswith("(self") else s for s in signature.split("\n")]
+        signature = "\n".join(lines)
     return signature, return_annotation
 
 
