@@ -96,11 +96,12 @@ html_show_sourcelink = False
 
 
 def _strip_self(app, what, name, obj, options, signature, return_annotation):
-    """nanobind writes ``self`` into a constructor's signature; a class signature has none."""
-    if what in ("class", "exception") and signature:
-        # one line per overload
-        lines = ["(" + s[len("(self") :].lstrip(", ") if s.startswith("(self") else s for s in signature.split("\n")]
-        signature = "\n".join(lines)
+    """nanobind writes ``self`` into a constructor's signature; a class signature has none.
+
+    Sphinx passes only the first signature through this event, so an overloaded constructor's
+    later signatures keep nanobind's ``self``."""
+    if what in ("class", "exception") and signature and signature.startswith("(self"):
+        signature = "(" + signature[len("(self") :].lstrip(", ")
     return signature, return_annotation
 
 
