@@ -140,12 +140,12 @@ constexpr const char* from_opencv = R"(Camera from OpenCV's intrinsics.
 Parameters
 ----------
 K : array_like, shape (3, 3)
-    ``[[fx, s, cx], [0, fy, cy], [0, 0, 1]]``.
+    The camera matrix ``[[fx, s, cx], [0, fy, cy], [0, 0, 1]]``.
 dist : array_like or None
     The distortion vector (k1, k2, p1, p2[, k3[, k4, k5, k6]]) as ``cv2.calibrateCamera`` returns
     it ((n,), (1, n) or (n, 1)), or None for none. Thin-prism and tilt terms are not modelled.
 image_size : tuple of float
-    (width, height) in pixels, both > 0.
+    The image size (width, height) in pixels, both > 0.
 
 Returns
 -------
@@ -164,9 +164,9 @@ Returns
 K : numpy.ndarray, shape (3, 3)
     The camera matrix.
 dist : numpy.ndarray, shape (5,) or (8,)
-    (k1, k2, p1, p2, k3[, k4, k5, k6]); 8 values only when a rational term is non-zero.
+    The distortion coefficients (k1, k2, p1, p2, k3[, k4, k5, k6]); 8 values only when a rational term is non-zero.
 image_size : tuple of float
-    (width, height) in pixels.
+    The image size (width, height) in pixels.
 )";
 
 constexpr const char* undistort_points = R"(Centred pixels to normalised undistorted coordinates.
@@ -179,7 +179,7 @@ xy : numpy.ndarray, shape (n, 2)
 Returns
 -------
 numpy.ndarray, shape (n, 2)
-    (x_c / z_c, y_c / z_c); NaN where the distortion model cannot be inverted.
+    The coordinates (x_c / z_c, y_c / z_c); NaN where the distortion model cannot be inverted.
 )";
 
 constexpr const char* distort_points = R"(Normalised coordinates to centred pixels, through skew and distortion.
@@ -236,9 +236,9 @@ constexpr const char* from_matrix = R"(Pose from a position and a rotation matri
 Parameters
 ----------
 position : array_like, shape (3,)
-    t, metres: the target origin in the camera frame.
+    Position t, metres: the target origin in the camera frame.
 rotation : array_like, shape (3, 3)
-    R, target to camera (orthonormal, det +1).
+    Rotation R, target to camera (orthonormal, det +1).
 
 Returns
 -------
@@ -257,9 +257,9 @@ The angles are a 3-2-1 sequence of frame rotations, R = R1(phi) R2(theta) R3(psi
 Parameters
 ----------
 position : array_like, shape (3,)
-    t, metres: the target origin in the camera frame.
+    Position t, metres: the target origin in the camera frame.
 angles : array_like, shape (3,)
-    (phi, theta, psi), in degrees or radians as `degrees` says.
+    The angles (phi, theta, psi), in degrees or radians as `degrees` says.
 degrees : bool, optional
     True: `angles` are degrees; False: radians (scipy's ``Rotation.from_euler`` convention).
     Not giving it reads degrees and emits a DeprecationWarning: the default becomes False
@@ -282,9 +282,9 @@ constexpr const char* from_euler_rad = R"(Deprecated: use ``Pose.from_euler(posi
 Parameters
 ----------
 position : array_like, shape (3,)
-    t, metres.
+    Position t, metres.
 angles_rad : array_like, shape (3,)
-    (phi, theta, psi), radians.
+    The angles (phi, theta, psi), radians.
 
 Returns
 -------
@@ -296,9 +296,9 @@ constexpr const char* from_quaternion = R"(Pose from a position and a unit quate
 Parameters
 ----------
 position : array_like, shape (3,)
-    t, metres: the target origin in the camera frame.
+    Position t, metres: the target origin in the camera frame.
 quaternion : array_like, shape (4,)
-    (w, x, y, z), Hamilton convention, rotating target-frame vectors into the camera frame.
+    The quaternion (w, x, y, z), Hamilton convention, rotating target-frame vectors into the camera frame.
 
 Returns
 -------

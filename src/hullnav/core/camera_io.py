@@ -125,6 +125,7 @@ def read_camera(path) -> Camera:
     Returns
     -------
     Camera
+        The camera the file describes.
 
     Raises
     ------

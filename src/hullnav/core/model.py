@@ -146,7 +146,7 @@ def _sigma(sigma_px, m: int):
 class Projection:
     """Image coordinates of target points and their visibility (returned by :func:`project`).
 
-    Attributes
+    Parameters
     ----------
     xy : numpy.ndarray, shape (m, 2)
         Image coordinates in the convention :func:`project` was asked for; rows of points behind
@@ -238,7 +238,7 @@ def jacobian(camera: Camera, pose: Pose, points, *, attitude: str = "euler",
     Returns
     -------
     numpy.ndarray, shape (m, 2, 6)
-        d(x, y) / d(t, a) per point, pixels per metre and per radian.
+        The derivatives d(x, y) / d(t, a) per point, pixels per metre and per radian.
 
     Raises
     ------
