@@ -435,6 +435,23 @@ void fill_extra(PySelection& res, const SelectSettings& s, bool dop_aware) {
   }
 }
 
+// max-area's dynamic programme takes (k + 1) x m doubles and as many integers from the workspace (k = m
+// for the hull size): refused above this many entries (512 MiB, issue #13) before anything is allocated.
+constexpr std::int64_t kMaxAreaEntries = std::int64_t(1) << 25;
+
+void check_max_area_memory(const SelectSettings& s, std::int64_t m) {
+  if (s.method != Method::max_area) return;
+  const std::int64_t kk = (s.k <= 0 || s.k > m) ? m : s.k;
+  const double entries = (static_cast<double>(kk) + 1) * static_cast<double>(m);
+  if (entries <= static_cast<double>(kMaxAreaEntries)) return;
+  char gib[32];
+  std::snprintf(gib, sizeof gib, "%.1f", entries * 16 / 1073741824.0);
+  const std::string ms = std::to_string(m), lim = std::to_string(kMaxAreaEntries);
+  throw InvalidInput("method 'max-area' with " + ms + " points and k=" + (s.k == 0 ? "None" : std::to_string(s.k)) +
+                     " needs (k + 1) x " + ms + " workspace entries (" + gib + " GiB), more than the limit of " + lim +
+                     " (512 MiB); pass a smaller k (k * points <= " + lim + "), or use method='exchange'");
+}
+
 bool is_dop_aware(Method m) {
   return m == Method::exchange || m == Method::optimal || m == Method::brute_force || m == Method::relaxation ||
          m == Method::greedy;
@@ -495,6 +512,7 @@ void register_select_call(nb::module_& m) {
         const auto t_entry = std::chrono::steady_clock::now();  // time_limit counts from here
         check_settings(settings);
         const SelectInput in = make_input(cam, pose, pts, sigma, image_xy, candidates);
+        check_max_area_memory(settings, in.m);
         return run_engine(in, settings, t_entry);
       },
       nb::arg("camera"), nb::arg("pose"), nb::arg("points"), nb::arg("settings"), nb::arg("sigma").none() = nb::none(),

@@ -70,6 +70,24 @@ _OPTION_SET = frozenset(OPTIONS)
 _DEFAULTS = SelectSettings()
 
 
+def _templates() -> dict:
+    """{(method, criterion): SelectSettings with those two set}, for every name and enum member: a
+    constant table built here once (setting an enum field through nanobind costs about 1 us, copying
+    a struct a third of that).  Not a cache: nothing a call passes is ever stored."""
+    out = {}
+    for mk, mv in _METHOD.items():
+        for ck, cv in _CRIT.items():
+            t = SelectSettings()
+            t.method, t.criterion = mv, cv
+            out[mk, ck] = t
+    return out
+
+
+_TEMPLATES = _templates()
+#: The templates a call may pass to the engine as they are (never mutated; random needs a fresh seed).
+_AS_IS = {key: t for key, t in _TEMPLATES.items() if t.method is not Method.random}
+
+
 def methods() -> dict[str, str]:
     """The selection methods: {name: one-line description, then the options it reads}.
 
@@ -173,17 +191,14 @@ def _set(s: SelectSettings, name: str, value) -> None:
 def _settings(method, k, criterion, options: dict, who: str) -> SelectSettings:
     """Keywords -> SelectSettings (types and names; the ranges are the C++ check()'s).  Nothing is
     remembered between calls: the same keywords give the same settings or the same error."""
-    s = SelectSettings()
     try:
-        m = _METHOD.get(method)
-    except TypeError:
-        m = None
-    s.method = m if m is not None else _enum(_METHOD, method, "method")
-    try:
-        c = _CRIT.get(criterion)
-    except TypeError:
-        c = None
-    s.criterion = c if c is not None else _enum(_CRIT, criterion, "criterion")
+        base = _TEMPLATES.get((method, criterion))
+    except TypeError:   # an unhashable method or criterion
+        base = None
+    if base is None:
+        _enum(_METHOD, method, "method")
+        _enum(_CRIT, criterion, "criterion")
+    s = SelectSettings(base)
     if k is not None:
         s.k = _k(k)
     for name, value in options.items():
@@ -223,35 +238,12 @@ def select_settings(method="hull", k: int | None = None, criterion="pdop", **opt
     return s
 
 
-#: max-area's dynamic programme takes (k + 1) x m doubles and as many integers from the workspace
-#: (sized for k = m when k is None): at most this many entries, 512 MiB (the memory bound of issue #13).
-MAX_AREA_ENTRIES = 1 << 25
-
-
-def _check_max_area_memory(k, m) -> None:
-    kk = m if k is None or not 0 < k <= m else int(k)
-    if (kk + 1) * m > MAX_AREA_ENTRIES:
-        need = (kk + 1) * m * 16 / 2 ** 30
-        raise InvalidInputError(
-            f"method 'max-area' with {m} points and k={'None' if k is None else k} needs (k + 1) x {m} workspace "
-            f"entries ({need:.1f} GiB), more than the limit of {MAX_AREA_ENTRIES} (512 MiB); pass a smaller k "
-            f"(k * points <= {MAX_AREA_ENTRIES}), or use method='exchange'")
-
-
 def sigma_rows(sigma_px, m: int):
     """sigma_px for the engine: None for a scalar (it scales every DOP alike: the selection and its
     per-pixel DOP do not depend on it), else the checked (m,) array."""
     if type(sigma_px) is float and SIGMA_MIN <= sigma_px <= SIGMA_MAX:
         return None
     return _sigma(sigma_px, m)[1]
-
-
-def engine_call(camera, pose, pts: np.ndarray, s: SelectSettings, sigma, **arrays) -> Selection:
-    """The one call into the engine (select and select_from_image): max-area's memory bound, then
-    ``_core.select`` (which runs the C++ check() on the settings)."""
-    if s.method is Method.max_area:
-        _check_max_area_memory(None if s.k == 0 else s.k, pts.shape[0])
-    return _core.select(camera, pose, pts, s, sigma, **arrays)
 
 
 def check_options(method, k=None, criterion="pdop", *, who: str = "select", **options) -> None:
@@ -311,5 +303,12 @@ def select(camera: Camera, pose: Pose, points, method="hull", k: int | None = No
     if type(camera) is not Camera or type(pose) is not Pose:
         _check(camera, pose)
     pts = as_points(points)
-    s = _settings(method, k, criterion, options, "select")
-    return engine_call(camera, pose, pts, s, sigma_rows(sigma_px, pts.shape[0]))
+    s = None
+    if k is None and not options:
+        try:
+            s = _AS_IS.get((method, criterion))
+        except TypeError:
+            pass
+    if s is None:
+        s = _settings(method, k, criterion, options, "select")
+    return _core.select(camera, pose, pts, s, sigma_rows(sigma_px, pts.shape[0]))

@@ -24,7 +24,7 @@ from .. import _core
 from ..core.errors import InvalidInputError, TooFewPointsError
 from ..core.estimate import PoseEstimate, estimate_pose
 from ..core.model import Camera, Pose
-from ..core.select import Selection, _set, _settings, engine_call, min_points, sigma_rows
+from ..core.select import Selection, _set, _settings, min_points, sigma_rows
 from .robust import Consensus, _check_inputs, reject_outliers
 
 #: Default hull tolerance on *measured* image points (px): see docs/cameras.md.  Sub-pixel corner
@@ -126,7 +126,7 @@ def select_from_image(camera: Camera, points, image_xy, method="hull", k: int | 
         raise TooFewPointsError(f"need at least {need} candidate correspondences, got {len(cand)} of {m}")
     if pose is None:
         pose = estimate_pose(camera, pts[cand], xy[cand], sigma_px=1.0, warn=False).pose
-    sel = engine_call(camera, pose, pts, s, sig, image_xy=_hull_coordinates(camera, xy), candidates=cand)
+    sel = _core.select(camera, pose, pts, s, sig, image_xy=_hull_coordinates(camera, xy), candidates=cand)
     sel.extra["n_candidates"] = int(len(cand))
     return sel
 
