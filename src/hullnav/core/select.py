@@ -279,7 +279,7 @@ def select(camera: Camera, pose: Pose, points, method="hull", k: int | None = No
         Image noise (px); per point it weights the rows.
     **options
         The fields of :class:`SelectSettings` by name (docs/selection.md has the table;
-        :func:`method_options` says which a method reads): ``certify`` (add a proven lower bound,
+        :func:`methods` says which a method reads): ``certify`` (add a proven lower bound,
         ``.lower_bound``, ``.gap``), ``time_limit`` (s, finite > 0, or None: the whole call is
         bounded; a stopped search returns its best subset with status "time_limit"), ``gap_tol``
         (optimal), ``seed`` (random; None: fresh entropy), ``threads`` (brute-force; default 1,
