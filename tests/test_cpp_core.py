@@ -44,7 +44,7 @@ def _check(exe_path):
     res = parse(run(exe_path, input=scenario_text(cam, pos, ang, pts)))
     assert res["status"] == [0, 0, 0]
     assert res["allocations"] == [0], "the computation path allocated on the heap"
-    pose = hullnav.Pose.from_euler_rad(pos, ang)
+    pose = hullnav.Pose.from_euler(pos, ang, degrees=False)
     d = hullnav.dop(cam, pose, pts)
     np.testing.assert_allclose(res["dop"], [d.pdop, d.adop, d.gdop], rtol=1e-12)
     P = np.array(res["points"])

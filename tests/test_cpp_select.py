@@ -40,7 +40,7 @@ def check(exe):
     out = run(exe, input=text(probs))
     blocks = out.split("problem ")[1:]
     assert len(blocks) == len(probs)
-    pose = hullnav.Pose.from_euler_rad(POS, ANG)
+    pose = hullnav.Pose.from_euler(POS, ANG, degrees=False)
     crits = ["pdop", "adop", "gdop", "logdet"]
     for (pts, k, crit), blk in zip(probs, blocks):
         lines = blk.strip().splitlines()
