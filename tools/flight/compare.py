@@ -170,7 +170,7 @@ def python_reference(fr: Frame) -> dict:
     import hullnav
 
     cam = hullnav.Camera.paper()
-    pose = hullnav.Pose.from_euler_rad(fr.t, fr.angles)
+    pose = hullnav.Pose.from_euler(fr.t, fr.angles, degrees=False)
     pts = np.array(fr.points).reshape(-1, 3)
     per_point = bool(fr.spec["per_point_sigma"])
     sig = np.array(fr.sigma) if per_point else 1.0
