@@ -136,9 +136,13 @@ def _enum(table: dict, value, name: str):
     return r
 
 
+_K_MAX = 1 << 62   # beyond any point count: a larger k becomes this (the engine says it exceeds them, or clamps)
+_RANDOM = frozenset(n for n, v in _METHOD.items() if v is Method.random)
+
+
 def _k(k) -> int:
     if (type(k) is int or isinstance(k, np.integer)) and k >= 1:
-        return min(int(k), 1 << 62)   # beyond any point count: the engine says k exceeds them (or clamps)
+        return min(int(k), _K_MAX)
     raise InvalidInputError(f"k must be None (the hull size) or an integer >= 1, got {k!r}")
 
 
@@ -200,7 +204,7 @@ def _settings(method, k, criterion, options: dict, who: str) -> SelectSettings:
         _enum(_CRIT, criterion, "criterion")
     s = SelectSettings(base)
     if k is not None:
-        s.k = _k(k)
+        s.k = k if type(k) is int and 0 < k < _K_MAX else _k(k)
     for name, value in options.items():
         if name not in _OPTION_SET:
             unknown = sorted(n for n in options if n not in _OPTION_SET)
@@ -208,7 +212,7 @@ def _settings(method, k, criterion, options: dict, who: str) -> SelectSettings:
                                     f"valid options: {', '.join(OPTIONS)}")
         if value is not None or name != "seed":
             _set(s, name, value)
-    if s.method is Method.random and options.get("seed") is None:
+    if method in _RANDOM and options.get("seed") is None:
         s.seed = secrets.randbits(64)   # seed=None: fresh entropy (a fixed seed repeats the draw)
     return s
 
