@@ -336,8 +336,8 @@ void fuzz_select(Src& s) {
   if (no_limit && set.method == Method::optimal && m > 16 && set.max_nodes == 0) set.max_nodes = 3000;
 
   // the workspace: exact, or short by one element of one kind, or empty; its regions in separate
-  // heap blocks of exactly those sizes (ASan reports an access past any region), or (shortk 4..7)
-  // carved from one heap block of exactly their bytes (SelectWorkspace::carve; shortk 4: one byte
+  // heap blocks of exactly those sizes (ASan reports an access past any region), or (shortk 3..7)
+  // carved from one heap block of exactly their bytes (SelectWorkspace::carve; shortk 3: one byte
   // short, so carve gives the empty workspace)
   const SelectWorkspaceSize need = select_workspace_size(set, m);
   SelectWorkspaceSize have = need;
@@ -346,9 +346,8 @@ void fuzz_select(Src& s) {
   if (shortk == 0 && need.doubles) { have.doubles -= 1; is_short = true; }
   if (shortk == 1 && need.ints) { have.ints -= 1; is_short = true; }
   if (shortk == 2 && need.hull_points) { have.hull_points -= 1; is_short = true; }
-  if (shortk == 3 && (need.doubles || need.ints)) { have = SelectWorkspaceSize{}; is_short = true; }
-  const bool carved = shortk >= 4 && shortk <= 7;
-  const bool carve_short = shortk == 4 && (need.doubles || need.ints);
+  const bool carved = shortk >= 3 && shortk <= 7;
+  const bool carve_short = shortk == 3 && (need.doubles || need.ints);
   if (carve_short) is_short = true;
   // malloc's blocks are aligned for every region: the regions' bytes without bytes()'s padding
   const std::size_t exact_bytes = have.bytes() - 3 * (SelectWorkspaceSize::kMaxAlign - 1);
