@@ -623,13 +623,19 @@ void fuzz_hull(Src& s) {
       } while (ref.p[pos] != hv.p[j] && walked < href);
       CHECK(ref.p[pos] == hv.p[j], "simplify_hull: not a cyclically ordered subset of the hull");
     }
-    // nothing left within tol of its neighbours' line (the documented postcondition, same formula)
-    if (cnt > 3 && tol > 0.0) {  // tol = 0: the exact hull, unchanged (tiny coordinates underflow cr to 0)
+    // nothing left within max(tol, rounding) of its neighbours' line (the documented postcondition, the
+    // same formula: coordinates divided by the exact hull's scale S, tolerance max(tol / S, kHullRoundingTol))
+    double S = 0.0;
+    for (std::int64_t j = 0; j < href; ++j)
+      S = std::max(S, std::max(std::fabs(P.x(ref.p[j])), std::fabs(P.y(ref.p[j]))));
+    if (cnt > 3 && S > 0.0 && std::isfinite(S)) {
+      const double inv = 1.0 / S, rtol = std::max(tol * inv, kHullRoundingTol);
       for (std::int64_t j = 0; j < cnt; ++j) {
         const std::int64_t a = hv.p[(j + cnt - 1) % cnt], b = hv.p[j], c = hv.p[(j + 1) % cnt];
-        const double ux = P.x(c) - P.x(a), uy = P.y(c) - P.y(a), vx = P.x(b) - P.x(a), vy = P.y(b) - P.y(a);
+        const double ux = (P.x(c) - P.x(a)) * inv, uy = (P.y(c) - P.y(a)) * inv;
+        const double vx = (P.x(b) - P.x(a)) * inv, vy = (P.y(b) - P.y(a)) * inv;
         const double L = std::hypot(ux, uy), cr = std::fabs(ux * vy - uy * vx);
-        CHECK(!(!(L > 0.0) ? std::hypot(vx, vy) <= tol : cr <= tol * L), "simplify_hull: a kept vertex within tol");
+        CHECK(!(!(L > 0.0) ? std::hypot(vx, vy) <= rtol : cr <= rtol * L), "simplify_hull: a kept vertex within tol");
       }
     }
   }

@@ -183,7 +183,7 @@ int main() {
   expect(jac_err < 1e-6, "jacobian_vs_finite_differences_euler", jac_err);
   expect(jac_err_rv < 1e-6, "jacobian_vs_finite_differences_rotvec", jac_err_rv);
   expect(undist_err < 1e-12, "undistort_inverts_distort", undist_err);
-  expect(h_tol0 == h_exact, "hull_tol_zero_is_exact_hull", double(h_tol0));
+  expect(h_exact > 4 && h_tol0 == 4, "hull_tol_zero_drops_rounding_vertices", double(h_tol0));
   expect(h_tol == 4, "hull_tol_grid_has_4_corners", double(h_tol));
   expect(s_est == Status::ok && est_err < 1e-9, "cold_start_distorted_pixels", est_err);
   expect(s_est3 == Status::ok && est3_err < 1e-9, "three_points_with_initial", est3_err);

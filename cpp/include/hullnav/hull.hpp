@@ -474,27 +474,44 @@ inline Status convex_hull(const double* xy, std::int64_t n, HullMethod method, s
 }
 
 // ---- tolerance for noisy hulls ---------------------------------------------------------------
+// Rounding level of simplify_hull, relative to the hull's coordinate scale.  Measured: the
+// projections of exactly collinear grid edges (6x5, 10x8, 4x4 planar grids, 900 random poses of the
+// paper's camera) sit up to 3.9e-16 of the scale off their neighbours' line; 1e-12 leaves a margin
+// of 2 500 and is 1e-9 px on a 1000 px image, far below any detector's noise.
+constexpr double kHullRoundingTol = 1e-12;
+
 // Drop hull vertices that lie within `tol` (same units as xy, e.g. pixels) of the line through
 // their two neighbours, in place on the hull `out[0..count)` from convex_hull.  Passes run round
 // the polygon (each vertex judged against its current neighbours) until a full pass drops nothing,
 // so on return every remaining vertex is farther than tol from the line through its neighbours.
-// At least three vertices are kept.  tol <= 0 (or a hull of <= 3 vertices) changes nothing: the
-// strict, exact hull.  The result is still counter-clockwise and starts at its lowest-x (then
+// At least three vertices are kept.  Whatever tol (0 included), a vertex within kHullRoundingTol x
+// the hull's coordinate scale (its largest |x| or |y|) of its neighbours' line is dropped too: that
+// is rounding, not geometry (the projections of an exactly collinear target edge come out strictly
+// convex by about 1e-16 of the coordinates, which the exact predicates honour), so the hull of an
+// exactly collinear edge keeps only its end points while the hull of points in general position is
+// unchanged.  The result is still counter-clockwise and starts at its lowest-x (then
 // lowest-y) vertex.  The kept vertices are a subset of the exact hull's, chosen by floating-point
 // distances; everything the exact predicates decided (which points are on the hull) stands.
 // Several drops along one nearly straight run may together move the boundary by more than tol.
 inline Status simplify_hull(const double* xy, std::int64_t* out, std::int64_t& count, double tol,
                             std::int64_t row_stride = 2, std::int64_t col_stride = 1) {
   if (!(tol >= 0.0) || !std::isfinite(tol)) return Status::invalid_input;
-  if (tol == 0.0 || count <= 3) return Status::ok;
+  if (count <= 3) return Status::ok;
   auto X = [&](std::int64_t i) { return xy[i * row_stride]; };
   auto Y = [&](std::int64_t i) { return xy[i * row_stride + col_stride]; };
+  // the coordinate scale: distances are judged on coordinates divided by it (no underflow of tiny
+  // coordinates), against the larger of tol and the rounding level
+  double S = 0.0;
+  for (std::int64_t j = 0; j < count; ++j) S = std::max(S, std::max(std::abs(X(out[j])), std::abs(Y(out[j]))));
+  if (!(S > 0.0) || !std::isfinite(S)) return Status::ok;
+  const double inv = 1.0 / S;
+  const double rtol = std::max(tol * inv, kHullRoundingTol);  // in units of S
   auto near_line = [&](std::int64_t a, std::int64_t b, std::int64_t c) {
-    const double ux = X(c) - X(a), uy = Y(c) - Y(a);
-    const double vx = X(b) - X(a), vy = Y(b) - Y(a);
+    const double ux = (X(c) - X(a)) * inv, uy = (Y(c) - Y(a)) * inv;
+    const double vx = (X(b) - X(a)) * inv, vy = (Y(b) - Y(a)) * inv;
     const double L = std::hypot(ux, uy);
     const double cr = std::abs(ux * vy - uy * vx);
-    return !(L > 0.0) ? std::hypot(vx, vy) <= tol : cr <= tol * L;
+    return !(L > 0.0) ? std::hypot(vx, vy) <= rtol : cr <= rtol * L;
   };
   for (bool changed = true; changed && count > 3;) {
     changed = false;
