@@ -23,6 +23,9 @@
 
 namespace hullnav {
 
+// Points each perturbation restart drops and re-grows (see ExchangeRun::run_restarts).
+constexpr std::int64_t kRestartDrop = 3;
+
 // S, member, order (3n), the second track of the restarts (k <= n), the relaxation start (2n)
 constexpr std::size_t exchange_workspace_ints(std::int64_t n) { return static_cast<std::size_t>(6 * n); }
 constexpr std::size_t exchange_workspace_doubles(std::int64_t n, std::int64_t k) {
@@ -333,9 +336,14 @@ struct ExchangeRun {
   // Perturbation restarts (bit 8; iterated local search) on two tracks: odd restarts from the best
   // start's local optimum, even ones from the second-best start's (when there is one; measured: on
   // two-lines n = 60 the restarts from the best start stayed 0.3 % above the optimum that restarts
-  // from the forward start reach).  Each restart drops q = 1..3 members of its track's subset
-  // chosen by a fixed-seed LCG, re-grows q points by greedy forward selection (the dropped points
-  // excluded), searches again, and replaces the track's subset when better.  Deterministic.
+  // from the forward start reach).  Each restart drops q = kRestartDrop = 3 members of its track's
+  // subset (fewer when k or n - k is smaller) chosen by a fixed-seed LCG, re-grows q points by greedy
+  // forward selection (the dropped points excluded), searches again, and replaces the track's subset
+  // when better.  Deterministic.  Measured (benchmarks/bench_exchange_defaults.py, 13 families,
+  // n = 60 and 200, 12 instances each, k = hull size): the restarts that found a better subset were
+  // almost all the q = 3 ones of the former 1, 2, 3 cycle; 3 restarts of q = 3 (the default) end
+  // as close to the optimum (worst family mean zeta 1.00026, max 1.0019) as the 8 of the cycle
+  // (1.00030, 1.0036) at about half their cost; 4 reach 1.00018 / 1.00075 (docs/benchmarks.md).
   void run_restarts() {
     std::uint64_t x = 0x9E3779B97F4A7C15ull ^ static_cast<std::uint64_t>(P.n * 131 + k);
     auto rnd = [&](std::int64_t m) {
@@ -347,7 +355,7 @@ struct ExchangeRun {
         last = Status::time_limit;
         break;
       }
-      const std::int64_t q = std::min<std::int64_t>(1 + t % 3, std::min<std::int64_t>(k - 1, P.n - k));
+      const std::int64_t q = std::min<std::int64_t>(kRestartDrop, std::min<std::int64_t>(k - 1, P.n - k));
       const bool second = (t & 1) && phi2 < std::numeric_limits<double>::infinity();
       const std::int64_t* base = second ? S2 : R.idx;
       for (std::int64_t i = 0; i < P.n; ++i) member[i] = 0;
@@ -355,7 +363,7 @@ struct ExchangeRun {
         S[j] = base[j];
         member[S[j]] = 1;
       }
-      std::int64_t dropped[3];
+      std::int64_t dropped[kRestartDrop];
       for (std::int64_t d = 0; d < q; ++d) {  // move q random members to the end, then cut them
         const std::int64_t j = rnd(k - d);
         std::swap(S[j], S[k - 1 - d]);
