@@ -25,6 +25,7 @@
 // a thread that cannot start is reported as Status::thread_error, never thrown.
 #pragma once
 
+#include <algorithm>
 #include <cstdint>
 #include <limits>
 
@@ -319,14 +320,9 @@ inline double time_left(const SelectSettings& set, std::chrono::steady_clock::ti
 // The algorithms' options from the settings (each algorithm reads the fields it documents).
 inline SelectOptions method_options(const SelectSettings& set, std::chrono::steady_clock::time_point t_call) {
   SelectOptions o;
+  static_cast<SelectSettings&>(o) = set;  // the settings as given; then what this run derives:
   o.time_limit_s = time_left(set, t_call);
-  o.gap_tol = set.gap_tol;
-  o.restarts = set.restarts;
   o.threads = set.method == Method::brute_force ? resolve_threads(set.threads) : 1;
-  o.max_nodes = set.max_nodes;
-  o.direction = set.direction;
-  o.max_iter = set.max_iter;
-  o.rel_tol = set.rel_tol;
   return o;
 }
 
@@ -529,7 +525,21 @@ inline double certificate_phi(const SelectSettings& set, const SelectProblem& P,
   return is_trace(set.criterion) ? 0.0 : -std::numeric_limits<double>::infinity();  // always valid
 }
 
-// Certify: the bound (the method's own, or with certify the relaxation's) and the gap.
+// phi of all n candidates together: a lower bound on phi of every subset (adding a point never
+// increases phi), always finite where a selection exists, so a certificate is finite even when a
+// time or node limit stopped the relaxation before its first bound (issue #22, bug 4).  One pass
+// over the rows; -inf when the candidates' information is singular (it cannot be: the selection's
+// is not).
+inline double all_points_phi(const SelectProblem& P, Buffers& B) {
+  for (std::int64_t i = 0; i < P.n; ++i) B.flag[i] = i;
+  Mat6 G;
+  double phi;
+  if (evaluate_subset(P, B.flag, P.n, G, phi) != Status::ok) return -std::numeric_limits<double>::infinity();
+  return phi;
+}
+
+// Certify: the bound (the method's own, or with certify the relaxation's, floored by all points' phi)
+// and the gap.
 inline void certify(const SelectSettings& set, const SelectProblem& P, Buffers& B, const MethodRun& run,
                     Status method_st, std::chrono::steady_clock::time_point t_call, SelectOutput& out) {
   double phi_lb = -std::numeric_limits<double>::infinity();
@@ -541,6 +551,7 @@ inline void certify(const SelectSettings& set, const SelectProblem& P, Buffers& 
     out.has_bound = true;
   }
   if (!out.has_bound) return;
+  phi_lb = std::max(phi_lb, all_points_phi(P, B));
   double lb = value_from_phi(set.criterion, phi_lb);
   double gap;
   if (!is_trace(set.criterion)) gap = out.value - lb;

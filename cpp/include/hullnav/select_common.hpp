@@ -53,27 +53,19 @@ struct SelectProblem {
 // every algorithm with Status::invalid_input.
 inline bool time_limit_valid(double t) { return t > 0.0; }  // false for NaN
 
-// Options shared by every algorithm (each reads the fields it documents).
-struct SelectOptions {
-  double time_limit_s = kNoTimeLimit;  // seconds: kNoTimeLimit = none, finite > 0 = a limit; anything
-                                       // else is invalid_input.  Every phase checks the deadline.
-  int threads = 0;                     // brute-force: 0 = hardware concurrency
-  std::int64_t max_nodes = 10000000;   // optimal: node limit (status time_limit when hit)
-  int direction = -1;                  // greedy: +1 forward, -1 backward
+// What an algorithm gets: the caller's SelectSettings (the one settings struct, one set of defaults;
+// each algorithm reads the fields it documents) plus what the engine derives for one method run.
+// The engine fills the inherited time_limit_s with what is left of the call's limit and threads with
+// the resolved thread count (brute force: 0 = hardware concurrency); a direct caller of an algorithm
+// sets them as in SelectSettings.  A new option is a SelectSettings field: nothing to copy here.
+struct SelectOptions : SelectSettings {
   const std::int64_t* initial = nullptr;  // exchange/optimal: a start subset (indices), or nullptr
   std::int64_t n_initial = 0;
   int starts = 0;                      // exchange: bit 1 initial, 2 forward greedy, 4 backward greedy,
                                        // 16 the rounded relaxation, 8 perturbation restarts from the
                                        // two best (0: initial when given, else backward greedy)
-  int restarts = 8;                    // exchange: number of perturbation restarts (bit 8 of starts)
   std::int64_t refactor_every = 32;    // brute-force: fresh factorisation period (and an error
                                        // estimate triggers one earlier: select_brute.hpp)
-  std::int64_t max_iter = 0;           // relaxation: iterations per node (0: automatic)
-  double rel_tol = 1e-7;               // relaxation: stop when (phi - bound) <= rel_tol * phi
-  double gap_tol = 1e-4;               // optimal: relative gap tolerance on the reported criterion
-                                       // (PDOP/ADOP/GDOP: value <= (1 + gap_tol) * optimum; logdet:
-                                       // additive).  0 = proven exact (up to the 1e-10 tie tolerance).
-                                       // Must be finite and >= 0 (else invalid_input).
 };
 
 // Result written by every algorithm.  idx must hold k entries (caller-provided).
