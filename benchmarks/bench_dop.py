@@ -33,7 +33,7 @@ def main(argv=None) -> None:
     cam = hullnav.Camera.paper()
     t = [0.5, 1.0, 10.0]
     a = np.radians([30.0, 10.0, 25.0])
-    pose = hullnav.Pose.from_euler_rad(t, a)
+    pose = hullnav.Pose.from_euler(t, a, degrees=False)
     rng = np.random.default_rng([0, 2019])
     print(f"# hullnav.dop vs NumPy ({platform.processor() or platform.machine()}, numpy {np.__version__})")
     print("| n | hullnav.dop (µs) | NumPy (µs) | NumPy / hullnav |")

@@ -98,7 +98,7 @@ def main():
         for fam in a.families:
             for n in a.n:
                 pts, pos = family(fam, n, np.random.default_rng([n, 2019]))
-                pose = hullnav.Pose.from_euler(pos, [30.0, 10.0, 25.0])
+                pose = hullnav.Pose.from_euler(pos, [30.0, 10.0, 25.0], degrees=True)
                 proj = hullnav.project(CAM, pose, pts)
                 vis = proj.visible
                 t_dop = per_call(lambda: hullnav.dop(CAM, pose, pts[vis]), a.reps)

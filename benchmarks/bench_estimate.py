@@ -21,7 +21,7 @@ except ImportError:  # pragma: no cover
 
 def main() -> None:
     cam = hullnav.Camera.paper()
-    pose = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30, 10, 25])
+    pose = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30, 10, 25], degrees=True)
     K = np.array([[cam.fx, 0, 0], [0, cam.fy, 0], [0, 0, 1.0]])
     rng = np.random.default_rng([0, 6])
     flags = ["SOLVEPNP_ITERATIVE", "SOLVEPNP_SQPNP", "SOLVEPNP_IPPE"] if cv2 else []

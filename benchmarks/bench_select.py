@@ -31,7 +31,7 @@ import numpy as np
 import hullnav
 
 CAM = hullnav.Camera.paper()
-POSE = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30.0, 10.0, 25.0])
+POSE = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30.0, 10.0, 25.0], degrees=True)
 METHODS = ["hull", "max-area", "greedy", "relaxation", "exchange", "optimal", "brute-force"]
 
 

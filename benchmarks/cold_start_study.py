@@ -27,7 +27,7 @@ def trial(t: int, seed: int):
     if planar:
         pts[:, 2] = 0.0
     ang = rng.uniform([-180, -90, -180], [180, 90, 180])
-    pose = Pose.from_euler([rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(6, 30)], ang)
+    pose = Pose.from_euler([rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(6, 30)], ang, degrees=True)
     sigma = float(rng.uniform(0.05, 1.0))
     pr = hullnav.project(cam, pose, pts)
     if not np.all(pr.status <= 1):

@@ -13,7 +13,7 @@ import numpy as np
 import hullnav
 
 CAM = hullnav.Camera.paper()
-PAPER_POSE = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30.0, 10.0, 25.0])
+PAPER_POSE = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30.0, 10.0, 25.0], degrees=True)
 
 
 def _planar(xy):
@@ -87,20 +87,20 @@ def random_3d(rng, n):
 def oblique(rng, n):
     """Viewed 60-75 deg off the target normal."""
     th = rng.uniform(60, 75)
-    pose = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [th, 10.0, 25.0])
+    pose = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [th, 10.0, 25.0], degrees=True)
     return CAM, pose, _planar(rng.uniform(-0.5, 0.5, (n, 2))), 1.0
 
 
 def close_range(rng, n):
     """0.4-0.6 m from a 1 m target: part of it is outside the image (those points are not visible)."""
     z = rng.uniform(0.4, 0.6)
-    pose = hullnav.Pose.from_euler([0.05, 0.05, z], [5.0, 5.0, 10.0])
+    pose = hullnav.Pose.from_euler([0.05, 0.05, z], [5.0, 5.0, 10.0], degrees=True)
     return CAM, pose, _planar(rng.uniform(-0.5, 0.5, (n, 2))), 1.0
 
 
 def far_range(rng, n):
     z = rng.uniform(30, 50)
-    pose = hullnav.Pose.from_euler([0.5, 1.0, z], [30.0, 10.0, 25.0])
+    pose = hullnav.Pose.from_euler([0.5, 1.0, z], [30.0, 10.0, 25.0], degrees=True)
     return CAM, pose, _planar(rng.uniform(-0.5, 0.5, (n, 2))), 1.0
 
 

@@ -39,7 +39,7 @@ def instances():
             pts[:, 1] = np.where(np.arange(n) % lines == 0, 0.3 * u, -0.7 * u + 0.1)
         close = rng.random() < 0.25                        # close range: some points off the image
         tz = rng.uniform(1.2, 2.5) if close else rng.uniform(4.0, 25.0)
-        pose = hullnav.Pose.from_euler([rng.uniform(-1, 1), rng.uniform(-1, 1), tz], rng.uniform(-40, 40, 3))
+        pose = hullnav.Pose.from_euler([rng.uniform(-1, 1), rng.uniform(-1, 1), tz], rng.uniform(-40, 40, 3), degrees=True)
         crit = CRITERIA[int(rng.integers(4))]
         need = 4 if planar else 6
         if method == "brute-force":

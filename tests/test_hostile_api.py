@@ -13,7 +13,7 @@ import hullnav
 from hullnav.errors import HullnavError, InvalidInputError
 
 CAM = hullnav.Camera.from_sensor(3.8, 8.9, 1280, 768)
-POSE = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30.0, 10.0, 25.0])
+POSE = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30.0, 10.0, 25.0], degrees=True)
 
 
 def _points(n=12, seed=3):
@@ -239,7 +239,7 @@ def test_brute_force_stopped_before_any_subset_is_an_error_not_an_empty_result()
     """Found by the C++ fuzzer (tests/test_fuzz.py, input 4872): brute force stopped by its time limit
     before it met a k-subset that gives a pose evaluated its unfilled index buffer (a crash in C++,
     an empty 'time_limit' result from Python).  Now a clear error; without the limit it succeeds."""
-    pose = hullnav.Pose.from_euler([0, 0, 10.0], [10, 5, 3])
+    pose = hullnav.Pose.from_euler([0, 0, 10.0], [10, 5, 3], degrees=True)
     line = np.c_[np.linspace(-0.4, 0.4, 40), np.zeros(40), np.zeros(40)]   # every 4 of these: singular
     rng = np.random.default_rng(0)
     pts = np.r_[line, np.c_[rng.uniform(-0.4, 0.4, (4, 2)), np.zeros(4)]]

@@ -12,7 +12,7 @@ from hullnav import (Camera, InvalidInputError, Pose, TooFewPointsError, pose_fr
                      reject_outliers, select_from_image)
 
 CAM = Camera.from_sensor(3.8, 8.9, 1280, 768)
-POSE = Pose.from_euler([0.3, -0.2, 5.0], [20.0, 15.0, 10.0])
+POSE = Pose.from_euler([0.3, -0.2, 5.0], [20.0, 15.0, 10.0], degrees=True)
 
 
 def scene(trial, frac, n=40, depth=0.0, sigma=0.5):
@@ -121,7 +121,7 @@ def test_render_matches_the_camera_model():
 
     tex = np.zeros((64, 96), np.uint8)
     uv = np.array([[0.0, 0.0], [95.0, 63.0], [40.3, 12.7]])
-    pose = Pose.from_euler([0.1, -0.05, 1.5], [10.0, -20.0, 30.0])
+    pose = Pose.from_euler([0.1, -0.05, 1.5], [10.0, -20.0, 30.0], degrees=True)
     M = V.plate_homography(CAM, pose, tex.shape, 0.8)
     q = (M @ np.c_[uv, np.ones(3)].T).T
     got = V.image_to_hullnav(CAM, q[:, :2] / q[:, 2:])
@@ -135,7 +135,7 @@ def test_render_matches_the_camera_model():
     c = V.hullnav_to_image(CAM, project(CAM, pose, V.texture_to_target([[47.5, 31.5]], tex.shape, 0.8)).xy)[0]
     assert abs(u - c[0]) <= 0.25 and abs(v - c[1]) <= 0.25
     with pytest.raises(InvalidInputError, match="behind"):
-        V.render_plate(CAM, Pose.from_euler([0, 0, -2.0], [0, 0, 0]), tex)
+        V.render_plate(CAM, Pose.from_euler([0, 0, -2.0], [0, 0, 0], degrees=True), tex)
     with pytest.raises(InvalidInputError, match="texture"):
         V.texture("nope")
 

@@ -13,7 +13,7 @@ import hullnav
 from hullnav import _core
 
 CAM = hullnav.Camera.paper()
-POSE = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30.0, 10.0, 25.0])
+POSE = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30.0, 10.0, 25.0], degrees=True)
 CRITERIA = ["pdop", "adop", "gdop", "logdet"]
 
 

@@ -14,7 +14,7 @@ from hullnav import _core
 from hullnav.errors import InvalidInputError
 
 CAM = hullnav.Camera.paper()
-POSE = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30.0, 10.0, 25.0])
+POSE = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30.0, 10.0, 25.0], degrees=True)
 
 
 def clusters_issue():

@@ -169,7 +169,7 @@ def selection_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator) 
     cam = camera_of(cfg)
     pts = draw_points(exp["target"], exp["n"], rng)
     pose6 = draw_pose(exp, rng)
-    pose = Pose.from_euler(pose6[:3], pose6[3:])
+    pose = Pose.from_euler(pose6[:3], pose6[3:], degrees=True)
     posed = dict(zip(("tx", "ty", "tz", "phi", "theta", "psi"), pose6))
     sigma = cfg["camera"]["sigma_px"]
     chosen: dict[str, np.ndarray | None] = {}
