@@ -145,14 +145,13 @@ def test_hull_tolerance_on_exact_and_noisy_grid():
     cam = Camera.paper()
     pose = Pose.from_euler([0.1, -0.05, 1.3], [20.0, 11.0, 29.0], degrees=True)
     xy = hullnav.project(cam, pose, BOARD).xy
-    # rounding makes the collinear edge points strictly convex (the capped wrap, which is not
-    # simplified, keeps them); the default hull drops them at the rounding level (issue #21)
-    strict = hullnav.convex_hull(xy, "chan", k=54)
-    assert len(strict) > 4
+    # rounding makes the collinear edge points strictly convex: the strict primitive keeps them, the
+    # selection engine's hull drops them at the rounding level (issue #21)
+    exact = hullnav.convex_hull(xy)
+    assert len(exact) > 4
     corners = {0, 8, 45, 53}
-    assert set(hullnav.convex_hull(xy).tolist()) == corners
     assert set(hullnav.convex_hull(xy, tol_px=1e-6).tolist()) == corners
-    np.testing.assert_array_equal(hullnav.convex_hull(xy, tol_px=0.0), hullnav.convex_hull(xy))
+    np.testing.assert_array_equal(hullnav.convex_hull(xy, tol_px=0.0), exact)
     noisy = xy + np.random.default_rng([12, 3]).normal(0, 0.2, xy.shape)
     assert set(hullnav.convex_hull(noisy, tol_px=1.0).tolist()) == corners
     with pytest.raises(hullnav.InvalidInputError, match="tol_px"):

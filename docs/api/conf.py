@@ -82,10 +82,6 @@ nitpick_ignore_regex = [
     # module constant MEASURED_HULL_TOL_PX, which is not public; remove this line once it is a
     # literal there (or public).
     ("py:data", "MEASURED_HULL_TOL_PX"),
-    # hullnav.select's docstring (src/hullnav/core/select.py) refers to method_options, a function of
-    # hullnav.core.select that is not in hullnav.__all__: remove once it is public (and listed in
-    # index.rst) or the docstring names it as a literal.
-    ("py:func", "method_options"),
 ]
 
 html_theme = "pydata_sphinx_theme"

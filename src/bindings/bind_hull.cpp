@@ -149,7 +149,7 @@ nb::object hull_py(nb::handle xy, nb::handle method, nb::handle k_, nb::handle t
                                PyArray_STRIDE(a, 0) / 8, PyArray_STRIDE(a, 1) / 8);
   if (s == Status::invalid_input) throw InvalidInput("convex_hull: coordinates must be finite (found NaN or inf)");
   check(s, "convex_hull");
-  if (k <= 0) check(simplify_hull(static_cast<const double*>(PyArray_DATA(a)), out, count, tol,
+  if (tol > 0.0) check(simplify_hull(static_cast<const double*>(PyArray_DATA(a)), out, count, tol,
                                      PyArray_STRIDE(a, 0) / 8, PyArray_STRIDE(a, 1) / 8), "convex_hull");
   npy_intp dim = static_cast<npy_intp>(count);
   nb::object res = nb::steal(PyArray_SimpleNew(1, &dim, NPY_INT64));
@@ -181,10 +181,10 @@ tol_px : float, optional
     Drop vertices within tol_px of the line through their two neighbours, repeated round the
     polygon until none is (at least 3 vertices are kept; docs/hull.md "Tolerance"); for noisy
     measured points, where nearly collinear edge points otherwise become vertices. Default None
-    (0): the exact hull up to rounding -- a vertex within 1e-12 of the coordinate scale of its
-    neighbours' line is dropped whatever `tol_px` (the interior points of an exactly collinear
-    edge, which rounding makes strictly convex); points in general position keep their exact hull.
-    Not with `k` (the capped wrap is not simplified).
+    (0): the strict exact hull, as the exact predicates decide it (a geometric primitive; the
+    selection engine's hull, ``select(method="hull")``, also drops vertices within 1e-12 of the
+    coordinate scale of their neighbours' line -- rounding, not geometry). A tolerance > 0 drops
+    vertices within max(tol_px, that rounding level). Not with `k`.
 
 Returns
 -------

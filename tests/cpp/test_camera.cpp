@@ -119,8 +119,8 @@ int main() {
       HullWorkspace ws{hp, 256, hints, 256};
       convex_hull(grid, 54, HullMethod::monotone, -1, ws, hull, h_exact);
       h_tol0 = h_exact;
-      simplify_hull(grid, hull, h_tol0, 0.0);
-      h_tol = h_exact;
+      simplify_hull(grid, hull, h_tol0, 0.0);  // in place: the hull is taken again for the next one
+      convex_hull(grid, 54, HullMethod::monotone, -1, ws, hull, h_tol);
       simplify_hull(grid, hull, h_tol, 1e-6);
     }
     // cold start from raw distorted pixels of a planar board

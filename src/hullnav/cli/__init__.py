@@ -8,6 +8,7 @@ stderr and exit with status 2, never a traceback.
 from __future__ import annotations
 
 import importlib
+import importlib.util
 import sqlite3
 import sys
 
@@ -32,13 +33,33 @@ def build_parser() -> HullnavArgumentParser:
     return parser
 
 
+#: Commands that draw figures (matplotlib, the ``[plot]`` extra): checked before anything runs, so a
+#: missing matplotlib is one line and nothing written, not a traceback after a whole campaign.
+PLOTTING = {"reproduce", "validate", "demo", "approach"}
+PLOT_HINT = "matplotlib is not installed (it draws the figures): pip install 'hullnav[plot]'"
+
+
+def needs_matplotlib(args) -> bool:
+    if args.command in PLOTTING:
+        return True
+    if args.command == "campaign":
+        return getattr(args, "action", None) in ("run", "report")
+    return args.command == "select" and bool(getattr(args, "plot", None))
+
+
 def main(argv: list[str] | None = None) -> int:
     from ..core.errors import HullnavError
 
     parser = build_parser()
     args = parser.parse_args(argv)
+    if needs_matplotlib(args) and importlib.util.find_spec("matplotlib") is None:
+        return fail(f"hullnav {args.command}: error: {PLOT_HINT}")
     try:
         return int(args.func(args) or 0)
+    except ModuleNotFoundError as exc:   # a figure drawn where the check above did not expect one
+        if not (exc.name or "").startswith("matplotlib"):
+            raise
+        return fail(f"hullnav {args.command}: error: {PLOT_HINT}")
     except (CliError, HullnavError) as exc:
         return fail(f"hullnav {args.command}: error: {exc}")
     except OSError as exc:
@@ -46,7 +67,7 @@ def main(argv: list[str] | None = None) -> int:
     except sqlite3.Error as exc:   # a store error the campaign layer did not name (it names most)
         return fail(f"hullnav {args.command}: error: results store: {type(exc).__name__}: {exc}")
     except MemoryError:
-        return fail(f"hullnav {args.command}: error: out of memory (see the input limits in the README)")
+        return fail(f"hullnav {args.command}: error: out of memory (see the input limits in docs/hostile.md)")
     except KeyboardInterrupt:
         return fail(f"hullnav {args.command}: interrupted", code=130)
 

@@ -16,7 +16,7 @@ PAPER_POSITION = (0.5, 1.0, 10.0)
 PAPER_ATTITUDE_DEG = (30.0, 10.0, 25.0)
 
 
-#: Input limits of the command line (docs: README, "Command line").
+#: Input limits of the command line (docs/hostile.md, "Limits").
 MAX_CSV_BYTES = 64 << 20        # POINTS.csv: 64 MiB
 MAX_CSV_ROWS = 1_000_000        # points in POINTS.csv
 MAX_CELL_CHARS = 1000           # characters in one CSV cell
