@@ -29,10 +29,16 @@ import campaign_trials  # noqa: E402,F401  (registers the test-only trial: campa
 
 
 def synthetic(trials: int):
-    return config.normalise({
-        "name": "bench", "seed": 1, "trials": trials, "trial": "campaign_trials:synthetic_trial",
-        "methods": {"a": {"method": "x"}, "b": {"method": "y"}},
-        "grid": [{"points": [5, 6, 7, 8], "methods": ["a", "b"], "sweep": {"tz": [1.0, 2.0, 3.0, 4.0, 5.0]}}]})
+    return config.normalise(
+        {
+            "name": "bench",
+            "seed": 1,
+            "trials": trials,
+            "trial": "campaign_trials:synthetic_trial",
+            "methods": {"a": {"method": "x"}, "b": {"method": "y"}},
+            "grid": [{"points": [5, 6, 7, 8], "methods": ["a", "b"], "sweep": {"tz": [1.0, 2.0, 3.0, 4.0, 5.0]}}],
+        }
+    )
 
 
 def timed(fn):
@@ -75,8 +81,18 @@ def main() -> None:
     for name, extra in studies:
         for w in (1, 2):
             d = os.path.join(tmp, f"study-{name}-{w}")
-            cmd = [sys.executable, "-c", "import sys, campaign_trials; from hullnav.cli import main; sys.exit(main())",
-                   "reproduce", *extra, "--out", d, "--workers", str(w), "--quiet"]
+            cmd = [
+                sys.executable,
+                "-c",
+                "import sys, campaign_trials; from hullnav.cli import main; sys.exit(main())",
+                "reproduce",
+                *extra,
+                "--out",
+                d,
+                "--workers",
+                str(w),
+                "--quiet",
+            ]
             t = timed(lambda: subprocess.run(cmd, check=True))
             print(f"{name:10s} {w:7d} {t:8.1f}")
     shutil.rmtree(tmp, ignore_errors=True)

@@ -43,8 +43,11 @@ def family(name, n, rng):
     if name == "box":
         face = np.arange(n) % 3
         u, v = rng.uniform(-0.5, 0.5, (2, n))
-        p = np.where(face[:, None] == 0, np.c_[u, v, np.full(n, -0.5)],
-                     np.where(face[:, None] == 1, np.c_[np.full(n, -0.5), u, v], np.c_[u, np.full(n, -0.5), v]))
+        p = np.where(
+            face[:, None] == 0,
+            np.c_[u, v, np.full(n, -0.5)],
+            np.where(face[:, None] == 1, np.c_[np.full(n, -0.5), u, v], np.c_[u, np.full(n, -0.5), v]),
+        )
         return p, [0.5, 1.0, 10.0]
     raise ValueError(name)
 
@@ -69,9 +72,23 @@ def per_call(fn, reps):
 def build_cpp(tmp: Path) -> Path:
     exe = tmp / "bench_engine"
     cxx = os.environ.get("CXX", "g++")
-    subprocess.run([cxx, "-std=c++17", "-O3", "-DNDEBUG", "-I", str(ROOT / "cpp" / "include"), "-isystem",
-                    str(eigen_include()), str(ROOT / "benchmarks" / "bench_engine.cpp"), "-o", str(exe), "-pthread"],
-                   check=True)
+    subprocess.run(
+        [
+            cxx,
+            "-std=c++17",
+            "-O3",
+            "-DNDEBUG",
+            "-I",
+            str(ROOT / "cpp" / "include"),
+            "-isystem",
+            str(eigen_include()),
+            str(ROOT / "benchmarks" / "bench_engine.cpp"),
+            "-o",
+            str(exe),
+            "-pthread",
+        ],
+        check=True,
+    )
     return exe
 
 
@@ -93,7 +110,9 @@ def main():
     a = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
         exe = build_cpp(Path(tmp))
-        print("| family | n | method | Python select() | C++ hullnav::select | ratio | one hullnav.dop() | select / dop |")
+        print(
+            "| family | n | method | Python select() | C++ hullnav::select | ratio | one hullnav.dop() | select / dop |"
+        )
         print("|---|---:|---|---:|---:|---:|---:|---:|")
         for fam in a.families:
             for n in a.n:
@@ -107,8 +126,10 @@ def main():
                     t_cpp, k, pdop = cpp_time(exe, pts, method, a.reps)
                     s = hullnav.select(CAM, pose, pts, method, threads=1)
                     assert s.k == k and abs(s.pdop - pdop) <= 1e-12 * pdop, (fam, method, s.k, k, s.pdop, pdop)
-                    print(f"| {fam} | {n} | {method} | {fmt(t_py)} | {fmt(t_cpp)} | {t_py / t_cpp:.2f}x | "
-                          f"{fmt(t_dop)} | {t_py / t_dop:.2f}x |")
+                    print(
+                        f"| {fam} | {n} | {method} | {fmt(t_py)} | {fmt(t_cpp)} | {t_py / t_cpp:.2f}x | "
+                        f"{fmt(t_dop)} | {t_py / t_dop:.2f}x |"
+                    )
 
 
 if __name__ == "__main__":

@@ -49,13 +49,17 @@ def main(argv=None) -> None:
     import shapely
     from scipy.spatial import ConvexHull
 
-    print(f"# convex hull ({platform.processor() or platform.machine()}, numpy {np.__version__}, "
-          f"opencv {cv2.__version__}, scipy {__import__('scipy').__version__}, shapely {shapely.__version__})")
+    print(
+        f"# convex hull ({platform.processor() or platform.machine()}, numpy {np.__version__}, "
+        f"opencv {cv2.__version__}, scipy {__import__('scipy').__version__}, shapely {shapely.__version__})"
+    )
     for dist in args.dist:
         rng = np.random.default_rng([0, 3, len(dist)])
         print(f"\n{dist} points")
-        print("| n | hullnav (µs) | cv2 f32 (µs) | SciPy (µs) | shapely (µs) | cv2/hullnav | SciPy/hullnav | shapely/hullnav |"
-              " hullnav graham (µs) | hullnav chan (µs) |")
+        print(
+            "| n | hullnav (µs) | cv2 f32 (µs) | SciPy (µs) | shapely (µs) | cv2/hullnav | SciPy/hullnav | shapely/hullnav |"
+            " hullnav graham (µs) | hullnav chan (µs) |"
+        )
         print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
         for n in args.n:
             xy = points(dist, n, rng)
@@ -68,8 +72,11 @@ def main(argv=None) -> None:
             sh = per_call(lambda: shapely.convex_hull(shapely.multipoints(xy)), args.repeat)
             gr = per_call(lambda: hullnav.convex_hull(xy, "graham"), args.repeat)
             ch = per_call(lambda: hullnav.convex_hull(xy, "chan"), args.repeat)
-            print(f"| {n} | {ours * 1e6:.3g} | {cv * 1e6:.3g} | {sp * 1e6:.3g} | {sh * 1e6:.3g} | "
-                  f"{cv / ours:.2f} | {sp / ours:.1f} | {sh / ours:.1f} | {gr * 1e6:.3g} | {ch * 1e6:.3g} |", flush=True)
+            print(
+                f"| {n} | {ours * 1e6:.3g} | {cv * 1e6:.3g} | {sp * 1e6:.3g} | {sh * 1e6:.3g} | "
+                f"{cv / ours:.2f} | {sp / ours:.1f} | {sh / ours:.1f} | {gr * 1e6:.3g} | {ch * 1e6:.3g} |",
+                flush=True,
+            )
 
 
 if __name__ == "__main__":

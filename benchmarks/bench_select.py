@@ -67,9 +67,11 @@ def families_main(a):
         grid(a, fams, sizes, FAMILIES)
         return
     if fams:
-        print(f"| family | n | k (median) | optimal median | optimal max | capped | nodes (median) | proven gap max "
-              f"| exchange median | exchange max | exchange mean ζ | exchange max ζ | exchange not optimal "
-              f"| greedy mean/max ζ | relaxation mean/max ζ | hull mean/max ζ |")
+        print(
+            f"| family | n | k (median) | optimal median | optimal max | capped | nodes (median) | proven gap max "
+            f"| exchange median | exchange max | exchange mean ζ | exchange max ζ | exchange not optimal "
+            f"| greedy mean/max ζ | relaxation mean/max ζ | hull mean/max ζ |"
+        )
         print("|:---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for fam in fams:
         for n in sizes:
@@ -107,16 +109,21 @@ def families_main(a):
             def mm(m):
                 return f"{np.mean(Z[m]):.5f} / {np.max(Z[m]):.4f}"
 
-            print(f"| {fam} | {n} | {int(np.median(ks))} | {fmt(np.median(T['optimal']))} | {fmt(np.max(T['optimal']))} "
-                  f"| {capped}/{len(ks)} | {np.median(nodes):.0f} | {np.nanmax(gaps):.1e} | {fmt(np.median(T['exchange']))} "
-                  f"| {fmt(np.max(T['exchange']))} | {ze.mean():.5f} | {ze.max():.4f} | {np.mean(ze > 1 + 1e-9):.0%} "
-                  f"| {mm('greedy')} | {mm('relaxation')} | {mm('hull')} |", flush=True)
+            print(
+                f"| {fam} | {n} | {int(np.median(ks))} | {fmt(np.median(T['optimal']))} | {fmt(np.max(T['optimal']))} "
+                f"| {capped}/{len(ks)} | {np.median(nodes):.0f} | {np.nanmax(gaps):.1e} | {fmt(np.median(T['exchange']))} "
+                f"| {fmt(np.max(T['exchange']))} | {ze.mean():.5f} | {ze.max():.4f} | {np.mean(ze > 1 + 1e-9):.0%} "
+                f"| {mm('greedy')} | {mm('relaxation')} | {mm('hull')} |",
+                flush=True,
+            )
     # time limits at n = 1000 and 5000: the whole call from Python (perf_counter) and the core's own
     # wall time of the method (Selection.seconds); target: wall <= 1.2 x limit + 1 ms
     print()
     tl_fams = a.tl_families.split(",")
     fam_col = "family | " if len(tl_fams) > 1 else ""
-    print(f"| {fam_col}method | n | time_limit | wall min | wall median | wall max | max wall / (1.2 limit + 1 ms) | status |")
+    print(
+        f"| {fam_col}method | n | time_limit | wall min | wall median | wall max | max wall / (1.2 limit + 1 ms) | status |"
+    )
     print("|:---|" + ("---|" if fam_col else "") + "---:|---:|---:|---:|---:|---:|:---|")
     for fam in tl_fams:
         for n in (1000, 5000):
@@ -131,15 +138,26 @@ def families_main(a):
                     walls, st = [], set()
                     for rep in range(a.tl_reps):
                         t0 = time.perf_counter()
-                        s = hullnav.select(cam, pose, pts, m, need + 1 if m == "brute-force" else None, sigma_px=sig,
-                                           time_limit=lim, threads=1)
+                        s = hullnav.select(
+                            cam,
+                            pose,
+                            pts,
+                            m,
+                            need + 1 if m == "brute-force" else None,
+                            sigma_px=sig,
+                            time_limit=lim,
+                            threads=1,
+                        )
                         walls.append(time.perf_counter() - t0)
                         assert s.k >= need
                         st.add(s.status)
                     w = np.array(walls)
                     fc = f"{fam} | " if fam_col else ""
-                    print(f"| {fc}{m} | {n} | {fmt(lim)} | {fmt(w.min())} | {fmt(np.median(w))} | {fmt(w.max())} "
-                          f"| {w.max() / (1.2 * lim + 1e-3):.2f} | {', '.join(sorted(st))} |", flush=True)
+                    print(
+                        f"| {fc}{m} | {n} | {fmt(lim)} | {fmt(w.min())} | {fmt(np.median(w))} | {fmt(w.max())} "
+                        f"| {w.max() / (1.2 * lim + 1e-3):.2f} | {', '.join(sorted(st))} |",
+                        flush=True,
+                    )
 
 
 K_SPECS = ("4", "5", "6", "hull-3", "hull", "hull+3", "n/2")
@@ -156,8 +174,10 @@ def grid(a, fams, sizes, FAMILIES):
     """--grid: every family and n over the k sweep K_SPECS x every criterion, one row per (family, n):
     optimal (default gap_tol, capped by --cap) median / max time and capped share, exchange's mean / max
     zeta against the best of optimal and exchange, and how often exchange is not the best found."""
-    print(f"| family | n | calls (k x criterion x trial) | optimal median | optimal max | capped | proven gap max "
-          f"| exchange median | exchange max | exchange mean ζ | exchange max ζ | exchange not best |")
+    print(
+        f"| family | n | calls (k x criterion x trial) | optimal median | optimal max | capped | proven gap max "
+        f"| exchange median | exchange max | exchange mean ζ | exchange max ζ | exchange not best |"
+    )
     print("|:---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for fam in fams:
         for n in sizes:
@@ -189,16 +209,19 @@ def grid(a, fams, sizes, FAMILIES):
                         capped += o.status == "time_limit"
                         gaps.append(o.gap if o.gap is not None else 0.0)
                         best = min(o.value, e.value)
-                        if crit == "logdet":   # value = -log det: ζ = (det_best / det)^(1/12)
+                        if crit == "logdet":  # value = -log det: ζ = (det_best / det)^(1/12)
                             Z.append(float(np.exp((e.value - best) / 12)))  # geometric-mean DOP ratio
                         else:
                             Z.append(e.value / best)
             if not calls:
                 continue
             Z = np.array(Z)
-            print(f"| {fam} | {n} | {calls} | {fmt(np.median(To))} | {fmt(np.max(To))} | {capped}/{calls} "
-                  f"| {np.max(gaps):.1e} | {fmt(np.median(Te))} | {fmt(np.max(Te))} | {Z.mean():.5f} | {Z.max():.4f} "
-                  f"| {np.mean(Z > 1 + 1e-9):.0%} |", flush=True)
+            print(
+                f"| {fam} | {n} | {calls} | {fmt(np.median(To))} | {fmt(np.max(To))} | {capped}/{calls} "
+                f"| {np.max(gaps):.1e} | {fmt(np.median(Te))} | {fmt(np.max(Te))} | {Z.mean():.5f} | {Z.max():.4f} "
+                f"| {np.mean(Z > 1 + 1e-9):.0%} |",
+                flush=True,
+            )
 
 
 def main():
@@ -208,13 +231,19 @@ def main():
     ap.add_argument("--families", action="store_true")
     ap.add_argument("--sizes", default="60,200,1000")
     ap.add_argument("--only", default="")
-    ap.add_argument("--grid", action="store_true",
-                    help="--families: the k sweep (4, 5, 6, hull-3, hull, hull+3, n/2) x every criterion, one row per family and n")
+    ap.add_argument(
+        "--grid",
+        action="store_true",
+        help="--families: the k sweep (4, 5, 6, hull-3, hull, hull+3, n/2) x every criterion, one row per family and n",
+    )
     ap.add_argument("--cap", type=float, default=2.0)
     ap.add_argument("--tl-reps", type=int, default=7, help="--families: repeats of each time-limit call")
     ap.add_argument("--tl-only", action="store_true", help="--families: only the time-limit table")
-    ap.add_argument("--tl-families", default="uniform",
-                    help="--families: comma-separated families of the time-limit table (uniform: the paper pose)")
+    ap.add_argument(
+        "--tl-families",
+        default="uniform",
+        help="--families: comma-separated families of the time-limit table (uniform: the paper pose)",
+    )
     a = ap.parse_args()
     if a.families:
         if a.trials == 30:
@@ -252,8 +281,18 @@ def main():
             if not d["t"]:
                 rows.append((n, int(np.median(ks)), m, None, None, None, None, None))
                 continue
-            rows.append((n, int(np.median(ks)), m, np.median(d["t"]), np.max(d["t"]),
-                         np.median(d["nodes"]) if d["nodes"] else None, np.mean(d["z"]), np.max(d["z"])))
+            rows.append(
+                (
+                    n,
+                    int(np.median(ks)),
+                    m,
+                    np.median(d["t"]),
+                    np.max(d["t"]),
+                    np.median(d["nodes"]) if d["nodes"] else None,
+                    np.mean(d["z"]),
+                    np.max(d["z"]),
+                )
+            )
         if data["brute-force"]["t"]:
             bf_rows.append((n, np.median(data["brute-force"]["t"]), np.median(data["optimal"]["t"])))
     print("| n | k (median) | method | median time | max time | nodes (median) | mean ζ | max ζ |")
@@ -262,7 +301,9 @@ def main():
         if tm is None:
             print(f"| {n} | {k} | {m} | — | — | — | — | — |")
             continue
-        print(f"| {n} | {k} | {m} | {fmt(tm)} | {fmt(tx)} | {'' if nd is None else f'{nd:.0f}'} | {zm:.5f} | {zx:.4f} |")
+        print(
+            f"| {n} | {k} | {m} | {fmt(tm)} | {fmt(tx)} | {'' if nd is None else f'{nd:.0f}'} | {zm:.5f} | {zx:.4f} |"
+        )
     print()
     print("| n | brute force (median) | optimal (median) | ratio |")
     print("|---:|---:|---:|---:|")

@@ -6,6 +6,7 @@ sigma 0.05-1 px; counts estimate_pose failures ("no pose fits" and others) and w
 Trial t uses numpy.random.default_rng([t, seed]).  A failure is "false" when refining from the
 true pose converges with RMS <= 3 sigma (a pose that fits exists).
 """
+
 from __future__ import annotations
 
 import sys
@@ -49,8 +50,9 @@ def trial(t: int, seed: int):
     with warnings.catch_warnings():
         warnings.simplefilter("ignore")
         ref = hullnav.estimate_pose(cam, pts, xy, initial=pose, sigma_px=sigma)
-    return ("poor fit, wrong basin (flagged)" if ref.rms_ratio <= 3 else "poor fit, none better"), \
-        f"m={m} planar={planar} rms_ratio={est.rms_ratio:.2f} (from truth {ref.rms_ratio:.2f})"
+    return (
+        "poor fit, wrong basin (flagged)" if ref.rms_ratio <= 3 else "poor fit, none better"
+    ), f"m={m} planar={planar} rms_ratio={est.rms_ratio:.2f} (from truth {ref.rms_ratio:.2f})"
 
 
 def main():

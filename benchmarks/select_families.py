@@ -110,8 +110,17 @@ def sigma_spread(rng, n):
 
 
 FAMILIES = {
-    "uniform": uniform, "clusters-2cm": clusters_2cm, "clusters-2mm": clusters_2mm, "rim": rim,
-    "two-lines": two_lines, "crossing-lines": crossing_lines, "box": box, "two-planes": two_planes,
-    "random-3d": random_3d, "oblique": oblique, "close-range": close_range, "far-range": far_range,
+    "uniform": uniform,
+    "clusters-2cm": clusters_2cm,
+    "clusters-2mm": clusters_2mm,
+    "rim": rim,
+    "two-lines": two_lines,
+    "crossing-lines": crossing_lines,
+    "box": box,
+    "two-planes": two_planes,
+    "random-3d": random_3d,
+    "oblique": oblique,
+    "close-range": close_range,
+    "far-range": far_range,
     "sigma-spread": sigma_spread,
 }

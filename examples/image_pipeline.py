@@ -14,7 +14,7 @@ import numpy as np
 import hullnav
 from hullnav.image import vision
 
-cam = hullnav.Camera.from_sensor(3.8, 8.9, 1280, 768)          # f = 427 px, 1280 x 768
+cam = hullnav.Camera.from_sensor(3.8, 8.9, 1280, 768)  # f = 427 px, 1280 x 768
 truth = hullnav.Pose.from_euler([0.2, -0.1, 2.5], [20.0, -15.0, 10.0], degrees=True)
 
 # 1. The image: the textured plate warped through the camera model (plane-induced homography).
@@ -23,8 +23,8 @@ image = vision.render_plate(cam, truth, tex, plate_m=1.0, rng=np.random.default_
 
 # 2. Correspondences: ORB matches between the flat texture and the image.
 uv_tex, uv_img, info = vision.match_features(tex, image, "orb")
-points = vision.texture_to_target(uv_tex, tex.shape, plate_m=1.0)   # target frame, m (z = 0)
-xy = vision.image_to_hullnav(cam, uv_img)                             # px from the principal point
+points = vision.texture_to_target(uv_tex, tex.shape, plate_m=1.0)  # target frame, m (z = 0)
+xy = vision.image_to_hullnav(cam, uv_img)  # px from the principal point
 
 # 3. Outliers: RANSAC/MSAC on a homography (planar target), then LM on the inliers.
 cons = hullnav.reject_outliers(cam, points, xy, threshold_px=3.0, seed=0)
@@ -41,5 +41,7 @@ err_a = np.degrees(np.abs(est.pose.euler_rad - truth.euler_rad))
 print(f"{len(points)} matches, {cons.n_inliers} inliers, {sel.k} selected (PDOP {sel.pdop:.4f} m/px)")
 print("true      ", np.round(truth.position, 4), np.round(np.degrees(truth.euler_rad), 3))
 print("estimated ", np.round(est.pose.position, 4), np.round(np.degrees(est.pose.euler_rad), 3))
-print(f"error {100 * err_t:.2f} cm, attitude {np.round(err_a, 3)} deg; "
-      f"predicted 1-sigma {100 * cons.rms_px * sel.pdop:.2f} cm")
+print(
+    f"error {100 * err_t:.2f} cm, attitude {np.round(err_a, 3)} deg; "
+    f"predicted 1-sigma {100 * cons.rms_px * sel.pdop:.2f} cm"
+)

@@ -44,8 +44,8 @@ import numpy as np
 import hullnav
 
 DATA = Path(__file__).resolve().parent / "data" / "opencv-chessboard"
-PATTERN = (9, 6)                  # inner corners (columns, rows)
-SQUARE_M = 0.025                  # assumed: left_intrinsics.yml's square_size
+PATTERN = (9, 6)  # inner corners (columns, rows)
+SQUARE_M = 0.025  # assumed: left_intrinsics.yml's square_size
 CORNERS = (0, PATTERN[0] - 1, PATTERN[0] * (PATTERN[1] - 1), PATTERN[0] * PATTERN[1] - 1)
 METHODS = ("hull", "exchange", "optimal", "greedy", "random")
 TARGET_MM, TARGET_DEG = 0.05, 0.01
@@ -77,7 +77,9 @@ def detect(cv2, path: Path, win: int = 7):
 def square_px(uv: np.ndarray) -> float:
     """The smallest distance between neighbouring detected corners (px): the board's scale in the image."""
     g = uv.reshape(PATTERN[1], PATTERN[0], 2)
-    return float(min(np.linalg.norm(np.diff(g, axis=0), axis=2).min(), np.linalg.norm(np.diff(g, axis=1), axis=2).min()))
+    return float(
+        min(np.linalg.norm(np.diff(g, axis=0), axis=2).min(), np.linalg.norm(np.diff(g, axis=1), axis=2).min())
+    )
 
 
 def calibrate(cv2, board, detections, size):
@@ -121,7 +123,7 @@ def analyse_image(cam, board, uv, name, ks, draws, seed, index, cv2, K, dist, ti
     m = len(uv)
     # ---- all corners: hullnav vs OpenCV
     first = hullnav.estimate_pose(cam, board, uv, sigma_px=1.0, pixels="opencv", warn=False)
-    sigma = first.reprojection_rms * np.sqrt(2 * m / (2 * m - 6))     # SSR / (2m - 6)
+    sigma = first.reprojection_rms * np.sqrt(2 * m / (2 * m - 6))  # SSR / (2m - 6)
     est = hullnav.estimate_pose(cam, board, uv, sigma_px=sigma, pixels="opencv", attitude="rotvec")
     R_cv, t_cv = solvepnp(cv2, board, uv, K, dist)
     dpos_mm = 1e3 * float(np.linalg.norm(np.asarray(est.pose.position) - t_cv))
@@ -129,13 +131,23 @@ def analyse_image(cam, board, uv, name, ks, draws, seed, index, cv2, K, dist, ti
     pose_all = est.pose
     G_all = hullnav.dop(cam, pose_all, board, sigma_px=sigma, attitude="rotvec")
     out = {
-        "image": name, "n_corners": m, "square_px_min": square_px(uv), "sigma_px": sigma, "reprojection_rms_px": est.reprojection_rms,
-        "fit_ok": bool(est.fit_ok), "rms_ratio": est.rms_ratio, "candidate": str(est.candidate),
+        "image": name,
+        "n_corners": m,
+        "square_px_min": square_px(uv),
+        "sigma_px": sigma,
+        "reprojection_rms_px": est.reprojection_rms,
+        "fit_ok": bool(est.fit_ok),
+        "rms_ratio": est.rms_ratio,
+        "candidate": str(est.candidate),
         "position_m": np.asarray(pose_all.position).tolist(),
         "distance_m": float(np.linalg.norm(np.asarray(pose_all.position))),
-        "vs_solvepnp": {"dpos_mm": dpos_mm, "drot_deg": drot_deg,
-                        "ok": dpos_mm <= TARGET_MM and drot_deg <= TARGET_DEG},
-        "pdop_all": G_all.pdop, "adop_all_rad": G_all.adop,
+        "vs_solvepnp": {
+            "dpos_mm": dpos_mm,
+            "drot_deg": drot_deg,
+            "ok": dpos_mm <= TARGET_MM and drot_deg <= TARGET_DEG,
+        },
+        "pdop_all": G_all.pdop,
+        "adop_all_rad": G_all.adop,
         "sigma_pdop_all_mm": 1e3 * sigma * G_all.pdop,
     }
     # ---- the hull of the real detections
@@ -163,8 +175,17 @@ def analyse_image(cam, board, uv, name, ks, draws, seed, index, cv2, K, dist, ti
                 continue
             opts = {"time_limit": time_limit} if method == "optimal" else {}
             t0 = time.perf_counter()
-            sel = hullnav.select_from_image(cam, board, uv, method, k=None if method == "hull" else k,
-                                            sigma_px=sigma, pose=pose_all, pixels="opencv", **opts)
+            sel = hullnav.select_from_image(
+                cam,
+                board,
+                uv,
+                method,
+                k=None if method == "hull" else k,
+                sigma_px=sigma,
+                pose=pose_all,
+                pixels="opencv",
+                **opts,
+            )
             dt = time.perf_counter() - t0
             idx = np.sort(sel.indices)
             rows[method] = subset_row(cam, board, uv, pose_all, sigma, idx, G_all)
@@ -181,7 +202,7 @@ def subset_row(cam, board, uv, pose_all, sigma, idx, G_all):
     kw = dict(initial=pose_all, sigma_px=sigma, pixels="opencv", attitude="rotvec", warn=False)
     slow = False
     try:
-        e = hullnav.estimate_pose(cam, board[idx], uv[idx], **kw)          # the default 50 iterations
+        e = hullnav.estimate_pose(cam, board[idx], uv[idx], **kw)  # the default 50 iterations
     except hullnav.DegenerateGeometryError:
         return None
     except hullnav.NotConvergedError:
@@ -200,14 +221,21 @@ def subset_row(cam, board, uv, pose_all, sigma, idx, G_all):
     Cd = np.asarray(G_S.covariance) - np.asarray(G_all.covariance)
     pred_pos = float(np.sqrt(max(np.trace(Cd[:3, :3]), 0.0)))
     return {
-        "indices": [int(i) for i in idx], "pdop": G_S.pdop, "adop_rad": G_S.adop,
+        "indices": [int(i) for i in idx],
+        "pdop": G_S.pdop,
+        "adop_rad": G_S.adop,
         "sigma_pdop_mm": 1e3 * sigma * G_S.pdop,
-        "dpos_mm": 1e3 * float(np.linalg.norm(d[:3])), "drot_deg": float(np.degrees(np.linalg.norm(d[3:]))),
+        "dpos_mm": 1e3 * float(np.linalg.norm(d[:3])),
+        "drot_deg": float(np.degrees(np.linalg.norm(d[3:]))),
         "pred_dpos_mm": 1e3 * pred_pos,
         "pred_drot_deg": float(np.degrees(np.sqrt(max(np.trace(Cd[3:, 3:]), 0.0)))),
-        "nees_pos": nees(d[:3], Cd[:3, :3]), "nees_pose": nees(d, Cd),
-        "fit_ok": bool(e.fit_ok), "rms_ratio": e.rms_ratio, "cold_start_same_pose": cold_same,
-        "iterations": int(e.iterations), "over_50_iterations": slow,
+        "nees_pos": nees(d[:3], Cd[:3, :3]),
+        "nees_pose": nees(d, Cd),
+        "fit_ok": bool(e.fit_ok),
+        "rms_ratio": e.rms_ratio,
+        "cold_start_same_pose": cold_same,
+        "iterations": int(e.iterations),
+        "over_50_iterations": slow,
     }
 
 
@@ -227,16 +255,21 @@ def random_subsets(cam, board, uv, pose_all, sigma, k, draws, index, seed, G_all
     col = lambda key: np.array([x[key] for x in rows], dtype=float)  # noqa: E731
     dpos, pred = col("dpos_mm"), col("pred_dpos_mm")
     return {
-        "draws": draws, "degenerate": degenerate, "over_50_iterations": int(sum(x["over_50_iterations"] for x in rows)),
-        "median_dpos_mm": float(np.median(dpos)), "median_drot_deg": float(np.median(col("drot_deg"))),
+        "draws": draws,
+        "degenerate": degenerate,
+        "over_50_iterations": int(sum(x["over_50_iterations"] for x in rows)),
+        "median_dpos_mm": float(np.median(dpos)),
+        "median_drot_deg": float(np.median(col("drot_deg"))),
         "median_sigma_pdop_mm": float(np.median(col("sigma_pdop_mm"))),
         "median_pdop": float(np.median(col("pdop"))),
-        "rms_dpos_mm": float(np.sqrt(np.mean(dpos ** 2))), "rms_pred_dpos_mm": float(np.sqrt(np.mean(pred ** 2))),
-        "spread_ratio": float(np.sqrt(np.mean(dpos ** 2) / np.mean(pred ** 2))),
-        "mean_nees_pos": float(np.mean(col("nees_pos"))), "mean_nees_pose": float(np.mean(col("nees_pose"))),
+        "rms_dpos_mm": float(np.sqrt(np.mean(dpos**2))),
+        "rms_pred_dpos_mm": float(np.sqrt(np.mean(pred**2))),
+        "spread_ratio": float(np.sqrt(np.mean(dpos**2) / np.mean(pred**2))),
+        "mean_nees_pos": float(np.mean(col("nees_pos"))),
+        "mean_nees_pose": float(np.mean(col("nees_pose"))),
         "fit_ok_fraction": float(np.mean(col("fit_ok"))),
         "cold_start_same_fraction": float(np.mean(col("cold_start_same_pose"))),
-        "pairs_mm": np.c_[pred, dpos].round(6).tolist(),     # (predicted, observed) per draw
+        "pairs_mm": np.c_[pred, dpos].round(6).tolist(),  # (predicted, observed) per draw
         "nees_pos_all": col("nees_pos").round(6).tolist(),
     }
 
@@ -260,21 +293,28 @@ def summarise(images, labels):
             if method == "random":
                 pairs = np.array([p for r in rows for p in r["pairs_mm"]])
                 nz = np.array([v for r in rows for v in r["nees_pos_all"]])
-                per[method] = {"n": int(len(pairs)), "median_dpos_mm": float(np.median(pairs[:, 1])),
-                               "median_sigma_pdop_mm": float(np.median([r["median_sigma_pdop_mm"] for r in rows])),
-                               "spread_ratio": float(np.sqrt(np.mean(pairs[:, 1] ** 2) / np.mean(pairs[:, 0] ** 2))),
-                               "mean_nees_pos": float(np.mean(nz)), "median_nees_pos": float(np.median(nz)),
-                               "degenerate": int(sum(r["degenerate"] for r in rows)),
-                               "over_50_iterations": int(sum(r["over_50_iterations"] for r in rows))}
+                per[method] = {
+                    "n": int(len(pairs)),
+                    "median_dpos_mm": float(np.median(pairs[:, 1])),
+                    "median_sigma_pdop_mm": float(np.median([r["median_sigma_pdop_mm"] for r in rows])),
+                    "spread_ratio": float(np.sqrt(np.mean(pairs[:, 1] ** 2) / np.mean(pairs[:, 0] ** 2))),
+                    "mean_nees_pos": float(np.mean(nz)),
+                    "median_nees_pos": float(np.median(nz)),
+                    "degenerate": int(sum(r["degenerate"] for r in rows)),
+                    "over_50_iterations": int(sum(r["over_50_iterations"] for r in rows)),
+                }
                 continue
             dpos = np.array([r["dpos_mm"] for r in rows])
             pred = np.array([r["pred_dpos_mm"] for r in rows])
-            per[method] = {"n": len(rows), "median_dpos_mm": float(np.median(dpos)),
-                           "median_sigma_pdop_mm": float(np.median([r["sigma_pdop_mm"] for r in rows])),
-                           "spread_ratio": float(np.sqrt(np.mean(dpos ** 2) / np.mean(pred ** 2))),
-                           "mean_nees_pos": float(np.mean([r["nees_pos"] for r in rows])),
-                           "median_nees_pos": float(np.median([r["nees_pos"] for r in rows])),
-                           "cold_start_same": int(sum(bool(r["cold_start_same_pose"]) for r in rows))}
+            per[method] = {
+                "n": len(rows),
+                "median_dpos_mm": float(np.median(dpos)),
+                "median_sigma_pdop_mm": float(np.median([r["sigma_pdop_mm"] for r in rows])),
+                "spread_ratio": float(np.sqrt(np.mean(dpos**2) / np.mean(pred**2))),
+                "mean_nees_pos": float(np.mean([r["nees_pos"] for r in rows])),
+                "median_nees_pos": float(np.median([r["nees_pos"] for r in rows])),
+                "cold_start_same": int(sum(bool(r["cold_start_same_pose"]) for r in rows)),
+            }
         s["per_k"][label] = per
     return s
 
@@ -300,16 +340,31 @@ def figures(out: Path, images, grays, detections, cam_info):
         c = hv.mean(0)
         order = np.argsort(np.arctan2(hv[:, 1] - c[1], hv[:, 0] - c[0]))
         ring = np.r_[hv[order], hv[order][:1]]
-        ax.plot(ring[:, 0], ring[:, 1], "-", color="red", lw=1.2, label=f"hull, tol {im['hull']['default_tol_px']:g} px ({len(h)})")
+        ax.plot(
+            ring[:, 0],
+            ring[:, 1],
+            "-",
+            color="red",
+            lw=1.2,
+            label=f"hull, tol {im['hull']['default_tol_px']:g} px ({len(h)})",
+        )
         for meth, (mk, col, sz) in marks.items():
             idx = im["sets"][k0][meth]["indices"]
-            ax.scatter(uv[idx, 0], uv[idx, 1], s=sz, facecolors="none", edgecolors=col, marker=mk, lw=1.4,
-                       label=f"{meth} k={im['sets'][k0]['k']}")
+            ax.scatter(
+                uv[idx, 0],
+                uv[idx, 1],
+                s=sz,
+                facecolors="none",
+                edgecolors=col,
+                marker=mk,
+                lw=1.4,
+                label=f"{meth} k={im['sets'][k0]['k']}",
+            )
         ax.set_title(f"{im['image']}: strict hull {im['hull']['n_strict']} vertices, tolerant {len(h)}", fontsize=9)
         ax.set_axis_off()
     axes[0][0].legend(fontsize=7, loc="lower left", framealpha=0.8)
     fig.tight_layout()
-    p = out / "real_images_corners.jpg"            # photographs: JPEG keeps the file small
+    p = out / "real_images_corners.jpg"  # photographs: JPEG keeps the file small
     fig.savefig(p, dpi=100, pil_kwargs={"quality": 85})
     plt.close(fig)
     paths.append(p)
@@ -329,8 +384,10 @@ def figures(out: Path, images, grays, detections, cam_info):
     for a in (a1, a2):
         a.set_xticks(x, names, rotation=60, fontsize=7)
         a.legend(fontsize=7)
-    fig.suptitle("estimate_pose(pixels='opencv') vs cv2.solvePnP + solvePnPRefineLM, all 54 corners (25 mm squares assumed)",
-                 fontsize=9)
+    fig.suptitle(
+        "estimate_pose(pixels='opencv') vs cv2.solvePnP + solvePnPRefineLM, all 54 corners (25 mm squares assumed)",
+        fontsize=9,
+    )
     fig.tight_layout()
     p = out / "real_images_solvepnp.png"
     fig.savefig(p, dpi=110)
@@ -341,14 +398,31 @@ def figures(out: Path, images, grays, detections, cam_info):
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(10.5, 4.2))
     rnd = np.array([p for im in images for p in im["sets"][k0]["random"]["pairs_mm"]])
     a1.scatter(rnd[:, 0], rnd[:, 1], s=4, color="0.6", alpha=0.5, label=f"random, k = hull size ({len(rnd)})")
-    style = {"hull": ("red", 22, True), "exchange": ("tab:orange", 60, False), "optimal": ("tab:green", 22, True),
-             "greedy": ("tab:purple", 22, True)}
+    style = {
+        "hull": ("red", 22, True),
+        "exchange": ("tab:orange", 60, False),
+        "optimal": ("tab:green", 22, True),
+        "greedy": ("tab:purple", 22, True),
+    }
     for meth, (col, sz, filled) in style.items():
-        pr = np.array([[im["sets"][k0][meth]["pred_dpos_mm"], im["sets"][k0][meth]["dpos_mm"]] for im in images
-                       if meth in im["sets"][k0]])
+        pr = np.array(
+            [
+                [im["sets"][k0][meth]["pred_dpos_mm"], im["sets"][k0][meth]["dpos_mm"]]
+                for im in images
+                if meth in im["sets"][k0]
+            ]
+        )
         if len(pr):
-            a1.scatter(pr[:, 0], pr[:, 1], s=sz, facecolors=col if filled else "none", edgecolors=col, lw=1.3,
-                       label=meth, zorder=3)
+            a1.scatter(
+                pr[:, 0],
+                pr[:, 1],
+                s=sz,
+                facecolors=col if filled else "none",
+                edgecolors=col,
+                lw=1.3,
+                label=meth,
+                zorder=3,
+            )
     lo = max(1e-3, min(rnd[:, 0].min(), rnd[:, 1][rnd[:, 1] > 0].min()) * 0.8)
     hi = max(rnd.max(), 1.0) * 1.2
     a1.plot([lo, hi], [lo, hi], "k-", lw=0.8, label="observed = predicted RMS")
@@ -360,15 +434,23 @@ def figures(out: Path, images, grays, detections, cam_info):
     nz = np.array([v for im in images for v in im["sets"][k0]["random"]["nees_pos_all"]])
     hi_n = np.quantile(nz, 0.98)
     bins = np.linspace(0.0, hi_n, 41)
-    a2.hist(nz, bins=bins, weights=np.full(len(nz), 1.0 / (len(nz) * (bins[1] - bins[0]))), color="0.6",
-            label=f"random, k = hull size: mean {nz.mean():.2f} ({np.mean(nz > hi_n):.0%} beyond the axis)")
+    a2.hist(
+        nz,
+        bins=bins,
+        weights=np.full(len(nz), 1.0 / (len(nz) * (bins[1] - bins[0]))),
+        color="0.6",
+        label=f"random, k = hull size: mean {nz.mean():.2f} ({np.mean(nz > hi_n):.0%} beyond the axis)",
+    )
     xs = np.linspace(1e-3, hi_n, 200)
     a2.plot(xs, np.sqrt(xs / (2 * np.pi)) * np.exp(-xs / 2), "k-", lw=1, label="χ²(3) (consistent, mean 3)")
     a2.set_xlabel("position NEES  dᵀ Cov(d)⁻¹ d")
     a2.set_ylabel("density")
     a2.legend(fontsize=7)
-    fig.suptitle(f"subset pose vs all-corner pose, σ from each image's all-corner residuals "
-                 f"({cam_info['sigma_range'][0]:.3f}–{cam_info['sigma_range'][1]:.3f} px)", fontsize=9)
+    fig.suptitle(
+        f"subset pose vs all-corner pose, σ from each image's all-corner residuals "
+        f"({cam_info['sigma_range'][0]:.3f}–{cam_info['sigma_range'][1]:.3f} px)",
+        fontsize=9,
+    )
     fig.tight_layout()
     p = out / "real_images_dop.png"
     fig.savefig(p, dpi=110)
@@ -387,11 +469,18 @@ def main(argv=None) -> int:
     ap.add_argument("--seed", type=int, default=12, help="root seed of the random subsets")
     ap.add_argument("--time-limit", type=float, default=2.0, help="optimal's time limit per selection, s")
     ap.add_argument("--square-mm", type=float, default=1e3 * SQUARE_M, help="board square size, mm (assumed 25)")
-    ap.add_argument("--subpix-win", type=int, default=7,
-                    help="cornerSubPix half window, px (default 7; OpenCV's sample uses 11: see docs/cameras.md)")
-    ap.add_argument("--synthetic", action="store_true",
-                    help="control: analyse synthetic corners instead of the detections (each image's all-corner "
-                         "pose projected through the calibration, plus iid N(0, sigma^2) with that image's sigma)")
+    ap.add_argument(
+        "--subpix-win",
+        type=int,
+        default=7,
+        help="cornerSubPix half window, px (default 7; OpenCV's sample uses 11: see docs/cameras.md)",
+    )
+    ap.add_argument(
+        "--synthetic",
+        action="store_true",
+        help="control: analyse synthetic corners instead of the detections (each image's all-corner "
+        "pose projected through the calibration, plus iid N(0, sigma^2) with that image's sigma)",
+    )
     ap.add_argument("--no-figures", action="store_true")
     a = ap.parse_args(argv)
     try:
@@ -404,7 +493,7 @@ def main(argv=None) -> int:
         if a.images < 3:
             print("real_images: --images must be at least 3 (calibration needs several views)", file=sys.stderr)
             return 2
-        files = files[:a.images]
+        files = files[: a.images]
     if len(files) < 3:
         print(f"real_images: need at least 3 left*.jpg in {a.data}, found {len(files)}", file=sys.stderr)
         return 2
@@ -433,13 +522,21 @@ def main(argv=None) -> int:
     round_trip = float(max(np.max(np.abs(np.asarray(K2) - K)), np.max(np.abs(np.asarray(d2) - dist))))
     if round_trip != 0.0 or tuple(s2) != size:
         print(f"real_images: calibration file round trip differs by {round_trip:g}", file=sys.stderr)
-    fs = cv2.FileStorage(str(yml), cv2.FILE_STORAGE_READ)          # and OpenCV reads what hullnav wrote
+    fs = cv2.FileStorage(str(yml), cv2.FILE_STORAGE_READ)  # and OpenCV reads what hullnav wrote
     cv_reads = bool(np.array_equal(fs.getNode("camera_matrix").mat(), K))
     fs.release()
-    calib = {"rms_px": rms, "K": K.tolist(), "dist": dist.tolist(), "image_size": list(size),
-             "n_images": len(dets), "flags": "default (fx, fy, cx, cy, k1 k2 p1 p2 k3)",
-             "corner_subpix_window": [a.subpix_win, a.subpix_win],
-             "file": yml.name, "read_back_max_abs_diff": round_trip, "opencv_reads_it": cv_reads}
+    calib = {
+        "rms_px": rms,
+        "K": K.tolist(),
+        "dist": dist.tolist(),
+        "image_size": list(size),
+        "n_images": len(dets),
+        "flags": "default (fx, fy, cx, cy, k1 k2 p1 p2 k3)",
+        "corner_subpix_window": [a.subpix_win, a.subpix_win],
+        "file": yml.name,
+        "read_back_max_abs_diff": round_trip,
+        "opencv_reads_it": cv_reads,
+    }
     ref = a.data / "left_intrinsics.yml"
     if ref.exists():
         rc = hullnav.read_camera(ref)
@@ -457,32 +554,47 @@ def main(argv=None) -> int:
         Rc = cv2.Rodrigues(rvecs[i])[0]
         pa = np.asarray(images[-1]["position_m"])
         images[-1]["vs_calibration_extrinsics"] = {"dpos_mm": 1e3 * float(np.linalg.norm(pa - tvecs[i].ravel()))}
-        print(f"{name}: sigma {images[-1]['sigma_px']:.3f} px, vs solvePnP {images[-1]['vs_solvepnp']['dpos_mm']:.2e} mm "
-              f"{images[-1]['vs_solvepnp']['drot_deg']:.2e} deg, hull {len(images[-1]['hull']['indices'])} "
-              f"(strict {images[-1]['hull']['n_strict']})", flush=True)
+        print(
+            f"{name}: sigma {images[-1]['sigma_px']:.3f} px, vs solvePnP {images[-1]['vs_solvepnp']['dpos_mm']:.2e} mm "
+            f"{images[-1]['vs_solvepnp']['drot_deg']:.2e} deg, hull {len(images[-1]['hull']['indices'])} "
+            f"(strict {images[-1]['hull']['n_strict']})",
+            flush=True,
+        )
     summary = summarise(images, list(images[0]["sets"]))
     summary["seconds"] = time.perf_counter() - t_start
-    result = {"data": str(a.data), "square_size_mm": a.square_mm, "square_size_note":
-              "assumed: left_intrinsics.yml's square_size (0.025); lengths scale with it",
-              "pattern": list(PATTERN), "not_detected": missed, "calibration": calib,
-              "synthetic_control": bool(a.synthetic),
-              "sigma_note": "per image: sigma^2 = SSR / (2m - 6) of the all-corner fit",
-              "reference_note": "subset poses are compared with the all-corner pose; predicted "
-                                "Cov(x_S - x_all) = sigma^2 (G_S - G_all) at the all-corner pose",
-              "draws": a.draws, "seed": a.seed, "summary": summary, "images": images}
+    result = {
+        "data": str(a.data),
+        "square_size_mm": a.square_mm,
+        "square_size_note": "assumed: left_intrinsics.yml's square_size (0.025); lengths scale with it",
+        "pattern": list(PATTERN),
+        "not_detected": missed,
+        "calibration": calib,
+        "synthetic_control": bool(a.synthetic),
+        "sigma_note": "per image: sigma^2 = SSR / (2m - 6) of the all-corner fit",
+        "reference_note": "subset poses are compared with the all-corner pose; predicted "
+        "Cov(x_S - x_all) = sigma^2 (G_S - G_all) at the all-corner pose",
+        "draws": a.draws,
+        "seed": a.seed,
+        "summary": summary,
+        "images": images,
+    }
     (a.out / "real_images.json").write_text(json.dumps(result, indent=1))
     if not a.no_figures:
         figures(a.out, images, grays, dets, {"sigma_range": summary["sigma_px_range"]})
-    print(f"calibration rms {rms:.3f} px over {len(dets)} images; max vs solvePnP "
-          f"{summary['max_dpos_vs_solvepnp_mm']:.2e} mm, {summary['max_drot_vs_solvepnp_deg']:.2e} deg; "
-          f"hull = 4 corners on {summary['hull_is_4_corners']}/{len(images)}")
+    print(
+        f"calibration rms {rms:.3f} px over {len(dets)} images; max vs solvePnP "
+        f"{summary['max_dpos_vs_solvepnp_mm']:.2e} mm, {summary['max_drot_vs_solvepnp_deg']:.2e} deg; "
+        f"hull = 4 corners on {summary['hull_is_4_corners']}/{len(images)}"
+    )
     for label, per in summary["per_k"].items():
         for meth, r in per.items():
             if meth == "k":
                 continue
-            print(f"{label:<5} {meth:<9} median |dt| {r['median_dpos_mm']:.3f} mm, median sigma.PDOP "
-                  f"{r['median_sigma_pdop_mm']:.3f} mm, observed/predicted RMS {r['spread_ratio']:.2f}, "
-                  f"mean NEES {r['mean_nees_pos']:.2f} (n={r['n']})")
+            print(
+                f"{label:<5} {meth:<9} median |dt| {r['median_dpos_mm']:.3f} mm, median sigma.PDOP "
+                f"{r['median_sigma_pdop_mm']:.3f} mm, observed/predicted RMS {r['spread_ratio']:.2f}, "
+                f"mean NEES {r['mean_nees_pos']:.2f} (n={r['n']})"
+            )
     print(f"wrote {a.out / 'real_images.json'} ({summary['seconds']:.1f} s)")
     return 0
 

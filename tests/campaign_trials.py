@@ -12,7 +12,6 @@ import time
 import numpy as np
 
 
-
 def synthetic_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator) -> list[dict]:
     """Numbers drawn from the trial's generator; method options steer it for tests:
     ``sleep`` (seconds per trial), ``fail_every`` (record an error on trials t % N == 0),
@@ -35,9 +34,19 @@ def synthetic_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator) 
         if o.get("fail_every") and trial % int(o["fail_every"]) == 0:
             out.append({"method": label, "status": "error", "error": f"synthetic failure at trial {trial}"})
             continue
-        out.append({"method": label, "status": "ok", "k": int(exp["n"]), "n_visible": int(exp["n"]),
-                    "pdop": float(x[0]), "adop": float(x[1]), "gdop": float(x[2]), "value": float(x[0]),
-                    "seconds": 1e-6})
+        out.append(
+            {
+                "method": label,
+                "status": "ok",
+                "k": int(exp["n"]),
+                "n_visible": int(exp["n"]),
+                "pdop": float(x[0]),
+                "adop": float(x[1]),
+                "gdop": float(x[2]),
+                "value": float(x[0]),
+                "seconds": 1e-6,
+            }
+        )
     return out
 
 

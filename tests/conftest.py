@@ -25,8 +25,10 @@ INTEGRATION = {"test_flight.py", "test_basilisk.py", "test_cmake_package.py"}
 
 
 def pytest_configure(config):
-    config.addinivalue_line("markers", "integration: a whole-system check (flight targets, Basilisk, "
-                                       "CMake consumer); timed apart from the unit tests")
+    config.addinivalue_line(
+        "markers",
+        "integration: a whole-system check (flight targets, Basilisk, CMake consumer); timed apart from the unit tests",
+    )
 
 
 def pytest_collection_modifyitems(items):
@@ -36,27 +38,30 @@ def pytest_collection_modifyitems(items):
     for item in items:
         if Path(item.path).name in INTEGRATION:
             item.add_marker(pytest.mark.integration)
-    items.sort(key=lambda item: (item.get_closest_marker("integration") is not None,
-                                 str(Path(item.path).resolve()) in cpp))
+    items.sort(
+        key=lambda item: (item.get_closest_marker("integration") is not None, str(Path(item.path).resolve()) in cpp)
+    )
 
 
 class _Timing:
     """Wall time of the unit tests and of the integration checks, each measured on its own."""
 
     def __init__(self):
-        self.start = {}     # group -> first test start (perf_counter)
-        self.end = {}       # group -> last test end
+        self.start = {}  # group -> first test start (perf_counter)
+        self.end = {}  # group -> last test end
         self.count = {}
 
     def group(self, item) -> str:
         return "integration" if item.get_closest_marker("integration") else "unit"
 
     def report(self, tr):
-        parts = [f"{g} tests: {self.count[g]} in {self.end[g] - self.start[g]:.0f} s wall"
-                 for g in ("unit", "integration") if g in self.start]
+        parts = [
+            f"{g} tests: {self.count[g]} in {self.end[g] - self.start[g]:.0f} s wall"
+            for g in ("unit", "integration")
+            if g in self.start
+        ]
         if parts:
-            tr.write_line("; ".join(parts) + " (unit: from the first test to the last unit test, "
-                          "C++ builds included)")
+            tr.write_line("; ".join(parts) + " (unit: from the first test to the last unit test, C++ builds included)")
 
 
 _timing = _Timing()
@@ -86,9 +91,11 @@ def pytest_terminal_summary(terminalreporter):
     if cpp_build.compiled:
         wall = sum(w for _, w, _ in cpp_build.compiled)
         cpu = sum(c for _, _, c in cpp_build.compiled)
-        terminalreporter.write_line(f"C++ test programs: {len(cpp_build.compiled)} builds "
-                                    f"({len({k for k, _, _ in cpp_build.compiled})} distinct), "
-                                    f"{cpu:.0f} s of compiler CPU time ({wall:.0f} s of compiler wall time)")
+        terminalreporter.write_line(
+            f"C++ test programs: {len(cpp_build.compiled)} builds "
+            f"({len({k for k, _, _ in cpp_build.compiled})} distinct), "
+            f"{cpu:.0f} s of compiler CPU time ({wall:.0f} s of compiler wall time)"
+        )
     _timing.report(terminalreporter)
 
 

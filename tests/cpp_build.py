@@ -47,7 +47,9 @@ def _is_gcc() -> bool:
         out = subprocess.run([CXX, "--version"], capture_output=True, text=True, timeout=30).stdout
     except (OSError, subprocess.SubprocessError):
         return False
-    return "clang" not in out.lower() and ("gcc" in out.lower() or "g++" in out.lower() or "free software" in out.lower())
+    return "clang" not in out.lower() and (
+        "gcc" in out.lower() or "g++" in out.lower() or "free software" in out.lower()
+    )
 
 
 if _is_gcc():
@@ -78,12 +80,12 @@ def have_compiler() -> bool:
 # the per-run build cache
 
 _lock = threading.Lock()
-_builds: dict[tuple, Future] = {}          # key -> Future[Path]
+_builds: dict[tuple, Future] = {}  # key -> Future[Path]
 _pool: ThreadPoolExecutor | None = None
 _dir: Path | None = None
-_registered: dict[tuple, str] = {}         # (source, sanitize, extra) -> file of the test module that needs it
+_registered: dict[tuple, str] = {}  # (source, sanitize, extra) -> file of the test module that needs it
 _running: set[subprocess.Popen] = set()
-_programs: set[str] = set()                # file names of the program_fixture programs (bundled)
+_programs: set[str] = set()  # file names of the program_fixture programs (bundled)
 #: (key, wall seconds, CPU seconds) of every compile this run, in completion order (the suite's build log)
 compiled: list[tuple[tuple, float, float]] = []
 
@@ -107,8 +109,20 @@ def _cache_dir() -> Path:
 
 def _compile(source: Path, exe: Path, sanitize: bool, extra) -> Path:
     exe.parent.mkdir(parents=True, exist_ok=True)
-    cmd = [CXX, *FLAGS, *(SANITIZE if sanitize else []), "-I", str(INCLUDE), "-isystem", str(eigen_include()),
-           *(extra or []), str(source), "-o", str(exe), "-pthread"]
+    cmd = [
+        CXX,
+        *FLAGS,
+        *(SANITIZE if sanitize else []),
+        "-I",
+        str(INCLUDE),
+        "-isystem",
+        str(eigen_include()),
+        *(extra or []),
+        str(source),
+        "-o",
+        str(exe),
+        "-pthread",
+    ]
     t0 = time.perf_counter()
     import tempfile
 
@@ -189,7 +203,7 @@ def prebuild(source: Path, sanitize: bool = False, extra: list[str] | None = Non
     once collection ends, if any of the module's tests were collected."""
     caller = sys._getframe(1).f_globals.get("__file__", "")
     if not extra:
-        _programs.add(Path(source).name)   # goes into the bundle of its flag set
+        _programs.add(Path(source).name)  # goes into the bundle of its flag set
     _registered.setdefault((str(Path(source).resolve()), bool(sanitize), tuple(extra or ())), str(caller))
 
 
@@ -233,7 +247,7 @@ def bundle_source(sources: list[Path], path: Path) -> Path:
     names = []
     for i, src in enumerate(sources):
         names.append(Path(src).stem)
-        out.append(f"namespace hullnav_bundle_{i} {{\n#include \"{Path(src).resolve()}\"\n}}")
+        out.append(f'namespace hullnav_bundle_{i} {{\n#include "{Path(src).resolve()}"\n}}')
     out.append("""
 template <class F> static int hullnav_bundle_call(F f, int argc, char** argv) {
   if constexpr (std::is_invocable_v<F, int, char**>) return f(argc, argv);
@@ -245,10 +259,14 @@ int main(int argc, char** argv) {
   std::size_t len = std::strlen(base);
   if (len > 4 && std::strcmp(base + len - 4, "_san") == 0) len -= 4;""")
     for i, name in enumerate(names):
-        out.append(f'  if (len == {len(name)} && std::strncmp(base, "{name}", len) == 0) '
-                   f"return hullnav_bundle_call(hullnav_bundle_{i}::main, argc, argv);")
-    out.append('  std::fprintf(stderr, "unit_bundle: run me as one of the bundled programs, not %s\\n", base);\n'
-               "  return 2;\n}\n")
+        out.append(
+            f'  if (len == {len(name)} && std::strncmp(base, "{name}", len) == 0) '
+            f"return hullnav_bundle_call(hullnav_bundle_{i}::main, argc, argv);"
+        )
+    out.append(
+        '  std::fprintf(stderr, "unit_bundle: run me as one of the bundled programs, not %s\\n", base);\n'
+        "  return 2;\n}\n"
+    )
     path.write_text("\n".join(out))
     return path
 
@@ -292,13 +310,15 @@ def start_prebuilds(module_files) -> int:
     if not have_compiler():
         return 0
     wanted = {str(Path(f).resolve()) for f in module_files}
-    todo = [(Path(src), san, extra) for (src, san, extra), mod in _registered.items()
-            if str(Path(mod).resolve()) in wanted]
+    todo = [
+        (Path(src), san, extra) for (src, san, extra), mod in _registered.items() if str(Path(mod).resolve()) in wanted
+    ]
     n = 0
     if os.environ.get("HULLNAV_TEST_NO_BUNDLE") != "1":
         for san in (True, False):  # the sanitizer bundle first: the slowest build
-            group = sorted({s for s, sn, ex in todo if sn == san and not ex and s.name in _programs
-                            and _prologue(s) is not None})
+            group = sorted(
+                {s for s, sn, ex in todo if sn == san and not ex and s.name in _programs and _prologue(s) is not None}
+            )
             if len(group) > 1:
                 _start_bundle(group, san)
                 n += 1

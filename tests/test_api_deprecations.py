@@ -33,8 +33,9 @@ def _warns_here(fn, match):
     """fn() under a DeprecationWarning matching ``match``, attributed to this file (the caller's line)."""
     with pytest.warns(DeprecationWarning, match=match) as rec:
         out = fn()
-    assert any(Path(w.filename).resolve() == Path(__file__).resolve() for w in rec), \
-        [(w.filename, w.lineno) for w in rec]
+    assert any(Path(w.filename).resolve() == Path(__file__).resolve() for w in rec), [
+        (w.filename, w.lineno) for w in rec
+    ]
     return out
 
 
@@ -97,30 +98,36 @@ def test_deprecations_can_be_errors():
         warnings.simplefilter("error", DeprecationWarning)
         with pytest.raises(DeprecationWarning):
             hullnav.Pose.from_euler(POS, DEG)
-        hullnav.Pose.from_euler(POS, DEG, degrees=True)   # the new spellings are silent
+        hullnav.Pose.from_euler(POS, DEG, degrees=True)  # the new spellings are silent
 
 
 # ------------------------------------------------------------------ the one spec parser
-@pytest.mark.parametrize("spec, points, want", [
-    ("hull", False, ("hull", "pdop", None)),
-    ("exchange:gdop", False, ("exchange", "gdop", None)),
-    ("exchange:", False, ("exchange", "pdop", None)),
-    ("hull@predicted", True, ("hull", "pdop", "predicted")),
-    ("optimal:gdop@measured", True, ("optimal", "gdop", "measured")),
-    ("hull", True, ("hull", "pdop", None)),
-])
+@pytest.mark.parametrize(
+    "spec, points, want",
+    [
+        ("hull", False, ("hull", "pdop", None)),
+        ("exchange:gdop", False, ("exchange", "gdop", None)),
+        ("exchange:", False, ("exchange", "pdop", None)),
+        ("hull@predicted", True, ("hull", "pdop", "predicted")),
+        ("optimal:gdop@measured", True, ("optimal", "gdop", "measured")),
+        ("hull", True, ("hull", "pdop", None)),
+    ],
+)
 def test_parse_spec(spec, points, want):
     got = parse_spec(spec, points=points)
     assert isinstance(got, MethodSpec) and tuple(got) == want
 
 
-@pytest.mark.parametrize("spec, points, match", [
-    ("", False, "empty method"),
-    (":gdop", False, "empty method"),
-    ("hull@predicted", False, "Basilisk pose sensor only"),
-    ("hull@later", True, "@measured or @predicted"),
-    (3, False, "method string"),
-])
+@pytest.mark.parametrize(
+    "spec, points, match",
+    [
+        ("", False, "empty method"),
+        (":gdop", False, "empty method"),
+        ("hull@predicted", False, "Basilisk pose sensor only"),
+        ("hull@later", True, "@measured or @predicted"),
+        (3, False, "method string"),
+    ],
+)
 def test_parse_spec_refuses(spec, points, match):
     with pytest.raises(hullnav.InvalidInputError, match=match):
         parse_spec(spec, points=points)
@@ -208,21 +215,22 @@ def deprecated_uses(source: str) -> list[tuple[int, str]]:
 
 
 def test_the_scan_finds_each_spelling():
-    src = ("import hullnav\nfrom hullnav import Pose\n"
-           "a = hullnav.Pose.from_euler([0, 0, 1], [1, 2, 3])\n"
-           "b = Pose.from_euler_rad([0, 0, 1], [1, 2, 3])\n"
-           "c = hullnav.Pose([0, 0, 1], R)\n"
-           "d = a.euler_deg\n"
-           "sensor.selectOn = 'predicted'\n"
-           "e = ScenarioConfig(select_on='predicted')\n"
-           "f = Pose.from_euler([0, 0, 1], [1, 2, 3], degrees=True)\n"
-           "with pytest.warns(DeprecationWarning):\n    g = Pose.from_euler_rad(p, a)\n")
+    src = (
+        "import hullnav\nfrom hullnav import Pose\n"
+        "a = hullnav.Pose.from_euler([0, 0, 1], [1, 2, 3])\n"
+        "b = Pose.from_euler_rad([0, 0, 1], [1, 2, 3])\n"
+        "c = hullnav.Pose([0, 0, 1], R)\n"
+        "d = a.euler_deg\n"
+        "sensor.selectOn = 'predicted'\n"
+        "e = ScenarioConfig(select_on='predicted')\n"
+        "f = Pose.from_euler([0, 0, 1], [1, 2, 3], degrees=True)\n"
+        "with pytest.warns(DeprecationWarning):\n    g = Pose.from_euler_rad(p, a)\n"
+    )
     assert [line for line, _ in deprecated_uses(src)] == [3, 4, 5, 6, 7, 8]
 
 
 def _python_blocks(md: str) -> list[tuple[int, str]]:
-    return [(md[:m.start()].count("\n") + 2, m.group(1))
-            for m in re.finditer(r"```python\n(.*?)```", md, re.S)]
+    return [(md[: m.start()].count("\n") + 2, m.group(1)) for m in re.finditer(r"```python\n(.*?)```", md, re.S)]
 
 
 def test_no_deprecated_spelling_in_the_project():
@@ -244,6 +252,10 @@ def test_no_deprecated_spelling_in_the_project():
 
 
 def test_quickstart_runs_with_deprecations_as_errors():
-    ours = [arg for prefix in ("Pose", "hullnav.Pose", "Camera") for arg in ("-W", f"error:{prefix}.:DeprecationWarning")]
-    res = subprocess.run([sys.executable, *ours, str(ROOT / "examples" / "quickstart.py")], capture_output=True, text=True)
+    ours = [
+        arg for prefix in ("Pose", "hullnav.Pose", "Camera") for arg in ("-W", f"error:{prefix}.:DeprecationWarning")
+    ]
+    res = subprocess.run(
+        [sys.executable, *ours, str(ROOT / "examples" / "quickstart.py")], capture_output=True, text=True
+    )
     assert res.returncode == 0, res.stderr

@@ -27,15 +27,15 @@ PKG = ROOT / "src" / "hullnav"
 # of packages in LOWER layers; packages that share a layer are independent of each other.  A new
 # package must be slotted in here (the test fails on an undeclared one).
 LAYERS: list[tuple[str, ...]] = [
-    ("_core",),                  # the compiled extension (src/bindings, built by CMake)
-    ("core",),                   # the numeric API: model, hull, select, estimate, errors
-    ("image",),                  # the image front-end: outliers, pipeline, rendering/vision
-    ("hullnav",),                # hullnav/__init__.py: re-exports core and image (hullnav.__all__)
-    ("campaign",),               # the campaign engine: config, store, runner, executors, results
-    ("studies", "basilisk"),     # studies (paper, validation, approach, demo), the Basilisk simulator
-    ("report",),                 # markdown reports and figures (matplotlib)
-    ("cli",),                    # the command line
-    ("__main__",),               # python -m hullnav
+    ("_core",),  # the compiled extension (src/bindings, built by CMake)
+    ("core",),  # the numeric API: model, hull, select, estimate, errors
+    ("image",),  # the image front-end: outliers, pipeline, rendering/vision
+    ("hullnav",),  # hullnav/__init__.py: re-exports core and image (hullnav.__all__)
+    ("campaign",),  # the campaign engine: config, store, runner, executors, results
+    ("studies", "basilisk"),  # studies (paper, validation, approach, demo), the Basilisk simulator
+    ("report",),  # markdown reports and figures (matplotlib)
+    ("cli",),  # the command line
+    ("__main__",),  # python -m hullnav
 ]
 
 # Third-party packages allowed only in some layers.
@@ -48,7 +48,7 @@ DYNAMIC_IMPORTS = {
     "hullnav.campaign.trial": "the configuration's trial function ('module:function' data, named by the caller)",
 }
 
-COMPILED = {"hullnav._core"}   # modules without a .py file
+COMPILED = {"hullnav._core"}  # modules without a .py file
 TRIAL_STRING = re.compile(r"^(hullnav(?:\.\w+)*):([A-Za-z_][\w.]*)$")
 
 
@@ -108,11 +108,15 @@ def imports_of(mod: str, path: Path, known: set[str]) -> tuple[list[tuple[str, i
                 pkg_arg = node.args[1] if len(node.args) > 1 else None
                 if s is not None:
                     level = len(s) - len(s.lstrip("."))
-                    add(_resolve(s.lstrip(".") or None, level, mod, is_pkg) if level else s, node.lineno,
-                        f"{fname}()")
-                elif (isinstance(node.args[0], ast.JoinedStr) and _const_str(node.args[0].values[0]) == "."
-                      and isinstance(pkg_arg, ast.Name) and pkg_arg.id == "__name__" and is_pkg):
-                    add(mod, node.lineno, f"{fname}(f'.{{...}}', __name__)")   # its own sub-modules
+                    add(_resolve(s.lstrip(".") or None, level, mod, is_pkg) if level else s, node.lineno, f"{fname}()")
+                elif (
+                    isinstance(node.args[0], ast.JoinedStr)
+                    and _const_str(node.args[0].values[0]) == "."
+                    and isinstance(pkg_arg, ast.Name)
+                    and pkg_arg.id == "__name__"
+                    and is_pkg
+                ):
+                    add(mod, node.lineno, f"{fname}(f'.{{...}}', __name__)")  # its own sub-modules
                 else:
                     dynamic.append(node.lineno)
         elif isinstance(node, ast.Constant) and isinstance(node.value, str):
@@ -198,8 +202,7 @@ def cycle_path(graph, comp: list[str], start: str | None = None) -> list[str]:
     return comp  # pragma: no cover - a component always closes
 
 
-def violations(graph, layers=LAYERS, restricted=RESTRICTED,
-               dynamic=None, dynamic_ok=DYNAMIC_IMPORTS) -> list[str]:
+def violations(graph, layers=LAYERS, restricted=RESTRICTED, dynamic=None, dynamic_ok=DYNAMIC_IMPORTS) -> list[str]:
     level = {p: i for i, layer in enumerate(layers) for p in layer}
     modules = set(graph)
     bad = []
@@ -212,12 +215,13 @@ def violations(graph, layers=LAYERS, restricted=RESTRICTED,
             if not target.startswith("hullnav"):
                 top = target.split(".")[0]
                 if top in restricted and src not in restricted[top]:
-                    bad.append(f"{mod}:{line}: imports {top} ({how}); rule: {top} only in "
-                               f"{', '.join(restricted[top])}")
+                    bad.append(f"{mod}:{line}: imports {top} ({how}); rule: {top} only in {', '.join(restricted[top])}")
                 continue
             if target not in modules:
-                bad.append(f"{mod}:{line}: {how} names {target}, which is no module of src/hullnav "
-                           f"(rule: every import resolves)")
+                bad.append(
+                    f"{mod}:{line}: {how} names {target}, which is no module of src/hullnav "
+                    f"(rule: every import resolves)"
+                )
                 continue
             dst = package_of(target)
             if dst == src:
@@ -225,18 +229,26 @@ def violations(graph, layers=LAYERS, restricted=RESTRICTED,
             if dst not in level:
                 continue  # reported for the target's own module
             if level[dst] > level[src]:
-                bad.append(f"{mod}:{line}: {src} imports {target} ({how}), a higher layer ({dst}); "
-                           f"rule: a package imports only its own package and lower layers of LAYERS")
+                bad.append(
+                    f"{mod}:{line}: {src} imports {target} ({how}), a higher layer ({dst}); "
+                    f"rule: a package imports only its own package and lower layers of LAYERS"
+                )
             elif level[dst] == level[src]:
-                bad.append(f"{mod}:{line}: {src} imports {target} ({how}) of the same layer ({dst}); "
-                           f"rule: packages that share a layer are independent")
+                bad.append(
+                    f"{mod}:{line}: {src} imports {target} ({how}) of the same layer ({dst}); "
+                    f"rule: packages that share a layer are independent"
+                )
     for comp in cycles(graph):
-        bad.append(f"import cycle: {' -> '.join(cycle_path(graph, comp, comp[0]))} (modules in the cycle: "
-                   f"{', '.join(comp)}); rule: no import cycles between modules (lazy and string imports included)")
+        bad.append(
+            f"import cycle: {' -> '.join(cycle_path(graph, comp, comp[0]))} (modules in the cycle: "
+            f"{', '.join(comp)}); rule: no import cycles between modules (lazy and string imports included)"
+        )
     for mod, lines in sorted((dynamic or {}).items()):
         if mod not in dynamic_ok:
-            bad.append(f"{mod}:{','.join(map(str, lines))}: import by a computed name; rule: name the target "
-                       f"as a constant, or declare the site in DYNAMIC_IMPORTS with its reason")
+            bad.append(
+                f"{mod}:{','.join(map(str, lines))}: import by a computed name; rule: name the target "
+                f"as a constant, or declare the site in DYNAMIC_IMPORTS with its reason"
+            )
     return bad
 
 
@@ -254,38 +266,49 @@ def test_import_graph_follows_the_layers():
 def test_the_checker_catches_violations_and_cycles():
     fake = {
         "hullnav": [("hullnav.core.a", 1, "import")],
-        "hullnav.core.a": [("hullnav.cli.x", 3, "from-import"), ("numpy", 1, "import")],   # core -> cli
+        "hullnav.core.a": [("hullnav.cli.x", 3, "from-import"), ("numpy", 1, "import")],  # core -> cli
         "hullnav.cli.x": [("hullnav.core.a", 2, "import"), ("matplotlib", 4, "import")],
         "hullnav.studies.s": [("hullnav.studies.t", 5, "import"), ("hullnav.basilisk.b", 6, "import")],
-        "hullnav.studies.t": [("hullnav.studies.s", 7, "trial string 'hullnav.studies.s:f'"),
-                              ("hullnav.gone", 8, "import_module()")],
+        "hullnav.studies.t": [
+            ("hullnav.studies.s", 7, "trial string 'hullnav.studies.s:f'"),
+            ("hullnav.gone", 8, "import_module()"),
+        ],
         "hullnav.basilisk.b": [("matplotlib", 9, "import")],
         "hullnav.newpkg.m": [],
     }
     bad = "\n".join(violations(fake, dynamic={"hullnav.core.a": [12]}))
     assert "hullnav.core.a:3: core imports hullnav.cli.x" in bad and "a higher layer (cli)" in bad
     assert "import cycle: hullnav.cli.x -> hullnav.core.a -> hullnav.cli.x" in bad
-    assert "import cycle: hullnav.studies.s -> hullnav.studies.t -> hullnav.studies.s" in bad            # same package, still a cycle
+    assert (
+        "import cycle: hullnav.studies.s -> hullnav.studies.t -> hullnav.studies.s" in bad
+    )  # same package, still a cycle
     assert "of the same layer (basilisk)" in bad
     assert "hullnav.basilisk.b:9: imports matplotlib" in bad
     assert "names hullnav.gone, which is no module" in bad
     assert "package 'newpkg' has no layer" in bad
     assert "hullnav.core.a:12: import by a computed name" in bad
     assert "rule:" in bad
-    assert "hullnav.cli.x:4" not in bad                                               # matplotlib in cli is fine
+    assert "hullnav.cli.x:4" not in bad  # matplotlib in cli is fine
     assert not violations({"hullnav.core.a": [("hullnav._core", 1, "import")], "hullnav._core": []})
 
 
 def test_the_parser_sees_lazy_string_and_trial_imports(tmp_path):
     src = tmp_path / "m.py"
-    src.write_text("import importlib\n"
-                   "def f():\n"
-                   "    from ..core import model\n"
-                   "    importlib.import_module('hullnav.report.paper')\n"
-                   "    importlib.import_module(name)\n"
-                   "TRIAL = 'hullnav.studies.validate:validation_trial'\n")
-    known = {"hullnav.core", "hullnav.core.model", "hullnav.report.paper", "hullnav.studies.validate",
-             "hullnav.campaign.m"}
+    src.write_text(
+        "import importlib\n"
+        "def f():\n"
+        "    from ..core import model\n"
+        "    importlib.import_module('hullnav.report.paper')\n"
+        "    importlib.import_module(name)\n"
+        "TRIAL = 'hullnav.studies.validate:validation_trial'\n"
+    )
+    known = {
+        "hullnav.core",
+        "hullnav.core.model",
+        "hullnav.report.paper",
+        "hullnav.studies.validate",
+        "hullnav.campaign.m",
+    }
     out, dynamic = imports_of("hullnav.campaign.m", src, known)
     targets = {t for t, *_ in out}
     assert {"hullnav.core.model", "hullnav.report.paper", "hullnav.studies.validate"} <= targets
@@ -332,8 +355,10 @@ def test_examples_and_benchmarks_import_what_exists():
                             importlib.import_module(a.name)
                         except ImportError:
                             bad.append(f"{path.relative_to(ROOT)}:{node.lineno}: import {a.name}")
-    assert not bad, "scripts import names that do not exist (rule: moved modules are imported from their new place):\n" \
+    assert not bad, (
+        "scripts import names that do not exist (rule: moved modules are imported from their new place):\n"
         + "\n".join(bad)
+    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -342,9 +367,11 @@ def test_examples_and_benchmarks_import_what_exists():
 FORBIDDEN_CPP = {
     "includes Python": re.compile(r"#\s*include\s*[<\"](Python\.h|nanobind|pybind11)"),
     "throws": re.compile(r"\bthrow\b|\btry\s*\{|\bcatch\s*\("),
-    "allocates": re.compile(r"\bnew\s+[A-Za-z_(]|\bmalloc\s*\(|\bcalloc\s*\(|\brealloc\s*\(|std::(vector|string|map|"
-                            r"unordered_map|set|list|deque|function|shared_ptr|unique_ptr|make_unique|make_shared|"
-                            r"stable_sort|thread(?!::hardware_concurrency)|async)\b|Eigen::(MatrixXd|VectorXd|Dynamic)\b"),
+    "allocates": re.compile(
+        r"\bnew\s+[A-Za-z_(]|\bmalloc\s*\(|\bcalloc\s*\(|\brealloc\s*\(|std::(vector|string|map|"
+        r"unordered_map|set|list|deque|function|shared_ptr|unique_ptr|make_unique|make_shared|"
+        r"stable_sort|thread(?!::hardware_concurrency)|async)\b|Eigen::(MatrixXd|VectorXd|Dynamic)\b"
+    ),
 }
 
 
@@ -383,5 +410,6 @@ def test_core_headers_stay_flyable():
             for what, rx in FORBIDDEN_CPP.items():
                 if rx.search(code):
                     bad.append(f"{h.name}:{no}: {what}: {line.strip()}")
-    assert not bad, "core headers break the on-board rules (rule: no Python, no exceptions, no allocation):\n" \
-        + "\n".join(bad)
+    assert not bad, (
+        "core headers break the on-board rules (rule: no Python, no exceptions, no allocation):\n" + "\n".join(bad)
+    )

@@ -16,6 +16,7 @@ from hullnav.basilisk.filter import chi2_ppf, cw_discrete
 
 try:
     import Basilisk.architecture.sysModel  # noqa: F401
+
     HAVE_BSK, WHY = True, ""
 except ImportError as exc:  # pragma: no cover - CI installs bsk through the test extra
     HAVE_BSK, WHY = False, f"Basilisk is not importable ({exc}); pip install 'hullnav[basilisk]'"
@@ -24,6 +25,7 @@ needs_bsk = pytest.mark.skipif(not HAVE_BSK, reason=WHY)
 
 
 # -- numpy-only parts ------------------------------------------------------------------------------
+
 
 def test_rotation_helpers_round_trip():
     rng = np.random.default_rng(1)
@@ -39,6 +41,7 @@ def test_rotation_helpers_round_trip():
 @needs_bsk
 def test_rotation_helpers_match_basilisk():
     from Basilisk.utilities import RigidBodyKinematics as rbk
+
     rng = np.random.default_rng(2)
     for _ in range(20):
         s = rng.uniform(-0.8, 0.8, 3)
@@ -60,7 +63,7 @@ def test_cw_discretisation_matches_the_closed_form():
     Phi, Gam, Q = cw_discrete(n, dt, 1e-8)
     x0, y0, z0, vx, vy, vz = 1.0, -20.0, 0.5, 0.01, -0.02, 0.003
     s, c = math.sin(n * dt), math.cos(n * dt)
-    x = (4 - 3 * c) * x0 + s / n * vx + 2 / n * (1 - c) * vy                       # Clohessy-Wiltshire
+    x = (4 - 3 * c) * x0 + s / n * vx + 2 / n * (1 - c) * vy  # Clohessy-Wiltshire
     y = 6 * (s - n * dt) * x0 + y0 - 2 / n * (1 - c) * vx + (4 * s - 3 * n * dt) / n * vy
     z = c * z0 + s / n * vz
     got = Phi @ np.array([x0, y0, z0, vx, vy, vz])
@@ -78,7 +81,7 @@ def _synthetic_filter_runs(runs, steps, dt=1.0, n=0.0011, q_acc=1e-8, q_omega=1e
     Phi, Gam, Qt = cw_discrete(n, dt, q_acc)
     L = np.linalg.cholesky(Qt)
     A = np.diag([0.02, 0.02, 0.2, 0.01, 0.01, 0.005]) ** 2
-    A[2, 3] = A[3, 2] = 0.3 * math.sqrt(A[2, 2] * A[3, 3])       # correlated, as a DOP covariance is
+    A[2, 3] = A[3, 2] = 0.3 * math.sqrt(A[2, 2] * A[3, 3])  # correlated, as a DOP covariance is
     LR = np.linalg.cholesky(A)
     C_CN = expm3([0.2, -0.4, 0.1])
     C_NH = expm3([0.0, 0.3, -0.2])
@@ -89,9 +92,16 @@ def _synthetic_filter_runs(runs, steps, dt=1.0, n=0.0011, q_acc=1e-8, q_omega=1e
         C_NT, w = expm3(rng.normal(size=3)), np.radians([1.0, -0.5, 1.5])
         P0 = np.diag([0.2] * 3 + [0.05] * 3 + [0.1] * 3 + [0.03] * 3) ** 2
         e0 = LR @ rng.normal(size=6)
-        f = RelNavFilter(n, x[:3] + rng.normal(size=3) * 0.2, x[3:] + rng.normal(size=3) * 0.05,
-                         expm3(rng.normal(size=3) * 0.1) @ C_NT, w + rng.normal(size=3) * 0.03, P0,
-                         q_acc=q_acc, q_omega=q_omega)
+        f = RelNavFilter(
+            n,
+            x[:3] + rng.normal(size=3) * 0.2,
+            x[3:] + rng.normal(size=3) * 0.05,
+            expm3(rng.normal(size=3) * 0.1) @ C_NT,
+            w + rng.normal(size=3) * 0.03,
+            P0,
+            q_acc=q_acc,
+            q_omega=q_omega,
+        )
         del e0
         for k in range(steps):
             a = np.array([0.0, 1e-3 * math.sin(0.05 * k), 0.0])
@@ -115,7 +125,7 @@ def test_filter_is_consistent_on_synthetic_data():
     runs = 30
     nees = _synthetic_filter_runs(runs, 60)
     lo, hi = nees_bounds(3, runs)
-    avg = nees[:, 10:].mean(axis=0)                       # after the first 10 steps
+    avg = nees[:, 10:].mean(axis=0)  # after the first 10 steps
     assert np.mean((avg[:, 0] >= lo) & (avg[:, 0] <= hi)) > 0.85
     assert np.mean((avg[:, 1] >= lo) & (avg[:, 1] <= hi)) > 0.85
     assert 2.5 < avg.mean(axis=0)[0] < 3.5 and 2.5 < avg.mean(axis=0)[1] < 3.5
@@ -128,6 +138,7 @@ def test_filter_detects_a_wrong_measurement_noise():
 
     def understated(self, t, R, Rcov, *a, **k):
         return orig(self, t, R, np.asarray(Rcov) / 4.0, *a, **k)
+
     RelNavFilter.update = understated
     try:
         nees = _synthetic_filter_runs(10, 40)
@@ -163,23 +174,34 @@ def test_hull_on_measured_points_biases_the_range_short():
     for on in ("measured", "predicted"):
         z = []
         for f in range(120):
-            r = measure(cam, box, pose, np.random.default_rng([0, f, 0]), method="hull", sigma_px=0.5,
-                        outlier_fraction=0.1, seed=f, select_on=on)
+            r = measure(
+                cam,
+                box,
+                pose,
+                np.random.default_rng([0, f, 0]),
+                method="hull",
+                sigma_px=0.5,
+                outlier_fraction=0.1,
+                seed=f,
+                select_on=on,
+            )
             assert r.valid
             z.append((pose.position[2] - r.pose.position[2]) / math.sqrt(r.covariance[2, 2]))
         bias[on] = float(np.mean(z))
     # 120 draws: the standard error of each mean is ~0.09 sigma
-    assert bias["measured"] > 0.35                             # range short by about half a sigma
+    assert bias["measured"] > 0.35  # range short by about half a sigma
     assert abs(bias["predicted"]) < 0.25
     assert bias["measured"] - bias["predicted"] > 0.25
 
 
 # -- inside Basilisk -------------------------------------------------------------------------------
 
+
 def _two_spacecraft(sim, task, rel_H, tumble=(0.0, 0.0, 0.0)):
     from Basilisk.simulation import spacecraft
     from Basilisk.utilities import orbitalMotion, simIncludeGravBody
     from hullnav.basilisk._rot import hill_dcm
+
     tgt, chs = spacecraft.Spacecraft(), spacecraft.Spacecraft()
     tgt.ModelTag, chs.ModelTag = "target", "chaser"
     grav = simIncludeGravBody.gravBodyFactory()
@@ -244,9 +266,11 @@ def test_pose_sensor_inside_basilisk():
     for j, fr in enumerate(sensor.frames):
         res, truth = fr["result"], fr["truth"]
         assert res.valid and res.outliers_selected == 0
+
         # the truth the module formed from the two state messages is the recorded geometry
         class S:
             pass
+
         c, t = S(), S()
         c.r_BN_N, c.sigma_BN = recC.r_BN_N[j], recC.sigma_BN[j]
         t.r_BN_N, t.sigma_BN = recT.r_BN_N[j], recT.sigma_BN[j]
@@ -260,7 +284,9 @@ def test_pose_sensor_inside_basilisk():
         C_CN = mrp_to_dcm(SIGMA_CB) @ mrp_to_dcm(recC.sigma_BN[j])
         assert np.allclose(recN.r_BN_N[j], C_CN.T @ st[:3])
         assert np.allclose(mrp_to_dcm(recA.sigma_BN[j]), mrp_to_dcm(st[3:]) @ C_CN)
-        e = np.r_[np.asarray(truth.position) - st[:3], logm3(np.asarray(truth.rotation) @ np.asarray(res.pose.rotation).T)]
+        e = np.r_[
+            np.asarray(truth.position) - st[:3], logm3(np.asarray(truth.rotation) @ np.asarray(res.pose.rotation).T)
+        ]
         nees.append(e @ np.linalg.solve(cov, e))
     lo, hi = chi2_ppf(0.005, 6 * 21) / 21, chi2_ppf(0.995, 6 * 21) / 21
     assert lo < np.mean(nees) < hi
@@ -270,12 +296,13 @@ def test_pose_sensor_inside_basilisk():
 def test_pose_sensor_reports_no_pose_when_the_target_is_not_seen():
     from Basilisk.utilities import SimulationBaseClass, macros
     from hullnav.basilisk import HullnavPoseSensor
+
     sim = SimulationBaseClass.SimBaseClass()
     proc = sim.CreateNewProcess("p")
     proc.addTask(sim.CreateNewTask("t", macros.sec2nano(1.0)))
     tgt, chs = _two_spacecraft(sim, "t", [0.0, -8.0, 0.0])
     sensor = HullnavPoseSensor()
-    sensor.sigma_CB = [0.0, 0.0, 0.0]              # boresight = body z = orbit normal: target out of view
+    sensor.sigma_CB = [0.0, 0.0, 0.0]  # boresight = body z = orbit normal: target out of view
     sensor.chaserStateInMsg.subscribeTo(chs.scStateOutMsg)
     sensor.targetStateInMsg.subscribeTo(tgt.scStateOutMsg)
     sim.AddModelToTask("t", sensor, 10)
@@ -291,6 +318,7 @@ def test_pose_sensor_reports_no_pose_when_the_target_is_not_seen():
 @needs_bsk
 def test_closed_loop_approach_reaches_the_final_range_consistently():
     from hullnav.basilisk import ScenarioConfig, run_approach
+
     cfg = ScenarioConfig(start_m=20.0, end_m=2.0, approach_s=70.0, hold_s=10.0)
     res = run_approach(cfg, ["hull", "exchange:gdop"], runs=3)
     for m in ("hull", "exchange:gdop"):
@@ -298,7 +326,7 @@ def test_closed_loop_approach_reaches_the_final_range_consistently():
         assert s["valid_share"] > 0.95
         assert s["final_range_m"] == pytest.approx(2.0, abs=0.1)
         assert s["final_filt_rms_pos_m"] < 0.01 and s["final_filt_rms_att_deg"] < 1.0
-        assert 4.5 < s["meas_nees"]["mean"] < 8.0          # 6-D measurement error in its DOP covariance
+        assert 4.5 < s["meas_nees"]["mean"] < 8.0  # 6-D measurement error in its DOP covariance
         assert 1.5 < s["filt_att_nees"]["mean"] < 5.0
         assert 3.5 < s["nis"]["mean"] < 9.0
     rec = res["per_method"]["hull"][0]
@@ -310,12 +338,30 @@ def test_example_script_writes_json_table_and_figures(tmp_path):
     import importlib.util
     import json
     from pathlib import Path
+
     path = Path(__file__).resolve().parents[1] / "examples" / "basilisk_approach.py"
     spec = importlib.util.spec_from_file_location("basilisk_approach", path)
     mod = importlib.util.module_from_spec(spec)
     spec.loader.exec_module(mod)
-    assert mod.main(["--runs", "1", "--methods", "exchange:gdop", "--start-m", "10", "--approach-s", "60",
-                     "--hold-s", "10", "--out", str(tmp_path)]) == 0
+    assert (
+        mod.main(
+            [
+                "--runs",
+                "1",
+                "--methods",
+                "exchange:gdop",
+                "--start-m",
+                "10",
+                "--approach-s",
+                "60",
+                "--hold-s",
+                "10",
+                "--out",
+                str(tmp_path),
+            ]
+        )
+        == 0
+    )
     data = json.loads((tmp_path / "approach.json").read_text())
     s = data["summary"]["exchange:gdop"]
     assert data["runs"] == 1 and s["final_range_m"] == pytest.approx(2.0, abs=0.1)
@@ -333,8 +379,24 @@ def test_cli_approach_engine_basilisk(tmp_path):
     from hullnav.cli import main
 
     out = tmp_path / "bsk"
-    assert main(["approach", "--engine", "basilisk", "--quick", "--methods", "exchange:gdop", "--start", "10",
-                 "--out", str(out), "--quiet"]) == 0
+    assert (
+        main(
+            [
+                "approach",
+                "--engine",
+                "basilisk",
+                "--quick",
+                "--methods",
+                "exchange:gdop",
+                "--start",
+                "10",
+                "--out",
+                str(out),
+                "--quiet",
+            ]
+        )
+        == 0
+    )
     data = json.loads((out / "approach.json").read_text())
     assert "exchange:gdop" in data["methods"]
 
@@ -345,13 +407,24 @@ def test_cli_approach_engine_basilisk(tmp_path):
 #: the frame budget only accounted (as the time limit of exchange's search it makes the choice load-dependent)
 _TINY = dict(start_m=5.0, end_m=2.0, approach_s=40.0, hold_s=10.0, frame_hz=0.5, budget_limits_search=False)
 #: per-frame records and run figures that are timings (machine-dependent: never compared)
-_TIMINGS = {"reject_s", "select_s", "estimate_s", "select_estimate_s", "in_budget", "wall_s", "estimate_s_total",
-            "select_estimate_s_total", "in_budget_share"}
+_TIMINGS = {
+    "reject_s",
+    "select_s",
+    "estimate_s",
+    "select_estimate_s",
+    "in_budget",
+    "wall_s",
+    "estimate_s_total",
+    "select_estimate_s_total",
+    "in_budget_share",
+}
 
 
 def _deterministic(extra: dict) -> dict:
-    return {"run": {k: v for k, v in extra["run"].items() if k not in _TIMINGS},
-            "frames": {k: v for k, v in extra["frames"].items() if k not in _TIMINGS}}
+    return {
+        "run": {k: v for k, v in extra["run"].items() if k not in _TIMINGS},
+        "frames": {k: v for k, v in extra["frames"].items() if k not in _TIMINGS},
+    }
 
 
 @needs_bsk
@@ -367,10 +440,14 @@ def test_monte_carlo_trial_is_registered_and_checked():
     assert cfg["methods"]["hull_predicted"]["options"]["spec"] == "hull@predicted"
     sc = cfg["methods"]["hull_predicted"]["options"]["scenario"]
 
-    def raw(options):      # the campaign as a user would write it, one label per entry of options
-        return {"seed": 5, "trials": 3, "trial": TRIAL,
-                "methods": {f"m{i}": {"method": "hull", "options": o} for i, o in enumerate(options)},
-                "grid": [{"points": [60], "methods": [f"m{i}" for i in range(len(options))]}]}
+    def raw(options):  # the campaign as a user would write it, one label per entry of options
+        return {
+            "seed": 5,
+            "trials": 3,
+            "trial": TRIAL,
+            "methods": {f"m{i}": {"method": "hull", "options": o} for i, o in enumerate(options)},
+            "grid": [{"points": [60], "methods": [f"m{i}" for i in range(len(options))]}],
+        }
 
     normalise(raw([{"spec": "hull", "scenario": sc}, {"spec": "all", "scenario": sc}]))
     with pytest.raises(ConfigError, match="m1.options.scenario: differs from the first"):
@@ -438,19 +515,42 @@ def test_monte_carlo_campaign_end_to_end_resume_and_cli(tmp_path):
 
     def rows(d):
         db = sqlite3.connect(d / "results.sqlite")
-        out = {(t, m): _deterministic(json.loads(x)) for t, m, x in db.execute("SELECT trial, method, extra FROM results")}
+        out = {
+            (t, m): _deterministic(json.loads(x)) for t, m, x in db.execute("SELECT trial, method, extra FROM results")
+        }
         db.close()
         return out
+
     assert rows(tmp_path / "a") == rows(tmp_path / "b")
     assert res_b["monte_carlo"]["exchange:gdop"]["mean_pos_nees"] == mc["mean_pos_nees"]
 
     out = tmp_path / "cli"
-    argv = ["approach", "--engine", "basilisk", "--runs", "2", "--methods", "exchange:gdop,all", "--start", "5",
-            "--approach-s", "40", "--hold-s", "10", "--frame-hz", "0.5", "--reproducible", "--seed", "1",
-            "--out", str(out), "--quiet"]
+    argv = [
+        "approach",
+        "--engine",
+        "basilisk",
+        "--runs",
+        "2",
+        "--methods",
+        "exchange:gdop,all",
+        "--start",
+        "5",
+        "--approach-s",
+        "40",
+        "--hold-s",
+        "10",
+        "--frame-hz",
+        "0.5",
+        "--reproducible",
+        "--seed",
+        "1",
+        "--out",
+        str(out),
+        "--quiet",
+    ]
     assert main(argv) == 0
     data = json.loads((out / "approach.json").read_text())
     assert data["runs"] == 2 and data["monte_carlo"]["exchange:gdop"]["mean_pos_nees"] == mc["mean_pos_nees"]
     assert "run mean" in (out / "table.md").read_text()
-    assert main(argv) == 2                        # the store is there: refused without --resume
-    assert main(argv + ["--resume"]) == 0         # nothing left to run
+    assert main(argv) == 2  # the store is there: refused without --resume
+    assert main(argv + ["--resume"]) == 0  # nothing left to run

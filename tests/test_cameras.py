@@ -100,8 +100,9 @@ def test_raw_opencv_pixels_agree_with_solvepnp(cam):
     rng = np.random.default_rng([12, 1])
     uv = hullnav.project(cam, pose, BOARD, pixels="opencv").xy + rng.normal(0, 0.2, (54, 2))
     ok, rvec, tvec = cv2.solvePnP(BOARD, uv, K, DIST, flags=cv2.SOLVEPNP_ITERATIVE)
-    rvec, tvec = cv2.solvePnPRefineLM(BOARD, uv, K, DIST, rvec, tvec,
-                                      criteria=(cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_COUNT, 200, 1e-15))
+    rvec, tvec = cv2.solvePnPRefineLM(
+        BOARD, uv, K, DIST, rvec, tvec, criteria=(cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_COUNT, 200, 1e-15)
+    )
     est = hullnav.estimate_pose(cam, BOARD, uv, sigma_px=0.2, pixels="opencv")
     assert est.ok and est.fit_ok and 0.5 < est.rms_ratio < 1.5
     assert np.linalg.norm(np.asarray(est.pose.position) - tvec.ravel()) < 5e-8  # 0.05 um
@@ -114,7 +115,7 @@ def test_wrong_pixel_convention_is_flagged(cam):
     pose = Pose.from_euler([-0.08, -0.05, 0.42], [28.0, -17.0, 68.0], degrees=True)
     uv = hullnav.project(cam, pose, BOARD, pixels="opencv").xy
     with pytest.warns(hullnav.PoorFitWarning, match="does not fit"):
-        est = hullnav.estimate_pose(cam, BOARD, uv, sigma_px=0.3)   # raw pixels, default "centered"
+        est = hullnav.estimate_pose(cam, BOARD, uv, sigma_px=0.3)  # raw pixels, default "centered"
     assert not est.fit_ok and not est.ok and est.rms_ratio > 3 and "POOR FIT" in repr(est)
     with pytest.raises(hullnav.InvalidInputError, match="pixels"):
         hullnav.estimate_pose(cam, BOARD, uv, pixels="cv2")
@@ -185,12 +186,12 @@ def test_calibration_files_round_trip(tmp_path, cam):
     fs.write("camera_matrix", K)
     fs.write("distortion_coefficients", DIST.reshape(1, 5))
     fs.release()
-    c = hullnav.read_camera(yml)          # written by OpenCV
+    c = hullnav.read_camera(yml)  # written by OpenCV
     np.testing.assert_array_equal(c.K, K)
     np.testing.assert_array_equal(c.to_opencv()[1], DIST)
     ours = tmp_path / "ours.yaml"
     hullnav.write_camera(cam, ours)
-    fs = cv2.FileStorage(str(ours), cv2.FILE_STORAGE_READ)   # read back by OpenCV
+    fs = cv2.FileStorage(str(ours), cv2.FILE_STORAGE_READ)  # read back by OpenCV
     np.testing.assert_array_equal(fs.getNode("camera_matrix").mat(), K)
     np.testing.assert_array_equal(fs.getNode("distortion_coefficients").mat().ravel(), DIST)
     assert fs.getNode("image_width").real() == 640

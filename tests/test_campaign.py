@@ -22,29 +22,49 @@ SECONDS = 3 + COLUMNS.index("seconds")
 
 
 def syn_cfg(**over):
-    raw = {"name": "t", "seed": 5, "trials": 12, "trial": SYN,
-           "methods": {"a": {"method": "x"}, "b": {"method": "y", "options": {"fail_every": 5}}},
-           "grid": [{"name": "g", "points": [8, 16], "methods": ["a", "b"], "sweep": {"tx": [0.0, 1.0]}}]}
+    raw = {
+        "name": "t",
+        "seed": 5,
+        "trials": 12,
+        "trial": SYN,
+        "methods": {"a": {"method": "x"}, "b": {"method": "y", "options": {"fail_every": 5}}},
+        "grid": [{"name": "g", "points": [8, 16], "methods": ["a", "b"], "sweep": {"tx": [0.0, 1.0]}}],
+    }
     raw.update(over)
     return config.normalise(raw)
 
 
 def sel_cfg(trials=6):
     """A real selection campaign with the methods that exist on every build (all, random)."""
-    return config.normalise({
-        "name": "sel", "seed": 11, "trials": trials,
-        "methods": {"all": {"method": "all"}, "rnd4": {"method": "random", "k": 4},
-                    "rnd4_pdop": {"method": "random", "k": 4, "criterion": "adop", "from": "all"},
-                    "too_many": {"method": "random", "k": 40}},
-        "grid": [{"name": "g", "points": [10, 20], "methods": ["all", "rnd4", "rnd4_pdop", "too_many"],
-                  "position": [0.5, 1.0, [8.0, 12.0]], "attitude_deg": [30, 10, 25]}]})
+    return config.normalise(
+        {
+            "name": "sel",
+            "seed": 11,
+            "trials": trials,
+            "methods": {
+                "all": {"method": "all"},
+                "rnd4": {"method": "random", "k": 4},
+                "rnd4_pdop": {"method": "random", "k": 4, "criterion": "adop", "from": "all"},
+                "too_many": {"method": "random", "k": 40},
+            },
+            "grid": [
+                {
+                    "name": "g",
+                    "points": [10, 20],
+                    "methods": ["all", "rnd4", "rnd4_pdop", "too_many"],
+                    "position": [0.5, 1.0, [8.0, 12.0]],
+                    "attitude_deg": [30, 10, 25],
+                }
+            ],
+        }
+    )
 
 
 def rows(d, drop_seconds=True):
     with Store(d, create=False) as st:
         out = st.rows()
     if drop_seconds:
-        out = [r[:SECONDS] + r[SECONDS + 1:] for r in out]
+        out = [r[:SECONDS] + r[SECONDS + 1 :] for r in out]
     return out
 
 
@@ -52,26 +72,54 @@ def rows(d, drop_seconds=True):
 # configuration
 
 
-@pytest.mark.parametrize("raw, key", [
-    ({"methods": {"a": {}}, "grid": [{"points": [5], "methods": ["a"]}]}, "trials"),
-    ({"trials": 0, "methods": {"a": {}}, "grid": [{"points": [5], "methods": ["a"]}]}, "trials"),
-    ({"trials": 2, "bogus": 1, "methods": {"a": {}}, "grid": [{"points": [5], "methods": ["a"]}]}, "bogus"),
-    ({"trials": 2, "methods": {"a": {"criterion": "xdop"}}, "grid": [{"points": [5], "methods": ["a"]}]},
-     "methods.a.criterion"),
-    ({"trials": 2, "methods": {"a": {"k": "many"}}, "grid": [{"points": [5], "methods": ["a"]}]}, "methods.a.k"),
-    ({"trials": 2, "methods": {"a": {}}, "grid": [{"points": [5], "methods": ["b"]}]}, "methods[0]"),
-    ({"trials": 2, "methods": {"a": {}}, "grid": [{"points": [3], "methods": ["a"]}]}, "points[0]"),
-    ({"trials": 2, "methods": {"a": {"from": "b"}, "b": {"from": "a"}}, "grid": [{"points": [5], "methods": ["a", "b"]}]},
-     "circular"),
-    ({"trials": 2, "methods": {"a": {"from": "b"}, "b": {}}, "grid": [{"points": [5], "methods": ["a"]}]},
-     "methods.a.from"),
-    ({"trials": 2, "methods": {"a": {}}, "grid": [{"points": [5], "methods": ["a"], "position": [0, 0, [5, 4]]}]},
-     "position[2]"),
-    ({"trials": 2, "methods": {"a": {}}, "grid": [{"points": [5], "methods": ["a"], "sweep": {"tq": [1]}}]},
-     "sweep.tq"),
-    ({"trials": 2, "camera": {"focal_mm": -1}, "methods": {"a": {}}, "grid": [{"points": [5], "methods": ["a"]}]},
-     "camera.focal_mm"),
-])
+@pytest.mark.parametrize(
+    "raw, key",
+    [
+        ({"methods": {"a": {}}, "grid": [{"points": [5], "methods": ["a"]}]}, "trials"),
+        ({"trials": 0, "methods": {"a": {}}, "grid": [{"points": [5], "methods": ["a"]}]}, "trials"),
+        ({"trials": 2, "bogus": 1, "methods": {"a": {}}, "grid": [{"points": [5], "methods": ["a"]}]}, "bogus"),
+        (
+            {"trials": 2, "methods": {"a": {"criterion": "xdop"}}, "grid": [{"points": [5], "methods": ["a"]}]},
+            "methods.a.criterion",
+        ),
+        ({"trials": 2, "methods": {"a": {"k": "many"}}, "grid": [{"points": [5], "methods": ["a"]}]}, "methods.a.k"),
+        ({"trials": 2, "methods": {"a": {}}, "grid": [{"points": [5], "methods": ["b"]}]}, "methods[0]"),
+        ({"trials": 2, "methods": {"a": {}}, "grid": [{"points": [3], "methods": ["a"]}]}, "points[0]"),
+        (
+            {
+                "trials": 2,
+                "methods": {"a": {"from": "b"}, "b": {"from": "a"}},
+                "grid": [{"points": [5], "methods": ["a", "b"]}],
+            },
+            "circular",
+        ),
+        (
+            {"trials": 2, "methods": {"a": {"from": "b"}, "b": {}}, "grid": [{"points": [5], "methods": ["a"]}]},
+            "methods.a.from",
+        ),
+        (
+            {
+                "trials": 2,
+                "methods": {"a": {}},
+                "grid": [{"points": [5], "methods": ["a"], "position": [0, 0, [5, 4]]}],
+            },
+            "position[2]",
+        ),
+        (
+            {"trials": 2, "methods": {"a": {}}, "grid": [{"points": [5], "methods": ["a"], "sweep": {"tq": [1]}}]},
+            "sweep.tq",
+        ),
+        (
+            {
+                "trials": 2,
+                "camera": {"focal_mm": -1},
+                "methods": {"a": {}},
+                "grid": [{"points": [5], "methods": ["a"]}],
+            },
+            "camera.focal_mm",
+        ),
+    ],
+)
 def test_config_errors_name_the_key(raw, key):
     with pytest.raises(ConfigError, match=key.replace("[", r"\[").replace("]", r"\]")):
         config.normalise(raw)
@@ -131,8 +179,12 @@ def test_target_depth_and_grid_trials():
     with pytest.raises(ConfigError, match="target.depth_m"):
         syn_cfg(target={"depth_m": -1})
     # a grid's own trial count: its experiments (and only those) get it, with their own ids
-    g = syn_cfg(grid=[{"name": "g", "points": [8], "methods": ["a"]},
-                      {"name": "h", "points": [8], "methods": ["b"], "trials": 3}])
+    g = syn_cfg(
+        grid=[
+            {"name": "g", "points": [8], "methods": ["a"]},
+            {"name": "h", "points": [8], "methods": ["b"], "trials": 3},
+        ]
+    )
     ex = {e.memberships[0][0]: e for e in config.expand(g)}
     assert ex["g"].trials == 12 and ex["h"].trials == 3 and ex["g"].id != ex["h"].id
     assert config.n_tasks(g) == 15 and "trials" not in g["grid"][0]
@@ -141,8 +193,12 @@ def test_target_depth_and_grid_trials():
 
 
 def test_grid_trials_run_and_resume(tmp_path):
-    g = syn_cfg(grid=[{"name": "g", "points": [8], "methods": ["a"]},
-                      {"name": "h", "points": [8], "methods": ["b"], "trials": 3}])
+    g = syn_cfg(
+        grid=[
+            {"name": "g", "points": [8], "methods": ["a"]},
+            {"name": "h", "points": [8], "methods": ["b"], "trials": 3},
+        ]
+    )
     info = campaign.run(g, tmp_path, workers=1, progress="quiet")
     assert info["trials_total"] == info["trials_run"] == 15
     assert len(rows(tmp_path)) == 15
@@ -155,10 +211,17 @@ def test_trial_rng_is_numpys_pattern():
 
 
 def test_shared_cells_union_methods_and_dependency_order():
-    cfg = config.normalise({"trials": 1, "trial": SYN,
-                            "methods": {"b4": {"from": "h"}, "h": {}, "x": {}},
-                            "grid": [{"name": "one", "points": [6], "methods": ["b4", "h"]},
-                                     {"name": "two", "points": [6, 7], "methods": ["x"]}]})
+    cfg = config.normalise(
+        {
+            "trials": 1,
+            "trial": SYN,
+            "methods": {"b4": {"from": "h"}, "h": {}, "x": {}},
+            "grid": [
+                {"name": "one", "points": [6], "methods": ["b4", "h"]},
+                {"name": "two", "points": [6, 7], "methods": ["x"]},
+            ],
+        }
+    )
     exps = {e.n: e for e in config.expand(cfg)}
     assert exps[6].methods == ("h", "b4", "x")  # dependency first, then config order
     assert exps[7].methods == ("x",)
@@ -271,8 +334,9 @@ def test_trial_function_exception_recorded(tmp_path):
 def test_dead_worker_is_retried(tmp_path):
     """A worker process that dies (os._exit) loses nothing: the trial is rerun."""
     flag = tmp_path / "crashed"
-    cfg = syn_cfg(methods={"a": {"method": "x", "options": {"crash_file": str(flag), "crash_trial": 3}},
-                           "b": {"method": "y"}})
+    cfg = syn_cfg(
+        methods={"a": {"method": "x", "options": {"crash_file": str(flag), "crash_trial": 3}}, "b": {"method": "y"}}
+    )
     flag.touch()
     campaign.run(cfg, tmp_path / "ref", workers=1, progress="quiet")
     flag.unlink()

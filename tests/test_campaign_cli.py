@@ -46,7 +46,7 @@ def write_cfg(tmp_path, trials=10, sleep=0.0, name="c.toml"):
 
 def seconds_free(rows):
     i = 3 + COLUMNS.index("seconds")
-    return [r[:i] + r[i + 1:] for r in rows]
+    return [r[:i] + r[i + 1 :] for r in rows]
 
 
 def test_campaign_run_report_export(tmp_path, capsys):
@@ -63,11 +63,14 @@ def test_campaign_run_report_export(tmp_path, capsys):
     assert "4 experiments x 10 trials" in capsys.readouterr().out
 
 
-@pytest.mark.parametrize("argv, msg", [
-    (["campaign", "run", "nope.toml"], "no such file"),
-    (["campaign", "report", "."], "no campaign here"),
-    (["campaign", "export", "."], "no campaign here"),
-])
+@pytest.mark.parametrize(
+    "argv, msg",
+    [
+        (["campaign", "run", "nope.toml"], "no such file"),
+        (["campaign", "report", "."], "no campaign here"),
+        (["campaign", "export", "."], "no campaign here"),
+    ],
+)
 def test_cli_user_errors_exit_2(argv, msg, capsys, tmp_path, monkeypatch):
     monkeypatch.chdir(tmp_path)
     assert main(argv) == 2
@@ -84,8 +87,11 @@ def test_invalid_config_exit_2_names_key(tmp_path, capsys):
 
 
 def test_argparse_errors_exit_2(capsys):
-    for argv in (["reproduce", "--trials", "0"], ["campaign", "run", "x.toml", "--workers", "0"],
-                 ["reproduce", "--workers", "2", "--scheduler", "tcp://x:1"]):
+    for argv in (
+        ["reproduce", "--trials", "0"],
+        ["campaign", "run", "x.toml", "--workers", "0"],
+        ["reproduce", "--workers", "2", "--scheduler", "tcp://x:1"],
+    ):
         with pytest.raises(SystemExit) as e:
             main(argv)
         assert e.value.code == 2
@@ -110,9 +116,26 @@ def test_kill_9_then_resume(tmp_path):
     fast = write_cfg(tmp_path, trials=40, sleep=0.0, name="fast.toml")
     assert main(["campaign", "run", str(fast), "--out", str(ref), "--workers", "1", "--quiet", "--no-report"]) == 0
     out = tmp_path / "killed"
-    proc = subprocess.Popen(CLI + ["campaign", "run", str(cfg), "--out", str(out), "--workers", "2",
-                                   "--commit-seconds", "0.2", "--no-report", "--progress", "lines"],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True)
+    proc = subprocess.Popen(
+        CLI
+        + [
+            "campaign",
+            "run",
+            str(cfg),
+            "--out",
+            str(out),
+            "--workers",
+            "2",
+            "--commit-seconds",
+            "0.2",
+            "--no-report",
+            "--progress",
+            "lines",
+        ],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
     db = out / "results.sqlite"
     total = 4 * 40 * 2
     n = 0
@@ -141,8 +164,12 @@ def test_kill_9_then_resume(tmp_path):
     for r in part:
         per.setdefault((r[0], r[1]), set()).add(r[2])
     assert all(v == {"a", "b"} for v in per.values())
-    r = subprocess.run(CLI + ["campaign", "run", str(cfg), "--out", str(out), "--resume", "--workers", "2",
-                              "--quiet", "--no-report"], capture_output=True, text=True, timeout=120)
+    r = subprocess.run(
+        CLI + ["campaign", "run", str(cfg), "--out", str(out), "--resume", "--workers", "2", "--quiet", "--no-report"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert r.returncode == 0, r.stderr
     with Store(out, create=False) as st, Store(ref, create=False) as st_ref:
         got, want = st.rows(), st_ref.rows()

@@ -17,11 +17,17 @@ from hullnav.studies.paper_stats import fig7_hist, paper_summary
 from hullnav.campaign.store import Store
 from hullnav.cli import main
 
-pytestmark = pytest.mark.skipif(not {"hull", "optimal"} <= set(hullnav.methods()),
-                                reason="needs the hull and optimal selection methods")
+pytestmark = pytest.mark.skipif(
+    not {"hull", "optimal"} <= set(hullnav.methods()), reason="needs the hull and optimal selection methods"
+)
 
-TINY = {"vs_n": [10, 12], "timing_n": [10, 12], "brute_max_n": 12, "optimal_vs_n_max": 12,
-        "sweep": {"tx": [1.0, 2.0], "tz": [5.0], "phi": [10.0], "psi": [0.0, 10.0]}}
+TINY = {
+    "vs_n": [10, 12],
+    "timing_n": [10, 12],
+    "brute_max_n": 12,
+    "optimal_vs_n_max": 12,
+    "sweep": {"tx": [1.0, 2.0], "tz": [5.0], "phi": [10.0], "psi": [0.0, 10.0]},
+}
 
 
 def tiny_cfg(seed=2019):

@@ -28,15 +28,36 @@ def test_json_matches_api(run_cli):
 
 
 def test_subset_pose_camera_options(run_cli):
-    code, out, _ = run_cli("dop", EXAMPLE, "--subset", "0,3,5,7,9", "--position", "0,0,8",
-                           "--attitude-deg", "5,-5,40", "--focal-mm", "8", "--pixel-um", "5",
-                           "--width", "2048", "--height", "2048", "--sigma-px", "0.5", "--json")
+    code, out, _ = run_cli(
+        "dop",
+        EXAMPLE,
+        "--subset",
+        "0,3,5,7,9",
+        "--position",
+        "0,0,8",
+        "--attitude-deg",
+        "5,-5,40",
+        "--focal-mm",
+        "8",
+        "--pixel-um",
+        "5",
+        "--width",
+        "2048",
+        "--height",
+        "2048",
+        "--sigma-px",
+        "0.5",
+        "--json",
+    )
     assert code == 0
     res = json.loads(out)
     pts = np.loadtxt(EXAMPLE, delimiter=",", skiprows=1)
-    d = hullnav.dop(hullnav.Camera.from_sensor(8, 5, 2048, 2048),
-                    hullnav.Pose.from_euler([0, 0, 8], [5, -5, 40], degrees=True),
-                    pts, subset=[0, 3, 5, 7, 9])
+    d = hullnav.dop(
+        hullnav.Camera.from_sensor(8, 5, 2048, 2048),
+        hullnav.Pose.from_euler([0, 0, 8], [5, -5, 40], degrees=True),
+        pts,
+        subset=[0, 3, 5, 7, 9],
+    )
     assert res["pdop"] == pytest.approx(d.pdop, rel=1e-12) and res["n_used"] == 5
     assert res["position_sigma_m"] == pytest.approx(0.5 * d.pdop, rel=1e-12)
 
@@ -53,18 +74,21 @@ def test_xyz_header_and_outside_points(run_cli, write_csv):
     assert code == 0 and res["n_points"] == 6 and res["n_visible"] == 5 and res["n_used"] == 5
 
 
-@pytest.mark.parametrize("content,msg", [
-    ("", "empty"),
-    ("a,b\n1,2\n", "header"),
-    ("x,y\n1,2,3\n", "expected 2 values"),
-    ("x,y\n1,foo\n", "not a number"),
-    ("x,y\n1,nan\n0,0\n1,1\n0,1\n", "not finite"),
-    ("x,y\n1,inf\n0,0\n1,1\n0,1\n", "not finite"),
-    ("x,y\n", "no points"),
-    ("x,y\n0,0\n0.1,0\n0,0.1\n", "at least 4"),
-    ("x,y\n0,0\n0.1,0\n0.2,0\n0.3,0\n", "singular"),
-    ("x,y,z\n0,0,-20\n0.1,0,0\n0,0.1,0\n0.1,0.1,0\n", "behind the camera"),
-])
+@pytest.mark.parametrize(
+    "content,msg",
+    [
+        ("", "empty"),
+        ("a,b\n1,2\n", "header"),
+        ("x,y\n1,2,3\n", "expected 2 values"),
+        ("x,y\n1,foo\n", "not a number"),
+        ("x,y\n1,nan\n0,0\n1,1\n0,1\n", "not finite"),
+        ("x,y\n1,inf\n0,0\n1,1\n0,1\n", "not finite"),
+        ("x,y\n", "no points"),
+        ("x,y\n0,0\n0.1,0\n0,0.1\n", "at least 4"),
+        ("x,y\n0,0\n0.1,0\n0.2,0\n0.3,0\n", "singular"),
+        ("x,y,z\n0,0,-20\n0.1,0,0\n0,0.1,0\n0.1,0.1,0\n", "behind the camera"),
+    ],
+)
 def test_user_errors_one_line_exit_2(run_cli, write_csv, content, msg):
     code, out, err = run_cli("dop", write_csv(content))
     assert code == 2
@@ -73,16 +97,19 @@ def test_user_errors_one_line_exit_2(run_cli, write_csv, content, msg):
     assert "Traceback" not in err
 
 
-@pytest.mark.parametrize("args,msg", [
-    (["--position", "1,2"], "--position"),
-    (["--attitude-deg", "a,b,c"], "--attitude-deg"),
-    (["--sigma-px", "0"], "--sigma-px"),
-    (["--focal-mm", "-3"], "--focal-mm"),
-    (["--subset", "0,1,x"], "--subset"),
-    (["--subset", "0,1,2,99"], "out of range"),
-    (["--subset", "0,1,2,2"], "duplicate"),
-    (["--bogus"], "unrecognized"),
-])
+@pytest.mark.parametrize(
+    "args,msg",
+    [
+        (["--position", "1,2"], "--position"),
+        (["--attitude-deg", "a,b,c"], "--attitude-deg"),
+        (["--sigma-px", "0"], "--sigma-px"),
+        (["--focal-mm", "-3"], "--focal-mm"),
+        (["--subset", "0,1,x"], "--subset"),
+        (["--subset", "0,1,2,99"], "out of range"),
+        (["--subset", "0,1,2,2"], "duplicate"),
+        (["--bogus"], "unrecognized"),
+    ],
+)
 def test_bad_options(run_cli, args, msg):
     code, out, err = run_cli("dop", EXAMPLE, *args)
     assert code == 2 and len(err.strip().splitlines()) == 1 and msg in err
@@ -96,9 +123,12 @@ def test_missing_file_and_directory(run_cli, tmp_path):
 
 
 def test_entry_point_subprocess(tmp_path):
-    res = subprocess.run([sys.executable, "-m", "hullnav", "dop", str(EXAMPLE), "--json"],
-                         capture_output=True, text=True)
+    res = subprocess.run(
+        [sys.executable, "-m", "hullnav", "dop", str(EXAMPLE), "--json"], capture_output=True, text=True
+    )
     assert res.returncode == 0, res.stderr
     assert "pdop" in json.loads(res.stdout)
-    res = subprocess.run([sys.executable, "-m", "hullnav", "dop", str(tmp_path / "x.csv")], capture_output=True, text=True)
+    res = subprocess.run(
+        [sys.executable, "-m", "hullnav", "dop", str(tmp_path / "x.csv")], capture_output=True, text=True
+    )
     assert res.returncode == 2 and "Traceback" not in res.stderr and len(res.stderr.strip().splitlines()) == 1

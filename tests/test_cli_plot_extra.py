@@ -24,18 +24,41 @@ sys.exit(main(sys.argv[1:]))
 """
 
 
-POINTS = "x,y,z\n" + "\n".join(f"{x},{y},0" for x, y in [(-0.5, -0.5), (0.5, -0.5), (0.5, 0.5), (-0.5, 0.5), (0.1, 0.2),
-                                                 (-0.2, 0.1), (0.3, -0.3), (0.0, 0.4)]) + "\n"
+POINTS = (
+    "x,y,z\n"
+    + "\n".join(
+        f"{x},{y},0"
+        for x, y in [
+            (-0.5, -0.5),
+            (0.5, -0.5),
+            (0.5, 0.5),
+            (-0.5, 0.5),
+            (0.1, 0.2),
+            (-0.2, 0.1),
+            (0.3, -0.3),
+            (0.0, 0.4),
+        ]
+    )
+    + "\n"
+)
 
 
 def run(*args, tmp_path):
     (tmp_path / "pts.csv").write_text(POINTS)
-    return subprocess.run([sys.executable, "-c", BLOCK, *args], capture_output=True, text=True, cwd=tmp_path,
-                          timeout=120)
+    return subprocess.run(
+        [sys.executable, "-c", BLOCK, *args], capture_output=True, text=True, cwd=tmp_path, timeout=120
+    )
 
 
-@pytest.mark.parametrize("args", [["reproduce", "--quick", "--out", "OUT"], ["validate", "--out", "OUT"],
-                                  ["select", "pts.csv", "--plot", "OUT/x.png"], ["demo", "--out", "OUT"]])
+@pytest.mark.parametrize(
+    "args",
+    [
+        ["reproduce", "--quick", "--out", "OUT"],
+        ["validate", "--out", "OUT"],
+        ["select", "pts.csv", "--plot", "OUT/x.png"],
+        ["demo", "--out", "OUT"],
+    ],
+)
 def test_plotting_commands_refuse_in_one_line(tmp_path, args):
     r = run(*args, tmp_path=tmp_path)
     assert r.returncode == 2, (r.stdout, r.stderr)

@@ -46,8 +46,9 @@ def test_text_output_and_plot(run_cli, tmp_path):
 
 
 def test_pass_through_options(run_cli):
-    code, out, err = run_cli("select", EXAMPLE, "--method", "random", "--k", "6", "--seed", "3", "--json",
-                             "--criterion", "adop")
+    code, out, err = run_cli(
+        "select", EXAMPLE, "--method", "random", "--k", "6", "--seed", "3", "--json", "--criterion", "adop"
+    )
     assert code == 0, err
     res = json.loads(out)
     assert res["k"] == 6 and res["criterion"] == "adop"
@@ -61,14 +62,17 @@ def test_methods_listed_in_help(run_cli):
         assert name in out
 
 
-@pytest.mark.parametrize("args,msg", [
-    (["--method", "nope"], "unknown method"),
-    (["--k", "2"], "at least 4"),
-    (["--k", "0"], "--k"),
-    (["--k", "500"], "exceeds"),
-    (["--position", "0,0,-10"], "behind the camera"),
-    (["--k", "x"], "expected an integer"),
-])
+@pytest.mark.parametrize(
+    "args,msg",
+    [
+        (["--method", "nope"], "unknown method"),
+        (["--k", "2"], "at least 4"),
+        (["--k", "0"], "--k"),
+        (["--k", "500"], "exceeds"),
+        (["--position", "0,0,-10"], "behind the camera"),
+        (["--k", "x"], "expected an integer"),
+    ],
+)
 def test_errors_are_one_line_exit_2(run_cli, args, msg):
     code, out, err = run_cli("select", EXAMPLE, *args)
     assert code == 2 and out == ""

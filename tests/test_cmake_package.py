@@ -13,8 +13,9 @@ import pytest
 
 from cpp_build import ROOT, eigen_include
 
-pytestmark = pytest.mark.skipif(shutil.which("cmake") is None or shutil.which("c++") is None,
-                                reason="needs cmake and a C++ compiler")
+pytestmark = pytest.mark.skipif(
+    shutil.which("cmake") is None or shutil.which("c++") is None, reason="needs cmake and a C++ compiler"
+)
 
 APP = """
 #include <cstdio>
@@ -68,11 +69,19 @@ def consumer(tmp: Path) -> Path:
 
 
 def test_outside_project_links_hullnav_core(tmp_path):
-    eigen_prefix = eigen_include().parents[1]          # .../include/eigen3 -> the prefix
+    eigen_prefix = eigen_include().parents[1]  # .../include/eigen3 -> the prefix
     prefix = tmp_path / "prefix"
     # 1. the C++ package alone: no Python, no nanobind
-    sh("cmake", "-S", ROOT, "-B", tmp_path / "core-build", "-DHULLNAV_PYTHON=OFF", f"-DCMAKE_INSTALL_PREFIX={prefix}",
-       f"-DCMAKE_PREFIX_PATH={eigen_prefix}")
+    sh(
+        "cmake",
+        "-S",
+        ROOT,
+        "-B",
+        tmp_path / "core-build",
+        "-DHULLNAV_PYTHON=OFF",
+        f"-DCMAKE_INSTALL_PREFIX={prefix}",
+        f"-DCMAKE_PREFIX_PATH={eigen_prefix}",
+    )
     sh("cmake", "--install", tmp_path / "core-build")
     assert (prefix / "include" / "hullnav" / "core.hpp").is_file()
     # 2. an outside project finds it and links hullnav::core
@@ -88,10 +97,18 @@ def test_cmake_dir_of_the_installed_wheel(tmp_path):
     d = subprocess.run([sys.executable, "-m", "hullnav", "--cmake-dir"], capture_output=True, text=True, check=True)
     cdir = Path(d.stdout.strip())
     assert (cdir / "hullnavConfig.cmake").is_file() and (cdir / "hullnavTargets.cmake").is_file()
-    inc = subprocess.run([sys.executable, "-m", "hullnav", "--include-dir"], capture_output=True, text=True,
-                         check=True).stdout.strip()
+    inc = subprocess.run(
+        [sys.executable, "-m", "hullnav", "--include-dir"], capture_output=True, text=True, check=True
+    ).stdout.strip()
     assert (Path(inc) / "hullnav" / "engine.hpp").is_file()
     # configuring an outside project against it succeeds (building it is the test above)
     src = consumer(tmp_path)
-    sh("cmake", "-S", src, "-B", tmp_path / "b", f"-Dhullnav_DIR={cdir}",
-       f"-DCMAKE_PREFIX_PATH={eigen_include().parents[1]}")
+    sh(
+        "cmake",
+        "-S",
+        src,
+        "-B",
+        tmp_path / "b",
+        f"-Dhullnav_DIR={cdir}",
+        f"-DCMAKE_PREFIX_PATH={eigen_include().parents[1]}",
+    )

@@ -15,8 +15,11 @@ SRC = ROOT / "tests" / "cpp" / "test_model.cpp"
 
 
 def scenario_text(cam, pos, ang, pts):
-    lines = [f"{cam.fx!r} {cam.fy!r} {cam.cx!r} {cam.cy!r} {cam.width!r} {cam.height!r}",
-             " ".join(repr(float(v)) for v in (*pos, *ang)), str(len(pts))]
+    lines = [
+        f"{cam.fx!r} {cam.fy!r} {cam.cx!r} {cam.cy!r} {cam.width!r} {cam.height!r}",
+        " ".join(repr(float(v)) for v in (*pos, *ang)),
+        str(len(pts)),
+    ]
     lines += [" ".join(repr(float(v)) for v in p) for p in pts]
     return "\n".join(lines) + "\n"
 
@@ -56,9 +59,8 @@ def _check(exe_path):
     np.testing.assert_allclose(res["estimate"][1:4], pos, atol=1e-8)
     assert res["estimate"][4] < 1e-6
     assert res["collinear"] == [4]  # Status::singular
-    assert res["three"] == [3]      # Status::too_few_points
+    assert res["three"] == [3]  # Status::too_few_points
 
 
 def test_headers_alone_match_python(exe):
     _check(exe)
-

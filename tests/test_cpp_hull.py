@@ -24,10 +24,21 @@ def point_sets():
         (rng.random((37, 2)), 4),
         (rng.normal(size=(300, 2)), 7),
         (rng.integers(0, 4, (80, 2)).astype(float), 3),
-        (np.c_[np.cos(np.linspace(0, 2 * np.pi, 100, endpoint=False)), np.sin(np.linspace(0, 2 * np.pi, 100, endpoint=False))], 9),
+        (
+            np.c_[
+                np.cos(np.linspace(0, 2 * np.pi, 100, endpoint=False)),
+                np.sin(np.linspace(0, 2 * np.pi, 100, endpoint=False)),
+            ],
+            9,
+        ),
         # >= 512 points in convex position with x ties: the radix-sort path
-        (np.c_[np.round(np.cos(np.linspace(0, 2 * np.pi, 1500, endpoint=False)), 2),
-               np.sin(np.linspace(0, 2 * np.pi, 1500, endpoint=False))], 11),
+        (
+            np.c_[
+                np.round(np.cos(np.linspace(0, 2 * np.pi, 1500, endpoint=False)), 2),
+                np.sin(np.linspace(0, 2 * np.pi, 1500, endpoint=False)),
+            ],
+            11,
+        ),
     ]
     return sets
 
@@ -51,7 +62,7 @@ def _check(exe):
         assert head[5] == ("7" if len(xy) > 1 else head[5])  # Status::capacity for a short workspace
         assert head[6] == "0", "the hull path allocated on the heap"
         got = {}
-        for line in out[pos + 1:pos + 5]:
+        for line in out[pos + 1 : pos + 5]:
             name, *idx = line.split()
             got[name] = np.array([int(v) for v in idx], dtype=np.int64)
         pos += 5
@@ -67,4 +78,3 @@ exe = program_fixture(SRC)
 
 def test_hull_headers_alone_match_python(exe):
     _check(exe)
-

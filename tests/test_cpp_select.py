@@ -18,8 +18,9 @@ POS, ANG = [0.5, 1.0, 10.0], np.radians([30.0, 10.0, 25.0])
 
 def problems():
     out = []
-    for t, (n, k, crit, planar) in enumerate([(10, 5, 0, True), (12, 6, 1, False), (11, 6, 2, True),
-                                              (12, 6, 3, False), (14, 5, 0, True)]):
+    for t, (n, k, crit, planar) in enumerate(
+        [(10, 5, 0, True), (12, 6, 1, False), (11, 6, 2, True), (12, 6, 3, False), (14, 5, 0, True)]
+    ):
         rng = np.random.default_rng([t, 99])
         z = np.zeros(n) if planar else rng.uniform(-0.3, 0.3, n)
         out.append((np.c_[rng.uniform(-0.5, 0.5, (n, 2)), z], k, crit))
@@ -27,8 +28,11 @@ def problems():
 
 
 def text(probs):
-    lines = [f"{CAM.fx!r} {CAM.fy!r} {CAM.cx!r} {CAM.cy!r} {CAM.width!r} {CAM.height!r}",
-             " ".join(repr(float(v)) for v in (*POS, *ANG)), str(len(probs))]
+    lines = [
+        f"{CAM.fx!r} {CAM.fy!r} {CAM.cx!r} {CAM.cy!r} {CAM.width!r} {CAM.height!r}",
+        " ".join(repr(float(v)) for v in (*POS, *ANG)),
+        str(len(probs)),
+    ]
     for pts, k, crit in probs:
         lines.append(f"{len(pts)} {k} {crit}")
         lines += [" ".join(repr(float(v)) for v in p) for p in pts]
@@ -54,15 +58,15 @@ def check(exe):
         best = res[0][1]
         tol = 1e-9 * max(1.0, abs(best))
         assert res[0][0] == 0 and res[2][0] == 0
-        assert abs(res[2][1] - best) <= tol            # optimal == brute force
-        assert abs(res[6][1] - best) <= tol            # multithreaded brute force
+        assert abs(res[2][1] - best) <= tol  # optimal == brute force
+        assert abs(res[6][1] - best) <= tol  # multithreaded brute force
         for q in (1, 3, 4):
             assert res[q][0] == 0 and res[q][1] >= best - tol
-        assert res[3][2] <= best + tol                 # relaxation bound
+        assert res[3][2] <= best + tol  # relaxation bound
         assert res[5][0] == 8 and res[5][2] <= best + tol  # time-limited B&B: certified bound
         # the optimal subset's value agrees with the Python model
         py = hullnav.select(CAM, pose, pts, "brute-force", k, crits[crit])
-        v = py.value if crit == 3 else py.value ** 2
+        v = py.value if crit == 3 else py.value**2
         assert abs(v - best) <= 1e-9 * max(1.0, abs(best))
 
 
@@ -71,4 +75,3 @@ exe = program_fixture(SRC)
 
 def test_select_headers_alone(exe):
     check(exe)
-

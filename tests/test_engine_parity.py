@@ -32,14 +32,16 @@ def instances():
         n = int(rng.integers(5, 26))
         planar = rng.random() < 0.6
         pts = np.c_[rng.uniform(-0.5, 0.5, (n, 2)), np.zeros(n) if planar else rng.uniform(-0.3, 0.3, n)]
-        if rng.random() < 0.08:                             # degenerate layouts: one or two lines
+        if rng.random() < 0.08:  # degenerate layouts: one or two lines
             u = rng.uniform(-0.5, 0.5, n)
             lines = 1 + int(rng.random() < 0.5)
             pts[:, 0] = u
             pts[:, 1] = np.where(np.arange(n) % lines == 0, 0.3 * u, -0.7 * u + 0.1)
-        close = rng.random() < 0.25                        # close range: some points off the image
+        close = rng.random() < 0.25  # close range: some points off the image
         tz = rng.uniform(1.2, 2.5) if close else rng.uniform(4.0, 25.0)
-        pose = hullnav.Pose.from_euler([rng.uniform(-1, 1), rng.uniform(-1, 1), tz], rng.uniform(-40, 40, 3), degrees=True)
+        pose = hullnav.Pose.from_euler(
+            [rng.uniform(-1, 1), rng.uniform(-1, 1), tz], rng.uniform(-40, 40, 3), degrees=True
+        )
         crit = CRITERIA[int(rng.integers(4))]
         need = 4 if planar else 6
         if method == "brute-force":
@@ -47,17 +49,30 @@ def instances():
         elif rng.random() < 0.4:
             k = None
         else:
-            k = int(rng.integers(need - 1, n + 2))         # includes refused values on both sides
+            k = int(rng.integers(need - 1, n + 2))  # includes refused values on both sides
         sigma = rng.uniform(0.2, 2.0, n) if rng.random() < 0.3 else None
         image = None
         if rng.random() < 0.12 and method not in ("brute-force",):
             xy = hullnav.project(hullnav.Camera.paper(), pose, pts).xy
             image = np.where(np.isfinite(xy), xy + rng.normal(0, 0.5, xy.shape), 0.0)
-        out.append(dict(pose=pose, pts=pts, method=method, k=k, crit=crit, sigma=sigma, image=image,
-                        attitude="euler" if rng.random() < 0.85 else "rotvec", certify=bool(rng.random() < 0.3),
-                        seed=int(rng.integers(2 ** 63)), start=STARTS[int(rng.integers(4))] if rng.random() < 0.3 else "auto",
-                        both_below=int(rng.integers(0, 60)), direction="forward" if rng.random() < 0.3 else "backward",
-                        hull_tol=hull_tol(c)))
+        out.append(
+            dict(
+                pose=pose,
+                pts=pts,
+                method=method,
+                k=k,
+                crit=crit,
+                sigma=sigma,
+                image=image,
+                attitude="euler" if rng.random() < 0.85 else "rotvec",
+                certify=bool(rng.random() < 0.3),
+                seed=int(rng.integers(2**63)),
+                start=STARTS[int(rng.integers(4))] if rng.random() < 0.3 else "auto",
+                both_below=int(rng.integers(0, 60)),
+                direction="forward" if rng.random() < 0.3 else "backward",
+                hull_tol=hull_tol(c),
+            )
+        )
     return out
 
 
@@ -78,13 +93,31 @@ def text(cases) -> str:
         p = c["pose"]
         e = p.euler_rad
         lines.append(" ".join(repr(float(v)) for v in (cam.fx, cam.fy, cam.cx, cam.cy, cam.width, cam.height)))
-        lines.append(" ".join(repr(float(v)) for v in (*np.asarray(p.rotation).ravel(), *p.position)) +
-                     (" 1 " + " ".join(repr(float(v)) for v in e) if e is not None else " 0 0 0 0"))
-        lines.append(" ".join(str(v) for v in (
-            len(c["pts"]), METHODS.index(c["method"]), 0 if c["k"] is None else (c["k"] if c["k"] > 0 else 1),
-            CRITERIA.index(c["crit"]), 0 if c["attitude"] == "euler" else 1, int(c["certify"]), c["seed"],
-            STARTS.index(c["start"]), c["both_below"], 1 if c["direction"] == "forward" else -1,
-            int(c["sigma"] is not None), int(c["image"] is not None))) + " " + repr(c["hull_tol"]))
+        lines.append(
+            " ".join(repr(float(v)) for v in (*np.asarray(p.rotation).ravel(), *p.position))
+            + (" 1 " + " ".join(repr(float(v)) for v in e) if e is not None else " 0 0 0 0")
+        )
+        lines.append(
+            " ".join(
+                str(v)
+                for v in (
+                    len(c["pts"]),
+                    METHODS.index(c["method"]),
+                    0 if c["k"] is None else (c["k"] if c["k"] > 0 else 1),
+                    CRITERIA.index(c["crit"]),
+                    0 if c["attitude"] == "euler" else 1,
+                    int(c["certify"]),
+                    c["seed"],
+                    STARTS.index(c["start"]),
+                    c["both_below"],
+                    1 if c["direction"] == "forward" else -1,
+                    int(c["sigma"] is not None),
+                    int(c["image"] is not None),
+                )
+            )
+            + " "
+            + repr(c["hull_tol"])
+        )
         for i, q in enumerate(c["pts"]):
             row = [repr(float(v)) for v in q]
             if c["sigma"] is not None:
@@ -96,12 +129,22 @@ def text(cases) -> str:
 
 
 def python_select(c):
-    kw = dict(sigma_px=1.0 if c["sigma"] is None else c["sigma"], attitude=c["attitude"], certify=c["certify"],
-              seed=c["seed"], start=c["start"], both_below=c["both_below"], direction=c["direction"], threads=1,
-              hull_tol_px=c["hull_tol"])
+    kw = dict(
+        sigma_px=1.0 if c["sigma"] is None else c["sigma"],
+        attitude=c["attitude"],
+        certify=c["certify"],
+        seed=c["seed"],
+        start=c["start"],
+        both_below=c["both_below"],
+        direction=c["direction"],
+        threads=1,
+        hull_tol_px=c["hull_tol"],
+    )
     cam = hullnav.Camera.paper()
     if c["image"] is not None:
-        return hullnav.select_from_image(cam, c["pts"], c["image"], c["method"], c["k"], c["crit"], pose=c["pose"], **kw)
+        return hullnav.select_from_image(
+            cam, c["pts"], c["image"], c["method"], c["k"], c["crit"], pose=c["pose"], **kw
+        )
     return hullnav.select(cam, c["pose"], c["pts"], c["method"], c["k"], c["crit"], **kw)
 
 
@@ -139,7 +182,7 @@ def test_cpp_engine_and_python_select_agree(exe):
         per_method[c["method"]] += 1
         if c["hull_tol"] > 0:
             n_tol += 1
-            if c["method"] in ("hull", "chan", "max-area") and c["hull_tol"] >= 0.3:   # not a no-op
+            if c["method"] in ("hull", "chan", "max-area") and c["hull_tol"] >= 0.3:  # not a no-op
                 strict = python_select(dict(c, hull_tol=0.0))
                 n_tol_changed += strict.indices.tolist() != s.indices.tolist()
     # the instances exercise every method, and refusals as well as selections

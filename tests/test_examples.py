@@ -24,7 +24,7 @@ def test_onboard_example_matches_python(tmp_path):
         pdop, adop = float(r[0]), float(r[1])
         idx = np.array(r[2:], dtype=np.int64)
         s = hullnav.select(cam, pose, pts, method=method, time_limit=0.05 if method == "optimal" else None)
-        assert pdop == pytest.approx(s.pdop, rel=1e-12)   # the same engine on both sides
+        assert pdop == pytest.approx(s.pdop, rel=1e-12)  # the same engine on both sides
         assert adop == pytest.approx(s.adop, rel=1e-12)
         np.testing.assert_array_equal(idx, s.indices)
 
@@ -46,8 +46,8 @@ def test_readme_worked_example_prints_what_the_readme_shows():
 
     readme = (ROOT / "README.md").read_text()
     i = readme.index("## Worked example")
-    block = readme[readme.index("```console\n", i) + len("```console\n"):]
-    block = block[:block.index("```")]
+    block = readme[readme.index("```console\n", i) + len("```console\n") :]
+    block = block[: block.index("```")]
     res = subprocess.run([sys.executable, str(ROOT / "examples" / "quickstart.py")], capture_output=True, text=True)
     assert res.returncode == 0, res.stderr
     mask = lambda t: re.sub(r"\(\d+ µs\)", "(… µs)", t).strip().splitlines()  # noqa: E731

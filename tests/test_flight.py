@@ -30,8 +30,9 @@ def _missing() -> str:
 
 
 MISSING = _missing()
-pytestmark = pytest.mark.skipif(bool(MISSING), reason=f"flight toolchains/emulators not installed: apt-get install -y "
-                                                      f"{MISSING}")
+pytestmark = pytest.mark.skipif(
+    bool(MISSING), reason=f"flight toolchains/emulators not installed: apt-get install -y {MISSING}"
+)
 
 
 def _compare_module():
@@ -50,8 +51,9 @@ def flight(tmp_path_factory):
     reuse = os.environ.get("HULLNAV_FLIGHT_DIR")
     if reuse:
         out = Path(reuse)
-        res = subprocess.run([sys.executable, str(FLIGHT / "compare.py"), str(out)], capture_output=True, text=True,
-                             env=env, timeout=300)
+        res = subprocess.run(
+            [sys.executable, str(FLIGHT / "compare.py"), str(out)], capture_output=True, text=True, env=env, timeout=300
+        )
     else:
         out = tmp_path_factory.mktemp("flight")
         res = subprocess.run(["bash", str(CHECK), str(out)], capture_output=True, text=True, env=env, timeout=900)

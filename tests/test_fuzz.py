@@ -39,8 +39,11 @@ def fuzz_exe(tmp_path_factory):
 
 
 def _run(exe, *args, timeout=600):
-    env = dict(os.environ, ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=1",
-               UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1")
+    env = dict(
+        os.environ,
+        ASAN_OPTIONS="detect_leaks=1:abort_on_error=1:detect_stack_use_after_return=1",
+        UBSAN_OPTIONS="print_stacktrace=1:halt_on_error=1",
+    )
     return subprocess.run([str(exe), *map(str, args)], capture_output=True, text=True, env=env, timeout=timeout)
 
 
@@ -60,9 +63,9 @@ def test_fuzz_core_under_sanitizers(fuzz_exe):
     assert sum(calls) == ITERATIONS and min(calls) >= ITERATIONS // 4
     # the driver reaches the interesting paths, not only the argument checks
     status = s["select_status"]
-    assert status[0] > 0 and status[1] > 0            # ok, invalid_input
+    assert status[0] > 0 and status[1] > 0  # ok, invalid_input
     ok_method = s["select_ok_method"]
-    assert sum(ok_method) > 0, ok_method   # (the adversarial settings refuse most select calls)
+    assert sum(ok_method) > 0, ok_method  # (the adversarial settings refuse most select calls)
     reasons = s["select_reason"]
     assert sum(1 for v in reasons[1:23] if v > 0) >= 8, reasons
     hull_ok, polygons, capped, simplified, hull_capacity, hull_invalid = s["hull"]

@@ -31,6 +31,7 @@ def _noisy_xy(pts=PTS, seed=1):
 
 # ---- every layout and byte order of the same data gives the same answer --------------------
 
+
 def _layouts(a: np.ndarray):
     """The same values as: C order, Fortran order, strided view, negative strides, read-only,
     unaligned, big-endian, little-endian (explicit), float32-exact, list."""
@@ -62,7 +63,7 @@ def _same(f, data):
 
 
 def test_layouts_convex_hull():
-    xy = np.random.default_rng(0).normal(size=(300, 2))   # also the radix path (>= 512 below)
+    xy = np.random.default_rng(0).normal(size=(300, 2))  # also the radix path (>= 512 below)
     _same(lambda a: hullnav.convex_hull(a), _layouts(xy))
     big = np.random.default_rng(1).normal(size=(600, 2))
     _same(lambda a: hullnav.convex_hull(a), _layouts(big))
@@ -123,16 +124,21 @@ BAD = [
     ("select sigma 1e300", lambda: hullnav.select(CAM, POSE, PTS, "exchange", k=6, sigma_px=1e300), "sigma_px"),
     ("select complex", lambda: hullnav.select(CAM, POSE, Z, "exchange", k=6), "complex"),
     # every selection method refuses complex points
-    *[(f"select {m} complex", (lambda m=m: hullnav.select(CAM, POSE, Z, m, k=6)), "complex")
-      for m in hullnav.methods()],
+    *[
+        (f"select {m} complex", (lambda m=m: hullnav.select(CAM, POSE, Z, m, k=6)), "complex")
+        for m in hullnav.methods()
+    ],
     # relaxation / certificate tolerances
     ("rel_tol -1", lambda: hullnav.select(CAM, POSE, PTS, "relaxation", k=6, rel_tol=-1), "rel_tol"),
     ("rel_tol nan", lambda: hullnav.select(CAM, POSE, PTS, "relaxation", k=6, rel_tol=float("nan")), "rel_tol"),
     ("rel_tol inf", lambda: hullnav.select(CAM, POSE, PTS, "relaxation", k=6, rel_tol=float("inf")), "rel_tol"),
     ("gap_tol -1", lambda: hullnav.select(CAM, POSE, PTS, "optimal", k=6, gap_tol=-1), "gap_tol"),
     ("gap_tol nan", lambda: hullnav.select(CAM, POSE, PTS, "optimal", k=6, gap_tol=float("nan")), "gap_tol"),
-    ("max_subsets nan", lambda: hullnav.select(CAM, POSE, PTS, "brute-force", k=6, max_subsets=float("nan")),
-     "max_subsets"),
+    (
+        "max_subsets nan",
+        lambda: hullnav.select(CAM, POSE, PTS, "brute-force", k=6, max_subsets=float("nan")),
+        "max_subsets",
+    ),
     ("max_subsets -1", lambda: hullnav.select(CAM, POSE, PTS, "brute-force", k=6, max_subsets=-1), "max_subsets"),
     # select argument types
     ("method list", lambda: hullnav.select(CAM, POSE, PTS, method=["hull"]), "method"),
@@ -144,29 +150,38 @@ BAD = [
     ("seed -1", lambda: hullnav.select(CAM, POSE, PTS, "random", k=6, seed=-1), "seed"),
     ("seed str", lambda: hullnav.select(CAM, POSE, PTS, "random", k=6, seed="abc"), "seed"),
     ("seed float", lambda: hullnav.select(CAM, POSE, PTS, "random", k=6, seed=1.5), "seed"),
-    ("seed 2**64", lambda: hullnav.select(CAM, POSE, PTS, "random", k=6, seed=2 ** 64), "seed"),
-    ("threads 2**40", lambda: hullnav.select(CAM, POSE, PTS, "brute-force", k=6, threads=2 ** 40), "threads"),
+    ("seed 2**64", lambda: hullnav.select(CAM, POSE, PTS, "random", k=6, seed=2**64), "seed"),
+    ("threads 2**40", lambda: hullnav.select(CAM, POSE, PTS, "brute-force", k=6, threads=2**40), "threads"),
     ("k str", lambda: hullnav.select(CAM, POSE, PTS, "exchange", k="6"), "k"),
-    ("k huge", lambda: hullnav.select(CAM, POSE, PTS, "exchange", k=2 ** 70), "k"),
+    ("k huge", lambda: hullnav.select(CAM, POSE, PTS, "exchange", k=2**70), "k"),
     # camera construction
     ("from_sensor str pixel", lambda: hullnav.Camera.from_sensor(3.8, "x", 1280, 768), "pixel"),
     ("from_sensor None pixel", lambda: hullnav.Camera.from_sensor(3.8, None, 1280, 768), "pixel"),
     ("from_sensor str focal", lambda: hullnav.Camera.from_sensor("a", 8.9, 1280, 768), "Camera"),
     ("Camera str", lambda: hullnav.Camera("abc"), "Camera"),
     # estimate_pose
-    ("estimate max_iterations 2**40", lambda: hullnav.estimate_pose(CAM, PTS, XY, max_iterations=2 ** 40),
-     "max_iterations"),
+    (
+        "estimate max_iterations 2**40",
+        lambda: hullnav.estimate_pose(CAM, PTS, XY, max_iterations=2**40),
+        "max_iterations",
+    ),
     ("estimate max_iterations 0", lambda: hullnav.estimate_pose(CAM, PTS, XY, max_iterations=0), "max_iterations"),
-    ("estimate max_iterations bool", lambda: hullnav.estimate_pose(CAM, PTS, XY, max_iterations=True),
-     "max_iterations"),
+    (
+        "estimate max_iterations bool",
+        lambda: hullnav.estimate_pose(CAM, PTS, XY, max_iterations=True),
+        "max_iterations",
+    ),
     # reject_outliers
     ("reject refine -1", lambda: hullnav.reject_outliers(CAM, PTS, XY, refine=-1), "refine"),
     ("reject refine 0.5", lambda: hullnav.reject_outliers(CAM, PTS, XY, refine=0.5), "refine"),
     ("reject threshold str", lambda: hullnav.reject_outliers(CAM, PTS, XY, threshold_px="3"), "threshold_px"),
     ("reject confidence str", lambda: hullnav.reject_outliers(CAM, PTS, XY, confidence="0.9"), "confidence"),
-    ("reject batch 1e7", lambda: hullnav.reject_outliers(CAM, PTS, XY, batch=10 ** 7), "batch"),
-    ("reject max_iterations 2**40", lambda: hullnav.reject_outliers(CAM, PTS, XY, max_iterations=2 ** 40),
-     "max_iterations"),
+    ("reject batch 1e7", lambda: hullnav.reject_outliers(CAM, PTS, XY, batch=10**7), "batch"),
+    (
+        "reject max_iterations 2**40",
+        lambda: hullnav.reject_outliers(CAM, PTS, XY, max_iterations=2**40),
+        "max_iterations",
+    ),
     ("reject seed -1", lambda: hullnav.reject_outliers(CAM, PTS, XY, seed=-1), "seed"),
     ("reject seed str", lambda: hullnav.reject_outliers(CAM, PTS, XY, seed="abc"), "seed"),
 ]
@@ -219,8 +234,17 @@ def test_max_area_with_a_small_k_on_many_points_still_works():
     assert len(s.indices) == 6 and np.isfinite(s.pdop)
 
 
-@pytest.mark.parametrize("method,kw", [("greedy", {}), ("greedy", {"direction": "forward"}), ("relaxation", {}),
-                                       ("max-area", {"k": 300}), ("exchange", {}), ("optimal", {})])
+@pytest.mark.parametrize(
+    "method,kw",
+    [
+        ("greedy", {}),
+        ("greedy", {"direction": "forward"}),
+        ("relaxation", {}),
+        ("max-area", {"k": 300}),
+        ("exchange", {}),
+        ("optimal", {}),
+    ],
+)
 def test_time_limit_always_returns_a_complete_selection(method, kw):
     """Found by the C++ fuzzer (tests/test_fuzz.py): a time limit that stopped greedy, relaxation or
     max-area's greedy growth gave status 'time_limit' with an empty selection and PDOP 0 -- a
@@ -240,7 +264,7 @@ def test_brute_force_stopped_before_any_subset_is_an_error_not_an_empty_result()
     before it met a k-subset that gives a pose evaluated its unfilled index buffer (a crash in C++,
     an empty 'time_limit' result from Python).  Now a clear error; without the limit it succeeds."""
     pose = hullnav.Pose.from_euler([0, 0, 10.0], [10, 5, 3], degrees=True)
-    line = np.c_[np.linspace(-0.4, 0.4, 40), np.zeros(40), np.zeros(40)]   # every 4 of these: singular
+    line = np.c_[np.linspace(-0.4, 0.4, 40), np.zeros(40), np.zeros(40)]  # every 4 of these: singular
     rng = np.random.default_rng(0)
     pts = np.r_[line, np.c_[rng.uniform(-0.4, 0.4, (4, 2)), np.zeros(4)]]
     with pytest.raises(hullnav.HullnavError, match="ran out before any k-subset"):

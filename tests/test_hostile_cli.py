@@ -13,8 +13,13 @@ import pytest
 
 from hullnav.cli import main
 
-POINTS = "x,y\n" + "\n".join(f"{x},{y}" for x, y in [(0, 0), (1, 0), (1, 1), (0, 1), (0.5, 0.2), (0.2, 0.7),
-                                                       (-0.6, 0.4), (0.3, -0.8)]) + "\n"
+POINTS = (
+    "x,y\n"
+    + "\n".join(
+        f"{x},{y}" for x, y in [(0, 0), (1, 0), (1, 1), (0, 1), (0.5, 0.2), (0.2, 0.7), (-0.6, 0.4), (0.3, -0.8)]
+    )
+    + "\n"
+)
 
 GOOD_TOML = """
 name = "h"
@@ -42,7 +47,7 @@ methods = ["a"]
 def run(capsys, *argv):
     try:
         code = main([str(a) for a in argv])
-    except SystemExit as exc:   # argparse
+    except SystemExit as exc:  # argparse
         code = exc.code
     out, err = capsys.readouterr()
     return code, out, err
@@ -64,6 +69,7 @@ def pts(tmp_path):
 
 
 # ---- dop / select ------------------------------------------------------------------------------
+
 
 def _csv(tmp_path, text, name="bad.csv"):
     p = tmp_path / name
@@ -105,7 +111,7 @@ ARG_CASES = [
     (["dop", "{pts}", "--subset", "-99999999999999999999999,0,1,2"], "--subset"),
     (["dop", "{pts}", "--subset", "0,1,2,99"], "subset"),
     (["select", "{pts}", "--method", "random", "--k", "4", "--seed", "-1"], "--seed"),
-    (["select", "{pts}", "--method", "random", "--k", "4", "--seed", str(2 ** 70)], "--seed"),
+    (["select", "{pts}", "--method", "random", "--k", "4", "--seed", str(2**70)], "--seed"),
     (["select", "{pts}", "--method", "nosuch"], "method"),
     (["select", "{pts}", "--k", "99999999999999999999999"], "--k"),
     (["select", "{pts}", "--method", "exchange", "--k", "-3"], "k"),
@@ -113,7 +119,7 @@ ARG_CASES = [
     (["dop", "{pts}", "--width", "99999999999999999999"], "--width"),
     (["reproduce", "--trials", "1000000000000", "--out", "{tmp}/r"], "trials"),
     (["reproduce", "--trials", "100000000", "--out", "{tmp}/r"], "limit"),
-    (["reproduce", "--trials", "500000", "--out", "{tmp}/r"], "limit"),   # 500 000 x the study's cells
+    (["reproduce", "--trials", "500000", "--out", "{tmp}/r"], "limit"),  # 500 000 x the study's cells
     (["reproduce", "--seed", "-1", "--out", "{tmp}/r"], "--seed"),
     (["reproduce", "--quick", "--scheduler", "not a url", "--out", "{tmp}/r"], "scheduler"),
     (["campaign", "run", "{good}", "--scheduler", "not a url", "--out", "{tmp}/o"], "scheduler"),
@@ -127,7 +133,7 @@ def test_bad_arguments(argv, fragment, pts, tmp_path, capsys):
     argv = [a.format(pts=pts, tmp=tmp_path, good=good) for a in argv]
     code, _, err = run(capsys, *argv)
     one_line_2(code, err, fragment)
-    assert not (tmp_path / "r" / "results.sqlite").exists()   # refused before anything was written
+    assert not (tmp_path / "r" / "results.sqlite").exists()  # refused before anything was written
 
 
 # ---- campaign configs: refused by `check` and by `run`, before any trial ------------------------
@@ -189,13 +195,17 @@ def test_bad_config_refused_by_check_and_run(name, top, method, fragment, tmp_pa
 def test_huge_trial_total_refused_quickly(tmp_path, capsys):
     # many grid cells x a large trial count: refused by the total limit before planning
     p = tmp_path / "big.toml"
-    p.write_text(BASE.format(top="", method='method = "hull"').replace("trials = 2", "trials = 9000000")
-                 .replace("points = [6]", "points = [6, 7, 8, 9]"))
+    p.write_text(
+        BASE.format(top="", method='method = "hull"')
+        .replace("trials = 2", "trials = 9000000")
+        .replace("points = [6]", "points = [6, 7, 8, 9]")
+    )
     code, _, err = run(capsys, "campaign", "check", p)
     one_line_2(code, err, "trials")
 
 
 # ---- results stores: empty, garbage, read-only, locked, deleted ---------------------------------
+
 
 def _campaign(tmp_path, capsys, trials=3):
     cfg = tmp_path / "s.toml"
@@ -212,9 +222,12 @@ def _foreign_db(path):
     return path.read_bytes()
 
 
-STORE_CASES = [(cmd, content) for cmd in (["campaign", "report"], ["campaign", "export"], ["reproduce", "--quick", "--out"])
-               for content in (b"", b"garbage" * 300, b"SQLite format 3\x00" + b"\x07" * 5000, "foreign")
-               if not (cmd[0] == "reproduce" and content == b"")]   # an empty file is a new store to a writer
+STORE_CASES = [
+    (cmd, content)
+    for cmd in (["campaign", "report"], ["campaign", "export"], ["reproduce", "--quick", "--out"])
+    for content in (b"", b"garbage" * 300, b"SQLite format 3\x00" + b"\x07" * 5000, "foreign")
+    if not (cmd[0] == "reproduce" and content == b"")
+]  # an empty file is a new store to a writer
 
 
 @pytest.mark.parametrize("cmd,content", STORE_CASES)
@@ -226,11 +239,12 @@ def test_empty_or_garbage_store(content, cmd, tmp_path, capsys):
     (d / "results.sqlite").write_bytes(content)
     code, _, err = run(capsys, *cmd, d)
     one_line_2(code, err, "results.sqlite")
-    assert (d / "results.sqlite").read_bytes() == content   # never overwritten
+    assert (d / "results.sqlite").read_bytes() == content  # never overwritten
 
 
-@pytest.mark.skipif(hasattr(os, "geteuid") and os.geteuid() == 0 and sys.platform != "linux",
-                    reason="root ignores file modes")
+@pytest.mark.skipif(
+    hasattr(os, "geteuid") and os.geteuid() == 0 and sys.platform != "linux", reason="root ignores file modes"
+)
 def test_resume_read_only_store(tmp_path, capsys):
     cfg, out = _campaign(tmp_path, capsys)
     with sqlite3.connect(out / "results.sqlite") as db:
@@ -300,8 +314,20 @@ def test_two_processes_one_store(tmp_path):
     cfg = tmp_path / "s.toml"
     cfg.write_text(SYNTH_TOML.format(trials=20, sleep=0.02))
     out = tmp_path / "o"
-    cli = [sys.executable, "-c", "import sys, campaign_trials; from hullnav.cli import main; sys.exit(main())",
-           "campaign", "run", str(cfg), "--out", str(out), "--workers", "1", "--quiet", "--no-report"]
+    cli = [
+        sys.executable,
+        "-c",
+        "import sys, campaign_trials; from hullnav.cli import main; sys.exit(main())",
+        "campaign",
+        "run",
+        str(cfg),
+        "--out",
+        str(out),
+        "--workers",
+        "1",
+        "--quiet",
+        "--no-report",
+    ]
     procs = [subprocess.Popen(cli, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True) for _ in range(2)]
     res = [(p.wait(timeout=120), p.stderr.read()) for p in procs]
     codes = sorted(c for c, _ in res)
@@ -323,8 +349,9 @@ def test_resume_after_store_deleted(tmp_path, capsys):
     db.commit()
     assert (out / "results.sqlite-wal").exists()
     os.remove(out / "results.sqlite")
-    code, _, err = run(capsys, "campaign", "run", cfg, "--out", out, "--resume", "--workers", "1", "--quiet",
-                       "--no-report")
+    code, _, err = run(
+        capsys, "campaign", "run", cfg, "--out", out, "--resume", "--workers", "1", "--quiet", "--no-report"
+    )
     db.close()
     assert code == 0, err
     with sqlite3.connect(out / "results.sqlite") as db2:
@@ -334,7 +361,7 @@ def test_resume_after_store_deleted(tmp_path, capsys):
 
 # ---- memory: bounded (<= 1 GiB peak RSS) on every input that could blow up -----------------------
 
-_MEMORY_CHILD = r'''
+_MEMORY_CHILD = r"""
 import json, math, sys
 import numpy as np
 import hullnav
@@ -396,7 +423,7 @@ for name, make, fragment in CASES:
             code, msg = exc.code, err.getvalue()
     out.append({"case": name, "code": code, "message": msg.strip(), "fragment": fragment, "peak_mib": hwm_kib() / 1024})
 print(json.dumps(out))
-'''
+"""
 
 
 @pytest.mark.skipif(not os.access("/proc/self/clear_refs", os.W_OK), reason="needs Linux /proc/self/clear_refs")
@@ -412,15 +439,20 @@ def test_memory_bounded_on_hostile_inputs(tmp_path):
     def limit():
         resource.setrlimit(resource.RLIMIT_AS, (3 << 30, 3 << 30))
 
-    res = subprocess.run([sys.executable, "-c", _MEMORY_CHILD, str(tmp_path)], capture_output=True, text=True,
-                         preexec_fn=limit, timeout=300)
+    res = subprocess.run(
+        [sys.executable, "-c", _MEMORY_CHILD, str(tmp_path)],
+        capture_output=True,
+        text=True,
+        preexec_fn=limit,
+        timeout=300,
+    )
     assert res.returncode == 0, res.stderr[-4000:]
     rows = json.loads(res.stdout.strip().splitlines()[-1])
     print("\n".join(f"{r['peak_mib']:7.0f} MiB  {r['case']}: {r['message'][:90]}" for r in rows))
     for r in rows:
         assert r["code"] == 2, r
         assert r["fragment"].lower() in r["message"].lower() and "Traceback" not in r["message"], r
-        assert "out of memory" not in r["message"], r       # refused by a limit, not by luck
+        assert "out of memory" not in r["message"], r  # refused by a limit, not by luck
         assert r["peak_mib"] < 1024, r
 
 
@@ -434,8 +466,20 @@ def test_second_writer_refused_within_1s_while_another_process_writes(tmp_path, 
     cfg = tmp_path / "s.toml"
     cfg.write_text(SYNTH_TOML.format(trials=40, sleep=0.05))
     out = tmp_path / "o"
-    cli = [sys.executable, "-c", "import sys, campaign_trials; from hullnav.cli import main; sys.exit(main())",
-           "campaign", "run", str(cfg), "--out", str(out), "--workers", "1", "--quiet", "--no-report"]
+    cli = [
+        sys.executable,
+        "-c",
+        "import sys, campaign_trials; from hullnav.cli import main; sys.exit(main())",
+        "campaign",
+        "run",
+        str(cfg),
+        "--out",
+        str(out),
+        "--workers",
+        "1",
+        "--quiet",
+        "--no-report",
+    ]
     p = subprocess.Popen(cli, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     try:
         lock = out / "results.sqlite.lock"
@@ -444,9 +488,11 @@ def test_second_writer_refused_within_1s_while_another_process_writes(tmp_path, 
             assert p.poll() is None and time.monotonic() < end, p.stderr.read() if p.poll() is not None else "timeout"
             time.sleep(0.01)
         times = []
-        for argv in (["campaign", "run", cfg, "--out", out, "--resume", "--workers", "1", "--quiet"],
-                     ["campaign", "run", cfg, "--out", out, "--workers", "1", "--quiet"],
-                     ["reproduce", "--quick", "--out", out]):
+        for argv in (
+            ["campaign", "run", cfg, "--out", out, "--resume", "--workers", "1", "--quiet"],
+            ["campaign", "run", cfg, "--out", out, "--workers", "1", "--quiet"],
+            ["reproduce", "--quick", "--out", out],
+        ):
             t0 = time.monotonic()
             code, _, err = run(capsys, *argv)
             times.append(time.monotonic() - t0)

@@ -20,6 +20,7 @@ METHODS = ("monotone", "graham", "chan")
 
 # ---- exact reference -------------------------------------------------------------------------
 
+
 def orient_exact(a, b, c) -> int:
     ax, ay, bx, by, cx, cy = (Fraction(float(v)) for v in (*a, *b, *c))
     d = (ax - cx) * (by - cy) - (ay - cy) * (bx - cx)
@@ -47,8 +48,11 @@ def reference_vertices(xy) -> set[int]:
                 break
             for b in range(a + 1, m):
                 A, B = others[a], others[b]
-                if orient_exact(A, B, p) == 0 and min(A[0], B[0]) <= p[0] <= max(A[0], B[0]) and \
-                        min(A[1], B[1]) <= p[1] <= max(A[1], B[1]):
+                if (
+                    orient_exact(A, B, p) == 0
+                    and min(A[0], B[0]) <= p[0] <= max(A[0], B[0])
+                    and min(A[1], B[1]) <= p[1] <= max(A[1], B[1])
+                ):
                     inside = True
                     break
                 for c in range(b + 1, m):
@@ -113,7 +117,8 @@ near = st.sampled_from([0.5, 0.5 + 2.0**-53, 0.5 - 2.0**-54, 12.0, 24.0, 24.0 + 
 
 def point_sets(elem, max_size=24):
     return st.lists(st.tuples(elem, elem), min_size=0, max_size=max_size).map(
-        lambda v: np.array(v, dtype=float).reshape(-1, 2))
+        lambda v: np.array(v, dtype=float).reshape(-1, 2)
+    )
 
 
 all_sets = st.one_of(point_sets(small_grid), point_sets(moderate), point_sets(near), point_sets(any_float, 12))
@@ -148,12 +153,18 @@ def test_capped_wrap_is_the_papers(xy, k):
     if k >= len(h):
         np.testing.assert_array_equal(got, h)
     else:
-        np.testing.assert_array_equal(got, np.r_[h[:1], h[len(h) - k + 1:]])
+        np.testing.assert_array_equal(got, np.r_[h[:1], h[len(h) - k + 1 :]])
 
 
 @settings(max_examples=80, deadline=None)
-@given(st.integers(20, 600), st.floats(1e-3, 1e3), st.floats(-1e3, 1e3), st.integers(0, 3),
-       st.integers(0, 2**32 - 1), st.integers(1, 40))
+@given(
+    st.integers(20, 600),
+    st.floats(1e-3, 1e3),
+    st.floats(-1e3, 1e3),
+    st.integers(0, 3),
+    st.integers(0, 2**32 - 1),
+    st.integers(1, 40),
+)
 def test_chan_with_large_group_hulls(n, r, c, dup, seed, k):
     """Points near a circle make every group hull large, so Chan's O(log m) tangent search (and
     its fallbacks on ties and coincident points) is exercised; all algorithms must agree."""
@@ -167,7 +178,7 @@ def test_chan_with_large_group_hulls(n, r, c, dup, seed, k):
     np.testing.assert_array_equal(convex_hull(xy, "chan"), h)
     np.testing.assert_array_equal(convex_hull(xy, "graham"), h)
     got = convex_hull(xy, "chan", k=k)
-    np.testing.assert_array_equal(got, h if k >= len(h) else np.r_[h[:1], h[len(h) - k + 1:]])
+    np.testing.assert_array_equal(got, h if k >= len(h) else np.r_[h[:1], h[len(h) - k + 1 :]])
 
 
 @PROP
@@ -192,6 +203,7 @@ def test_orient2d_exact_sign(v):
 
 # ---- degenerate cases ----------------------------------------------------------------------
 
+
 @pytest.mark.parametrize("method", METHODS)
 def test_degenerate_cases(method):
     f = lambda xy: convex_hull(np.asarray(xy, dtype=float).reshape(-1, 2), method).tolist()  # noqa: E731
@@ -201,11 +213,11 @@ def test_degenerate_cases(method):
     assert f([[3, 4], [3, 4]]) == [0]
     assert f([[3, 4]] * 5 + [[1, 1]] + [[3, 4]]) == [5, 0]
     assert f([[0, 0]] * 7) == [0]
-    assert f([[2, 2], [0, 0], [1, 1], [3, 3], [3, 3]]) == [1, 3]            # collinear: the ends
-    assert f([[0, 5], [0, 1], [0, 3]]) == [1, 0]                              # vertical line
+    assert f([[2, 2], [0, 0], [1, 1], [3, 3], [3, 3]]) == [1, 3]  # collinear: the ends
+    assert f([[0, 5], [0, 1], [0, 3]]) == [1, 0]  # vertical line
     assert f([[0, 0], [2, 0], [2, 2], [0, 2], [1, 0], [2, 1], [1, 2], [0, 1], [1, 1]]) == [0, 1, 2, 3]
     assert f([[1, 1], [0, 0], [2, 0], [0, 0], [2, 0], [1, 3]]) == [1, 2, 5]  # duplicates: smallest index
-    assert f([[-0.0, 0.0], [0.0, -0.0], [1, 0], [0, 1]]) == [0, 2, 3]        # -0.0 == 0.0
+    assert f([[-0.0, 0.0], [0.0, -0.0], [1, 0], [0, 1]]) == [0, 2, 3]  # -0.0 == 0.0
     # Huge and tiny coordinates: exact predicates, no overflow trouble.
     assert f([[-1e308, -1e308], [1e308, -1e308], [0, 1e308], [0, -1e308]]) == [0, 1, 2]
     assert f([[0, 0], [5e-324, 0], [0, 5e-324], [5e-324, 5e-324]]) == [0, 1, 3, 2]
@@ -221,16 +233,27 @@ def test_non_finite_is_an_error(bad, method, n):
         convex_hull(xy, method)
 
 
-@pytest.mark.parametrize("bad", [np.zeros((3, 3)), np.zeros(4), np.zeros((2, 2, 2)), [[1, 2], [3]], "abc", None,
-                                 np.array([[1 + 1j, 2]])])
+@pytest.mark.parametrize(
+    "bad", [np.zeros((3, 3)), np.zeros(4), np.zeros((2, 2, 2)), [[1, 2], [3]], "abc", None, np.array([[1 + 1j, 2]])]
+)
 def test_bad_input_is_an_error(bad):
     with pytest.raises(InvalidInputError):
         convex_hull(bad)
 
 
-@pytest.mark.parametrize("kw", [dict(method="quick"), dict(method=None), dict(k=3), dict(method="graham", k=3),
-                                dict(method="chan", k=0), dict(method="chan", k=-2), dict(method="chan", k=2.5),
-                                dict(method="chan", k=True)])
+@pytest.mark.parametrize(
+    "kw",
+    [
+        dict(method="quick"),
+        dict(method=None),
+        dict(k=3),
+        dict(method="graham", k=3),
+        dict(method="chan", k=0),
+        dict(method="chan", k=-2),
+        dict(method="chan", k=2.5),
+        dict(method="chan", k=True),
+    ],
+)
 def test_bad_options_are_errors(kw):
     with pytest.raises(InvalidInputError):
         convex_hull(np.random.default_rng(0).random((10, 2)), **kw)
@@ -243,14 +266,17 @@ def test_input_kinds():
     np.testing.assert_array_equal(convex_hull(np.asfortranarray(xy)), h)
     big = np.zeros((50, 4))
     big[:, ::2] = xy
-    np.testing.assert_array_equal(convex_hull(big[:, ::2]), h)           # strided view, no copy
-    np.testing.assert_array_equal(convex_hull((xy * 100).astype(np.int32)), convex_hull((xy * 100).astype(np.int32).astype(float)))
+    np.testing.assert_array_equal(convex_hull(big[:, ::2]), h)  # strided view, no copy
+    np.testing.assert_array_equal(
+        convex_hull((xy * 100).astype(np.int32)), convex_hull((xy * 100).astype(np.int32).astype(float))
+    )
     assert convex_hull(xy, "chan", k=np.int64(3)).tolist() == convex_hull(xy, "chan", k=3).tolist()
     r = convex_hull(xy)
     assert r.flags.writeable and r.flags.c_contiguous and r.dtype == np.int64
 
 
 # ---- structured inputs ---------------------------------------------------------------------
+
 
 @pytest.mark.parametrize("method", METHODS)
 def test_grid(method):
@@ -274,7 +300,10 @@ def test_circle_points(n):
     # Rounded circle points are not all exactly in convex position; most are.
     assert len(h) >= 0.9 * n
     # Integer points on a circle of radius 5 are exactly convex: all 12 are vertices.
-    c = np.array([(3, 4), (4, 3), (5, 0), (4, -3), (3, -4), (0, -5), (-3, -4), (-4, -3), (-5, 0), (-4, 3), (-3, 4), (0, 5)], float)
+    c = np.array(
+        [(3, 4), (4, 3), (5, 0), (4, -3), (3, -4), (0, -5), (-3, -4), (-4, -3), (-5, 0), (-4, 3), (-3, 4), (0, 5)],
+        float,
+    )
     assert len(convex_hull(c)) == 12
 
 
@@ -330,8 +359,8 @@ def test_radix_sort_path_with_ties(seed):
     rng.shuffle(xy)
     h = convex_hull(xy)
     np.testing.assert_array_equal(h, convex_hull(xy, "graham"))
-    assert len(set(map(tuple, xy[h]))) == len(h)                 # coincident points reported once
-    for i in h:                                                    # ... as the smallest index
+    assert len(set(map(tuple, xy[h]))) == len(h)  # coincident points reported once
+    for i in h:  # ... as the smallest index
         same = np.flatnonzero((xy[:, 0] == xy[i, 0]) & (xy[:, 1] == xy[i, 1]))
         assert i == same.min()
     check_hull(xy[:200], convex_hull(xy[:200]))

@@ -27,8 +27,9 @@ def test_projected_grid_hull_keeps_the_corners(nx, ny):
     rng = np.random.default_rng([nx, ny])
     checked = 0
     for _ in range(60):
-        pose = hullnav.Pose.from_euler([rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(3, 20)],
-                                       rng.uniform(-40, 40, 3), degrees=True)
+        pose = hullnav.Pose.from_euler(
+            [rng.uniform(-1, 1), rng.uniform(-1, 1), rng.uniform(3, 20)], rng.uniform(-40, 40, 3), degrees=True
+        )
         try:
             s = hullnav.select(cam, pose, pts, "hull")
         except hullnav.HullnavError:

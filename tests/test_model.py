@@ -37,8 +37,9 @@ def test_one_paper_sensor():
     from hullnav.studies.demo import DemoConfig
     from hullnav.studies.validate import Scenario
 
-    c = hullnav.Camera.from_sensor(PAPER_SENSOR["focal_mm"], PAPER_SENSOR["pixel_um"], PAPER_SENSOR["width"],
-                                   PAPER_SENSOR["height"])
+    c = hullnav.Camera.from_sensor(
+        PAPER_SENSOR["focal_mm"], PAPER_SENSOR["pixel_um"], PAPER_SENSOR["width"], PAPER_SENSOR["height"]
+    )
     assert (c.fx, c.fy, c.cx, c.cy, c.width, c.height) == (CAM.fx, CAM.fy, CAM.cx, CAM.cy, CAM.width, CAM.height)
     for cfg in (ApproachConfig(), DemoConfig()):
         k = cfg.camera()
@@ -49,8 +50,16 @@ def test_one_paper_sensor():
     assert {k: cam[k] for k in PAPER_SENSOR} == PAPER_SENSOR
 
 
-@pytest.mark.parametrize("args", [(0, 8.9, 1280, 768), (3.8, -1, 1280, 768), (3.8, 8.9, 0, 768),
-                                  (float("nan"), 8.9, 1280, 768), (3.8, (1, 2, 3), 10, 10)])
+@pytest.mark.parametrize(
+    "args",
+    [
+        (0, 8.9, 1280, 768),
+        (3.8, -1, 1280, 768),
+        (3.8, 8.9, 0, 768),
+        (float("nan"), 8.9, 1280, 768),
+        (3.8, (1, 2, 3), 10, 10),
+    ],
+)
 def test_bad_camera(args):
     with pytest.raises(hullnav.InvalidInputError):
         hullnav.Camera.from_sensor(*args)
@@ -85,23 +94,27 @@ def test_pose_constructors_agree():
     np.testing.assert_allclose(r.euler_rad, p.euler_rad, atol=1e-12)
     s = hullnav.Pose.from_matrix(np.array(PAPER_T), p.rotation.tolist())
     np.testing.assert_allclose(s.rotation, p.rotation)
-    np.testing.assert_array_equal(hullnav.Pose.from_euler(PAPER_T, np.radians([30, 10, 25]), degrees=False).position,
-                                  p.position)
+    np.testing.assert_array_equal(
+        hullnav.Pose.from_euler(PAPER_T, np.radians([30, 10, 25]), degrees=False).position, p.position
+    )
     # quaternion convention: Hamilton (w, x, y, z), a 90 deg turn about z
     z90 = hullnav.Pose.from_quaternion([0, 0, 1], [np.sqrt(0.5), 0, 0, np.sqrt(0.5)])
     np.testing.assert_allclose(z90.rotation @ [1, 0, 0], [0, 1, 0], atol=1e-15)
 
 
-@pytest.mark.parametrize("bad", [
-    lambda: hullnav.Pose.from_euler([0, 0], [0, 0, 0], degrees=True),
-    lambda: hullnav.Pose.from_euler([0, 0, float("inf")], [0, 0, 0], degrees=True),
-    lambda: hullnav.Pose.from_euler([0, 0, 1], "abc", degrees=True),
-    lambda: hullnav.Pose.from_matrix([0, 0, 1], np.diag([1.0, 1.0, -1.0])),
-    lambda: hullnav.Pose.from_matrix([0, 0, 1], 2 * np.eye(3)),
-    lambda: hullnav.Pose.from_quaternion([0, 0, 1], [1, 1, 0, 0]),
-    lambda: hullnav.Pose.from_matrix([0, 0, 1], np.eye(2)),
-    lambda: hullnav.Pose.from_euler([0, 0, 1], [0, 0, float("nan")], degrees=False),
-])
+@pytest.mark.parametrize(
+    "bad",
+    [
+        lambda: hullnav.Pose.from_euler([0, 0], [0, 0, 0], degrees=True),
+        lambda: hullnav.Pose.from_euler([0, 0, float("inf")], [0, 0, 0], degrees=True),
+        lambda: hullnav.Pose.from_euler([0, 0, 1], "abc", degrees=True),
+        lambda: hullnav.Pose.from_matrix([0, 0, 1], np.diag([1.0, 1.0, -1.0])),
+        lambda: hullnav.Pose.from_matrix([0, 0, 1], 2 * np.eye(3)),
+        lambda: hullnav.Pose.from_quaternion([0, 0, 1], [1, 1, 0, 0]),
+        lambda: hullnav.Pose.from_matrix([0, 0, 1], np.eye(2)),
+        lambda: hullnav.Pose.from_euler([0, 0, 1], [0, 0, float("nan")], degrees=False),
+    ],
+)
 def test_bad_pose(bad):
     with pytest.raises(hullnav.InvalidInputError):
         bad()
@@ -154,8 +167,11 @@ def test_jacobian_matches_finite_differences_euler():
     for t, a in random_poses(rng, 60):
         pts = rng.uniform(-1, 1, (12, 3))
         pose = hullnav.Pose.from_euler(t, a, degrees=False)
-        H = hullnav.jacobian(CAM, pose, pts, only_visible=False) if hullnav.project(CAM, pose, pts).visible.all() \
+        H = (
+            hullnav.jacobian(CAM, pose, pts, only_visible=False)
+            if hullnav.project(CAM, pose, pts).visible.all()
             else hullnav._core.linearise(CAM, pose, pts, 0)[0]
+        )
         Hn = ref.jacobian_numeric(CAM.fx, a, t, pts, h=1e-5)
         assert rel_err(H, Hn) <= 1e-7
         # the paper's scalar partials (typos corrected) give the same matrix
@@ -289,8 +305,12 @@ def test_degenerate_geometry_raises():
         hullnav.dop(CAM, pose, np.zeros((5, 4)))
     with pytest.raises(hullnav.InvalidInputError):
         hullnav.dop("camera", pose, pts)
-    for err in (hullnav.TooFewPointsError, hullnav.DegenerateGeometryError, hullnav.VisibilityError,
-                hullnav.InvalidInputError):
+    for err in (
+        hullnav.TooFewPointsError,
+        hullnav.DegenerateGeometryError,
+        hullnav.VisibilityError,
+        hullnav.InvalidInputError,
+    ):
         assert issubclass(err, ValueError) and issubclass(err, hullnav.HullnavError)
 
 
@@ -303,7 +323,9 @@ def test_gimbal_lock_euler_vs_rotvec():
     assert np.isfinite(d.pdop) and np.isfinite(d.adop)
     # position DOP does not depend on the attitude parameterisation
     pose2 = hullnav.Pose.from_euler(PAPER_T, PAPER_A, degrees=False)
-    assert hullnav.dop(CAM, pose2, pts, attitude="rotvec").pdop == pytest.approx(hullnav.dop(CAM, pose2, pts).pdop, rel=1e-9)
+    assert hullnav.dop(CAM, pose2, pts, attitude="rotvec").pdop == pytest.approx(
+        hullnav.dop(CAM, pose2, pts).pdop, rel=1e-9
+    )
 
 
 def test_dop_decreases_with_more_points_and_scales_with_range():

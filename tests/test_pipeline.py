@@ -8,8 +8,16 @@ import numpy as np
 import pytest
 
 import hullnav
-from hullnav import (Camera, InvalidInputError, Pose, TooFewPointsError, pose_from_image, project,
-                     reject_outliers, select_from_image)
+from hullnav import (
+    Camera,
+    InvalidInputError,
+    Pose,
+    TooFewPointsError,
+    pose_from_image,
+    project,
+    reject_outliers,
+    select_from_image,
+)
 
 CAM = Camera.from_sensor(3.8, 8.9, 1280, 768)
 POSE = Pose.from_euler([0.3, -0.2, 5.0], [20.0, 15.0, 10.0], degrees=True)
@@ -28,13 +36,15 @@ def scene(trial, frac, n=40, depth=0.0, sigma=0.5):
     lo, hi = xy.min(0), xy.max(0)
     c, h = (lo + hi) / 2, (hi - lo) * 0.75
     xy[j] = rng.uniform(c - h, c + h, (len(j), 2))
-    bad = np.linalg.norm(xy - xy0, axis=1) > 3.0   # a mismatch that lands within 3 px is no outlier
+    bad = np.linalg.norm(xy - xy0, axis=1) > 3.0  # a mismatch that lands within 3 px is no outlier
     return pts, xy, bad
 
 
 def errors(pose):
-    return (float(np.linalg.norm(pose.position - POSE.position)),
-            float(np.degrees(np.max(np.abs(pose.euler_rad - POSE.euler_rad)))))
+    return (
+        float(np.linalg.norm(pose.position - POSE.position)),
+        float(np.degrees(np.max(np.abs(pose.euler_rad - POSE.euler_rad)))),
+    )
 
 
 @pytest.mark.parametrize("frac", [0.1, 0.2, 0.3])
@@ -43,7 +53,7 @@ def test_mismatches_break_the_plain_hull_and_not_the_robust_one(frac):
         pts, xy, bad = scene(trial, frac)
         # Plain: the hull of all measured points, even linearised at and started from the true pose.
         plain = pose_from_image(CAM, pts, xy, "hull", robust=False, initial=POSE)
-        assert np.any(bad[plain.selection.indices])           # the hull picks the mismatches first
+        assert np.any(bad[plain.selection.indices])  # the hull picks the mismatches first
         ep, ea = errors(plain.pose)
         assert ep > 0.15 or ea > 10.0, (trial, ep, ea)
         # Robust: RANSAC first, then the hull of the inliers; started from the consensus pose only.
@@ -97,7 +107,7 @@ def test_select_from_image_uses_the_measured_points():
     sel = select_from_image(CAM, pts, xy, "hull")
     assert set(sel.indices.tolist()) == set(hullnav.convex_hull(xy).tolist())
     ref = hullnav.select(CAM, POSE, pts, "hull")
-    assert sel.pdop == pytest.approx(ref.pdop, rel=0.1)   # DOP at the estimated pose vs at the truth
+    assert sel.pdop == pytest.approx(ref.pdop, rel=0.1)  # DOP at the estimated pose vs at the truth
     ex = select_from_image(CAM, pts, xy, "exchange", k=8, pose=POSE)
     assert ex.k == 8 and ex.pdop <= hullnav.dop(CAM, POSE, pts, subset=sel.indices).pdop * 1.5
     # candidates restricted by a mask or indices; returned indices index the input rows
@@ -131,7 +141,7 @@ def test_render_matches_the_camera_model():
     tex[30:34, 46:50] = 255
     img = V.render_plate(CAM, pose, tex, 0.8, noise_dn=0).astype(float)
     vv, uu = np.mgrid[: img.shape[0], : img.shape[1]]
-    u, v = (img * uu).sum() / img.sum(), (img * vv).sum() / img.sum()   # centroid of the bright patch
+    u, v = (img * uu).sum() / img.sum(), (img * vv).sum() / img.sum()  # centroid of the bright patch
     c = V.hullnav_to_image(CAM, project(CAM, pose, V.texture_to_target([[47.5, 31.5]], tex.shape, 0.8)).xy)[0]
     assert abs(u - c[0]) <= 0.25 and abs(v - c[1]) <= 0.25
     with pytest.raises(InvalidInputError, match="behind"):
@@ -150,7 +160,7 @@ def test_demo_cli(run_cli, tmp_path):
     for key in ("true", "estimated"):
         assert len(d[key]["position"]) == 3 and len(d[key]["attitude_deg"]) == 3
     assert d["n_features"] > d["n_inliers"] > d["n_selected"] >= 4
-    assert d["n_features"] - d["n_inliers"] > 20                 # the matcher does produce mismatches
+    assert d["n_features"] - d["n_inliers"] > 20  # the matcher does produce mismatches
     assert d["n_true_outliers_kept"] <= 0.05 * d["n_inliers"]
     assert d["position_error_m"] < 0.06 and d["attitude_error_deg"] < 3.0
     assert d["dop"]["pdop"] > d["dop_all_inliers"]["pdop"] > 0
@@ -183,8 +193,9 @@ def test_approach_runs_and_is_deterministic():
 
 
 def test_approach_cli(run_cli, tmp_path):
-    code, out, err = run_cli("approach", "--frames", "3", "--trials", "1", "--methods", "hull,all",
-                             "--out", tmp_path, "--quiet")
+    code, out, err = run_cli(
+        "approach", "--frames", "3", "--trials", "1", "--methods", "hull,all", "--out", tmp_path, "--quiet"
+    )
     assert code == 0, err
     res = json.loads((tmp_path / "summary.json").read_text())
     assert res["methods"] == ["hull", "all"] and len(res["range_m"]) == 3
@@ -193,17 +204,20 @@ def test_approach_cli(run_cli, tmp_path):
         assert (tmp_path / f).stat().st_size > 10000
 
 
-@pytest.mark.parametrize("args, needle", [
-    (("approach", "--outliers", "0.9"), "--outliers"),
-    (("approach", "--methods", "nope"), "nope"),
-    (("approach", "--points", "3"), "--points"),
-    (("approach", "--frames", "0"), "--frames"),
-    (("approach", "--init", "psychic"), "--init"),
-    (("demo", "--method", "nope"), "nope"),
-    (("demo", "--position", "0,0,-1"), "in front"),
-    (("demo", "--texture", "nope"), "--texture"),
-    (("demo", "--position", "1,2"), "--position"),
-])
+@pytest.mark.parametrize(
+    "args, needle",
+    [
+        (("approach", "--outliers", "0.9"), "--outliers"),
+        (("approach", "--methods", "nope"), "nope"),
+        (("approach", "--points", "3"), "--points"),
+        (("approach", "--frames", "0"), "--frames"),
+        (("approach", "--init", "psychic"), "--init"),
+        (("demo", "--method", "nope"), "nope"),
+        (("demo", "--position", "0,0,-1"), "in front"),
+        (("demo", "--texture", "nope"), "--texture"),
+        (("demo", "--position", "1,2"), "--position"),
+    ],
+)
 def test_cli_errors_exit_2(run_cli, tmp_path, args, needle):
     code, out, err = run_cli(*args, "--out", tmp_path)
     assert code == 2, (out, err)

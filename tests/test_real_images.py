@@ -43,7 +43,7 @@ def real(tmp_path_factory):
         assert uv is not None and uv.shape == (54, 2), f"no 9 x 6 board found in {name}"
         dets.append(uv)
     rms, K, dist, _, _ = ri.calibrate(cv2, board, dets, (640, 480))
-    assert rms < 0.3, rms                     # 0.15 px measured (window 7)
+    assert rms < 0.3, rms  # 0.15 px measured (window 7)
     yml = tmp_path_factory.mktemp("cal") / "camera.yml"
     hullnav.write_camera(hullnav.Camera.from_opencv(K, dist, (640, 480)), yml)
     return dict(board=board, dets=dets, K=K, dist=dist, cam=hullnav.read_camera(yml), yml=yml)
@@ -72,7 +72,7 @@ def test_pose_agrees_with_solvepnp_on_real_corners(real, i):
     assert est.converged and est.fit_ok
     dpos_mm = 1e3 * np.linalg.norm(np.asarray(est.pose.position) - t_cv)
     drot_deg = np.degrees(np.linalg.norm(ri.rotvec(np.asarray(est.pose.rotation) @ R_cv.T)))
-    assert dpos_mm <= 0.05 and drot_deg <= 0.01, (IMAGES[i], dpos_mm, drot_deg)   # the target
+    assert dpos_mm <= 0.05 and drot_deg <= 0.01, (IMAGES[i], dpos_mm, drot_deg)  # the target
     # and the centred convention with the same corners gives the same pose
     xy = uv - [real["cam"].cx, real["cam"].cy]
     est2 = hullnav.estimate_pose(real["cam"], board, xy, sigma_px=0.2)
@@ -85,13 +85,17 @@ def test_hull_of_real_detections_is_the_four_corners(real, i):
     sel = hullnav.select_from_image(cam, board, uv, "hull", pixels="opencv")
     assert set(sel.indices.tolist()) == CORNERS, (IMAGES[i], sel.indices)
     strict = hullnav.select_from_image(cam, board, uv, "hull", pixels="opencv", hull_tol_px=0.0)
-    assert len(strict.indices) > 4           # the tolerance is doing the work (10-17 measured)
+    assert len(strict.indices) > 4  # the tolerance is doing the work (10-17 measured)
 
 
 def test_script_runs_end_to_end(tmp_path):
     out = tmp_path / "ri"
-    res = subprocess.run([sys.executable, str(SCRIPT), "--out", str(out), "--images", "3", "--draws", "8",
-                          "--k", "6"], capture_output=True, text=True, timeout=300)
+    res = subprocess.run(
+        [sys.executable, str(SCRIPT), "--out", str(out), "--images", "3", "--draws", "8", "--k", "6"],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert res.returncode == 0, res.stderr
     d = json.loads((out / "real_images.json").read_text())
     s = d["summary"]
@@ -105,6 +109,7 @@ def test_script_runs_end_to_end(tmp_path):
     assert d["calibration"]["read_back_max_abs_diff"] == 0.0 and d["calibration"]["opencv_reads_it"]
     for fig in ("real_images_corners.jpg", "real_images_solvepnp.png", "real_images_dop.png"):
         assert (out / fig).stat().st_size > 10_000
-    bad = subprocess.run([sys.executable, str(SCRIPT), "--out", str(out), "--images", "2"],
-                         capture_output=True, text=True, timeout=120)
+    bad = subprocess.run(
+        [sys.executable, str(SCRIPT), "--out", str(out), "--images", "2"], capture_output=True, text=True, timeout=120
+    )
     assert bad.returncode == 2 and "at least 3" in bad.stderr and "Traceback" not in bad.stderr

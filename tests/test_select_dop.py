@@ -109,7 +109,7 @@ def test_exchange_never_worse_than_hull_and_close_to_optimal():
         n = 10 + seed % 16
         pts = scene(400 + seed, n)
         h = hullnav.select(CAM, POSE, pts, "hull")
-        e = hullnav.select(CAM, POSE, pts, "exchange")          # k = None: hull size
+        e = hullnav.select(CAM, POSE, pts, "exchange")  # k = None: hull size
         o = hullnav.select(CAM, POSE, pts, "optimal")
         assert e.k == h.k == o.k
         assert e.pdop <= h.pdop * (1 + 1e-12)
@@ -125,7 +125,7 @@ def test_greedy_and_maxarea():
         assert s.k == 8 and s.extra["direction"] == d
     hull = hullnav.select(CAM, POSE, pts, "hull")
     m = hullnav.select(CAM, POSE, pts, "max-area")
-    assert sorted(m.indices) == sorted(hull.indices)          # k = hull size: the hull itself
+    assert sorted(m.indices) == sorted(hull.indices)  # k = hull size: the hull itself
     if hull.k > 4:
         k = hull.k - 1
         m = hullnav.select(CAM, POSE, pts, "max-area", k)
@@ -166,11 +166,11 @@ def test_revolving_door_order():
 def test_bad_inputs():
     pts = scene(1, 12)
     with pytest.raises(hullnav.InvalidInputError):
-        hullnav.select(CAM, POSE, pts, "optimal", 3)            # below 4 on a planar target
+        hullnav.select(CAM, POSE, pts, "optimal", 3)  # below 4 on a planar target
     with pytest.raises(hullnav.InvalidInputError):
         hullnav.select(CAM, POSE, scene(1, 12, False), "optimal", 5)  # below 6 off-plane
     with pytest.raises(hullnav.InvalidInputError):
-        hullnav.select(CAM, POSE, pts, "exchange", 13)          # more than visible
+        hullnav.select(CAM, POSE, pts, "exchange", 13)  # more than visible
     with pytest.raises(hullnav.InvalidInputError):
         hullnav.select(CAM, POSE, pts, "exchange", 6, "volume")
     with pytest.raises(hullnav.InvalidInputError):
@@ -186,16 +186,16 @@ def test_bad_inputs():
     with pytest.raises(hullnav.InvalidInputError, match="row 3"):
         hullnav.select(CAM, POSE, bad, "optimal", 4)
     with pytest.raises(hullnav.InvalidInputError, match="unknown option.*time_limt"):
-        hullnav.select(CAM, POSE, pts, "optimal", 4, time_limt=0.001)   # a misspelt option is refused
+        hullnav.select(CAM, POSE, pts, "optimal", 4, time_limt=0.001)  # a misspelt option is refused
     for tl in (0, -1, float("nan"), float("inf")):
         with pytest.raises(hullnav.InvalidInputError, match="time_limit"):
             hullnav.select(CAM, POSE, pts, "optimal", 4, time_limit=tl)
-    for seed in (-1, 2 ** 64, 1.5):
+    for seed in (-1, 2**64, 1.5):
         with pytest.raises(hullnav.InvalidInputError, match="seed"):
             hullnav.select(CAM, POSE, pts, "random", 4, seed=seed)
     with pytest.raises(hullnav.InvalidInputError, match="k must be at least 4"):
         hullnav.select(CAM, POSE, pts, "exchange", 3)
-    for k in (0, -2, 4.0, True, "4"):   # None is the one way to say "the hull size"
+    for k in (0, -2, 4.0, True, "4"):  # None is the one way to say "the hull size"
         with pytest.raises(hullnav.InvalidInputError, match=r"k must be None \(the hull size\) or an integer >= 1"):
             hullnav.select(CAM, POSE, pts, "exchange", k)
     with pytest.raises(hullnav.InvalidInputError, match="unknown method"):

@@ -23,10 +23,10 @@ def reference_best(H, w, k, crit):
     """min over all k-subsets of the criterion, by batched NumPy inverses (no rank-2 updates)."""
     n = len(H)
     U = H if w is None else H * np.sqrt(w)[:, None, None]
-    info = np.einsum("nri,nrj->nij", U, U)                       # (n, 6, 6)
+    info = np.einsum("nri,nrj->nij", U, U)  # (n, 6, 6)
     sub = np.fromiter(itertools.chain.from_iterable(itertools.combinations(range(n), k)), np.intp).reshape(-1, k)
     A = info[sub[:, 0]].copy()
-    for j in range(1, k):                                         # (subsets, 6, 6), one column at a time
+    for j in range(1, k):  # (subsets, 6, 6), one column at a time
         A += info[sub[:, j]]
     sign, ld = np.linalg.slogdet(A)
     ok = (sign > 0) & (ld - 6 * np.log(np.abs(A).max(axis=(1, 2))) > -30 * np.log(10))

@@ -19,8 +19,8 @@ POSE = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30.0, 10.0, 25.0], degrees=Tru
 
 def clusters_issue():
     rng = np.random.default_rng(1)
-    c = rng.uniform(-.45, .45, (4, 2))
-    pts = c[np.arange(60) % 4] + rng.normal(0, .002, (60, 2))
+    c = rng.uniform(-0.45, 0.45, (4, 2))
+    pts = c[np.arange(60) % 4] + rng.normal(0, 0.002, (60, 2))
     return np.c_[pts, np.zeros(60)]
 
 
@@ -40,7 +40,7 @@ def test_optimal_exact_and_within_gap_on_tight_clusters():
     assert sorted(o0.indices.tolist()) == [7, 12, 14, 34] and o0.proven_optimal
     o = hullnav.select(CAM, POSE, pts, "optimal", 4)  # default gap_tol = 1e-4
     assert o.status == "ok" and o.value <= o0.value * (1 + 1e-4)
-    assert o.lower_bound <= o0.value * (1 + 1e-12)       # the bound is certified
+    assert o.lower_bound <= o0.value * (1 + 1e-12)  # the bound is certified
     assert o.gap <= 1e-4 + 1e-12
 
 
@@ -57,7 +57,6 @@ def test_optimal_branches_on_clusters(seed):
     o4 = hullnav.select(CAM, POSE, pts, "optimal", 4, gap_tol=0)
     b4 = hullnav.select(CAM, POSE, pts, "brute-force", 4, threads=1)
     assert o4.value == pytest.approx(b4.value, rel=1e-12) and o4.proven_optimal
-
 
 
 def test_optimal_regions_exact_where_used():
@@ -197,7 +196,7 @@ def test_time_limit_bounds_wall_time(method):
 
 def test_optimal_stopped_early_carries_certified_gap():
     rng = np.random.default_rng([3, 11])
-    pts = np.c_[rng.uniform(-0.45, 0.45, (4, 2))[np.arange(60) % 4] + rng.normal(0, .002, (60, 2)), np.zeros(60)]
+    pts = np.c_[rng.uniform(-0.45, 0.45, (4, 2))[np.arange(60) % 4] + rng.normal(0, 0.002, (60, 2)), np.zeros(60)]
     exact = hullnav.select(CAM, POSE, pts, "brute-force", 4)
     for tl in (1e-4, 1e-3):
         s = hullnav.select(CAM, POSE, pts, "optimal", 4, time_limit=tl, gap_tol=0)

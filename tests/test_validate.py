@@ -24,8 +24,9 @@ def _strip(res):
 
 
 def test_prediction_matches_measured_error(tmp_path):
-    r = validate(Scenario(), ["hull", "all"], trials=800, sigmas=(), ranges=(), depths=(), inits=("truth",),
-                 out=tmp_path)["main"]["truth"]
+    r = validate(
+        Scenario(), ["hull", "all"], trials=800, sigmas=(), ranges=(), depths=(), inits=("truth",), out=tmp_path
+    )["main"]["truth"]
     for m in ("hull", "all"):
         s = r[m]
         assert s["failures"] == 0 and s["outliers"] == 0 and s["trials"] == 800
@@ -36,8 +37,9 @@ def test_prediction_matches_measured_error(tmp_path):
 
 
 def test_config_labels_and_shared_cells():
-    cfg = campaign_config(Scenario(), ("hull", "exchange:gdop"), 10, 0, sigmas=(0.5, 2), ranges=(5, 10),
-                          depths=(0, 1), sweep_trials=4)
+    cfg = campaign_config(
+        Scenario(), ("hull", "exchange:gdop"), 10, 0, sigmas=(0.5, 2), ranges=(5, 10), depths=(0, 1), sweep_trials=4
+    )
     assert cfg["trial"] == "hullnav.studies.validate:validation_trial"
     m = cfg["methods"]
     assert m["exchange_gdop"]["criterion"] == "gdop" and m["exchange_gdop"]["options"]["spec"] == "exchange:gdop"
@@ -54,9 +56,9 @@ def test_trial_function_rows():
     cfg = campaign_config(Scenario(), ("hull", "all"), 5, 3, sigmas=(), ranges=(), depths=())
     exp = campaign.expand(cfg)[0].as_dict()
     a = run_chunk(cfg, exp, [2, 3])
-    b = run_chunk(cfg, exp, [3])   # a trial alone gives the same rows (seconds aside)
+    b = run_chunk(cfg, exp, [3])  # a trial alone gives the same rows (seconds aside)
     sec = 3 + campaign.store.COLUMNS.index("seconds")
-    drop = lambda rs: [r[:sec] + r[sec + 1:] for r in rs]  # noqa: E731
+    drop = lambda rs: [r[:sec] + r[sec + 1 :] for r in rs]  # noqa: E731
     assert drop([r for r in a if r[1] == 3]) == drop(b)
     extra = json.loads(b[0][-1])
     assert len(extra["err"]) == len(extra["pred_var"]) == 6 and all(v > 0 for v in extra["pred_var"])
@@ -88,7 +90,7 @@ def test_same_summary_in_process_pool_and_resumed(tmp_path, monkeypatch):
     assert resumed["timing"]["campaign"]["already"] > 0
     pool = validate(Scenario(), **SMALL, out=tmp_path / "pool", workers=2)
     assert _strip(one) == _strip(resumed) == _strip(pool)
-    assert _strip(summarise(tmp_path / "pool")) == _strip(pool)   # the store alone gives the summary
+    assert _strip(summarise(tmp_path / "pool")) == _strip(pool)  # the store alone gives the summary
     assert set(one["noise_sweep"]) == {"0.5", "2"} and set(one["range_sweep"]) == {"5", "20"}
     assert set(one["depth_sweep"]) == {"0", "0.5"} and set(one["main"]) == {"truth", "cold"}
     # the noise sweep's base sigma and the depth sweep's depth 0 are the same trials
@@ -104,7 +106,7 @@ def test_cli(run_cli, tmp_path):
     assert (tmp_path / "results.sqlite").exists()
     for f in res["figures"]:
         assert (tmp_path / f).stat().st_size > 1000
-    code, _, err = run_cli(*args, "--out", tmp_path, "--quiet")   # a campaign is there: --resume needed
+    code, _, err = run_cli(*args, "--out", tmp_path, "--quiet")  # a campaign is there: --resume needed
     assert code == 2 and "--resume" in err and len(err.strip().splitlines()) == 1
     code, _, err = run_cli(*args, "--out", tmp_path, "--quiet", "--resume")
     assert code == 0, err

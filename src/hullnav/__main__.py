@@ -1,8 +1,8 @@
 """``python -m hullnav``: the command line, plus the paths a C++ project needs.
 
-    python -m hullnav --cmake-dir     the folder of hullnavConfig.cmake installed with the package
-                                      (cmake -Dhullnav_DIR=$(python -m hullnav --cmake-dir) ...)
-    python -m hullnav --include-dir   the folder holding hullnav/core.hpp
+python -m hullnav --cmake-dir     the folder of hullnavConfig.cmake installed with the package
+                                  (cmake -Dhullnav_DIR=$(python -m hullnav --cmake-dir) ...)
+python -m hullnav --include-dir   the folder holding hullnav/core.hpp
 """
 
 import sys

@@ -21,18 +21,20 @@ import sys
 from dataclasses import dataclass, field
 from pathlib import Path
 
-REL = 1e-12               # selections: PDOP / ADOP / GDOP and a completed search's bound
+REL = 1e-12  # selections: PDOP / ADOP / GDOP and a completed search's bound
 BOUND_LIMITED_REL = 1e-2  # the bound of a search stopped by its node budget (see docs/flight.md)
-EST_REL = 1e-6            # pose estimates: an iteration stopped at its tolerance (see docs/flight.md)
+EST_REL = 1e-6  # pose estimates: an iteration stopped at its tolerance (see docs/flight.md)
 TARGETS = ("host", "aarch64", "m7")
 METHODS = ("hull", "exchange", "optimal")
 CRITERIA = ("pdop", "adop", "gdop", "logdet")
-STACK_LIMIT = 16 * 1024          # issue #16: stack <= 16 KiB for every method
-STATIC_LIMIT_64 = 256 * 1024     # issue #16: static memory for n = 64 <= 256 KiB
+STACK_LIMIT = 16 * 1024  # issue #16: stack <= 16 KiB for every method
+STATIC_LIMIT_64 = 256 * 1024  # issue #16: static memory for n = 64 <= 256 KiB
 # Symbols that must not be in the bare-metal image: heap (newlib's allocator), C++ allocation,
 # exceptions, unwinding and RTTI. (malloc/free are the startup's traps, checked separately.)
-FORBIDDEN = re.compile(r"^(_malloc_r|_free_r|_sbrk|_sbrk_r|_Znw|_Zna|_Zdl|_Zda|__cxa_|__gxx_personality|_Unwind_|"
-                       r"__aeabi_unwind_cpp_pr|__gnu_unwind|_ZTI|_ZTS|_ZTV10__cxxabiv)")
+FORBIDDEN = re.compile(
+    r"^(_malloc_r|_free_r|_sbrk|_sbrk_r|_Znw|_Zna|_Zdl|_Zda|__cxa_|__gxx_personality|_Unwind_|"
+    r"__aeabi_unwind_cpp_pr|__gnu_unwind|_ZTI|_ZTS|_ZTV10__cxxabiv)"
+)
 # Exception tables proper. (.ARM.exidx unwind-index entries are allowed without a personality
 # routine or unwinder in the image: libgcc's 64-bit division helper carries one, 8 bytes.)
 FORBIDDEN_SECTIONS = (".ARM.extab", ".gcc_except_table", ".eh_frame")
@@ -57,8 +59,23 @@ def _fields(tokens: list[str], keys: set[str]) -> dict:
     return {k: (v[0] if len(v) == 1 and k not in ("idx", "xy", "R", "t") else v) for k, v in out.items()}
 
 
-SELECT_KEYS = {"status", "reason", "k", "n_candidates", "hull_size", "nodes", "ticks", "stack", "pdop", "adop", "gdop",
-               "phi", "has_bound", "lower_bound", "idx"}
+SELECT_KEYS = {
+    "status",
+    "reason",
+    "k",
+    "n_candidates",
+    "hull_size",
+    "nodes",
+    "ticks",
+    "stack",
+    "pdop",
+    "adop",
+    "gdop",
+    "phi",
+    "has_bound",
+    "lower_bound",
+    "idx",
+}
 ESTIMATE_KEYS = {"status", "iterations", "ticks", "stack", "xy", "R", "t", "rms", "pdop", "adop"}
 
 
@@ -179,23 +196,35 @@ def python_reference(fr: Frame) -> dict:
     for method in METHODS:
         kw = {}
         if method == "optimal":
-            kw["gap_tol"] = 0.0   # as frame.cpp: a completed search is proven exact
+            kw["gap_tol"] = 0.0  # as frame.cpp: a completed search is proven exact
             kw["time_limit"] = fr.spec["time_limit"]
             if fr.spec["max_nodes"] > 0:
                 kw["max_nodes"] = fr.spec["max_nodes"]
         s = hullnav.select(cam, pose, pts, method=method, criterion=crit, sigma_px=sig, **kw)
         d = hullnav.dop(cam, pose, pts, subset=s.indices, sigma_px=sig)
-        r = {"idx": [int(i) for i in s.indices], "status": s.status, "pdop": s.pdop, "adop": s.adop, "gdop": s.gdop,
-             "lower_bound": s.lower_bound, "dop": (d.pdop, d.adop, d.gdop)}
+        r = {
+            "idx": [int(i) for i in s.indices],
+            "status": s.status,
+            "pdop": s.pdop,
+            "adop": s.adop,
+            "gdop": s.gdop,
+            "lower_bound": s.lower_bound,
+            "dop": (d.pdop, d.adop, d.gdop),
+        }
         est = fr.estimate.get(method)
         if est is not None:
             idx = np.array(r["idx"])
             xy = np.array(est["xy"]).reshape(-1, 2)
             e = hullnav.estimate_pose(cam, pts[idx], xy, sigma_px=(sig[idx] if per_point else 1.0))
             G = np.asarray(e.covariance)
-            r["estimate"] = {"R": np.asarray(e.pose.rotation).ravel().tolist(), "t": list(map(float, e.pose.position)),
-                             "rms": float(e.reprojection_rms), "pdop": math.sqrt(G[0, 0] + G[1, 1] + G[2, 2]),
-                             "adop": math.sqrt(G[3, 3] + G[4, 4] + G[5, 5]), "iterations": int(e.iterations)}
+            r["estimate"] = {
+                "R": np.asarray(e.pose.rotation).ravel().tolist(),
+                "t": list(map(float, e.pose.position)),
+                "rms": float(e.reprojection_rms),
+                "pdop": math.sqrt(G[0, 0] + G[1, 1] + G[2, 2]),
+                "adop": math.sqrt(G[3, 3] + G[4, 4] + G[5, 5]),
+                "iterations": int(e.iterations),
+            }
         ref[method] = r
     return ref
 
@@ -226,7 +255,9 @@ def compare_with_python(fr: Frame, ref: dict, target: str = "") -> list[str]:
         elif c["has_bound"]:
             limited = c["status"] != 0
             rel = BOUND_LIMITED_REL if limited else REL
-            if not _close(c["lower_bound"], r["lower_bound"], rel, cat=(target, "bound, limited" if limited else "bound")):
+            if not _close(
+                c["lower_bound"], r["lower_bound"], rel, cat=(target, "bound, limited" if limited else "bound")
+            ):
                 bad.append(f"{where}: lower bound {c['lower_bound']!r} != Python {r['lower_bound']!r}")
         e, re_ = fr.estimate.get(method), r.get("estimate")
         if e is None or re_ is None:
@@ -264,8 +295,12 @@ def compare_runs(a: Run, b: Run, target: str = "") -> list[str]:
                     bad.append(f"{where} {m}: {q} {sa[q]!r} != host {sb[q]!r}")
             if sa.get("has_bound") and sb.get("has_bound"):
                 limited = sa["status"] != 0
-                if not _close(sa["lower_bound"], sb["lower_bound"], BOUND_LIMITED_REL if limited else REL,
-                              cat=(target, "bound vs host, limited" if limited else "bound vs host")):
+                if not _close(
+                    sa["lower_bound"],
+                    sb["lower_bound"],
+                    BOUND_LIMITED_REL if limited else REL,
+                    cat=(target, "bound vs host, limited" if limited else "bound vs host"),
+                ):
                     bad.append(f"{where} {m}: lower bound {sa['lower_bound']!r} != host {sb['lower_bound']!r}")
             ea, eb = fa.estimate.get(m, {}), fb.estimate.get(m, {})
             for q in ("R", "t"):
@@ -279,6 +314,7 @@ def compare_runs(a: Run, b: Run, target: str = "") -> list[str]:
 
 # ---------------------------------------------------------------------------------------------
 # Budgets from the build products.
+
 
 def _tool(target: str, name: str) -> str:
     return {"host": "", "aarch64": "aarch64-linux-gnu-", "m7": "arm-none-eabi-"}[target] + name
@@ -307,8 +343,13 @@ def object_budget(target: str, obj: Path) -> dict:
 def image_budget(target: str, image: Path) -> dict:
     s = section_sizes(target, image)
     text = sum(v for k, v in s.items() if k in (".text", ".isr_vector", ".rodata") or k.startswith(".text"))
-    return {"text": text, "data": s.get(".data", 0), "bss": s.get(".bss", 0), "stack": s.get(".stack", 0),
-            "sections": s}
+    return {
+        "text": text,
+        "data": s.get(".data", 0),
+        "bss": s.get(".bss", 0),
+        "stack": s.get(".stack", 0),
+        "sections": s,
+    }
 
 
 def symbols(target: str, image: Path) -> list[str]:
@@ -342,6 +383,7 @@ def stack_usage_max(out_dir: Path, target: str) -> tuple[int, str]:
 
 
 # ---------------------------------------------------------------------------------------------
+
 
 def main(argv: list[str]) -> int:
     out_dir = Path(argv[1]) if len(argv) > 1 else Path("build/flight")
@@ -388,15 +430,26 @@ def main(argv: list[str]) -> int:
             b = object_budget(t, out_dir / t / "frame.o")
             text, static = b["text"], b["data"] + b["bss"]
             text_note = "frame.o"
-        calls = [s["stack"] for fr in run.frames for s in fr.select.values()] + \
-                [e["stack"] for fr in run.frames for e in fr.estimate.values()]
+        calls = [s["stack"] for fr in run.frames for s in fr.select.values()] + [
+            e["stack"] for fr in run.frames for e in fr.estimate.values()
+        ]
         max_stack = max(calls, default=-256) + 256  # + the unpainted gap below the caller's frame
         if max_stack > STACK_LIMIT:
             problems.append(f"{t}: a call used {max_stack} bytes of stack (> {STACK_LIMIT})")
         ticks = [fr.ticks for fr in run.frames]
         per_frame_us = 1e6 * sum(ticks) / len(ticks) / run.tick_hz
-        rows.append((t, text_note, text, static, max_stack, f"{matched[t]}/{len(run.frames)}", per_frame_us,
-                     run.stack_total.get("max_call_depth", -1)))
+        rows.append(
+            (
+                t,
+                text_note,
+                text,
+                static,
+                max_stack,
+                f"{matched[t]}/{len(run.frames)}",
+                per_frame_us,
+                run.stack_total.get("max_call_depth", -1),
+            )
+        )
     ws64 = next((max(w[m] for m in METHODS) for w in runs["host"].workspace if w["n"] == 64), None)
     if ws64 is not None and ws64 > STATIC_LIMIT_64:
         problems.append(f"workspace for n = 64: {ws64} bytes (> {STATIC_LIMIT_64})")
@@ -404,11 +457,15 @@ def main(argv: list[str]) -> int:
     print(f"{'target':<10} {'text (what)':>18} {'static B':>9} {'max stack B':>11} {'frames':>7} {'us/frame*':>10}")
     for t, note, text, static, st, fm, us, _ in rows:
         print(f"{t:<10} {text:>9} ({note:>7}) {static:>9} {st:>11} {fm:>7} {us:>10.0f}")
-    print("* host: native time on this machine; aarch64: qemu-user wall time; m7: qemu -icount instructions/1000"
-          " (25 MHz ticks x 40) -- emulated, not real-time figures")
+    print(
+        "* host: native time on this machine; aarch64: qemu-user wall time; m7: qemu -icount instructions/1000"
+        " (25 MHz ticks x 40) -- emulated, not real-time figures"
+    )
     print("static B: .data + .bss (m7: the whole image, stack excluded; others: the frame program's object)")
-    print("engine workspace, select_workspace_size (bytes, worst case k = n): " +
-          "; ".join(f"n = {w['n']}: " + ", ".join(f"{m} {w[m]}" for m in METHODS) for w in runs["host"].workspace))
+    print(
+        "engine workspace, select_workspace_size (bytes, worst case k = n): "
+        + "; ".join(f"n = {w['n']}: " + ", ".join(f"{m} {w[m]}" for m in METHODS) for w in runs["host"].workspace)
+    )
     for t, run in runs.items():  # per call, mean over the frames
         unit, f = ("k instr", 40 / 1000) if t == "m7" else ("us", 1e6 / run.tick_hz)
         parts = []

@@ -20,9 +20,15 @@ from .features import FeatureModel
 from .filter import RelNavFilter, nees_bounds
 from .frame import FrameResult, measure
 
-_NEEDS_BSK = {"HullnavPoseSensor": ".sensor", "RelNavFilterModule": ".modules", "ApproachGuidance": ".modules",
-              "ScenarioConfig": ".scenario", "run_approach": ".scenario", "consistency": ".scenario",
-              "summarize": ".scenario"}
+_NEEDS_BSK = {
+    "HullnavPoseSensor": ".sensor",
+    "RelNavFilterModule": ".modules",
+    "ApproachGuidance": ".modules",
+    "ScenarioConfig": ".scenario",
+    "run_approach": ".scenario",
+    "consistency": ".scenario",
+    "summarize": ".scenario",
+}
 
 __all__ = ["FeatureModel", "RelNavFilter", "nees_bounds", "FrameResult", "measure", "available", *_NEEDS_BSK]
 
@@ -41,7 +47,10 @@ def __getattr__(name):
         try:
             import Basilisk.architecture.sysModel  # noqa: F401
         except ImportError as exc:
-            raise ImportError(f"hullnav.basilisk.{name} needs Basilisk: pip install 'hullnav[basilisk]' ({exc})") from None
+            raise ImportError(
+                f"hullnav.basilisk.{name} needs Basilisk: pip install 'hullnav[basilisk]' ({exc})"
+            ) from None
         import importlib
+
         return getattr(importlib.import_module(_NEEDS_BSK[name], __name__), name)
     raise AttributeError(f"module 'hullnav.basilisk' has no attribute {name!r}")

@@ -17,8 +17,8 @@ import hullnav
 
 @dataclass(frozen=True)
 class FeatureModel:
-    points: np.ndarray     # (m, 3) metres in the target body frame T
-    normals: np.ndarray    # (m, 3) unit outward normals of the faces the points lie on (T frame)
+    points: np.ndarray  # (m, 3) metres in the target body frame T
+    normals: np.ndarray  # (m, 3) unit outward normals of the faces the points lie on (T frame)
     kind: str = "custom"
 
     def __post_init__(self):
@@ -43,7 +43,7 @@ class FeatureModel:
         p[:, :2] = rng.uniform(-size / 2, size / 2, (n, 2))
         nrm = np.tile([0.0, 0.0, 1.0], (n, 1))
         if two_sided:
-            nrm[n // 2:, 2] = -1.0
+            nrm[n // 2 :, 2] = -1.0
         return cls(p, nrm, "plate")
 
     @classmethod

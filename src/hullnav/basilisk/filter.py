@@ -56,12 +56,18 @@ def _expm(M: np.ndarray) -> np.ndarray:
 def cw_discrete(n: float, dt: float, q_acc: float):
     """(Phi 6x6, Gamma 6x3, Q 6x6) of CW over dt: x+ = Phi x + Gamma a + w, w ~ N(0, Q) (Van Loan)."""
     A = cw_matrix(n)
-    B = np.zeros((6, 3)); B[3:6] = np.eye(3)
-    M = np.zeros((9, 9)); M[:6, :6] = A; M[:6, 6:] = B
+    B = np.zeros((6, 3))
+    B[3:6] = np.eye(3)
+    M = np.zeros((9, 9))
+    M[:6, :6] = A
+    M[:6, 6:] = B
     E = _expm(M * dt)
     Phi, Gam = E[:6, :6], E[:6, 6:]
     Qc = q_acc * B @ B.T
-    V = np.zeros((12, 12)); V[:6, :6] = -A; V[:6, 6:] = Qc; V[6:, 6:] = A.T
+    V = np.zeros((12, 12))
+    V[:6, :6] = -A
+    V[:6, 6:] = Qc
+    V[6:, 6:] = A.T
     F = _expm(V * dt)
     Q = Phi @ F[:6, 6:]
     return Phi, Gam, 0.5 * (Q + Q.T)
@@ -70,8 +76,9 @@ def cw_discrete(n: float, dt: float, q_acc: float):
 class RelNavFilter:
     """EKF (CW) + MEKF (attitude, rate) for the relative pose; see the module docstring."""
 
-    def __init__(self, n: float, r_H, v_H, C_NT, omega_T, P0, *, q_acc: float = 1e-8, q_omega: float = 1e-9,
-                 q_theta: float = 0.0):
+    def __init__(
+        self, n: float, r_H, v_H, C_NT, omega_T, P0, *, q_acc: float = 1e-8, q_omega: float = 1e-9, q_theta: float = 0.0
+    ):
         self.n = float(n)
         self.r = np.asarray(r_H, float).copy()
         self.v = np.asarray(v_H, float).copy()
@@ -92,7 +99,7 @@ class RelNavFilter:
         self.r, self.v = x[:3], x[3:]
         C0 = self.C_NT
         C1 = C0 @ expm3(self.w * dt)
-        Cm = C0 @ expm3(self.w * dt / 2)           # mid-step attitude for the error coupling
+        Cm = C0 @ expm3(self.w * dt / 2)  # mid-step attitude for the error coupling
         self.C_NT = C1
         F = np.eye(12)
         F[:6, :6] = Phi
@@ -110,7 +117,7 @@ class RelNavFilter:
     # -- measurement --------------------------------------------------------------------------------
     def predicted_pose(self, C_CN, C_NH, r_cam_B, C_NB):
         """(t_C, R = [CT]) the filter expects the sensor to measure."""
-        r_cam_rel_N = C_NH @ self.r + C_NB @ np.asarray(r_cam_B, float)   # camera relative to the target, N
+        r_cam_rel_N = C_NH @ self.r + C_NB @ np.asarray(r_cam_B, float)  # camera relative to the target, N
         return -C_CN @ r_cam_rel_N, C_CN @ self.C_NT
 
     def update(self, t_meas, R_meas, Rcov, C_CN, C_NH, r_cam_B, C_NB, *, gate: float | None = None) -> bool:
@@ -130,7 +137,7 @@ class RelNavFilter:
         K = self.P @ H.T @ Si
         dx = K @ y
         I_KH = np.eye(12) - K @ H
-        self.P = I_KH @ self.P @ I_KH.T + K @ Rcov @ K.T     # Joseph form
+        self.P = I_KH @ self.P @ I_KH.T + K @ Rcov @ K.T  # Joseph form
         self.P = 0.5 * (self.P + self.P.T)
         self.r = self.r + dx[0:3]
         self.v = self.v + dx[3:6]
@@ -142,13 +149,21 @@ class RelNavFilter:
     # -- consistency --------------------------------------------------------------------------------
     def errors(self, r_true_H, v_true_H, C_NT_true, omega_true_T) -> np.ndarray:
         """12-D error (truth minus estimate), attitude as the inertial rotation vector."""
-        return np.r_[np.asarray(r_true_H) - self.r, np.asarray(v_true_H) - self.v,
-                     logm3(np.asarray(C_NT_true) @ self.C_NT.T), np.asarray(omega_true_T) - self.w]
+        return np.r_[
+            np.asarray(r_true_H) - self.r,
+            np.asarray(v_true_H) - self.v,
+            logm3(np.asarray(C_NT_true) @ self.C_NT.T),
+            np.asarray(omega_true_T) - self.w,
+        ]
 
     def nees(self, err: np.ndarray) -> dict:
         out = {}
-        for name, sl in (("position", slice(0, 3)), ("velocity", slice(3, 6)), ("attitude", slice(6, 9)),
-                         ("rate", slice(9, 12))):
+        for name, sl in (
+            ("position", slice(0, 3)),
+            ("velocity", slice(3, 6)),
+            ("attitude", slice(6, 9)),
+            ("rate", slice(9, 12)),
+        ):
             e = err[sl]
             out[name] = float(e @ np.linalg.solve(self.P[sl, sl], e))
         return out

@@ -28,15 +28,15 @@ from .features import FeatureModel
 @dataclass
 class FrameResult:
     valid: bool
-    pose: hullnav.Pose | None = None        # estimated (S^c = R S^t + t)
-    covariance: np.ndarray | None = None    # 6x6 of (dt_C, dtheta_C): R_true = exp([dtheta]x) R_est
+    pose: hullnav.Pose | None = None  # estimated (S^c = R S^t + t)
+    covariance: np.ndarray | None = None  # 6x6 of (dt_C, dtheta_C): R_true = exp([dtheta]x) R_est
     n_seen: int = 0
     n_inliers: int = 0
     k: int = 0
-    missed_outliers: int = 0                 # mismatches the consensus kept
+    missed_outliers: int = 0  # mismatches the consensus kept
     outliers_selected: int = 0
-    seconds: dict = field(default_factory=dict)   # reject, select, estimate, select_estimate, total
-    status: str = ""                         # "ok" or why the frame gave no pose
+    seconds: dict = field(default_factory=dict)  # reject, select, estimate, select_estimate, total
+    status: str = ""  # "ok" or why the frame gave no pose
     pdop: float = float("nan")
     adop: float = float("nan")
 
@@ -100,10 +100,24 @@ def _fallback_pose(camera, P, xy, mask, normals, prior):
     return best.pose
 
 
-def measure(camera: hullnav.Camera, features: FeatureModel, truth: hullnav.Pose, rng, *, method: str = "hull",
-            criterion: str = "pdop", k: int | None = None, sigma_px: float = 0.5, outlier_fraction: float = 0.0,
-            threshold_px: float = 3.0, time_budget: float | None = None, seed: int = 0, min_points: int = 8,
-            prior: hullnav.Pose | None = None, select_on: str = "measured") -> FrameResult:
+def measure(
+    camera: hullnav.Camera,
+    features: FeatureModel,
+    truth: hullnav.Pose,
+    rng,
+    *,
+    method: str = "hull",
+    criterion: str = "pdop",
+    k: int | None = None,
+    sigma_px: float = 0.5,
+    outlier_fraction: float = 0.0,
+    threshold_px: float = 3.0,
+    time_budget: float | None = None,
+    seed: int = 0,
+    min_points: int = 8,
+    prior: hullnav.Pose | None = None,
+    select_on: str = "measured",
+) -> FrameResult:
     """One frame; ``prior`` (e.g. the previous frame's pose) is used only when the consensus has no pose.
 
     ``select_on="measured"`` (default, as ``hullnav.pose_from_image``): the selection sees the measured
@@ -141,13 +155,26 @@ def measure(camera: hullnav.Camera, features: FeatureModel, truth: hullnav.Pose,
         if select_on == "measured":
             # hull_tol_px=0: the strict hull of the measured points (the measurements of docs/basilisk.md;
             # select_from_image's 1 px default can leave a 3-D target's hull with fewer than 6 vertices)
-            sel = hullnav.select_from_image(camera, PL, xy, method, k, criterion, pose=lin, inliers=cons.mask,
-                                            sigma_px=sigma_px, time_limit=time_budget, seed=seed, hull_tol_px=0.0)
+            sel = hullnav.select_from_image(
+                camera,
+                PL,
+                xy,
+                method,
+                k,
+                criterion,
+                pose=lin,
+                inliers=cons.mask,
+                sigma_px=sigma_px,
+                time_limit=time_budget,
+                seed=seed,
+                hull_tol_px=0.0,
+            )
             idx = sel.indices
-        else:   # "predicted": select on the inliers' model points projected at the consensus pose
+        else:  # "predicted": select on the inliers' model points projected at the consensus pose
             inl = cons.inliers
-            sel = hullnav.select(camera, lin, PL[inl], method, k, criterion, sigma_px=sigma_px,
-                                 time_limit=time_budget, seed=seed)
+            sel = hullnav.select(
+                camera, lin, PL[inl], method, k, criterion, sigma_px=sigma_px, time_limit=time_budget, seed=seed
+            )
             idx = inl[sel.indices]
         t2 = time.perf_counter()
         est = hullnav.estimate_pose(camera, PL[idx], xy[idx], initial=lin, sigma_px=sigma_px)
@@ -163,6 +190,11 @@ def measure(camera: hullnav.Camera, features: FeatureModel, truth: hullnav.Pose,
     res.n_inliers, res.k = cons.n_inliers, int(len(idx))
     res.missed_outliers = int(np.sum(cons.mask & bad))
     res.outliers_selected = int(np.sum(bad[idx]))
-    res.seconds = {"reject": t1 - t0, "select": t2 - t1, "estimate": t3 - t2, "select_estimate": t3 - t1,
-                   "total": time.perf_counter() - t_start}
+    res.seconds = {
+        "reject": t1 - t0,
+        "select": t2 - t1,
+        "estimate": t3 - t2,
+        "select_estimate": t3 - t1,
+        "total": time.perf_counter() - t_start,
+    }
     return res

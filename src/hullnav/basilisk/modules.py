@@ -62,9 +62,9 @@ class RelNavFilterModule(sysModel.SysModel):
         self.chaserMass = 1.0
         self.qAcc = 1e-9
         self.qOmega = 1e-8
-        self.sigmaV0 = 0.05          # m/s, initial velocity uncertainty (velocity starts at 0)
-        self.sigmaOmega0 = 0.05      # rad/s, initial rate uncertainty (rate starts at 0)
-        self.nisGate = None          # reject updates with NIS above this (None: never)
+        self.sigmaV0 = 0.05  # m/s, initial velocity uncertainty (velocity starts at 0)
+        self.sigmaOmega0 = 0.05  # rad/s, initial rate uncertainty (rate starts at 0)
+        self.nisGate = None  # reject updates with NIS above this (None: never)
         self.filter = None
         self.log = []
         self._t_last = None
@@ -102,7 +102,7 @@ class RelNavFilterModule(sysModel.SysModel):
         valid = meas.numObs > 0
         if valid:
             st = np.asarray(meas.state, float)
-            t, R = st[:3], mrp_to_dcm(st[3:6]).T        # state carries sigma_TC; R = [CT]
+            t, R = st[:3], mrp_to_dcm(st[3:6]).T  # state carries sigma_TC; R = [CT]
             cov = np.asarray(meas.covar, float).reshape(6, 6)
         rec = {"t": tnow, "updated": False, "nis": float("nan")}
         if self.filter is None:
@@ -140,7 +140,7 @@ class RelNavFilterModule(sysModel.SysModel):
 class ApproachGuidance(sysModel.SysModel):
     def __init__(self):
         super().__init__()
-        self.filterModule = None        # the RelNavFilterModule whose estimate is flown
+        self.filterModule = None  # the RelNavFilterModule whose estimate is flown
         self.chaserStateInMsg = messaging.SCStatesMsgReader()
         self.targetStateInMsg = messaging.SCStatesMsgReader()
         self.cmdForceOutMsg = messaging.CmdForceInertialMsg()
@@ -149,9 +149,9 @@ class ApproachGuidance(sysModel.SysModel):
         self.endRange = 2.0
         self.approachTime = 240.0
         self.startTime = 0.0
-        self.omegaC = 0.05               # rad/s, translational loop bandwidth
+        self.omegaC = 0.05  # rad/s, translational loop bandwidth
         self.zeta = 1.0
-        self.maxAccel = 0.05             # m/s^2 per axis
+        self.maxAccel = 0.05  # m/s^2 per axis
         self.chaserMass = 1.0
         self.K = 1.0
         self.P = 10.0
@@ -187,10 +187,10 @@ class ApproachGuidance(sysModel.SysModel):
             r_ref, v_ref, a_ref = self.reference(t)
             wc = self.omegaC
             a = a_ref - wc**2 * (r - r_ref) - 2 * self.zeta * wc * (v - v_ref)
-            a -= np.array([3 * n * n * r[0] + 2 * n * v[1], -2 * n * v[0], -n * n * r[2]])   # cancel CW
+            a -= np.array([3 * n * n * r[0] + 2 * n * v[1], -2 * n * v[0], -n * n * r[2]])  # cancel CW
             a = np.clip(a, -self.maxAccel, self.maxAccel)
             force.forceRequestInertial = list(HN.T @ a * self.chaserMass)
-            los_H = -r / np.linalg.norm(r)               # chaser -> target, Hill frame
+            los_H = -r / np.linalg.norm(r)  # chaser -> target, Hill frame
         else:
             los_H = np.array([0.0, 1.0, 0.0])
         if self.pointing:

@@ -32,10 +32,33 @@ import numpy as np
 TRIAL = "hullnav.basilisk.montecarlo:approach_trial"
 #: per-frame records kept in the store (everything :func:`hullnav.basilisk.scenario.summarize` and the
 #: figures read)
-FRAME_KEYS = ("t", "range_m", "meas_pos_err", "meas_att_err", "meas_nees", "meas_pred_pos", "meas_pred_att",
-              "filt_pos_err", "filt_att_err", "filt_pos_nees", "filt_att_nees", "filt_vel_nees", "filt_rate_nees",
-              "nis", "filt_pos_3sigma", "filt_att_3sigma", "k", "n_seen", "reject_s", "select_s", "estimate_s",
-              "select_estimate_s", "valid", "in_budget", "outliers_selected")
+FRAME_KEYS = (
+    "t",
+    "range_m",
+    "meas_pos_err",
+    "meas_att_err",
+    "meas_nees",
+    "meas_pred_pos",
+    "meas_pred_att",
+    "filt_pos_err",
+    "filt_att_err",
+    "filt_pos_nees",
+    "filt_att_nees",
+    "filt_vel_nees",
+    "filt_rate_nees",
+    "nis",
+    "filt_pos_3sigma",
+    "filt_att_3sigma",
+    "k",
+    "n_seen",
+    "reject_s",
+    "select_s",
+    "estimate_s",
+    "select_estimate_s",
+    "valid",
+    "in_budget",
+    "outliers_selected",
+)
 
 
 def _labels(methods) -> dict[str, str]:
@@ -79,12 +102,29 @@ def campaign_config(scen=None, methods=None, runs: int = 10, seed: int = 0, name
         name_, crit, _ = parse_spec(spec, points=True)
         mdefs[lab[spec]] = {"method": name_, "criterion": crit, "options": {"spec": spec, "scenario": sd}}
     feats = scen.features()
-    raw = {"name": name, "seed": int(seed), "trials": int(runs), "trial": TRIAL,
-           "camera": {"focal_mm": float(scen.focal_px) * 0.01, "pixel_um": 10.0, "width": int(scen.width),
-                      "height": int(scen.height), "sigma_px": float(scen.sigma_px)},
-           "methods": mdefs,
-           "grid": [{"name": "approach", "points": [int(len(feats.points))], "methods": [lab[m] for m in methods],
-                     "position": [0.0, 0.0, float(scen.start_m)], "attitude_deg": [0.0, 0.0, 0.0]}]}
+    raw = {
+        "name": name,
+        "seed": int(seed),
+        "trials": int(runs),
+        "trial": TRIAL,
+        "camera": {
+            "focal_mm": float(scen.focal_px) * 0.01,
+            "pixel_um": 10.0,
+            "width": int(scen.width),
+            "height": int(scen.height),
+            "sigma_px": float(scen.sigma_px),
+        },
+        "methods": mdefs,
+        "grid": [
+            {
+                "name": "approach",
+                "points": [int(len(feats.points))],
+                "methods": [lab[m] for m in methods],
+                "position": [0.0, 0.0, float(scen.start_m)],
+                "attitude_deg": [0.0, 0.0, 0.0],
+            }
+        ],
+    }
     return normalise(raw)
 
 
@@ -103,8 +143,10 @@ def check_config(cfg: dict) -> None:
         o = m["options"]
         extra = sorted(set(o) - {"spec", "scenario"})
         if extra or "spec" not in o or "scenario" not in o:
-            raise ConfigError(f"{key}: the Basilisk approach trial needs exactly 'spec' and 'scenario'"
-                              + (f" (unknown: {', '.join(extra)})" if extra else ""))
+            raise ConfigError(
+                f"{key}: the Basilisk approach trial needs exactly 'spec' and 'scenario'"
+                + (f" (unknown: {', '.join(extra)})" if extra else "")
+            )
         if not isinstance(o["spec"], str):
             raise ConfigError(f"{key}.spec: expected a method string such as 'exchange:gdop', got {o['spec']!r}")
         try:
@@ -124,8 +166,9 @@ def check_config(cfg: dict) -> None:
             except InvalidInputError as exc:
                 raise ConfigError(f"{key}.scenario: {exc}") from None
             if not (scen.frame_hz > 0 and scen.approach_s > 0 and scen.hold_s >= 0 and scen.start_m > scen.end_m > 0):
-                raise ConfigError(f"{key}.scenario: need frame_hz > 0, approach_s > 0, hold_s >= 0, "
-                                  f"start_m > end_m > 0")
+                raise ConfigError(
+                    f"{key}.scenario: need frame_hz > 0, approach_s > 0, hold_s >= 0, start_m > end_m > 0"
+                )
         elif o["scenario"] != first:
             raise ConfigError(f"{key}.scenario: differs from the first method's (one scenario per campaign)")
 
@@ -151,17 +194,26 @@ def run_figures(rec: dict, scen) -> dict:
         v = float(np.sqrt(np.mean(a**2))) if a.size else float("nan")
         return math.degrees(v) if deg else v
 
-    return {"frames": int(len(t)), "valid_share": float(np.mean(valid)) if len(t) else float("nan"),
-            "final_range_m": _mean(np.asarray(rec["range_m"], float)[fin]),
-            "final_meas_rms_pos_m": rms("meas_pos_err"), "final_meas_rms_att_deg": rms("meas_att_err", True),
-            "final_filt_rms_pos_m": rms("filt_pos_err"), "final_filt_rms_att_deg": rms("filt_att_err", True),
-            "mean_pos_nees": _mean(rec["filt_pos_nees"]), "mean_att_nees": _mean(rec["filt_att_nees"]),
-            "mean_nis": _mean(rec["nis"]), "mean_meas_nees": _mean(rec["meas_nees"]),
-            "final_pos_nees": float(rec["filt_pos_nees"][-1]), "final_att_nees": float(rec["filt_att_nees"][-1]),
-            "in_budget_share": float(np.sum(inb & valid) / max(int(np.sum(valid)), 1)),
-            "estimate_s_total": float(np.nansum(np.asarray(rec["estimate_s"], float))),
-            "select_estimate_s_total": float(np.nansum(np.asarray(rec["select_estimate_s"], float))),
-            "mean_k": _mean(rec["k"]), "wall_s": float(rec["wall_s"])}
+    return {
+        "frames": int(len(t)),
+        "valid_share": float(np.mean(valid)) if len(t) else float("nan"),
+        "final_range_m": _mean(np.asarray(rec["range_m"], float)[fin]),
+        "final_meas_rms_pos_m": rms("meas_pos_err"),
+        "final_meas_rms_att_deg": rms("meas_att_err", True),
+        "final_filt_rms_pos_m": rms("filt_pos_err"),
+        "final_filt_rms_att_deg": rms("filt_att_err", True),
+        "mean_pos_nees": _mean(rec["filt_pos_nees"]),
+        "mean_att_nees": _mean(rec["filt_att_nees"]),
+        "mean_nis": _mean(rec["nis"]),
+        "mean_meas_nees": _mean(rec["meas_nees"]),
+        "final_pos_nees": float(rec["filt_pos_nees"][-1]),
+        "final_att_nees": float(rec["filt_att_nees"][-1]),
+        "in_budget_share": float(np.sum(inb & valid) / max(int(np.sum(valid)), 1)),
+        "estimate_s_total": float(np.nansum(np.asarray(rec["estimate_s"], float))),
+        "select_estimate_s_total": float(np.nansum(np.asarray(rec["select_estimate_s"], float))),
+        "mean_k": _mean(rec["k"]),
+        "wall_s": float(rec["wall_s"]),
+    }
 
 
 def _compact(v):
@@ -193,10 +245,13 @@ def approach_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator) -
             continue
         fig = run_figures(rec, scen)
         fig["run_seed"] = run_seed
-        row.update(status="ok", k=None if not math.isfinite(fig["mean_k"]) else int(round(fig["mean_k"])),
-                   n_visible=int(round(_mean(rec["n_seen"]))) if math.isfinite(_mean(rec["n_seen"])) else None,
-                   seconds=fig["estimate_s_total"],
-                   extra={"run": fig, "frames": {k: _compact(rec[k]) for k in FRAME_KEYS}})
+        row.update(
+            status="ok",
+            k=None if not math.isfinite(fig["mean_k"]) else int(round(fig["mean_k"])),
+            n_visible=int(round(_mean(rec["n_seen"]))) if math.isfinite(_mean(rec["n_seen"])) else None,
+            seconds=fig["estimate_s_total"],
+            extra={"run": fig, "frames": {k: _compact(rec[k]) for k in FRAME_KEYS}},
+        )
         out.append(row)
     return out
 
@@ -220,8 +275,11 @@ def _frames(d: dict, wall: float) -> dict:
     (lists; NaN where the store has null)."""
     out = {}
     for k, v in d.items():
-        out[k] = list(v) if k in ("valid", "in_budget", "outliers_selected") else \
-            [float("nan") if x is None else float(x) for x in v]
+        out[k] = (
+            list(v)
+            if k in ("valid", "in_budget", "outliers_selected")
+            else [float("nan") if x is None else float(x) for x in v]
+        )
     out["wall_s"] = wall
     return out
 
@@ -261,10 +319,17 @@ def load(store) -> dict:
     trials = sorted(t for t, d in by.items() if len(d) == len(labels))
     per = {spec[lab]: [_frames(by[t][lab]["frames"], by[t][lab]["run"]["wall_s"]) for t in trials] for lab in labels}
     figs = {spec[lab]: [by[t][lab]["run"] for t in trials] for lab in labels}
-    res = {"config": asdict(scen), "methods": [spec[lab] for lab in labels], "runs": len(trials),
-           "trials": trials, "campaign": {"seed": cfg["seed"], "trials": cfg["trials"], "name": cfg["name"]},
-           "per_method": per, "run_figures": figs, "failed": errors,
-           "seconds_total": sum((r["finished"] or r["started"]) - r["started"] for r in runs_info)}
+    res = {
+        "config": asdict(scen),
+        "methods": [spec[lab] for lab in labels],
+        "runs": len(trials),
+        "trials": trials,
+        "campaign": {"seed": cfg["seed"], "trials": cfg["trials"], "name": cfg["name"]},
+        "per_method": per,
+        "run_figures": figs,
+        "failed": errors,
+        "seconds_total": sum((r["finished"] or r["started"]) - r["started"] for r in runs_info),
+    }
     if trials:
         res["summary"] = summarize(per, scen)
         res["monte_carlo"] = monte_carlo(figs)
@@ -287,8 +352,14 @@ def monte_carlo(figs: dict) -> dict:
         N = len(rs)
         b3, b6 = nees_bounds(3, N), nees_bounds(6, N)
         s = {"runs": N}
-        for key, bnd in (("mean_pos_nees", b3), ("mean_att_nees", b3), ("mean_nis", b6), ("mean_meas_nees", b6),
-                         ("final_pos_nees", b3), ("final_att_nees", b3)):
+        for key, bnd in (
+            ("mean_pos_nees", b3),
+            ("mean_att_nees", b3),
+            ("mean_nis", b6),
+            ("mean_meas_nees", b6),
+            ("final_pos_nees", b3),
+            ("final_att_nees", b3),
+        ):
             v = _mean([r[key] for r in rs])
             s[key] = {"mean": v, "bounds": [float(bnd[0]), float(bnd[1])], "within": bool(bnd[0] <= v <= bnd[1])}
         for key in ("final_meas_rms_pos_m", "final_filt_rms_pos_m"):
@@ -307,13 +378,22 @@ def monte_carlo(figs: dict) -> dict:
     return out
 
 
-def run_campaign(out, scen=None, methods=None, runs: int = 10, seed: int = 0, *, resume: bool = False,
-                 workers: int | None = 1, scheduler=None, progress: str | None = None,
-                 commit_seconds: float = 5.0) -> dict:
+def run_campaign(
+    out,
+    scen=None,
+    methods=None,
+    runs: int = 10,
+    seed: int = 0,
+    *,
+    resume: bool = False,
+    workers: int | None = 1,
+    scheduler=None,
+    progress: str | None = None,
+    commit_seconds: float = 5.0,
+) -> dict:
     """Run (or resume) the Monte Carlo into ``out/results.sqlite``; returns :func:`load` of it."""
     from ..campaign import run
 
     cfg = campaign_config(scen, methods, runs, seed)
-    run(cfg, out, resume=resume, workers=workers, scheduler=scheduler, progress=progress,
-        commit_seconds=commit_seconds)
+    run(cfg, out, resume=resume, workers=workers, scheduler=scheduler, progress=progress, commit_seconds=commit_seconds)
     return load(out)

@@ -43,22 +43,22 @@ class ScenarioConfig:
     altitude_km: float = 500.0
     inclination_deg: float = 51.6
     target_mass: float = 400.0
-    target_inertia: tuple = (250.0, 350.0, 450.0)        # kg m^2, principal
+    target_inertia: tuple = (250.0, 350.0, 450.0)  # kg m^2, principal
     tumble_deg_s: float = 2.0
-    tumble_axis: tuple = (0.45, 0.35, 0.82)              # in T: not a principal axis
-    target_sigma0: tuple = (0.1, -0.2, 0.3)              # MRP sigma_TN at t = 0
+    tumble_axis: tuple = (0.45, 0.35, 0.82)  # in T: not a principal axis
+    target_sigma0: tuple = (0.1, -0.2, 0.3)  # MRP sigma_TN at t = 0
     chaser_mass: float = 150.0
     chaser_inertia: tuple = (40.0, 50.0, 60.0)
-    sigma_v0: float = 0.05                                # m/s: the chaser's initial velocity in H is drawn from
-                                                          # N(0, sigma_v0^2) per run (default_rng([run, 0x5630, seed]));
-                                                          # the filter starts at v = 0 with this sigma
+    sigma_v0: float = 0.05  # m/s: the chaser's initial velocity in H is drawn from
+    # N(0, sigma_v0^2) per run (default_rng([run, 0x5630, seed]));
+    # the filter starts at v = 0 with this sigma
     start_m: float = 50.0
     end_m: float = 2.0
     approach_s: float = 240.0
     hold_s: float = 20.0
     frame_hz: float = 1.0
     dynamics_step_s: float = 0.25
-    target: str = "box"                                   # "box" (3-D) or "plate" (planar, features on both faces)
+    target: str = "box"  # "box" (3-D) or "plate" (planar, features on both faces)
     box_size: tuple = (1.2, 1.0, 0.8)
     per_face: int = 10
     plate_size: float = 1.2
@@ -69,22 +69,26 @@ class ScenarioConfig:
     sigma_px: float = 0.5
     outlier_fraction: float = 0.1
     threshold_px: float = 3.0
-    select_on: str = "measured"                           # deprecated: "predicted" is the spec suffix "@predicted"
-    frame_budget_s: float = 0.01                          # select + estimate
-    budget_limits_search: bool = True                     # the budget is also the searches' time_limit (exchange,
-                                                          # optimal: flight-like, but then their choice depends on the
-                                                          # machine's load); False: only accounted (reproducible)
-    q_acc: float = 1e-10                                  # m^2/s^3
-    nis_gate: float | None = None                         # RelNavFilterModule.nisGate (e.g. 22.46: chi2(6) 99.9 %)
-    q_omega: float = 3e-7                                 # rad^2/s^3
+    select_on: str = "measured"  # deprecated: "predicted" is the spec suffix "@predicted"
+    frame_budget_s: float = 0.01  # select + estimate
+    budget_limits_search: bool = True  # the budget is also the searches' time_limit (exchange,
+    # optimal: flight-like, but then their choice depends on the
+    # machine's load); False: only accounted (reproducible)
+    q_acc: float = 1e-10  # m^2/s^3
+    nis_gate: float | None = None  # RelNavFilterModule.nisGate (e.g. 22.46: chi2(6) 99.9 %)
+    q_omega: float = 3e-7  # rad^2/s^3
     seed: int = 0
 
     def __post_init__(self):
         if self.select_on not in POINTS:
             raise hullnav.InvalidInputError(f"select_on must be 'measured' or 'predicted', got {self.select_on!r}")
         if self.select_on != "measured":
-            warnings.warn("ScenarioConfig.select_on is deprecated and will be removed in the next release; put the "
-                          "points in the method spec: 'hull@predicted'", DeprecationWarning, stacklevel=3)
+            warnings.warn(
+                "ScenarioConfig.select_on is deprecated and will be removed in the next release; put the "
+                "points in the method spec: 'hull@predicted'",
+                DeprecationWarning,
+                stacklevel=3,
+            )
 
     def sensor_spec(self, method: str) -> str:
         """The pose sensor's spec for ``method``: the deprecated ``select_on="predicted"`` becomes the
@@ -149,16 +153,16 @@ def _sim_one(cfg: ScenarioConfig, method: str, run: int, noise_seed: int | None 
     rT, vT = np.asarray(rT, float), np.asarray(vT, float)
     HN = hill_dcm(rT, vT)
     n = math.sqrt(mu / oe.a**3)
-    r0_H = np.array([0.0, -cfg.start_m, 0.0])                       # chaser behind the target on V-bar
+    r0_H = np.array([0.0, -cfg.start_m, 0.0])  # chaser behind the target on V-bar
     rC = rT + HN.T @ r0_H
     v0_H = np.random.default_rng([run, 0x5630, noise_seed]).normal(0.0, cfg.sigma_v0, 3)
-    vC = vT + HN.T @ (v0_H + np.cross([0.0, 0.0, n], r0_H))          # v0_H relative to the Hill frame
+    vC = vT + HN.T @ (v0_H + np.cross([0.0, 0.0, n], r0_H))  # v0_H relative to the Hill frame
     target.hub.r_CN_NInit, target.hub.v_CN_NInit = rT.tolist(), vT.tolist()
     chaser.hub.r_CN_NInit, chaser.hub.v_CN_NInit = rC.tolist(), vC.tolist()
     target.hub.sigma_BNInit = [[s] for s in cfg.target_sigma0]
     ax = np.asarray(cfg.tumble_axis, float)
     target.hub.omega_BN_BInit = [[w] for w in math.radians(cfg.tumble_deg_s) * ax / np.linalg.norm(ax)]
-    chaser.hub.sigma_BNInit = [[s] for s in dcm_to_mrp(HN)]          # body = Hill frame: +y (boresight) at the target
+    chaser.hub.sigma_BNInit = [[s] for s in dcm_to_mrp(HN)]  # body = Hill frame: +y (boresight) at the target
     chaser.hub.omega_BN_BInit = [[0.0], [0.0], [n]]
 
     sensor = HullnavPoseSensor()
@@ -215,10 +219,33 @@ def _collect(cfg, sensor, filt, recT, recC, wall) -> dict:
     idx = {t: i for i, t in enumerate(times)}
     F = len(sensor.frames)
     nan3 = np.full(3, np.nan)
-    out = {k: np.full(F, np.nan) for k in (
-        "t", "range_m", "meas_pos_err", "meas_att_err", "meas_nees", "meas_pred_pos", "meas_pred_att",
-        "filt_pos_err", "filt_att_err", "filt_pos_nees", "filt_att_nees", "filt_vel_nees", "filt_rate_nees", "nis", "filt_pos_3sigma",
-        "filt_att_3sigma", "k", "n_seen", "reject_s", "select_s", "estimate_s", "select_estimate_s")}
+    out = {
+        k: np.full(F, np.nan)
+        for k in (
+            "t",
+            "range_m",
+            "meas_pos_err",
+            "meas_att_err",
+            "meas_nees",
+            "meas_pred_pos",
+            "meas_pred_att",
+            "filt_pos_err",
+            "filt_att_err",
+            "filt_pos_nees",
+            "filt_att_nees",
+            "filt_vel_nees",
+            "filt_rate_nees",
+            "nis",
+            "filt_pos_3sigma",
+            "filt_att_3sigma",
+            "k",
+            "n_seen",
+            "reject_s",
+            "select_s",
+            "estimate_s",
+            "select_estimate_s",
+        )
+    }
     out["valid"] = np.zeros(F, bool)
     out["in_budget"] = np.zeros(F, bool)
     out["outliers_selected"] = np.zeros(F, int)
@@ -229,11 +256,16 @@ def _collect(cfg, sensor, filt, recT, recC, wall) -> dict:
         out["n_seen"][j] = res.n_seen
         if res.valid:
             out["valid"][j] = True
-            e = np.r_[np.asarray(truth.position) - np.asarray(res.pose.position),
-                      logm3(np.asarray(truth.rotation) @ np.asarray(res.pose.rotation).T)]
+            e = np.r_[
+                np.asarray(truth.position) - np.asarray(res.pose.position),
+                logm3(np.asarray(truth.rotation) @ np.asarray(res.pose.rotation).T),
+            ]
             cov = res.covariance
             out["meas_pos_err"][j], out["meas_att_err"][j] = np.linalg.norm(e[:3]), np.linalg.norm(e[3:])
-            out["meas_pred_pos"][j], out["meas_pred_att"][j] = math.sqrt(np.trace(cov[:3, :3])), math.sqrt(np.trace(cov[3:, 3:]))
+            out["meas_pred_pos"][j], out["meas_pred_att"][j] = (
+                math.sqrt(np.trace(cov[:3, :3])),
+                math.sqrt(np.trace(cov[3:, 3:])),
+            )
             out["meas_nees"][j] = float(e @ np.linalg.solve(cov, e))
             out["k"][j] = res.k
             out["outliers_selected"][j] = res.outliers_selected
@@ -248,6 +280,7 @@ def _collect(cfg, sensor, filt, recT, recC, wall) -> dict:
         tgt = _payload(recT, i)
         chs = _payload(recC, i)
         from .modules import relative_hill
+
         r_true, v_true = relative_hill(chs, tgt)
         C_NT_true = mrp_to_dcm(tgt.sigma_BN).T
         P = fl["P"]
@@ -283,13 +316,14 @@ def _job(args):
     return method, run, {k: (v.tolist() if isinstance(v, np.ndarray) else v) for k, v in out.items()}
 
 
-def run_approach(cfg: ScenarioConfig = ScenarioConfig(), methods=DEFAULT_METHODS, runs: int = 1, workers: int = 1,
-                 progress=None) -> dict:
+def run_approach(
+    cfg: ScenarioConfig = ScenarioConfig(), methods=DEFAULT_METHODS, runs: int = 1, workers: int = 1, progress=None
+) -> dict:
     """Run ``runs`` closed-loop approaches per method (runs 0..runs-1); returns the per-frame records
     ``per_method[method][run]`` and the summary of :func:`summarize`."""
     methods = list(methods)
     for m in methods:
-        parse_spec(m, points=True)   # the method name is checked in the sensor
+        parse_spec(m, points=True)  # the method name is checked in the sensor
     jobs = [(cfg, m, r) for r in range(runs) for m in methods]
     per = {m: [None] * runs for m in methods}
     t0 = time.perf_counter()
@@ -305,28 +339,39 @@ def run_approach(cfg: ScenarioConfig = ScenarioConfig(), methods=DEFAULT_METHODS
             per[m][r] = out
             if progress:
                 progress(f"{m} run {r}: {out['wall_s']:.1f} s")
-    return {"config": asdict(cfg), "methods": methods, "runs": runs, "per_method": per,
-            "summary": summarize(per, cfg), "seconds_total": time.perf_counter() - t0}
+    return {
+        "config": asdict(cfg),
+        "methods": methods,
+        "runs": runs,
+        "per_method": per,
+        "summary": summarize(per, cfg),
+        "seconds_total": time.perf_counter() - t0,
+    }
 
 
 def consistency(records: list[dict], key: str, dof: int) -> dict:
     """Average NEES/NIS over runs at each frame against the two-sided 95 % chi-square bounds."""
-    A = np.array([r[key] for r in records], float)        # (runs, frames)
+    A = np.array([r[key] for r in records], float)  # (runs, frames)
     cnt = np.sum(np.isfinite(A), axis=0)
     ok = cnt == len(records)
     avg = np.full(A.shape[1] if A.ndim == 2 else 0, np.nan)
     if A.size:
-        avg[ok] = A[:, ok].mean(axis=0)          # frames where every run has a value
+        avg[ok] = A[:, ok].mean(axis=0)  # frames where every run has a value
     lo, hi = nees_bounds(dof, len(records))
     a = avg[ok]
     total = np.nansum(A[:, ok])
     N = A[:, ok].size
     glo, ghi = nees_bounds(dof, max(N, 1))
-    return {"mean": float(np.mean(a)) if a.size else float("nan"), "frames": int(a.size),
-            "share_within": float(np.mean((a >= lo) & (a <= hi))) if a.size else float("nan"),
-            "share_above": float(np.mean(a > hi)) if a.size else float("nan"),
-            "bounds": [lo, hi], "overall_mean": float(total / N) if N else float("nan"),
-            "overall_bounds": [glo, ghi], "per_frame": [float(x) for x in avg]}
+    return {
+        "mean": float(np.mean(a)) if a.size else float("nan"),
+        "frames": int(a.size),
+        "share_within": float(np.mean((a >= lo) & (a <= hi))) if a.size else float("nan"),
+        "share_above": float(np.mean(a > hi)) if a.size else float("nan"),
+        "bounds": [lo, hi],
+        "overall_mean": float(total / N) if N else float("nan"),
+        "overall_bounds": [glo, ghi],
+        "per_frame": [float(x) for x in avg],
+    }
 
 
 def summarize(per: dict, cfg: ScenarioConfig) -> dict:
@@ -337,7 +382,7 @@ def summarize(per: dict, cfg: ScenarioConfig) -> dict:
         base_est = np.nansum([np.nansum(r["estimate_s"]) for r in base])
     for m, recs in per.items():
         t = np.asarray(recs[0]["t"])
-        final = t >= cfg.approach_s - 1e-9                 # the hold at the final range
+        final = t >= cfg.approach_s - 1e-9  # the hold at the final range
         cat = lambda key: np.concatenate([np.asarray(r[key], float)[final] for r in recs])  # noqa: E731
         valid = np.concatenate([np.asarray(r["valid"], bool) for r in recs])
         inb = np.concatenate([np.asarray(r["in_budget"], bool) for r in recs])
@@ -351,8 +396,10 @@ def summarize(per: dict, cfg: ScenarioConfig) -> dict:
             "valid_share": float(np.mean(valid)),
             "in_budget_share": float(np.sum(inb & valid) / max(np.sum(valid), 1)),
             "mean_k": float(np.nanmean(np.concatenate([np.asarray(r["k"], float) for r in recs]))),
-            "median_select_estimate_ms": 1e3 * float(np.nanmedian(np.concatenate([np.asarray(r["select_estimate_s"], float) for r in recs]))),
-            "median_reject_ms": 1e3 * float(np.nanmedian(np.concatenate([np.asarray(r["reject_s"], float) for r in recs]))),
+            "median_select_estimate_ms": 1e3
+            * float(np.nanmedian(np.concatenate([np.asarray(r["select_estimate_s"], float) for r in recs]))),
+            "median_reject_ms": 1e3
+            * float(np.nanmedian(np.concatenate([np.asarray(r["reject_s"], float) for r in recs]))),
             "estimate_s_total": float(est),
             "outliers_selected": int(sum(np.sum(r["outliers_selected"]) for r in recs)),
             "wall_s_per_run": float(np.mean([r["wall_s"] for r in recs])),

@@ -96,7 +96,7 @@ class HullnavPoseSensor(sysModel.SysModel):
         self.seed = 0
         self.runId = 0
         self.minPoints = 8
-        self._select_on = "measured"   # the deprecated selectOn
+        self._select_on = "measured"  # the deprecated selectOn
         self.frames = []
         self._count = 0
         self._last_pose = None
@@ -108,9 +108,12 @@ class HullnavPoseSensor(sysModel.SysModel):
 
     @selectOn.setter
     def selectOn(self, value: str) -> None:
-        warnings.warn("HullnavPoseSensor.selectOn is deprecated and will be removed in the next release; "
-                      "put the points in the method spec: method = 'hull@predicted' (or 'hull@measured')",
-                      DeprecationWarning, stacklevel=2)
+        warnings.warn(
+            "HullnavPoseSensor.selectOn is deprecated and will be removed in the next release; "
+            "put the points in the method spec: method = 'hull@predicted' (or 'hull@measured')",
+            DeprecationWarning,
+            stacklevel=2,
+        )
         self._select_on = value
 
     def Reset(self, CurrentSimNanos):
@@ -140,14 +143,32 @@ class HullnavPoseSensor(sysModel.SysModel):
         self._count += 1
         rng = np.random.default_rng([int(self.runId), f, int(self.seed)])
         m, crit, points = parse_spec(self.method, points=True)
-        res = measure(self.camera, self.features, truth, rng, method=m, criterion=crit, k=self.k,
-                      sigma_px=self.sigmaPx, outlier_fraction=self.outlierFraction, threshold_px=self.thresholdPx,
-                      time_budget=self.frameBudget if self.budgetLimitsSearch else None, seed=f, min_points=self.minPoints, prior=self._last_pose,
-                      select_on=points or self._select_on)
+        res = measure(
+            self.camera,
+            self.features,
+            truth,
+            rng,
+            method=m,
+            criterion=crit,
+            k=self.k,
+            sigma_px=self.sigmaPx,
+            outlier_fraction=self.outlierFraction,
+            threshold_px=self.thresholdPx,
+            time_budget=self.frameBudget if self.budgetLimitsSearch else None,
+            seed=f,
+            min_points=self.minPoints,
+            prior=self._last_pose,
+            select_on=points or self._select_on,
+        )
         if res.valid:
             self._last_pose = res.pose
-        rec = {"t": CurrentSimNanos * 1e-9, "frame": f, "truth": truth, "result": res,
-               "range": float(np.linalg.norm(truth.position))}
+        rec = {
+            "t": CurrentSimNanos * 1e-9,
+            "frame": f,
+            "truth": truth,
+            "result": res,
+            "range": float(np.linalg.norm(truth.position)),
+        }
         if self.frameBudget is not None and res.valid:
             rec["in_budget"] = bool(res.seconds["select_estimate"] <= self.frameBudget)
         self.frames.append(rec)
@@ -168,5 +189,5 @@ class HullnavPoseSensor(sysModel.SysModel):
         self.relTransOutMsg.write(pt, CurrentSimNanos, self.moduleID)
         pa = messaging.NavAttMsgPayload()
         pa.timeTag = p.timeTag
-        pa.sigma_BN = list(dcm_to_mrp(R.T @ C_CN))     # [TN] = [TC][CN]
+        pa.sigma_BN = list(dcm_to_mrp(R.T @ C_CN))  # [TN] = [TC][CN]
         self.relAttOutMsg.write(pa, CurrentSimNanos, self.moduleID)

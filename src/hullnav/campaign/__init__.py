@@ -14,5 +14,18 @@ from .runner import DEFAULT_DB, run
 from .store import Store, StoreBusyError, StoreError
 from .trial import trial_rng
 
-__all__ = ["ConfigError", "Store", "StoreError", "StoreBusyError", "DEFAULT_DB", "config_hash", "expand", "load",
-           "normalise", "register_trial", "registered", "run", "trial_rng"]
+__all__ = [
+    "ConfigError",
+    "Store",
+    "StoreError",
+    "StoreBusyError",
+    "DEFAULT_DB",
+    "config_hash",
+    "expand",
+    "load",
+    "normalise",
+    "register_trial",
+    "registered",
+    "run",
+    "trial_rng",
+]

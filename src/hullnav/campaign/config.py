@@ -43,12 +43,10 @@ STUDIES = ("generic", "paper-2019", "validation")
 FILE_STUDIES = ("generic",)
 
 # Limits, checked before anything is planned or allocated (docs/campaigns.md, "Limits").
-MAX_TRIALS = 10_000_000          # trials of one campaign, all experiments together
-MAX_EXPERIMENTS = 100_000        # grid cells (point counts x scenarios) of one campaign
-MAX_POINTS = 100_000             # target points of one experiment
-MAX_CONFIG_BYTES = 1 << 20       # a campaign file (1 MiB)
-
-
+MAX_TRIALS = 10_000_000  # trials of one campaign, all experiments together
+MAX_EXPERIMENTS = 100_000  # grid cells (point counts x scenarios) of one campaign
+MAX_POINTS = 100_000  # target points of one experiment
+MAX_CONFIG_BYTES = 1 << 20  # a campaign file (1 MiB)
 
 
 # --------------------------------------------------------------------------------------------
@@ -56,7 +54,7 @@ MAX_CONFIG_BYTES = 1 << 20       # a campaign file (1 MiB)
 
 
 def _n(v: int) -> str:
-    return f"{v:,}".replace(",", " ") if abs(v) < 10 ** 30 else f"about 2^{abs(v).bit_length()}"
+    return f"{v:,}".replace(",", " ") if abs(v) < 10**30 else f"about 2^{abs(v).bit_length()}"
 
 
 def _type_name(v) -> str:
@@ -134,7 +132,7 @@ def _norm_camera(d) -> dict:
     _unknown(d, ("preset", "focal_mm", "pixel_um", "width", "height", "sigma_px"), "camera")
     preset = d.get("preset", "paper")
     if preset != "paper":
-        raise ConfigError(f"camera.preset: only \"paper\" is known, got {preset!r}")
+        raise ConfigError(f'camera.preset: only "paper" is known, got {preset!r}')
     out = dict(PAPER_CAMERA)
     for k in ("focal_mm", "pixel_um"):
         if k in d:
@@ -158,8 +156,10 @@ def _norm_target(d) -> dict:
         raise ConfigError(f"target.size_m: expected [width, height] in metres, got {size!r}")
     if not isinstance(center, list) or len(center) != 2:
         raise ConfigError(f"target.center_m: expected [x, y] in metres, got {center!r}")
-    out = {"size_m": [_num(s, f"target.size_m[{i}]", positive=True) for i, s in enumerate(size)],
-           "center_m": [_num(c, f"target.center_m[{i}]") for i, c in enumerate(center)]}
+    out = {
+        "size_m": [_num(s, f"target.size_m[{i}]", positive=True) for i, s in enumerate(size)],
+        "center_m": [_num(c, f"target.center_m[{i}]") for i, c in enumerate(center)],
+    }
     # depth extent along the target's z axis (points uniform in [-d/2, d/2]); only recorded when > 0,
     # so planar targets keep their keys (and experiment ids) unchanged
     depth = _num(d.get("depth_m", 0.0), "target.depth_m", nonneg=True)
@@ -218,8 +218,9 @@ def _norm_grid(i: int, d, methods: dict, target: dict) -> dict:
         raise ConfigError(f"{key}.methods: expected a non-empty list of method labels, got {ml!r}")
     for j, lab in enumerate(ml):
         if not isinstance(lab, str) or lab not in methods:
-            raise ConfigError(f"{key}.methods[{j}]: {lab!r} is not defined under [methods]"
-                              f" (defined: {', '.join(methods) or 'none'})")
+            raise ConfigError(
+                f"{key}.methods[{j}]: {lab!r} is not defined under [methods] (defined: {', '.join(methods) or 'none'})"
+            )
     if len(set(ml)) != len(ml):
         raise ConfigError(f"{key}.methods: duplicate label")
     # every `from` dependency must be in the same grid
@@ -245,8 +246,15 @@ def _norm_grid(i: int, d, methods: dict, target: dict) -> dict:
             tgt = _norm_target({**target, **_table(d["target"], f"{key}.target")})
         except ConfigError as exc:
             raise ConfigError(f"{key}.{exc}") from None
-    out = {"name": name, "points": pts, "methods": list(ml), "position": pos, "attitude_deg": att, "sweep": sw,
-           "target": tgt}
+    out = {
+        "name": name,
+        "points": pts,
+        "methods": list(ml),
+        "position": pos,
+        "attitude_deg": att,
+        "sweep": sw,
+        "target": tgt,
+    }
     if "trials" in d:  # recorded only when given: a grid's own trial count is part of its experiments' keys
         out["trials"] = _int(d["trials"], f"{key}.trials", minimum=1, maximum=MAX_TRIALS)
     return out
@@ -273,11 +281,14 @@ def normalise(raw: dict, *, studies=STUDIES) -> dict:
         raise ConfigError(f"trial: expected 'module:function', got {cfg['trial']!r}")
     from .registry import check_trial
 
-    check_trial(cfg["trial"])   # refused before anything is imported
+    check_trial(cfg["trial"])  # refused before anything is imported
     cfg["study"] = _str(raw.get("study", "generic"), "study")
     if cfg["study"] not in studies:
-        extra = (" ('paper-2019' is made by `hullnav reproduce`, 'validation' by `hullnav validate`)"
-                 if cfg["study"] in STUDIES else "")
+        extra = (
+            " ('paper-2019' is made by `hullnav reproduce`, 'validation' by `hullnav validate`)"
+            if cfg["study"] in STUDIES
+            else ""
+        )
         raise ConfigError(f"study: must be one of {', '.join(studies)}, got {cfg['study']!r}{extra}")
     if "methods" not in raw:
         raise ConfigError("methods: missing (a table of [methods.<label>] entries)")
@@ -323,14 +334,17 @@ def check_config(cfg: dict) -> None:
         cells += c
         trials += c * g.get("trials", cfg["trials"])
     if cells > MAX_EXPERIMENTS:
-        raise ConfigError(f"grid: {_n(cells)} experiments, more than the limit of {_n(MAX_EXPERIMENTS)}; "
-                          "split the campaign")
+        raise ConfigError(
+            f"grid: {_n(cells)} experiments, more than the limit of {_n(MAX_EXPERIMENTS)}; split the campaign"
+        )
     if trials > MAX_TRIALS:
         # grid cells shared by several grids count once: count exactly before refusing
         trials = sum(e.trials for e in expand(cfg))
         if trials > MAX_TRIALS:
-            raise ConfigError(f"trials: {_n(trials)} trials in all, more than the limit of {_n(MAX_TRIALS)}; "
-                              "lower trials or split the campaign")
+            raise ConfigError(
+                f"trials: {_n(trials)} trials in all, more than the limit of {_n(MAX_TRIALS)}; "
+                "lower trials or split the campaign"
+            )
     check_trial(cfg["trial"], cfg)
 
 
@@ -363,7 +377,7 @@ def load(path) -> dict:
         raise ConfigError(f"{path}: not a UTF-8 text file") from None
     try:
         raw = tomllib.loads(text)
-    except (tomllib.TOMLDecodeError, ValueError, RecursionError) as exc:   # ValueError: a huge integer literal
+    except (tomllib.TOMLDecodeError, ValueError, RecursionError) as exc:  # ValueError: a huge integer literal
         raise ConfigError(f"{path}: not valid TOML: {exc}") from None
     try:
         return normalise(raw, studies=FILE_STUDIES)
@@ -402,17 +416,24 @@ class Experiment:
     id: int
     key: str
     n: int
-    position: tuple           # each a float or a (lo, hi) tuple
+    position: tuple  # each a float or a (lo, hi) tuple
     attitude_deg: tuple
-    target: dict              # {"size_m": [w, h], "center_m": [x, y]} (+ "depth_m" when > 0)
-    methods: tuple            # labels, dependencies first
-    memberships: tuple = field(default=())   # ((grid, sweep param or None, value or None), ...)
-    trials: int = 0           # trials of this experiment (the campaign's, or its grid's own `trials`)
+    target: dict  # {"size_m": [w, h], "center_m": [x, y]} (+ "depth_m" when > 0)
+    methods: tuple  # labels, dependencies first
+    memberships: tuple = field(default=())  # ((grid, sweep param or None, value or None), ...)
+    trials: int = 0  # trials of this experiment (the campaign's, or its grid's own `trials`)
 
     def as_dict(self) -> dict:
-        return {"id": self.id, "key": self.key, "n": self.n, "position": list(self.position),
-                "attitude_deg": list(self.attitude_deg), "target": self.target, "methods": list(self.methods),
-                "trials": self.trials}
+        return {
+            "id": self.id,
+            "key": self.key,
+            "n": self.n,
+            "position": list(self.position),
+            "attitude_deg": list(self.attitude_deg),
+            "target": self.target,
+            "methods": list(self.methods),
+            "trials": self.trials,
+        }
 
 
 def experiment_key(n: int, position, attitude_deg, target: dict, trials: int | None = None) -> str:
@@ -454,8 +475,19 @@ def expand(cfg: dict) -> list[Experiment]:
             for n in g["points"]:
                 key = experiment_key(n, pos, att, g["target"], g.get("trials"))
                 eid = experiment_id(key)
-                c = cells.setdefault(eid, {"key": key, "n": n, "pos": pos, "att": att, "target": g["target"],
-                                           "trials": g.get("trials", cfg["trials"]), "methods": set(), "mem": []})
+                c = cells.setdefault(
+                    eid,
+                    {
+                        "key": key,
+                        "n": n,
+                        "pos": pos,
+                        "att": att,
+                        "target": g["target"],
+                        "trials": g.get("trials", cfg["trials"]),
+                        "methods": set(),
+                        "mem": [],
+                    },
+                )
                 if c["key"] != key:  # pragma: no cover - a 63-bit collision
                     raise ConfigError(f"experiment id collision between {c['key']} and {key}")
                 c["methods"].update(g["methods"])
@@ -463,9 +495,19 @@ def expand(cfg: dict) -> list[Experiment]:
     out = []
     for eid, c in cells.items():
         labels = _dependency_order([m for m in order if m in c["methods"]], cfg["methods"])
-        out.append(Experiment(id=eid, key=c["key"], n=c["n"], position=_freeze(c["pos"]),
-                              attitude_deg=_freeze(c["att"]), target=c["target"], methods=tuple(labels),
-                              memberships=tuple(c["mem"]), trials=int(c["trials"])))
+        out.append(
+            Experiment(
+                id=eid,
+                key=c["key"],
+                n=c["n"],
+                position=_freeze(c["pos"]),
+                attitude_deg=_freeze(c["att"]),
+                target=c["target"],
+                methods=tuple(labels),
+                memberships=tuple(c["mem"]),
+                trials=int(c["trials"]),
+            )
+        )
     out.sort(key=lambda e: e.id)
     return out
 

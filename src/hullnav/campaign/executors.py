@@ -145,8 +145,10 @@ class ProcessPool:
                 if broken:
                     breaks = 0 if progress_made else breaks + 1
                     if breaks >= 5:
-                        raise RuntimeError("the local worker processes keep dying before finishing any "
-                                               "trial (5 times in a row); see the messages above")
+                        raise RuntimeError(
+                            "the local worker processes keep dying before finishing any "
+                            "trial (5 times in a row); see the messages above"
+                        )
                     progress_made = False
                     for f, c in futs.items():
                         if f.done() and f.exception() is None:
@@ -168,8 +170,10 @@ class ProcessPool:
                 pool.shutdown(wait=True, cancel_futures=True)
 
 
-_ADDRESS = re.compile(r"^(?:(?:tcp|tls|ucx|ws|wss)://)?(?:\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+)(?::(\d{1,5}))?/?$"
-                      r"|^inproc://[^\s]+$")
+_ADDRESS = re.compile(
+    r"^(?:(?:tcp|tls|ucx|ws|wss)://)?(?:\[[0-9A-Fa-f:.]+\]|[A-Za-z0-9._-]+)(?::(\d{1,5}))?/?$"
+    r"|^inproc://[^\s]+$"
+)
 
 
 def check_scheduler_address(address: str) -> None:
@@ -180,8 +184,10 @@ def check_scheduler_address(address: str) -> None:
         from .config import ConfigError
 
         shown = address if len(address) <= 80 else address[:77] + "..."
-        raise ConfigError(f"--scheduler: {shown!r} is not a Dask scheduler address "
-                          "(expected [PROTOCOL://]HOST[:PORT], e.g. tcp://10.0.0.5:8786)")
+        raise ConfigError(
+            f"--scheduler: {shown!r} is not a Dask scheduler address "
+            "(expected [PROTOCOL://]HOST[:PORT], e.g. tcp://10.0.0.5:8786)"
+        )
 
 
 class Dask:

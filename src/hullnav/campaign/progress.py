@@ -20,16 +20,24 @@ def _fmt_s(s: float) -> str:
 class Progress:
     """Counts trials done; ``mode`` is "bar", "lines" or "quiet" (default: bar on a TTY)."""
 
-    def __init__(self, total: int, *, already: int = 0, mode: str | None = None, stream=None,
-                 interval: float | None = None, label: str = "trials"):
+    def __init__(
+        self,
+        total: int,
+        *,
+        already: int = 0,
+        mode: str | None = None,
+        stream=None,
+        interval: float | None = None,
+        label: str = "trials",
+    ):
         self.stream = stream if stream is not None else sys.stderr
         if mode is None:
             mode = "bar" if getattr(self.stream, "isatty", lambda: False)() else "lines"
         if mode not in ("bar", "lines", "quiet"):
             raise ValueError(f"progress mode must be bar, lines or quiet, got {mode!r}")
         self.mode = mode
-        self.total = int(total)          # trials this run has to do
-        self.already = int(already)      # trials found done (resume)
+        self.total = int(total)  # trials this run has to do
+        self.already = int(already)  # trials found done (resume)
         self.done = 0
         self.label = label
         self.interval = interval if interval is not None else (0.2 if mode == "bar" else 10.0)
@@ -62,12 +70,15 @@ class Progress:
             width = 30
             fill = int(width * self.done / self.total) if self.total else width
             bar = "#" * fill + "-" * (width - fill)
-            self.stream.write(f"\r[{bar}] {self.done}/{self.total} {self.label} {pct:5.1f}% "
-                              f"{rate:7.1f}/s ETA {_fmt_s(eta):>6} ")
+            self.stream.write(
+                f"\r[{bar}] {self.done}/{self.total} {self.label} {pct:5.1f}% {rate:7.1f}/s ETA {_fmt_s(eta):>6} "
+            )
             self.stream.flush()
         else:
-            self._print(f"campaign: {self.done}/{self.total} {self.label} ({pct:.0f}%), "
-                        f"{rate:.1f}/s, elapsed {_fmt_s(el)}, ETA {_fmt_s(eta)}")
+            self._print(
+                f"campaign: {self.done}/{self.total} {self.label} ({pct:.0f}%), "
+                f"{rate:.1f}/s, elapsed {_fmt_s(el)}, ETA {_fmt_s(eta)}"
+            )
 
     def close(self, message: str | None = None) -> None:
         if self.mode == "quiet":

@@ -25,7 +25,7 @@ from typing import Callable
 #: registers ``hullnav.studies.validate:validation_trial`` when it is imported).
 BUILTIN = ("hullnav.campaign.trial:selection_trial",)
 
-_REGISTERED: dict[str, Callable | None] = {}   # name -> check (or None)
+_REGISTERED: dict[str, Callable | None] = {}  # name -> check (or None)
 ENTRY_POINT_GROUP = "hullnav.trials"
 
 
@@ -41,7 +41,7 @@ def register_trial(fn: Callable, *, check: Callable | None = None) -> str:
 
         raise ConfigError(f"register_trial: {fn!r} is not callable")
     name = name_of(fn)
-    if "<" in name:   # lambdas and local functions cannot be imported by a worker
+    if "<" in name:  # lambdas and local functions cannot be imported by a worker
         from .errors import ConfigError
 
         raise ConfigError(f"register_trial: {name} is not importable by name (define it at module level)")
@@ -77,13 +77,16 @@ def check_trial(name: str, cfg: dict | None = None) -> None:
         try:
             _entry_points()[name].load()
         except Exception as exc:  # noqa: BLE001
-            raise ConfigError(f"trial: cannot load {name!r} (entry point of group {ENTRY_POINT_GROUP}): "
-                              f"{type(exc).__name__}: {exc}") from None
+            raise ConfigError(
+                f"trial: cannot load {name!r} (entry point of group {ENTRY_POINT_GROUP}): {type(exc).__name__}: {exc}"
+            ) from None
         check = None
     else:
-        raise ConfigError(f"trial: {name!r} is not a registered trial function (a campaign file may only "
-                          f"name one of: {', '.join(registered())}; register others with "
-                          f"hullnav.campaign.register_trial or the {ENTRY_POINT_GROUP!r} entry-point group)")
+        raise ConfigError(
+            f"trial: {name!r} is not a registered trial function (a campaign file may only "
+            f"name one of: {', '.join(registered())}; register others with "
+            f"hullnav.campaign.register_trial or the {ENTRY_POINT_GROUP!r} entry-point group)"
+        )
     if cfg is not None and check is not None:
         check(cfg)
 

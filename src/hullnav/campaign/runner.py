@@ -35,7 +35,7 @@ def plan(cfg: dict, done: dict[int, set[int]], workers: int, max_chunk: int = 20
     for e, ts in missing:
         d = e.as_dict()
         for i in range(0, len(ts), size):
-            chunks.append(Chunk(d, ts[i:i + size]))
+            chunks.append(Chunk(d, ts[i : i + size]))
     # expensive first (a rough proxy: points x methods), then by id: better load balance at the end
     chunks.sort(key=lambda c: (-c.exp["n"] * len(c.exp["methods"]), c.exp["id"], c.trials[0]))
     return chunks
@@ -50,9 +50,20 @@ def make_executor(workers: int | None = None, scheduler=None, connect_timeout: f
     return InProcess() if w == 1 else ProcessPool(w)
 
 
-def run(cfg: dict, out, *, resume: bool = False, workers: int | None = None, scheduler=None,
-        progress: str | None = None, commit_seconds: float = 5.0, commit_rows: int = 5000,
-        db_name: str = DEFAULT_DB, stream=None, connect_timeout: float = 10.0) -> dict:
+def run(
+    cfg: dict,
+    out,
+    *,
+    resume: bool = False,
+    workers: int | None = None,
+    scheduler=None,
+    progress: str | None = None,
+    commit_seconds: float = 5.0,
+    commit_rows: int = 5000,
+    db_name: str = DEFAULT_DB,
+    stream=None,
+    connect_timeout: float = 10.0,
+) -> dict:
     """Run (or resume) the campaign ``cfg`` into directory ``out``; returns a small run summary.
 
     Rows are committed in batches of whole trials, at least every ``commit_seconds`` or
@@ -67,17 +78,28 @@ def run(cfg: dict, out, *, resume: bool = False, workers: int | None = None, sch
         out.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise StoreError(f"{out}: cannot create the output directory ({exc.strerror})") from None
-    with writer_lock(db):   # one writer per store: a second run is refused here, at once
+    with writer_lock(db):  # one writer per store: a second run is refused here, at once
         try:
-            return _run_locked(cfg, out, db, resume=resume, workers=workers, scheduler=scheduler,
-                               progress=progress, commit_seconds=commit_seconds, commit_rows=commit_rows,
-                               stream=stream, connect_timeout=connect_timeout)
+            return _run_locked(
+                cfg,
+                out,
+                db,
+                resume=resume,
+                workers=workers,
+                scheduler=scheduler,
+                progress=progress,
+                commit_seconds=commit_seconds,
+                commit_rows=commit_rows,
+                stream=stream,
+                connect_timeout=connect_timeout,
+            )
         except sqlite3.Error as exc:
             raise StoreError(describe(db, exc)) from None
 
 
-def _run_locked(cfg, out, db, *, resume, workers, scheduler, progress, commit_seconds, commit_rows, stream,
-                connect_timeout) -> dict:
+def _run_locked(
+    cfg, out, db, *, resume, workers, scheduler, progress, commit_seconds, commit_rows, stream, connect_timeout
+) -> dict:
     from .. import __version__
 
     executor = make_executor(workers, scheduler, connect_timeout)
@@ -125,12 +147,21 @@ def _run_locked(cfg, out, db, *, resume, workers, scheduler, progress, commit_se
             flush()  # whatever arrived is whole trials: keep it (Ctrl-C included)
             store.update_run(run_id, state["trials"], status)
         wall = time.monotonic() - t0
-        prog.close(f"campaign: {state['trials']} trials in {wall:.1f} s on {executor.workers} "
-                   f"worker(s) ({executor.name}); {already + state['trials']}/{ntotal} done"
-                   + (f"; {state['errors']} failed method rows recorded" if state["errors"] else ""))
-        return {"trials_run": state["trials"], "trials_total": ntotal, "already": already,
-                "wall_seconds": wall, "workers": executor.workers, "executor": executor.name,
-                "error_rows": state["errors"], "store": str(out / db_name)}
+        prog.close(
+            f"campaign: {state['trials']} trials in {wall:.1f} s on {executor.workers} "
+            f"worker(s) ({executor.name}); {already + state['trials']}/{ntotal} done"
+            + (f"; {state['errors']} failed method rows recorded" if state["errors"] else "")
+        )
+        return {
+            "trials_run": state["trials"],
+            "trials_total": ntotal,
+            "already": already,
+            "wall_seconds": wall,
+            "workers": executor.workers,
+            "executor": executor.name,
+            "error_rows": state["errors"],
+            "store": str(out / db_name),
+        }
     finally:
         store.close()
         if hasattr(executor, "close"):

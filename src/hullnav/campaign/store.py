@@ -100,9 +100,10 @@ def writer_lock(path):
         p.parent.mkdir(parents=True, exist_ok=True)
         fd = os.open(lock, os.O_RDWR | os.O_CREAT, 0o644)
     except OSError as exc:
-        if isinstance(exc, PermissionError) or exc.errno == 30:   # EROFS
-            raise StoreError(f"{p}: the results store is read-only (cannot create {lock.name}: "
-                             f"{exc.strerror}); nothing was written") from None
+        if isinstance(exc, PermissionError) or exc.errno == 30:  # EROFS
+            raise StoreError(
+                f"{p}: the results store is read-only (cannot create {lock.name}: {exc.strerror}); nothing was written"
+            ) from None
         raise
     try:
         try:
@@ -112,14 +113,16 @@ def writer_lock(path):
                 holder = os.pread(fd, 32, 0).decode(errors="replace").strip() or "?"
             except OSError:
                 holder = "?"
-            raise StoreBusyError(f"{p}: another hullnav run (pid {holder}) is writing to this results store; "
-                                 "wait for it to finish, or choose another --out") from None
+            raise StoreBusyError(
+                f"{p}: another hullnav run (pid {holder}) is writing to this results store; "
+                "wait for it to finish, or choose another --out"
+            ) from None
         with contextlib.suppress(OSError):
             os.ftruncate(fd, 0)
             os.pwrite(fd, str(os.getpid()).encode(), 0)
         yield
     finally:
-        os.close(fd)   # releases the lock
+        os.close(fd)  # releases the lock
 
 
 class Store:
@@ -152,8 +155,10 @@ class Store:
             if not fresh:
                 tables = {r[0] for r in self.db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
                 if not {"meta", "experiments", "results", "runs"} <= tables:
-                    raise StoreError(f"{self.path}: not a hullnav results store (an SQLite database without "
-                                     "the campaign tables); choose another --out")
+                    raise StoreError(
+                        f"{self.path}: not a hullnav results store (an SQLite database without "
+                        "the campaign tables); choose another --out"
+                    )
             if not create:
                 row = self.db.execute("SELECT value FROM meta WHERE key = 'config'").fetchone()
                 try:
@@ -161,8 +166,10 @@ class Store:
                 except (TypeError, ValueError):
                     ok = False
                 if not ok:
-                    raise StoreError(f"{self.path}: the store holds no campaign configuration (a run that "
-                                     "never started, or not a hullnav store)")
+                    raise StoreError(
+                        f"{self.path}: the store holds no campaign configuration (a run that "
+                        "never started, or not a hullnav store)"
+                    )
             if create:
                 self.db.execute("PRAGMA journal_mode=WAL")
                 self.db.execute("PRAGMA synchronous=FULL")
@@ -211,21 +218,26 @@ class Store:
         old = self.config()
         if old is not None:
             if not resume and not (not self.has_results() and config_hash(old) == config_hash(cfg)):
-                raise ConfigError(f"{self.path} already holds a campaign; pass --resume to continue it, "
-                                  "or choose another --out")
+                raise ConfigError(
+                    f"{self.path} already holds a campaign; pass --resume to continue it, or choose another --out"
+                )
             if config_hash(old) != config_hash(cfg):
                 keys = diff_keys(old, cfg)
-                raise ConfigError(f"{self.path} holds a campaign with a different configuration "
-                                  f"(differs in: {', '.join(keys[:8])}{' ...' if len(keys) > 8 else ''}); "
-                                  "resume it with the same configuration, or choose another --out")
+                raise ConfigError(
+                    f"{self.path} holds a campaign with a different configuration "
+                    f"(differs in: {', '.join(keys[:8])}{' ...' if len(keys) > 8 else ''}); "
+                    "resume it with the same configuration, or choose another --out"
+                )
             return
         with self.transaction():
             self.db.execute("INSERT INTO meta VALUES ('config', ?)", (canonical(cfg),))
             self.db.execute("INSERT INTO meta VALUES ('config_hash', ?)", (config_hash(cfg),))
             self.db.execute("INSERT INTO meta VALUES ('hullnav_version', ?)", (version,))
             self.db.execute("INSERT INTO meta VALUES ('created', ?)", (repr(time.time()),))
-            self.db.executemany("INSERT INTO experiments VALUES (?, ?, ?, ?)",
-                                [(e.id, e.key, e.n, canonical(e.as_dict())) for e in experiments])
+            self.db.executemany(
+                "INSERT INTO experiments VALUES (?, ?, ?, ?)",
+                [(e.id, e.key, e.n, canonical(e.as_dict())) for e in experiments],
+            )
 
     # ---- results -------------------------------------------------------------------------
     def transaction(self):
@@ -241,8 +253,7 @@ class Store:
     def write(self, rows) -> None:
         """Insert whole trials' rows in one atomic transaction."""
         with self.transaction():
-            self.db.executemany(
-                f"INSERT OR REPLACE INTO results VALUES ({', '.join('?' * (3 + len(COLUMNS)))})", rows)
+            self.db.executemany(f"INSERT OR REPLACE INTO results VALUES ({', '.join('?' * (3 + len(COLUMNS)))})", rows)
 
     def count(self) -> int:
         return self.db.execute("SELECT COUNT(*) FROM results").fetchone()[0]
@@ -254,14 +265,18 @@ class Store:
     # ---- runs ----------------------------------------------------------------------------
     def start_run(self, executor: str, workers: int, tasks: int) -> int:
         with self.transaction():
-            cur = self.db.execute("INSERT INTO runs (started, executor, workers, tasks, status) VALUES (?,?,?,?,?)",
-                                  (time.time(), executor, workers, tasks, "running"))
+            cur = self.db.execute(
+                "INSERT INTO runs (started, executor, workers, tasks, status) VALUES (?,?,?,?,?)",
+                (time.time(), executor, workers, tasks, "running"),
+            )
         return int(cur.lastrowid)
 
     def update_run(self, run: int, done: int, status: str | None = None) -> None:
         with self.transaction():
-            self.db.execute("UPDATE runs SET finished = ?, done = ?, status = COALESCE(?, status) WHERE run = ?",
-                            (time.time(), done, status, run))
+            self.db.execute(
+                "UPDATE runs SET finished = ?, done = ?, status = COALESCE(?, status) WHERE run = ?",
+                (time.time(), done, status, run),
+            )
 
     def runs(self) -> list[dict]:
         cur = self.db.execute("SELECT * FROM runs ORDER BY run")
@@ -274,7 +289,8 @@ class Store:
         cur = self.db.execute(
             "SELECT r.experiment_id, e.n, r.trial, r.method, "
             + ", ".join(f"r.{c}" for c in COLUMNS)
-            + " FROM results r JOIN experiments e USING (experiment_id) ORDER BY r.experiment_id, r.trial, r.method")
+            + " FROM results r JOIN experiments e USING (experiment_id) ORDER BY r.experiment_id, r.trial, r.method"
+        )
         names = [d[0] for d in cur.description]
         return names, cur.fetchall()
 
@@ -296,8 +312,14 @@ class Store:
             raise ConfigError("Parquet export needs pyarrow: pip install pyarrow (or export CSV)") from None
         names, rows = self.table()
         cols = list(zip(*rows)) if rows else [[] for _ in names]
-        types = {"experiment_id": pa.int64(), "n": pa.int64(), "trial": pa.int64(), "k": pa.int64(),
-                 "n_visible": pa.int64(), "nodes": pa.int64()}
+        types = {
+            "experiment_id": pa.int64(),
+            "n": pa.int64(),
+            "trial": pa.int64(),
+            "k": pa.int64(),
+            "n_visible": pa.int64(),
+            "nodes": pa.int64(),
+        }
         arrays = []
         for name, col in zip(names, cols):
             if name in types:

@@ -134,9 +134,11 @@ def method_seed(trial: int, exp_id: int, root_seed: int, label: str) -> int:
 
 
 #: Selection arguments the built-in trial sets itself (so a method's ``options`` may not).
-_TRIAL_SETS = {"seed": "it is derived per trial and method from the campaign's seed",
-               "time_limit": "set methods.<label>.time_limit instead",
-               "sigma_px": "set camera.sigma_px instead"}
+_TRIAL_SETS = {
+    "seed": "it is derived per trial and method from the campaign's seed",
+    "time_limit": "set methods.<label>.time_limit instead",
+    "sigma_px": "set camera.sigma_px instead",
+}
 
 
 def check_selection_config(cfg: dict) -> None:
@@ -153,8 +155,15 @@ def check_selection_config(cfg: dict) -> None:
             if opt in _TRIAL_SETS:
                 raise ConfigError(f"{key}.options.{opt}: not an option of a campaign method ({_TRIAL_SETS[opt]})")
         try:
-            check_options(m["method"], m["k"], m["criterion"], sigma_px=cfg["camera"]["sigma_px"],
-                          time_limit=m["time_limit"], who=f"{key}.options", **m["options"])
+            check_options(
+                m["method"],
+                m["k"],
+                m["criterion"],
+                sigma_px=cfg["camera"]["sigma_px"],
+                time_limit=m["time_limit"],
+                who=f"{key}.options",
+                **m["options"],
+            )
         except ConfigError:
             raise
         except InvalidInputError as exc:
@@ -185,9 +194,18 @@ def selection_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator) 
             continue
         cand = np.arange(exp["n"], dtype=np.int64) if src is None else chosen[src]
         try:
-            s = select(cam, pose, pts[cand], method=m["method"], k=m["k"], criterion=m["criterion"],
-                       sigma_px=sigma, time_limit=m["time_limit"],
-                       seed=method_seed(trial, exp["id"], cfg["seed"], label), **m["options"])
+            s = select(
+                cam,
+                pose,
+                pts[cand],
+                method=m["method"],
+                k=m["k"],
+                criterion=m["criterion"],
+                sigma_px=sigma,
+                time_limit=m["time_limit"],
+                seed=method_seed(trial, exp["id"], cfg["seed"], label),
+                **m["options"],
+            )
         except HullnavError as exc:
             row.update(status="error", error=f"{type(exc).__name__}: {exc}")
             chosen[label] = None
@@ -198,8 +216,21 @@ def selection_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator) 
         else:
             idx = cand[s.indices]
             chosen[label] = idx
-            row.update(status="ok", k=s.k, n_visible=s.n_visible, pdop=s.pdop, adop=s.adop, gdop=s.gdop,
-                       value=s.value, seconds=s.seconds, lower_bound=s.lower_bound, gap=s.gap, nodes=s.nodes,
-                       search_status=s.status, indices=idx, extra=s.extra or None)
+            row.update(
+                status="ok",
+                k=s.k,
+                n_visible=s.n_visible,
+                pdop=s.pdop,
+                adop=s.adop,
+                gdop=s.gdop,
+                value=s.value,
+                seconds=s.seconds,
+                lower_bound=s.lower_bound,
+                gap=s.gap,
+                nodes=s.nodes,
+                search_status=s.status,
+                indices=idx,
+                extra=s.extra or None,
+            )
         out.append(row)
     return out

@@ -56,7 +56,7 @@ def main(argv: list[str] | None = None) -> int:
         return fail(f"hullnav {args.command}: error: {PLOT_HINT}")
     try:
         return int(args.func(args) or 0)
-    except ModuleNotFoundError as exc:   # a figure drawn where the check above did not expect one
+    except ModuleNotFoundError as exc:  # a figure drawn where the check above did not expect one
         if not (exc.name or "").startswith("matplotlib"):
             raise
         return fail(f"hullnav {args.command}: error: {PLOT_HINT}")
@@ -64,7 +64,7 @@ def main(argv: list[str] | None = None) -> int:
         return fail(f"hullnav {args.command}: error: {exc}")
     except OSError as exc:
         return fail(f"hullnav {args.command}: error: {exc.strerror or exc}: {exc.filename or ''}".rstrip(": "))
-    except sqlite3.Error as exc:   # a store error the campaign layer did not name (it names most)
+    except sqlite3.Error as exc:  # a store error the campaign layer did not name (it names most)
         return fail(f"hullnav {args.command}: error: results store: {type(exc).__name__}: {exc}")
     except MemoryError:
         return fail(f"hullnav {args.command}: error: out of memory (see the input limits in docs/hostile.md)")

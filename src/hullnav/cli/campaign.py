@@ -10,10 +10,13 @@ from .common import CliError
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("campaign", help="run, report and export Monte Carlo campaigns from a TOML config",
-                       description="Monte Carlo campaigns: a grid of experiments (pose x number of points x "
-                                   "methods) x trials, stored in DIR/results.sqlite, resumable, local or on Dask. "
-                                   "See docs/campaigns.md.")
+    p = sub.add_parser(
+        "campaign",
+        help="run, report and export Monte Carlo campaigns from a TOML config",
+        description="Monte Carlo campaigns: a grid of experiments (pose x number of points x "
+        "methods) x trials, stored in DIR/results.sqlite, resumable, local or on Dask. "
+        "See docs/campaigns.md.",
+    )
     cs = p.add_subparsers(dest="action", metavar="ACTION", parser_class=type(p))
     cs.required = True
     r = cs.add_parser("run", help="run (or --resume) a campaign", description="Run a campaign configuration.")
@@ -49,15 +52,25 @@ def _run(args) -> int:
     cfg = load(args.config)
     out = Path(args.out or f"{Path(args.config).stem}-results")
     try:
-        run(cfg, out, resume=args.resume, workers=args.workers, scheduler=args.scheduler, progress=progress_mode(args),
-            commit_seconds=args.commit_seconds)
+        run(
+            cfg,
+            out,
+            resume=args.resume,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            progress=progress_mode(args),
+            commit_seconds=args.commit_seconds,
+        )
     except KeyboardInterrupt:
-        print(f"hullnav campaign: interrupted; continue with `hullnav campaign run {args.config} --out {out} --resume`",
-              file=sys.stderr)
+        print(
+            f"hullnav campaign: interrupted; continue with `hullnav campaign run {args.config} --out {out} --resume`",
+            file=sys.stderr,
+        )
         return 130
     if not args.no_report:
-        from ..report.campaign import generic_report   # matplotlib: imported only once the run is done,
-                                                       # so a refused second writer is refused at once
+        from ..report.campaign import generic_report  # matplotlib: imported only once the run is done,
+
+        # so a refused second writer is refused at once
         generic_report(out)
         if not args.quiet:
             print(f"wrote {out}/report.md and summary.json")

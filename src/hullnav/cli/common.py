@@ -17,11 +17,11 @@ PAPER_ATTITUDE_DEG = (30.0, 10.0, 25.0)
 
 
 #: Input limits of the command line (docs/hostile.md, "Limits").
-MAX_CSV_BYTES = 64 << 20        # POINTS.csv: 64 MiB
-MAX_CSV_ROWS = 1_000_000        # points in POINTS.csv
-MAX_CELL_CHARS = 1000           # characters in one CSV cell
-MAX_LINE_CHARS = 3 * (MAX_CELL_CHARS + 3)   # characters in one line: three quoted cells and commas
-MAX_INT = 2 ** 31 - 1           # integer options (--width, --trials, --workers, ...)
+MAX_CSV_BYTES = 64 << 20  # POINTS.csv: 64 MiB
+MAX_CSV_ROWS = 1_000_000  # points in POINTS.csv
+MAX_CELL_CHARS = 1000  # characters in one CSV cell
+MAX_LINE_CHARS = 3 * (MAX_CELL_CHARS + 3)  # characters in one line: three quoted cells and commas
+MAX_INT = 2**31 - 1  # integer options (--width, --trials, --workers, ...)
 
 
 class CliError(Exception):
@@ -69,7 +69,7 @@ def positive_float(text: str) -> float:
 
 
 def _short(text: str, n: int = 60) -> str:
-    return repr(text if len(text) <= n else text[:n - 3] + "...")
+    return repr(text if len(text) <= n else text[: n - 3] + "...")
 
 
 def positive_int(text: str) -> int:
@@ -90,7 +90,7 @@ def nonneg_int(text: str) -> int:
         v = int(text) if len(text) <= 30 else None
     except ValueError:
         v = None
-    if v is None or not 0 <= v < 2 ** 63:
+    if v is None or not 0 <= v < 2**63:
         raise argparse.ArgumentTypeError(f"expected an integer in 0..2**63-1, got {_short(text)}")
     return v
 
@@ -112,25 +112,56 @@ def index_list(text: str) -> list[int]:
 
 def add_camera_pose_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("camera (default: the paper's Table 1 camera)")
-    g.add_argument("--focal-mm", type=positive_float, default=PAPER_SENSOR["focal_mm"],
-                   help=f"focal length, mm ({PAPER_SENSOR['focal_mm']:g})")
-    g.add_argument("--pixel-um", type=positive_float, default=PAPER_SENSOR["pixel_um"],
-                   help=f"pixel pitch, um ({PAPER_SENSOR['pixel_um']:g})")
-    g.add_argument("--width", type=positive_int, default=PAPER_SENSOR["width"],
-                   help=f"image width, px ({PAPER_SENSOR['width']})")
-    g.add_argument("--height", type=positive_int, default=PAPER_SENSOR["height"],
-                   help=f"image height, px ({PAPER_SENSOR['height']})")
-    g.add_argument("--camera", metavar="FILE", default=None,
-                   help="calibration file (OpenCV FileStorage YAML with camera_matrix, distortion_coefficients, "
-                        "image_width, image_height; or hullnav's JSON form); overrides the sensor options")
-    g.add_argument("--pixels", choices=("centered", "opencv"), default="centered",
-                   help="pixel convention of image coordinates read or printed (centered: from the principal "
-                        "point; opencv: u, v from the top-left corner)")
+    g.add_argument(
+        "--focal-mm",
+        type=positive_float,
+        default=PAPER_SENSOR["focal_mm"],
+        help=f"focal length, mm ({PAPER_SENSOR['focal_mm']:g})",
+    )
+    g.add_argument(
+        "--pixel-um",
+        type=positive_float,
+        default=PAPER_SENSOR["pixel_um"],
+        help=f"pixel pitch, um ({PAPER_SENSOR['pixel_um']:g})",
+    )
+    g.add_argument(
+        "--width", type=positive_int, default=PAPER_SENSOR["width"], help=f"image width, px ({PAPER_SENSOR['width']})"
+    )
+    g.add_argument(
+        "--height",
+        type=positive_int,
+        default=PAPER_SENSOR["height"],
+        help=f"image height, px ({PAPER_SENSOR['height']})",
+    )
+    g.add_argument(
+        "--camera",
+        metavar="FILE",
+        default=None,
+        help="calibration file (OpenCV FileStorage YAML with camera_matrix, distortion_coefficients, "
+        "image_width, image_height; or hullnav's JSON form); overrides the sensor options",
+    )
+    g.add_argument(
+        "--pixels",
+        choices=("centered", "opencv"),
+        default="centered",
+        help="pixel convention of image coordinates read or printed (centered: from the principal "
+        "point; opencv: u, v from the top-left corner)",
+    )
     g = p.add_argument_group("pose (default: the paper's Table 1 pose)")
-    g.add_argument("--position", type=float_list(3, "--position"), default=list(PAPER_POSITION),
-                   metavar="X,Y,Z", help="target origin in the camera frame, m (0.5,1,10)")
-    g.add_argument("--attitude-deg", type=float_list(3, "--attitude-deg"), default=list(PAPER_ATTITUDE_DEG),
-                   metavar="PHI,THETA,PSI", help="the paper's Euler angles, degrees (30,10,25)")
+    g.add_argument(
+        "--position",
+        type=float_list(3, "--position"),
+        default=list(PAPER_POSITION),
+        metavar="X,Y,Z",
+        help="target origin in the camera frame, m (0.5,1,10)",
+    )
+    g.add_argument(
+        "--attitude-deg",
+        type=float_list(3, "--attitude-deg"),
+        default=list(PAPER_ATTITUDE_DEG),
+        metavar="PHI,THETA,PSI",
+        help="the paper's Euler angles, degrees (30,10,25)",
+    )
     p.add_argument("--sigma-px", type=positive_float, default=1.0, help="image noise, px (1)")
 
 
@@ -155,7 +186,7 @@ def read_points(path: str) -> np.ndarray:
     """Read POINTS.csv: header ``x,y,z`` (or ``x,y``: a planar target, z = 0), metres."""
     try:
         with open(path, "rb") as fh:
-            raw = fh.read(MAX_CSV_BYTES + 1)   # bounded: /dev/zero and endless pipes stop here
+            raw = fh.read(MAX_CSV_BYTES + 1)  # bounded: /dev/zero and endless pipes stop here
     except FileNotFoundError:
         raise CliError(f"{path}: no such file") from None
     except IsADirectoryError:
@@ -185,8 +216,10 @@ def read_points(path: str) -> np.ndarray:
             end = text.find("\n", pos)
             end = size if end < 0 else end + 1
             if end - pos > MAX_LINE_CHARS + 2:
-                raise CliError(f"{path}: line {i}: longer than {MAX_LINE_CHARS} characters "
-                               f"(at most 3 cells of {MAX_CELL_CHARS} characters)")
+                raise CliError(
+                    f"{path}: line {i}: longer than {MAX_LINE_CHARS} characters "
+                    f"(at most 3 cells of {MAX_CELL_CHARS} characters)"
+                )
             yield text[pos:end]
             pos = end
 
@@ -237,7 +270,9 @@ def visible_points(cam, pose, pts):
     proj = project(cam, pose, pts)
     behind = np.flatnonzero(proj.status == BEHIND_CAMERA)
     if behind.size:
-        raise CliError(f"{behind.size} point(s) behind the camera (first: row {behind[0]}); check --position/--attitude-deg")
+        raise CliError(
+            f"{behind.size} point(s) behind the camera (first: row {behind[0]}); check --position/--attitude-deg"
+        )
     return proj
 
 

@@ -12,15 +12,28 @@ def add_parser(sub) -> None:
     from ..studies.demo import DemoConfig
 
     d = DemoConfig()
-    p = sub.add_parser("demo", help="image-to-pose demo on a rendered textured plate (needs the vision extra)",
-                       description="Render a textured 1 m plate through the camera model, match ORB/SIFT features "
-                                   "against the flat texture, reject outliers (RANSAC), select, estimate the pose; "
-                                   "writes demo.png and demo.json. Needs: pip install 'hullnav[vision]'.")
+    p = sub.add_parser(
+        "demo",
+        help="image-to-pose demo on a rendered textured plate (needs the vision extra)",
+        description="Render a textured 1 m plate through the camera model, match ORB/SIFT features "
+        "against the flat texture, reject outliers (RANSAC), select, estimate the pose; "
+        "writes demo.png and demo.json. Needs: pip install 'hullnav[vision]'.",
+    )
     p.add_argument("--out", default="out/demo", help="output folder (out/demo)")
-    p.add_argument("--position", type=float_list(3, "--position"), default=list(d.position), metavar="X,Y,Z",
-                   help="plate centre in the camera frame, m (0.2,-0.1,2.5)")
-    p.add_argument("--attitude-deg", type=float_list(3, "--attitude-deg"), default=list(d.attitude_deg),
-                   metavar="PHI,THETA,PSI", help="the paper's Euler angles, degrees (20,-15,10)")
+    p.add_argument(
+        "--position",
+        type=float_list(3, "--position"),
+        default=list(d.position),
+        metavar="X,Y,Z",
+        help="plate centre in the camera frame, m (0.2,-0.1,2.5)",
+    )
+    p.add_argument(
+        "--attitude-deg",
+        type=float_list(3, "--attitude-deg"),
+        default=list(d.attitude_deg),
+        metavar="PHI,THETA,PSI",
+        help="the paper's Euler angles, degrees (20,-15,10)",
+    )
     p.add_argument("--plate-m", type=positive_float, default=d.plate_m, help="plate width, m (1)")
     from ..image.vision import TEXTURES
 
@@ -42,9 +55,17 @@ def run(args) -> int:
         raise CliError(f"--method: unknown method {args.method!r}; choose from {', '.join(sorted(methods()))}")
     if args.position[2] <= 0:
         raise CliError("--position: the plate must be in front of the camera (z > 0)")
-    cfg = DemoConfig(position=tuple(args.position), attitude_deg=tuple(args.attitude_deg), plate_m=args.plate_m,
-                     texture=args.texture, detector=args.detector, method=args.method, k=args.k,
-                     threshold_px=args.threshold_px, seed=args.seed)
+    cfg = DemoConfig(
+        position=tuple(args.position),
+        attitude_deg=tuple(args.attitude_deg),
+        plate_m=args.plate_m,
+        texture=args.texture,
+        detector=args.detector,
+        method=args.method,
+        k=args.k,
+        threshold_px=args.threshold_px,
+        seed=args.seed,
+    )
     summary, arrays = run_demo(cfg)
     from ..report.pipeline import demo_figure
 
@@ -56,18 +77,34 @@ def run(args) -> int:
         print(json.dumps(summary))
     else:
         t, e = summary["true"], summary["estimated"]
-        print(f"features {summary['n_features']}, inliers {summary['n_inliers']}, selected {summary['n_selected']} "
-              f"({summary['method']}); PDOP {summary['dop']['pdop']:.4g} m/px, ADOP {summary['dop']['adop']:.4g} rad/px")
-        print("true      position " + ", ".join(f"{v:.4f}" for v in t["position"]) + " m   attitude "
-              + ", ".join(f"{v:.3f}" for v in t["attitude_deg"]) + " deg")
-        print("estimated position " + ", ".join(f"{v:.4f}" for v in e["position"]) + " m   attitude "
-              + ", ".join(f"{v:.3f}" for v in e["attitude_deg"]) + " deg")
-        print(f"error     {summary['position_error_m']:.4f} m, {summary['attitude_error_deg']:.3f} deg "
-              f"(all {summary['n_inliers']} inliers: {summary['position_error_all_inliers_m']:.4f} m, "
-              f"{summary['attitude_error_all_inliers_deg']:.3f} deg)")
-        print(f"predicted {summary['predicted_position_sigma_m']:.4f} m, {summary['predicted_attitude_sigma_deg']:.3f} deg "
-              f"(σ·PDOP, σ·ADOP at σ = {summary['sigma_px']:.3g} px; all inliers: "
-              f"{summary['predicted_position_sigma_all_inliers_m']:.4f} m, "
-              f"{summary['predicted_attitude_sigma_all_inliers_deg']:.3f} deg)")
+        print(
+            f"features {summary['n_features']}, inliers {summary['n_inliers']}, selected {summary['n_selected']} "
+            f"({summary['method']}); PDOP {summary['dop']['pdop']:.4g} m/px, ADOP {summary['dop']['adop']:.4g} rad/px"
+        )
+        print(
+            "true      position "
+            + ", ".join(f"{v:.4f}" for v in t["position"])
+            + " m   attitude "
+            + ", ".join(f"{v:.3f}" for v in t["attitude_deg"])
+            + " deg"
+        )
+        print(
+            "estimated position "
+            + ", ".join(f"{v:.4f}" for v in e["position"])
+            + " m   attitude "
+            + ", ".join(f"{v:.3f}" for v in e["attitude_deg"])
+            + " deg"
+        )
+        print(
+            f"error     {summary['position_error_m']:.4f} m, {summary['attitude_error_deg']:.3f} deg "
+            f"(all {summary['n_inliers']} inliers: {summary['position_error_all_inliers_m']:.4f} m, "
+            f"{summary['attitude_error_all_inliers_deg']:.3f} deg)"
+        )
+        print(
+            f"predicted {summary['predicted_position_sigma_m']:.4f} m, {summary['predicted_attitude_sigma_deg']:.3f} deg "
+            f"(σ·PDOP, σ·ADOP at σ = {summary['sigma_px']:.3g} px; all inliers: "
+            f"{summary['predicted_position_sigma_all_inliers_m']:.4f} m, "
+            f"{summary['predicted_attitude_sigma_all_inliers_deg']:.3f} deg)"
+        )
         print(f"wrote {out}/demo.png and {out}/demo.json")
     return 0

@@ -6,13 +6,24 @@ import json
 
 import numpy as np
 
-from .common import print_dop_lines, CliError, add_camera_pose_options, camera_pose, index_list, read_points, visible_points
+from .common import (
+    print_dop_lines,
+    CliError,
+    add_camera_pose_options,
+    camera_pose,
+    index_list,
+    read_points,
+    visible_points,
+)
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("dop", help="DOP of a feature-point set",
-                       description="PDOP (m/px), ADOP (rad/px) and GDOP of a feature-point set. Points "
-                                   "outside the image are left out and counted; points behind the camera are an error.")
+    p = sub.add_parser(
+        "dop",
+        help="DOP of a feature-point set",
+        description="PDOP (m/px), ADOP (rad/px) and GDOP of a feature-point set. Points "
+        "outside the image are left out and counted; points behind the camera are an error.",
+    )
     p.add_argument("points", metavar="POINTS.csv", help="target-frame points, header x,y,z or x,y (metres)")
     p.add_argument("--subset", type=index_list, metavar="I,J,...", help="0-based rows of POINTS.csv to use")
     add_camera_pose_options(p)
@@ -60,6 +71,8 @@ def run(args) -> int:
     else:
         print(f"points   {res['n_points']} ({res['n_visible']} visible, {res['n_used']} used)")
         print_dop_lines(d)
-        print(f"sigma    {args.sigma_px:g} px -> position {d.position_sigma:.6g} m, "
-              f"attitude {np.degrees(d.attitude_sigma):.6g} deg (1-sigma, trace)")
+        print(
+            f"sigma    {args.sigma_px:g} px -> position {d.position_sigma:.6g} m, "
+            f"attitude {np.degrees(d.attitude_sigma):.6g} deg (1-sigma, trace)"
+        )
     return 0

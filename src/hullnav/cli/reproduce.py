@@ -12,10 +12,12 @@ from .common import CliError, nonneg_int, positive_int
 
 def add_parser(sub) -> None:
     p = sub.add_parser(
-        "reproduce", help="rerun the paper's Monte Carlo study: figures 5-11, report.md, summary.json",
+        "reproduce",
+        help="rerun the paper's Monte Carlo study: figures 5-11, report.md, summary.json",
         description="Run Ning, Zhang & Wang (2019)'s Monte Carlo study (Table 1 camera, random points on a "
-                    "1 m x 1 m target, 300 trials per point count) as a resumable campaign and write "
-                    "fig5.png ... fig11.png, report.md, summary.json and results.sqlite into --out.")
+        "1 m x 1 m target, 300 trials per point count) as a resumable campaign and write "
+        "fig5.png ... fig11.png, report.md, summary.json and results.sqlite into --out.",
+    )
     p.add_argument("--quick", action="store_true", help="30 trials and coarser sweeps (a few minutes on 2 cores)")
     p.add_argument("--trials", type=positive_int, metavar="N", help="trials per experiment (default 300; --quick 30)")
     p.add_argument("--seed", type=nonneg_int, default=2019, metavar="S", help="root seed (2019)")
@@ -36,22 +38,34 @@ def run(args) -> int:
     cfg = paper.study_config(quick=args.quick, trials=args.trials, seed=args.seed)
     mode = progress_mode(args)
     try:
-        info = run_campaign(cfg, out, resume=args.resume, workers=args.workers, scheduler=args.scheduler,
-                            progress=mode, commit_seconds=args.commit_seconds)
+        info = run_campaign(
+            cfg,
+            out,
+            resume=args.resume,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            progress=mode,
+            commit_seconds=args.commit_seconds,
+        )
     except KeyboardInterrupt:
-        print(f"hullnav reproduce: interrupted; the finished trials are stored — continue with "
-              f"`hullnav reproduce{' --quick' if args.quick else ''} --out {out} --resume`", file=sys.stderr)
+        print(
+            f"hullnav reproduce: interrupted; the finished trials are stored — continue with "
+            f"`hullnav reproduce{' --quick' if args.quick else ''} --out {out} --resume`",
+            file=sys.stderr,
+        )
         return 130
     (out / "config.json").write_text(json.dumps(cfg, indent=1) + "\n")
     with Store(out, create=False) as st:
         res = Results(st)
-    from ..report.paper import paper_report   # matplotlib: only after the run (a refused writer stays quick)
+    from ..report.paper import paper_report  # matplotlib: only after the run (a refused writer stays quick)
 
     s = paper_report(res, out)
     if mode != "quiet":
         zp, za = s["zeta_p"], s["zeta_a"]
-        fr = lambda z: " / ".join("–" if z[n]["frac_below_1.1"] is None else f"{100 * z[n]['frac_below_1.1']:.0f}%"  # noqa: E731
-                                  for n in z)
+        fr = lambda z: " / ".join(
+            "–" if z[n]["frac_below_1.1"] is None else f"{100 * z[n]['frac_below_1.1']:.0f}%"  # noqa: E731
+            for n in z
+        )
         print(f"share of zeta < 1.1 at n = {', '.join(zp)}: zeta_p {fr(zp)}, zeta_A {fr(za)} (paper: about 80%)")
         print(f"wrote {out}/report.md, summary.json, fig5.png ... fig11.png ({info['wall_seconds']:.0f} s this run)")
     return 0

@@ -7,7 +7,17 @@ import math
 
 import numpy as np
 
-from .common import print_dop_lines, CliError, add_camera_pose_options, camera_pose, nonneg_int, positive_float, positive_int, read_points, visible_points
+from .common import (
+    print_dop_lines,
+    CliError,
+    add_camera_pose_options,
+    camera_pose,
+    nonneg_int,
+    positive_float,
+    positive_int,
+    read_points,
+    visible_points,
+)
 
 
 def _method_names() -> list[str]:
@@ -18,20 +28,33 @@ def _method_names() -> list[str]:
 
 def add_parser(sub) -> None:
     names = _method_names()
-    p = sub.add_parser("select", help="select feature points (the paper's convex hull, and other methods)",
-                       description="Select k of the visible feature points with a method and print the subset's "
-                                   "PDOP (m/px), ADOP (rad/px) and GDOP. Points outside the image are never selected; "
-                                   "points behind the camera are an error.")
+    p = sub.add_parser(
+        "select",
+        help="select feature points (the paper's convex hull, and other methods)",
+        description="Select k of the visible feature points with a method and print the subset's "
+        "PDOP (m/px), ADOP (rad/px) and GDOP. Points outside the image are never selected; "
+        "points behind the camera are an error.",
+    )
     p.add_argument("points", metavar="POINTS.csv", help="target-frame points, header x,y,z or x,y (metres)")
-    p.add_argument("--method", default="hull", metavar="METHOD",
-                   help=f"selection method: {', '.join(names)} (default hull)")
-    p.add_argument("--k", type=positive_int, default=None,
-                   help="subset size (default: the number of convex hull vertices of the visible points)")
-    p.add_argument("--criterion", default="pdop", choices=["pdop", "adop", "gdop", "logdet"],
-                   help="what the optimising methods minimise (pdop)")
+    p.add_argument(
+        "--method", default="hull", metavar="METHOD", help=f"selection method: {', '.join(names)} (default hull)"
+    )
+    p.add_argument(
+        "--k",
+        type=positive_int,
+        default=None,
+        help="subset size (default: the number of convex hull vertices of the visible points)",
+    )
+    p.add_argument(
+        "--criterion",
+        default="pdop",
+        choices=["pdop", "adop", "gdop", "logdet"],
+        help="what the optimising methods minimise (pdop)",
+    )
     p.add_argument("--certify", action="store_true", help="also compute a proven lower bound and the gap")
-    p.add_argument("--time-limit", type=positive_float, default=None, metavar="S",
-                   help="time limit for search methods, seconds")
+    p.add_argument(
+        "--time-limit", type=positive_float, default=None, metavar="S", help="time limit for search methods, seconds"
+    )
     p.add_argument("--seed", type=nonneg_int, default=None, help="seed for randomised methods (0..2**63-1)")
     add_camera_pose_options(p)
     p.add_argument("--json", action="store_true", help="print one JSON object")
@@ -52,8 +75,18 @@ def run(args) -> int:
     cam, pose = camera_pose(args)
     proj = visible_points(cam, pose, pts)
     vis = proj.visible_indices
-    sel = select(cam, pose, pts, method=args.method, k=args.k, criterion=args.criterion, sigma_px=args.sigma_px,
-                 certify=args.certify, time_limit=args.time_limit, seed=args.seed)
+    sel = select(
+        cam,
+        pose,
+        pts,
+        method=args.method,
+        k=args.k,
+        criterion=args.criterion,
+        sigma_px=args.sigma_px,
+        certify=args.certify,
+        time_limit=args.time_limit,
+        seed=args.seed,
+    )
     hull = vis[convex_hull(proj.xy[vis])] if vis.size else np.zeros(0, dtype=np.int64)
     res = sel.as_dict()
     res["hull"] = [int(i) for i in hull]
@@ -63,8 +96,10 @@ def run(args) -> int:
     if args.plot:
         from ..report.hull import image_plane
 
-        title = (f"{args.method}: k = {sel.k} of {sel.n_visible} visible ({sel.n_points} points)\n"
-                 f"PDOP {sel.pdop:.4g} m/px   ADOP {sel.adop:.4g} rad/px   GDOP {sel.gdop:.4g}")
+        title = (
+            f"{args.method}: k = {sel.k} of {sel.n_visible} visible ({sel.n_points} points)\n"
+            f"PDOP {sel.pdop:.4g} m/px   ADOP {sel.adop:.4g} rad/px   GDOP {sel.gdop:.4g}"
+        )
         try:
             res["plot"] = image_plane(args.plot, cam, proj.xy, proj.visible, hull, sel.indices, title)
         except (OSError, ValueError) as exc:

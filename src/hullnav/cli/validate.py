@@ -11,17 +11,20 @@ from ._campaign_opts import add_exec_options, progress_mode
 from .common import CliError, float_list, positive_float, positive_int
 
 SCENARIOS = {
-    "paper": ((0.5, 1.0, 10.0), (30.0, 10.0, 25.0)),   # Table 1
-    "fig8": ((1.0, 1.0, 5.0), (10.0, 10.0, 10.0)),     # the pose of the paper's figs. 8-9
+    "paper": ((0.5, 1.0, 10.0), (30.0, 10.0, 25.0)),  # Table 1
+    "fig8": ((1.0, 1.0, 5.0), (10.0, 10.0, 10.0)),  # the pose of the paper's figs. 8-9
 }
 
 
 def add_parser(sub) -> None:
-    p = sub.add_parser("validate", help="Monte Carlo: measured pose error vs sigma*DOP",
-                       description="Select with each method, add Gaussian pixel noise, estimate the pose and compare the "
-                                   "error with the DOP prediction; sweeps noise, range and target depth. Runs as a "
-                                   "resumable campaign (results.sqlite in --out; --resume, --workers, --scheduler) and "
-                                   "writes summary.json and the figures.")
+    p = sub.add_parser(
+        "validate",
+        help="Monte Carlo: measured pose error vs sigma*DOP",
+        description="Select with each method, add Gaussian pixel noise, estimate the pose and compare the "
+        "error with the DOP prediction; sweeps noise, range and target depth. Runs as a "
+        "resumable campaign (results.sqlite in --out; --resume, --workers, --scheduler) and "
+        "writes summary.json and the figures.",
+    )
     p.add_argument("--scenario", choices=sorted(SCENARIOS), default="paper", help="base pose (default: paper Table 1)")
     p.add_argument("--position", type=float_list(3, "--position"), metavar="X,Y,Z", help="override the position, m")
     p.add_argument("--attitude-deg", type=float_list(3, "--attitude-deg"), metavar="PHI,THETA,PSI")
@@ -29,12 +32,16 @@ def add_parser(sub) -> None:
     p.add_argument("--sigma-px", type=positive_float, default=0.5, help="image noise, px (0.5)")
     p.add_argument("--trials", type=positive_int, default=5000, help="trials of the main experiment (5000)")
     p.add_argument("--sweep-trials", type=positive_int, default=500, help="trials per sweep point (500)")
-    p.add_argument("--methods", default="hull,exchange,exchange:gdop,all",
-                   help="comma-separated selection methods, each optionally METHOD:CRITERION "
-                        "(default hull,exchange,exchange:gdop,all)")
+    p.add_argument(
+        "--methods",
+        default="hull,exchange,exchange:gdop,all",
+        help="comma-separated selection methods, each optionally METHOD:CRITERION "
+        "(default hull,exchange,exchange:gdop,all)",
+    )
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", default="out/validate", help="output folder (out/validate): results.sqlite, "
-                                                         "summary.json, figures")
+    p.add_argument(
+        "--out", default="out/validate", help="output folder (out/validate): results.sqlite, summary.json, figures"
+    )
     add_exec_options(p)
     p.set_defaults(func=run)
 
@@ -43,8 +50,12 @@ def run(args) -> int:
     from ..studies.validate import Scenario, validate
 
     pos, att = SCENARIOS[args.scenario]
-    sc = Scenario(position=tuple(args.position or pos), attitude_deg=tuple(args.attitude_deg or att),
-                  n_points=args.points, sigma_px=args.sigma_px)
+    sc = Scenario(
+        position=tuple(args.position or pos),
+        attitude_deg=tuple(args.attitude_deg or att),
+        n_points=args.points,
+        sigma_px=args.sigma_px,
+    )
     if args.points < 4:
         raise CliError("--points must be at least 4")
     if args.seed < 0:
@@ -55,12 +66,25 @@ def run(args) -> int:
     out = Path(args.out)
     t0 = time.perf_counter()
     try:
-        res = validate(sc, methods, trials=args.trials, seed=args.seed, sweep_trials=args.sweep_trials, out=out,
-                       resume=args.resume, workers=args.workers, scheduler=args.scheduler,
-                       progress=progress_mode(args), commit_seconds=args.commit_seconds)
+        res = validate(
+            sc,
+            methods,
+            trials=args.trials,
+            seed=args.seed,
+            sweep_trials=args.sweep_trials,
+            out=out,
+            resume=args.resume,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            progress=progress_mode(args),
+            commit_seconds=args.commit_seconds,
+        )
     except KeyboardInterrupt:
-        print(f"hullnav validate: interrupted; the finished trials are stored in {out}/results.sqlite — "
-              "continue with the same arguments and --resume", file=sys.stderr)
+        print(
+            f"hullnav validate: interrupted; the finished trials are stored in {out}/results.sqlite — "
+            "continue with the same arguments and --resume",
+            file=sys.stderr,
+        )
         return 130
     res["timing"]["total_seconds"] = time.perf_counter() - t0
     from ..report.validation import figures
@@ -69,9 +93,13 @@ def run(args) -> int:
     res["figures"] = figures(res, out)
     (out / "summary.json").write_text(json.dumps(res, indent=1))
     if not args.quiet:
-        print(f"{'method':14s} {'k':>5s} {'pos meas/pred':>14s} {'att meas/pred':>14s} {'outliers':>8s}  (tracking start)")
+        print(
+            f"{'method':14s} {'k':>5s} {'pos meas/pred':>14s} {'att meas/pred':>14s} {'outliers':>8s}  (tracking start)"
+        )
         for m in res["methods"]:
             s = res["main"]["truth"][m]
-            print(f"{m:14s} {s['mean_k']:5.1f} {s['position_ratio']:14.3f} {s['attitude_ratio']:14.3f} {s['outliers']:8d}")
+            print(
+                f"{m:14s} {s['mean_k']:5.1f} {s['position_ratio']:14.3f} {s['attitude_ratio']:14.3f} {s['outliers']:8d}"
+            )
         print(f"wrote {out}/summary.json and {len(res['figures'])} figures")
     return 0

@@ -15,11 +15,13 @@ def euler_paper(phi: float, theta: float, psi: float) -> np.ndarray:
     cf, sf = np.cos(phi), np.sin(phi)
     ct, st = np.cos(theta), np.sin(theta)
     cp, sp = np.cos(psi), np.sin(psi)
-    return np.array([
-        [ct * cp, ct * sp, -st],
-        [-cf * sp + sf * st * cp, cf * cp + sf * st * sp, sf * ct],
-        [sf * sp + cf * st * cp, -sf * cp + cf * st * sp, cf * ct],
-    ])
+    return np.array(
+        [
+            [ct * cp, ct * sp, -st],
+            [-cf * sp + sf * st * cp, cf * cp + sf * st * sp, sf * ct],
+            [sf * sp + cf * st * cp, -sf * cp + cf * st * sp, cf * ct],
+        ]
+    )
 
 
 def camera_points(R, t, pts):
@@ -44,12 +46,16 @@ def jacobian_paper_partials(f, angles, t, pts):
     s = camera_points(R, t, pts)
     xc, yc, zc = s[:, 0], s[:, 1], s[:, 2]
     dxc = [np.zeros_like(x), -st * cp * x - st * sp * y - ct * z, -ct * sp * x + ct * cp * y]
-    dyc = [sf * (sp * x - cp * y) + cf * (st * (cp * x + sp * y) + ct * z),
-           sf * (ct * (cp * x + sp * y) - st * z),          # paper: typo (missing cos(theta), sin(phi))
-           -cf * (cp * x + sp * y) + sf * st * (-sp * x + cp * y)]  # paper labels it d y_c / d phi
-    dzc = [cf * (sp * x - cp * y) - sf * (st * (cp * x + sp * y) + ct * z),
-           cf * (ct * (cp * x + sp * y) - st * z),          # paper: same typo as d y_c / d theta
-           sf * (cp * x + sp * y) + cf * st * (-sp * x + cp * y)]   # paper labels it d z_c / d phi
+    dyc = [
+        sf * (sp * x - cp * y) + cf * (st * (cp * x + sp * y) + ct * z),
+        sf * (ct * (cp * x + sp * y) - st * z),  # paper: typo (missing cos(theta), sin(phi))
+        -cf * (cp * x + sp * y) + sf * st * (-sp * x + cp * y),
+    ]  # paper labels it d y_c / d phi
+    dzc = [
+        cf * (sp * x - cp * y) - sf * (st * (cp * x + sp * y) + ct * z),
+        cf * (ct * (cp * x + sp * y) - st * z),  # paper: same typo as d y_c / d theta
+        sf * (cp * x + sp * y) + cf * st * (-sp * x + cp * y),
+    ]  # paper labels it d z_c / d phi
     m = len(pts)
     H = np.zeros((m, 2, 6))
     g = f / zc**2

@@ -90,7 +90,7 @@ def _parse_opencv_yaml(text: str, where: str) -> dict:
             continue
         key, rest = m.group(1), m.group(2).strip()
         if rest.startswith("!!opencv-matrix") or (rest == "" and i < len(lines) and "rows" in lines[i]):
-            body = rest[len("!!opencv-matrix"):] if rest.startswith("!!opencv-matrix") else ""
+            body = rest[len("!!opencv-matrix") :] if rest.startswith("!!opencv-matrix") else ""
             # gather the node: flow style {...} or indented block lines
             while i < len(lines) and (lines[i].startswith((" ", "\t")) or body.count("[") > body.count("]")):
                 body += "\n" + lines[i]
@@ -159,8 +159,7 @@ def read_camera(path) -> Camera:
 def _yaml_matrix(name: str, a: np.ndarray) -> str:
     a = np.atleast_2d(a)
     data = ", ".join(repr(float(v)) for v in a.ravel())
-    return (f"{name}: !!opencv-matrix\n   rows: {a.shape[0]}\n   cols: {a.shape[1]}\n   dt: d\n"
-            f"   data: [ {data} ]\n")
+    return f"{name}: !!opencv-matrix\n   rows: {a.shape[0]}\n   cols: {a.shape[1]}\n   dt: d\n   data: [ {data} ]\n"
 
 
 def write_camera(camera: Camera, path, format: str | None = None) -> None:
@@ -190,9 +189,11 @@ def write_camera(camera: Camera, path, format: str | None = None) -> None:
     if fmt == "json":
         text = json.dumps(camera_to_dict(camera), indent=2) + "\n"
     else:
-        text = ("%YAML:1.0\n---\n" + f"image_width: {int(w) if float(w).is_integer() else w}\n"
-                f"image_height: {int(h) if float(h).is_integer() else h}\n"
-                + _yaml_matrix("camera_matrix", np.asarray(K))
-                + _yaml_matrix("distortion_coefficients", np.asarray(dist).reshape(1, -1)))
+        text = (
+            "%YAML:1.0\n---\n" + f"image_width: {int(w) if float(w).is_integer() else w}\n"
+            f"image_height: {int(h) if float(h).is_integer() else h}\n"
+            + _yaml_matrix("camera_matrix", np.asarray(K))
+            + _yaml_matrix("distortion_coefficients", np.asarray(dist).reshape(1, -1))
+        )
     with open(path, "w", encoding="utf-8") as fh:
         fh.write(text)

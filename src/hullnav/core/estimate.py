@@ -25,6 +25,7 @@ class PoorFitWarning(UserWarning):
     text is the estimate's ``warning``.
     """
 
+
 PoseEstimate = _core.PoseEstimate
 
 #: Levenberg-Marquardt iterations at most (a solve converges in well under 100).
@@ -45,9 +46,19 @@ def check_correspondences(camera, points, image_xy, pixels: str = "centered") ->
     return pts, to_centered(camera, xy, pixels)
 
 
-def estimate_pose(camera: Camera, points, image_xy, initial: Pose | None = None, sigma_px=1.0, *,
-                  attitude: str = "euler", both: bool = False, max_iterations: int = 50,
-                  pixels: str = "centered", warn: bool = True):
+def estimate_pose(
+    camera: Camera,
+    points,
+    image_xy,
+    initial: Pose | None = None,
+    sigma_px=1.0,
+    *,
+    attitude: str = "euler",
+    both: bool = False,
+    max_iterations: int = 50,
+    pixels: str = "centered",
+    warn: bool = True,
+):
     """Estimate the pose from target points and their image points (Levenberg-Marquardt).
 
     Without `initial` the best of several starts is refined (homography or DLT, the planar mirror,
@@ -108,8 +119,11 @@ def estimate_pose(camera: Camera, points, image_xy, initial: Pose | None = None,
     pts, xy = check_correspondences(camera, points, image_xy, pixels)
     if initial is not None and not isinstance(initial, Pose):
         raise InvalidInputError(f"initial must be a hullnav.Pose or None, got {type(initial).__name__}")
-    if isinstance(max_iterations, (bool, np.bool_)) or not isinstance(max_iterations, (int, np.integer)) \
-            or not 1 <= max_iterations <= MAX_ITERATIONS:
+    if (
+        isinstance(max_iterations, (bool, np.bool_))
+        or not isinstance(max_iterations, (int, np.integer))
+        or not 1 <= max_iterations <= MAX_ITERATIONS
+    ):
         raise InvalidInputError(f"max_iterations must be an integer in 1..{MAX_ITERATIONS}, got {max_iterations!r}")
     s, sa = _sigma(sigma_px, len(pts))
     res = _core.estimate_pose(camera, pts, xy, initial, s, sa, _attitude(attitude), both, int(max_iterations))

@@ -17,6 +17,7 @@ HULL_METHODS = ("monotone", "graham", "chan")
 #: (src/bindings/bind_hull.cpp) so that a ten-point hull costs well under a microsecond per call.
 convex_hull = _core.convex_hull
 
+
 def orient2d(a, b, c) -> int:
     """Exact sign of the orientation of points a, b, c: +1 counter-clockwise, -1 clockwise, 0."""
     return _core.orient2d(float(a[0]), float(a[1]), float(b[0]), float(b[1]), float(c[0]), float(c[1]))

@@ -77,19 +77,25 @@ def real_array(values, name: str) -> np.ndarray:
             raise InvalidInputError(f"{name}: not a numeric array ({exc})") from None
     kind = a.dtype.kind
     if kind == "c":
-        raise InvalidInputError(f"{name}: complex values are not accepted (dtype {a.dtype}); "
-                                "pass real coordinates (e.g. .real) explicitly")
+        raise InvalidInputError(
+            f"{name}: complex values are not accepted (dtype {a.dtype}); pass real coordinates (e.g. .real) explicitly"
+        )
     if kind not in "fiu":
         raise InvalidInputError(f"{name}: expected real numbers, got an array of dtype {a.dtype}")
     if a.dtype.itemsize > 8:
         raise InvalidInputError(f"{name}: dtype {a.dtype} would lose precision as float64; convert it explicitly")
-    return np.ascontiguousarray(a, dtype=np.float64)   # native byte order, C order
+    return np.ascontiguousarray(a, dtype=np.float64)  # native byte order, C order
 
 
 def as_points(points, name: str = "points") -> np.ndarray:
     """Target-frame points as a C-contiguous float64 (m, 3) array; (m, 2) means z = 0."""
-    if type(points) is np.ndarray and points.dtype == np.float64 and points.ndim == 2 \
-            and points.shape[1] == 3 and points.flags.c_contiguous:
+    if (
+        type(points) is np.ndarray
+        and points.dtype == np.float64
+        and points.ndim == 2
+        and points.shape[1] == 3
+        and points.flags.c_contiguous
+    ):
         return points  # fast path (native float64 only: '>f8' != float64); finiteness is checked in the core
     a = real_array(points, name)
     if a.ndim != 2 or a.shape[1] not in (2, 3):
@@ -105,9 +111,7 @@ def _attitude(attitude: str) -> int:
     try:
         return ATTITUDES[attitude]
     except (KeyError, TypeError):
-        raise InvalidInputError(
-            f"attitude must be one of {sorted(ATTITUDES)}, got {attitude!r}"
-        ) from None
+        raise InvalidInputError(f"attitude must be one of {sorted(ATTITUDES)}, got {attitude!r}") from None
 
 
 def _check(camera, pose) -> None:
@@ -137,8 +141,9 @@ def _sigma(sigma_px, m: int):
     bad = ~((a >= SIGMA_MIN) & (a <= SIGMA_MAX))
     if bad.any():
         i = int(np.flatnonzero(bad)[0])
-        raise InvalidInputError(f"sigma_px: every value must be finite and in [{SIGMA_MIN:g}, {SIGMA_MAX:g}] px, "
-                                f"got {a[i]} at index {i}")
+        raise InvalidInputError(
+            f"sigma_px: every value must be finite and in [{SIGMA_MIN:g}, {SIGMA_MAX:g}] px, got {a[i]} at index {i}"
+        )
     return 1.0, a
 
 
@@ -216,8 +221,7 @@ def project(camera: Camera, pose: Pose, points, *, pixels: str = "centered") -> 
     return Projection(xy=from_centered(camera, xy, pixels), status=status)
 
 
-def jacobian(camera: Camera, pose: Pose, points, *, attitude: str = "euler",
-             only_visible: bool = False) -> np.ndarray:
+def jacobian(camera: Camera, pose: Pose, points, *, attitude: str = "euler", only_visible: bool = False) -> np.ndarray:
     """Analytic Jacobian of the image coordinates with respect to (t_x, t_y, t_z, a1, a2, a3).
 
     Parameters
@@ -261,12 +265,22 @@ def jacobian(camera: Camera, pose: Pose, points, *, attitude: str = "euler",
     if np.any(status == OUTSIDE_IMAGE):
         raise VisibilityError(
             f"points are outside the image: {np.flatnonzero(status == OUTSIDE_IMAGE)[:8].tolist()}"
-            " (pass only_visible=True to leave them out)")
+            " (pass only_visible=True to leave them out)"
+        )
     return H
 
 
-def dop(camera: Camera, pose: Pose, points, subset=None, sigma_px=1.0, *,
-        attitude: str = "euler", only_visible: bool = False, errors: str = "raise"):
+def dop(
+    camera: Camera,
+    pose: Pose,
+    points,
+    subset=None,
+    sigma_px=1.0,
+    *,
+    attitude: str = "euler",
+    only_visible: bool = False,
+    errors: str = "raise",
+):
     """Dilution of precision of a point set, or of a batch of subsets.
 
     Parameters

@@ -33,13 +33,25 @@ CRITERIA = ("pdop", "adop", "gdop", "logdet")
 
 # The names a keyword may use for an enum value; each enum member stands for itself too.
 _METHOD = {
-    "hull": Method.hull, "chan": Method.chan, "max-area": Method.max_area, "greedy": Method.greedy,
-    "exchange": Method.exchange, "relaxation": Method.relaxation, "optimal": Method.optimal,
-    "brute-force": Method.brute_force, "random": Method.random, "all": Method.all,
+    "hull": Method.hull,
+    "chan": Method.chan,
+    "max-area": Method.max_area,
+    "greedy": Method.greedy,
+    "exchange": Method.exchange,
+    "relaxation": Method.relaxation,
+    "optimal": Method.optimal,
+    "brute-force": Method.brute_force,
+    "random": Method.random,
+    "all": Method.all,
 }
 _CRIT = {"pdop": Criterion.pdop, "adop": Criterion.adop, "gdop": Criterion.gdop, "logdet": Criterion.logdet}
-_START = {"auto": ExchangeStart.auto, "hull": ExchangeStart.hull, "forward": ExchangeStart.forward,
-          "backward": ExchangeStart.backward, "greedy": ExchangeStart.backward}
+_START = {
+    "auto": ExchangeStart.auto,
+    "hull": ExchangeStart.hull,
+    "forward": ExchangeStart.forward,
+    "backward": ExchangeStart.backward,
+    "greedy": ExchangeStart.backward,
+}
 _ATT = {"euler": Attitude.euler, "rotvec": Attitude.rotvec}
 _DIRECTION = {"backward": -1, "forward": 1}
 for _table in (_METHOD, _CRIT, _START, _ATT):
@@ -62,8 +74,9 @@ _DOCS = {
 #: {option: (what it does, the methods that read it)}: the SelectSettings fields, from the binding.
 _OPTION_TABLE = SelectSettings.options()
 #: The options every method reads (besides method, k and criterion).
-COMMON_OPTIONS = tuple(n for n, (_, ms) in _OPTION_TABLE.items()
-                       if len(ms) == len(_DOCS) and n not in ("method", "k", "criterion"))
+COMMON_OPTIONS = tuple(
+    n for n, (_, ms) in _OPTION_TABLE.items() if len(ms) == len(_DOCS) and n not in ("method", "k", "criterion")
+)
 #: Every keyword option of :func:`select` (the SelectSettings fields but method, k and criterion).
 OPTIONS = tuple(n for n in _OPTION_TABLE if n not in ("method", "k", "criterion"))
 _OPTION_SET = frozenset(OPTIONS)
@@ -129,14 +142,14 @@ def _bad(name: str, value) -> InvalidInputError:
 def _enum(table: dict, value, name: str):
     try:
         r = table.get(value)
-    except TypeError:   # unhashable
+    except TypeError:  # unhashable
         r = None
     if r is None:
         raise _bad(name, value)
     return r
 
 
-_K_MAX = 1 << 62   # beyond any point count: a larger k becomes this (the engine says it exceeds them, or clamps)
+_K_MAX = 1 << 62  # beyond any point count: a larger k becomes this (the engine says it exceeds them, or clamps)
 _RANDOM = frozenset(n for n, v in _METHOD.items() if v is Method.random)
 
 
@@ -154,7 +167,7 @@ def _direction(v):
 
 def _time_limit(v):
     if v is not None and isinstance(v, (float, np.floating)) and v == float("inf"):
-        raise _bad("time_limit", v)   # None is the one way to say "no limit"
+        raise _bad("time_limit", v)  # None is the one way to say "no limit"
     return v
 
 
@@ -165,12 +178,12 @@ _CONVERT = {
     "start": lambda v: _enum(_START, v, "start"),
     "attitude": lambda v: _enum(_ATT, v, "attitude"),
     "direction": _direction,
-    "threads": lambda v: 0 if v is None else v,                       # None: all cores
-    "max_nodes": lambda v: _DEFAULTS.max_nodes if v is None else v,   # None: the default
-    "max_iter": lambda v: 0 if v is None else v,                      # None: automatic
+    "threads": lambda v: 0 if v is None else v,  # None: all cores
+    "max_nodes": lambda v: _DEFAULTS.max_nodes if v is None else v,  # None: the default
+    "max_iter": lambda v: 0 if v is None else v,  # None: automatic
     "hull_tol_px": lambda v: _DEFAULTS.hull_tol_px if v is None else v,
-    "time_limit": _time_limit,                                        # None: no limit (the one spelling)
-    "seed": lambda v: v,                                              # None: fresh entropy (below)
+    "time_limit": _time_limit,  # None: no limit (the one spelling)
+    "seed": lambda v: v,  # None: fresh entropy (below)
 }
 _BOOL_FIELDS = frozenset(n for n in OPTIONS if type(getattr(_DEFAULTS, n)) is bool)
 _NUMBER = (int, float, np.integer, np.floating)
@@ -184,11 +197,11 @@ def _set(s: SelectSettings, name: str, value) -> None:
         if not isinstance(v, (bool, np.bool_)):
             raise _bad(name, value)
         v = bool(v)
-    elif isinstance(v, (bool, np.bool_)):   # a bool is not a number
+    elif isinstance(v, (bool, np.bool_)):  # a bool is not a number
         raise _bad(name, value)
     try:
         setattr(s, name, v)
-    except (TypeError, OverflowError):   # a string, a float for an integer, an integer beyond the C++ type
+    except (TypeError, OverflowError):  # a string, a float for an integer, an integer beyond the C++ type
         raise _bad(name, value) from None
 
 
@@ -197,7 +210,7 @@ def _settings(method, k, criterion, options: dict, who: str) -> SelectSettings:
     remembered between calls: the same keywords give the same settings or the same error."""
     try:
         base = _TEMPLATES.get((method, criterion))
-    except TypeError:   # an unhashable method or criterion
+    except TypeError:  # an unhashable method or criterion
         base = None
     if base is None:
         _enum(_METHOD, method, "method")
@@ -208,12 +221,13 @@ def _settings(method, k, criterion, options: dict, who: str) -> SelectSettings:
     for name, value in options.items():
         if name not in _OPTION_SET:
             unknown = sorted(n for n in options if n not in _OPTION_SET)
-            raise InvalidInputError(f"{who}: unknown option(s) {', '.join(unknown)}; "
-                                    f"valid options: {', '.join(OPTIONS)}")
+            raise InvalidInputError(
+                f"{who}: unknown option(s) {', '.join(unknown)}; valid options: {', '.join(OPTIONS)}"
+            )
         if value is not None or name != "seed":
             _set(s, name, value)
     if method in _RANDOM and options.get("seed") is None:
-        s.seed = secrets.randbits(64)   # seed=None: fresh entropy (a fixed seed repeats the draw)
+        s.seed = secrets.randbits(64)  # seed=None: fresh entropy (a fixed seed repeats the draw)
     return s
 
 
@@ -260,8 +274,17 @@ def check_options(method, k=None, criterion="pdop", *, who: str = "select", **op
     _settings(method, k, criterion, options, who).check()
 
 
-def select(camera: Camera, pose: Pose, points, method="hull", k: int | None = None, criterion="pdop", *,
-           sigma_px=1.0, **options) -> Selection:
+def select(
+    camera: Camera,
+    pose: Pose,
+    points,
+    method="hull",
+    k: int | None = None,
+    criterion="pdop",
+    *,
+    sigma_px=1.0,
+    **options,
+) -> Selection:
     """Select k of the visible feature points with ``method`` (one call into the C++ engine).
 
     Points behind the camera or outside the image are never selected (they are not visible).

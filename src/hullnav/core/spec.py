@@ -61,8 +61,9 @@ def parse_spec(spec, *, points: bool = False) -> MethodSpec:
         raise InvalidInputError(f"empty method in {spec!r}")
     if at:
         if not points:
-            raise InvalidInputError(f"{spec!r}: a @measured / @predicted suffix applies to the Basilisk pose "
-                                    "sensor only")
+            raise InvalidInputError(
+                f"{spec!r}: a @measured / @predicted suffix applies to the Basilisk pose sensor only"
+            )
         if on not in POINTS:
             raise InvalidInputError(f"method suffix must be @measured or @predicted, got {spec!r}")
     return MethodSpec(method, criterion or DEFAULT_CRITERION, on if at else None)

@@ -66,10 +66,22 @@ def _candidates(inliers, m: int) -> np.ndarray:
     return a.astype(np.int64)
 
 
-def select_from_image(camera: Camera, points, image_xy, method="hull", k: int | None = None, criterion="pdop", *,
-                      pose: Pose | None = None, inliers=None, sigma_px=1.0, pixels: str = "centered",
-                      clamp_k: bool = True, hull_tol_px: float | None = MEASURED_HULL_TOL_PX,
-                      **options) -> Selection:
+def select_from_image(
+    camera: Camera,
+    points,
+    image_xy,
+    method="hull",
+    k: int | None = None,
+    criterion="pdop",
+    *,
+    pose: Pose | None = None,
+    inliers=None,
+    sigma_px=1.0,
+    pixels: str = "centered",
+    clamp_k: bool = True,
+    hull_tol_px: float | None = MEASURED_HULL_TOL_PX,
+    **options,
+) -> Selection:
     """Select k of the measured correspondences with ``method`` (one call into the C++ engine).
 
     The hull-based methods work on the measured image points; the Jacobian rows (for the DOP-aware
@@ -135,12 +147,12 @@ def select_from_image(camera: Camera, points, image_xy, method="hull", k: int | 
 class ImagePose:
     """The result of :func:`pose_from_image`."""
 
-    pose: Pose                       # estimated from the selected correspondences
-    estimate: PoseEstimate           # .covariance, .reprojection_rms, ...
-    selection: Selection             # indices into the input correspondences
-    consensus: Consensus | None      # None when robust=False
-    linearised_at: Pose              # the pose the selection was linearised at
-    seconds: dict = field(default_factory=dict)   # "reject", "select", "estimate", "total"
+    pose: Pose  # estimated from the selected correspondences
+    estimate: PoseEstimate  # .covariance, .reprojection_rms, ...
+    selection: Selection  # indices into the input correspondences
+    consensus: Consensus | None  # None when robust=False
+    linearised_at: Pose  # the pose the selection was linearised at
+    seconds: dict = field(default_factory=dict)  # "reject", "select", "estimate", "total"
 
     @property
     def inlier_mask(self) -> np.ndarray:
@@ -149,10 +161,23 @@ class ImagePose:
         return self.consensus.mask
 
 
-def pose_from_image(camera: Camera, points, image_xy, method: str = "hull", k: int | None = None,
-                    criterion: str = "pdop", *, robust: bool = True, initial: Pose | None = None,
-                    sigma_px=1.0, threshold_px: float = 3.0, seed: int = 0, ransac: dict | None = None,
-                    pixels: str = "centered", **options) -> ImagePose:
+def pose_from_image(
+    camera: Camera,
+    points,
+    image_xy,
+    method: str = "hull",
+    k: int | None = None,
+    criterion: str = "pdop",
+    *,
+    robust: bool = True,
+    initial: Pose | None = None,
+    sigma_px=1.0,
+    threshold_px: float = 3.0,
+    seed: int = 0,
+    ransac: dict | None = None,
+    pixels: str = "centered",
+    **options,
+) -> ImagePose:
     """The whole chain from measured correspondences to a pose.
 
     1. ``robust=True``: :func:`reject_outliers` (``threshold_px``, ``seed`` and the keyword
@@ -177,10 +202,10 @@ def pose_from_image(camera: Camera, points, image_xy, method: str = "hull", k: i
     t1 = time.perf_counter()
     lin = initial if initial is not None else (cons.pose if cons is not None else None)
     if lin is None:
-        lin = estimate_pose(camera, pts if cons is None else pts[cons.mask],
-                            xy if cons is None else xy[cons.mask], warn=False).pose
-    sel = select_from_image(camera, pts, xy, method, k, criterion, pose=lin, inliers=cons, sigma_px=sigma_px,
-                            **options)
+        lin = estimate_pose(
+            camera, pts if cons is None else pts[cons.mask], xy if cons is None else xy[cons.mask], warn=False
+        ).pose
+    sel = select_from_image(camera, pts, xy, method, k, criterion, pose=lin, inliers=cons, sigma_px=sigma_px, **options)
     t2 = time.perf_counter()
     idx = sel.indices
     sig = sigma_px if np.ndim(sigma_px) == 0 else np.asarray(sigma_px)[idx]
@@ -190,7 +215,14 @@ def pose_from_image(camera: Camera, points, image_xy, method: str = "hull", k: i
         import warnings
 
         from ..core.estimate import PoorFitWarning
+
         warnings.warn(PoorFitWarning(est.warning), stacklevel=2)
     t3 = time.perf_counter()
-    return ImagePose(pose=est.pose, estimate=est, selection=sel, consensus=cons, linearised_at=lin,
-                     seconds={"reject": t1 - t0, "select": t2 - t1, "estimate": t3 - t2, "total": t3 - t0})
+    return ImagePose(
+        pose=est.pose,
+        estimate=est,
+        selection=sel,
+        consensus=cons,
+        linearised_at=lin,
+        seconds={"reject": t1 - t0, "select": t2 - t1, "estimate": t3 - t2, "total": t3 - t0},
+    )

@@ -42,7 +42,7 @@ from ..core.model import Camera, Pose, project
 MAX_HYPOTHESES = 10_000_000
 MAX_BATCH = 65_536
 MAX_REFINE = 1000
-MAX_SAMPLE_CELLS = 1 << 25   # batch x correspondences (one float64 key each, plus the argsort)
+MAX_SAMPLE_CELLS = 1 << 25  # batch x correspondences (one float64 key each, plus the argsort)
 
 
 def _real(v, name: str) -> float:
@@ -58,13 +58,13 @@ _SEED_TAG = 0x52414E53  # "RANS": separates this generator's stream from other u
 class Consensus:
     """The result of :func:`reject_outliers`."""
 
-    mask: np.ndarray            # (m,) bool: True for inliers
-    pose: Pose | None           # pose estimated from the inliers (None if refine=0)
-    model: str                  # "homography" or "dlt"
-    iterations: int             # hypotheses drawn
+    mask: np.ndarray  # (m,) bool: True for inliers
+    pose: Pose | None  # pose estimated from the inliers (None if refine=0)
+    model: str  # "homography" or "dlt"
+    iterations: int  # hypotheses drawn
     threshold_px: float
-    rms_px: float               # RMS reprojection residual of the inliers (per coordinate) under ``pose``, or
-                                # under the consensus hypothesis when no pose was refined (refine=0)
+    rms_px: float  # RMS reprojection residual of the inliers (per coordinate) under ``pose``, or
+    # under the consensus hypothesis when no pose was refined (refine=0)
     seconds: float
 
     @property
@@ -80,9 +80,15 @@ class Consensus:
         return int(np.count_nonzero(self.mask))
 
     def as_dict(self) -> dict:
-        return {"n_points": int(len(self.mask)), "n_inliers": self.n_inliers, "model": self.model,
-                "iterations": self.iterations, "threshold_px": self.threshold_px, "rms_px": self.rms_px,
-                "seconds": self.seconds}
+        return {
+            "n_points": int(len(self.mask)),
+            "n_inliers": self.n_inliers,
+            "model": self.model,
+            "iterations": self.iterations,
+            "threshold_px": self.threshold_px,
+            "rms_px": self.rms_px,
+            "seconds": self.seconds,
+        }
 
 
 _check_inputs = check_correspondences
@@ -117,14 +123,26 @@ def _projections(X, u):
     A[:, 1::2, 4:8] = Xh
     A[:, 1::2, 8:12] = -u[..., 1:2] * Xh
     _, s, vt = np.linalg.svd(A)
-    ok = s[:, -2] > 1e-8 * s[:, 0]   # a unique null vector: the sample is not degenerate
+    ok = s[:, -2] > 1e-8 * s[:, 0]  # a unique null vector: the sample is not degenerate
     return vt[:, -1, :].reshape(B, 3, 4), ok
 
 
-def reject_outliers(camera: Camera, points, image_xy, *, model: str = "auto", threshold_px: float = 3.0,
-                    confidence: float = 0.999, min_iterations: int = 50, max_iterations: int = 5000,
-                    refine: int = 5, min_inliers: int | None = None, seed: int = 0,
-                    batch: int = 128, pixels: str = "centered") -> Consensus:
+def reject_outliers(
+    camera: Camera,
+    points,
+    image_xy,
+    *,
+    model: str = "auto",
+    threshold_px: float = 3.0,
+    confidence: float = 0.999,
+    min_iterations: int = 50,
+    max_iterations: int = 5000,
+    refine: int = 5,
+    min_inliers: int | None = None,
+    seed: int = 0,
+    batch: int = 128,
+    pixels: str = "centered",
+) -> Consensus:
     """Find the correspondences consistent with one pose (RANSAC/MSAC; see the module docstring).
 
     ``points`` (m, 3) target-frame metres (or (m, 2): z = 0), ``image_xy`` (m, 2) measured pixels
@@ -152,38 +170,47 @@ def reject_outliers(camera: Camera, points, image_xy, *, model: str = "auto", th
     confidence = _real(confidence, "confidence")
     if not (0.0 < confidence < 1.0):
         raise InvalidInputError(f"confidence must be in (0, 1), got {confidence}")
-    for name, v, lo, hi in (("min_iterations", min_iterations, 1, MAX_HYPOTHESES),
-                            ("max_iterations", max_iterations, 1, MAX_HYPOTHESES),
-                            ("batch", batch, 1, MAX_BATCH), ("refine", refine, 0, MAX_REFINE),
-                            ("seed", seed, 0, 2 ** 63 - 1)):
+    for name, v, lo, hi in (
+        ("min_iterations", min_iterations, 1, MAX_HYPOTHESES),
+        ("max_iterations", max_iterations, 1, MAX_HYPOTHESES),
+        ("batch", batch, 1, MAX_BATCH),
+        ("refine", refine, 0, MAX_REFINE),
+        ("seed", seed, 0, 2**63 - 1),
+    ):
         if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
             raise InvalidInputError(f"{name} must be an integer in {lo}..{hi}, got {v!r}")
-    if min_inliers is not None and (isinstance(min_inliers, (bool, np.bool_))
-                                    or not isinstance(min_inliers, (int, np.integer))):
+    if min_inliers is not None and (
+        isinstance(min_inliers, (bool, np.bool_)) or not isinstance(min_inliers, (int, np.integer))
+    ):
         raise InvalidInputError(f"min_inliers must be None or an integer, got {min_inliers!r}")
     if batch * m > MAX_SAMPLE_CELLS:
-        raise InvalidInputError(f"batch x correspondences = {batch} x {m} exceeds {MAX_SAMPLE_CELLS} (the memory "
-                                "limit of one batch of hypotheses); lower batch")
+        raise InvalidInputError(
+            f"batch x correspondences = {batch} x {m} exceeds {MAX_SAMPLE_CELLS} (the memory "
+            "limit of one batch of hypotheses); lower batch"
+        )
     s_min = 4 if model == "homography" else 6
     if m < s_min:
         raise TooFewPointsError(f"need at least {s_min} correspondences for model {model!r}, got {m}")
     if model == "dlt":
         sv = np.linalg.svd(pts - pts.mean(0), compute_uv=False)
         if sv[2] <= 1e-9 * sv[0]:
-            raise DegenerateGeometryError("model='dlt' needs target points that are not coplanar "
-                                          "(a planar target in its z = 0 plane takes model='homography')")
+            raise DegenerateGeometryError(
+                "model='dlt' needs target points that are not coplanar "
+                "(a planar target in its z = 0 plane takes model='homography')"
+            )
     need_in = s_min + 2 if min_inliers is None else int(min_inliers)
     if need_in < s_min:
         raise InvalidInputError(f"min_inliers must be at least {s_min} for model {model!r}, got {need_in}")
 
     fx, fy = camera.fx, camera.fy
     if camera.is_pinhole:
-        u = xy / np.array([fx, fy])                   # normalised image coordinates
+        u = xy / np.array([fx, fy])  # normalised image coordinates
     else:
-        u = camera.undistort_points(xy)               # through skew and distortion
+        u = camera.undistort_points(xy)  # through skew and distortion
         if not np.isfinite(u).all():
             raise InvalidInputError("image_xy: some points lie outside the camera's invertible distortion domain")
     T2 = threshold_px**2
+
     # Scale for the degeneracy tests: a sample triangle must have at least this fraction of the
     # bounding-box area (about 1e-4 of it).
     def bbox_area(a):
@@ -194,7 +221,7 @@ def reject_outliers(camera: Camera, points, image_xy, *, model: str = "auto", th
     rng = np.random.default_rng([int(seed), _SEED_TAG])
     best_cost, best_mask, best_r2 = np.inf, None, None
     drawn, needed = 0, max_iterations
-    Xh = np.concatenate([pts, np.ones((m, 1))], axis=1)   # (m, 4)
+    Xh = np.concatenate([pts, np.ones((m, 1))], axis=1)  # (m, 4)
     while drawn < min(needed, max_iterations) or drawn < min_iterations:
         B = int(min(batch, max(max_iterations - drawn, 1)))
         # Minimal samples without replacement: argsort of uniform keys, first s columns.
@@ -221,7 +248,7 @@ def reject_outliers(camera: Camera, points, image_xy, *, model: str = "auto", th
         if not good.any():
             continue
         P = P[good]
-        proj = np.einsum("bij,mj->bmi", P, Xh)           # (b, m, 3)
+        proj = np.einsum("bij,mj->bmi", P, Xh)  # (b, m, 3)
         w = proj[..., 2]
         front = w > 0
         wsafe = np.where(front, w, 1.0)
@@ -238,8 +265,10 @@ def reject_outliers(camera: Camera, points, image_xy, *, model: str = "auto", th
                 denom = math.log1p(-(w_in**s_min)) if w_in**s_min < 1 else -np.inf
                 needed = int(math.ceil(math.log(1 - confidence) / denom)) if denom < 0 else max_iterations
     if best_mask is None or best_mask.sum() < need_in:
-        raise TooFewPointsError(f"no {s_min} correspondences agree on a pose within {threshold_px:g} px "
-                                f"({drawn} hypotheses drawn, {m} correspondences)")
+        raise TooFewPointsError(
+            f"no {s_min} correspondences agree on a pose within {threshold_px:g} px "
+            f"({drawn} hypotheses drawn, {m} correspondences)"
+        )
 
     mask, pose, rms = best_mask, None, float("nan")
     need = max(need_in, 4 if planar_pts else 6)
@@ -260,7 +289,14 @@ def reject_outliers(camera: Camera, points, image_xy, *, model: str = "auto", th
     if pose is not None:
         r2 = np.sum((project(camera, pose, pts[mask]).xy - xy[mask]) ** 2, axis=1)
         rms = float(np.sqrt(np.mean(r2) / 2))
-    else:   # refine=0 (or no refinement succeeded): the residuals under the consensus hypothesis
+    else:  # refine=0 (or no refinement succeeded): the residuals under the consensus hypothesis
         rms = float(np.sqrt(np.mean(best_r2[mask]) / 2))
-    return Consensus(mask=np.asarray(mask, bool), pose=pose, model=model, iterations=int(drawn),
-                     threshold_px=float(threshold_px), rms_px=rms, seconds=time.perf_counter() - t_start)
+    return Consensus(
+        mask=np.asarray(mask, bool),
+        pose=pose,
+        model=model,
+        iterations=int(drawn),
+        threshold_px=float(threshold_px),
+        rms_px=rms,
+        seconds=time.perf_counter() - t_start,
+    )

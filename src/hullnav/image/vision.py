@@ -87,8 +87,17 @@ def plate_homography(camera: Camera, pose: Pose, tex_shape, plate_m: float, supe
     return M / M[2, 2]
 
 
-def render_plate(camera: Camera, pose: Pose, tex: np.ndarray, plate_m: float = 1.0, *, supersample: int = 3,
-                 noise_dn: float = 1.0, background: int = 0, rng=None) -> np.ndarray:
+def render_plate(
+    camera: Camera,
+    pose: Pose,
+    tex: np.ndarray,
+    plate_m: float = 1.0,
+    *,
+    supersample: int = 3,
+    noise_dn: float = 1.0,
+    background: int = 0,
+    rng=None,
+) -> np.ndarray:
     """Render the textured plate seen by ``camera`` at ``pose`` (uint8, height x width).
 
     The plate is warped with the plane-induced homography at ``supersample`` times the camera's
@@ -98,15 +107,24 @@ def render_plate(camera: Camera, pose: Pose, tex: np.ndarray, plate_m: float = 1
     """
     cv2 = _cv2()
     C, t = np.asarray(pose.rotation), np.asarray(pose.position)
-    corners = texture_to_target([[-0.5, -0.5], [tex.shape[1] - 0.5, -0.5], [tex.shape[1] - 0.5, tex.shape[0] - 0.5],
-                                 [-0.5, tex.shape[0] - 0.5]], tex.shape, plate_m)
+    corners = texture_to_target(
+        [
+            [-0.5, -0.5],
+            [tex.shape[1] - 0.5, -0.5],
+            [tex.shape[1] - 0.5, tex.shape[0] - 0.5],
+            [-0.5, tex.shape[0] - 0.5],
+        ],
+        tex.shape,
+        plate_m,
+    )
     if np.any((corners @ C.T + t)[:, 2] <= 0):
         raise InvalidInputError("the plate is (partly) behind the camera")
     W, H = int(camera.width), int(camera.height)
     ss = int(supersample)
     M = plate_homography(camera, pose, tex.shape, plate_m, ss)
-    big = cv2.warpPerspective(tex, M, (W * ss, H * ss), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT,
-                              borderValue=int(background))
+    big = cv2.warpPerspective(
+        tex, M, (W * ss, H * ss), flags=cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=int(background)
+    )
     img = cv2.resize(big, (W, H), interpolation=cv2.INTER_AREA) if ss > 1 else big
     if noise_dn > 0:
         rng = np.random.default_rng([0]) if rng is None else rng
@@ -114,8 +132,9 @@ def render_plate(camera: Camera, pose: Pose, tex: np.ndarray, plate_m: float = 1
     return img
 
 
-def match_features(tex: np.ndarray, image: np.ndarray, detector: str = "orb", n_features: int = 2000,
-                   ratio: float = 0.85):
+def match_features(
+    tex: np.ndarray, image: np.ndarray, detector: str = "orb", n_features: int = 2000, ratio: float = 0.85
+):
     """Detect features in the flat texture and in the image and match them (nearest neighbour with
     Lowe's ratio test).  Returns (texture_uv (n, 2), image_uv (n, 2), info dict) in OpenCV pixels."""
     cv2 = _cv2()
@@ -132,7 +151,7 @@ def match_features(tex: np.ndarray, image: np.ndarray, detector: str = "orb", n_
     info = {"detector": detector, "texture_keypoints": len(k1), "image_keypoints": len(k2)}
     if d1 is None or d2 is None or len(k1) < 2 or len(k2) < 2:
         return np.zeros((0, 2)), np.zeros((0, 2)), info
-    matches = cv2.BFMatcher(norm).knnMatch(d2, d1, k=2)   # query: image features
+    matches = cv2.BFMatcher(norm).knnMatch(d2, d1, k=2)  # query: image features
     good = [p[0] for p in matches if len(p) == 2 and p[0].distance < ratio * p[1].distance]
     uv_t = np.array([k1[g.trainIdx].pt for g in good], dtype=np.float64).reshape(-1, 2)
     uv_i = np.array([k2[g.queryIdx].pt for g in good], dtype=np.float64).reshape(-1, 2)

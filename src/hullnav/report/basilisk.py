@@ -8,8 +8,20 @@ from pathlib import Path
 
 import numpy as np
 
-KEYS_MEAN = ("range_m", "meas_pos_err", "meas_att_err", "filt_pos_err", "filt_att_err", "filt_pos_3sigma",
-             "filt_att_3sigma", "k", "reject_s", "select_s", "estimate_s", "select_estimate_s")
+KEYS_MEAN = (
+    "range_m",
+    "meas_pos_err",
+    "meas_att_err",
+    "filt_pos_err",
+    "filt_att_err",
+    "filt_pos_3sigma",
+    "filt_att_3sigma",
+    "k",
+    "reject_s",
+    "select_s",
+    "estimate_s",
+    "select_estimate_s",
+)
 
 
 def _avg(recs, key, how="mean"):
@@ -31,13 +43,27 @@ def compact(res: dict) -> dict:
             how = "rms" if k.endswith("_err") else ("median" if k.endswith("_s") else "mean")
             d[k] = [None if not np.isfinite(v) else float(v) for v in _avg(recs, k, how)]
         per[m] = d
-    summ = {m: {k: (v if not isinstance(v, dict) else {kk: vv for kk, vv in v.items() if kk != "per_frame"})
-                for k, v in s.items()} for m, s in res["summary"].items()}
-    nees = {m: {k: s[k]["per_frame"] for k in ("meas_nees", "filt_pos_nees", "filt_att_nees", "nis")}
-            for m, s in res["summary"].items()}
-    out = {"config": res["config"], "methods": res["methods"], "runs": res["runs"],
-           "seconds_total": res["seconds_total"], "summary": summ, "per_frame": per, "nees_per_frame": nees}
-    for k in ("campaign", "trials", "monte_carlo", "run_figures", "failed"):   # a Monte Carlo store's (load)
+    summ = {
+        m: {
+            k: (v if not isinstance(v, dict) else {kk: vv for kk, vv in v.items() if kk != "per_frame"})
+            for k, v in s.items()
+        }
+        for m, s in res["summary"].items()
+    }
+    nees = {
+        m: {k: s[k]["per_frame"] for k in ("meas_nees", "filt_pos_nees", "filt_att_nees", "nis")}
+        for m, s in res["summary"].items()
+    }
+    out = {
+        "config": res["config"],
+        "methods": res["methods"],
+        "runs": res["runs"],
+        "seconds_total": res["seconds_total"],
+        "summary": summ,
+        "per_frame": per,
+        "nees_per_frame": nees,
+    }
+    for k in ("campaign", "trials", "monte_carlo", "run_figures", "failed"):  # a Monte Carlo store's (load)
         if k in res:
             out[k] = res[k]
     out["phases"] = phases(res)
@@ -45,22 +71,27 @@ def compact(res: dict) -> dict:
 
 
 def table(res: dict) -> str:
-    rows = ["| method | k | final RMS pos (mm) meas / filter | final RMS att (deg) meas / filter | "
-            "pos NEES mean (share in 95 % bounds) | att NEES mean (share) | NIS mean (share) | meas NEES (6-D) | "
-            "select+estimate median (ms) | in budget | estimator time vs all |",
-            "|---|---|---|---|---|---|---|---|---|---|---|"]
+    rows = [
+        "| method | k | final RMS pos (mm) meas / filter | final RMS att (deg) meas / filter | "
+        "pos NEES mean (share in 95 % bounds) | att NEES mean (share) | NIS mean (share) | meas NEES (6-D) | "
+        "select+estimate median (ms) | in budget | estimator time vs all |",
+        "|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for m, s in res["summary"].items():
         f = lambda c: f"{c['mean']:.2f} ({100 * c['share_within']:.0f} %)"  # noqa: E731
         rows.append(
             f"| {m} | {s['mean_k']:.1f} | {1e3 * s['final_meas_rms_pos_m']:.2f} / {1e3 * s['final_filt_rms_pos_m']:.2f} | "
             f"{s['final_meas_rms_att_deg']:.3f} / {s['final_filt_rms_att_deg']:.3f} | {f(s['filt_pos_nees'])} | "
             f"{f(s['filt_att_nees'])} | {f(s['nis'])} | {f(s['meas_nees'])} | {s['median_select_estimate_ms']:.3f} | "
-            f"{100 * s['in_budget_share']:.1f} % | {s.get('estimate_time_vs_all', float('nan')):.2f} |")
+            f"{100 * s['in_budget_share']:.1f} % | {s.get('estimate_time_vs_all', float('nan')):.2f} |"
+        )
     lo3, hi3 = next(iter(res["summary"].values()))["filt_pos_nees"]["bounds"]
     lo6, hi6 = next(iter(res["summary"].values()))["nis"]["bounds"]
     rows.append("")
-    rows.append(f"{res['runs']} runs per method; 95 % two-sided bounds of the run-averaged NEES: "
-                f"[{lo3:.2f}, {hi3:.2f}] (3 dof), [{lo6:.2f}, {hi6:.2f}] (6 dof); 'share' = frames inside them.")
+    rows.append(
+        f"{res['runs']} runs per method; 95 % two-sided bounds of the run-averaged NEES: "
+        f"[{lo3:.2f}, {hi3:.2f}] (3 dof), [{lo6:.2f}, {hi6:.2f}] (6 dof); 'share' = frames inside them."
+    )
     return "\n".join(rows)
 
 
@@ -72,24 +103,30 @@ def mc_table(res: dict) -> str:
     if not mc:
         return ""
     f = lambda c: f"{c['mean']:.2f}{'' if c['within'] else ' ✗'}"  # noqa: E731
-    rows = ["| method | runs | k | pos NEES (run mean) | att NEES (run mean) | NIS (run mean) | meas NEES (run mean) | "
-            "pos NEES (last frame) | att NEES (last frame) | final RMS pos (mm) meas / filter | "
-            "final RMS att (deg) meas / filter | frames in budget | estimator time vs all |",
-            "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    rows = [
+        "| method | runs | k | pos NEES (run mean) | att NEES (run mean) | NIS (run mean) | meas NEES (run mean) | "
+        "pos NEES (last frame) | att NEES (last frame) | final RMS pos (mm) meas / filter | "
+        "final RMS att (deg) meas / filter | frames in budget | estimator time vs all |",
+        "|---|---|---|---|---|---|---|---|---|---|---|---|---|",
+    ]
     for m, s in mc.items():
         rows.append(
             f"| {m} | {s['runs']} | {s['mean_k']:.1f} | {f(s['mean_pos_nees'])} | {f(s['mean_att_nees'])} | "
             f"{f(s['mean_nis'])} | {f(s['mean_meas_nees'])} | {f(s['final_pos_nees'])} | {f(s['final_att_nees'])} | "
             f"{1e3 * s['final_meas_rms_pos_m']:.2f} / {1e3 * s['final_filt_rms_pos_m']:.2f} | "
             f"{s['final_meas_rms_att_deg']:.3f} / {s['final_filt_rms_att_deg']:.3f} | "
-            f"{100 * s['in_budget_share']:.1f} % | {s.get('estimate_time_vs_all', float('nan')):.2f} |")
+            f"{100 * s['in_budget_share']:.1f} % | {s.get('estimate_time_vs_all', float('nan')):.2f} |"
+        )
     s0 = next(iter(mc.values()))
     lo3, hi3 = s0["mean_pos_nees"]["bounds"]
     lo6, hi6 = s0["mean_nis"]["bounds"]
-    rows += ["", f"{s0['runs']} runs per method; two-sided 95 % bounds of the average over the runs, chi2(N d)/N: "
-                 f"[{lo3:.2f}, {hi3:.2f}] (3 dof), [{lo6:.2f}, {hi6:.2f}] (6 dof); ✗ = outside. 'run mean' = "
-                 "each run's NEES averaged over its frames, then over the runs (the bound is conservative for a "
-                 "time average); 'last frame' = one epoch, the exact test."]
+    rows += [
+        "",
+        f"{s0['runs']} runs per method; two-sided 95 % bounds of the average over the runs, chi2(N d)/N: "
+        f"[{lo3:.2f}, {hi3:.2f}] (3 dof), [{lo6:.2f}, {hi6:.2f}] (6 dof); ✗ = outside. 'run mean' = "
+        "each run's NEES averaged over its frames, then over the runs (the bound is conservative for a "
+        "time average); 'last frame' = one epoch, the exact test.",
+    ]
     return "\n".join(rows)
 
 
@@ -109,19 +146,29 @@ def phases(res: dict) -> dict:
         N = len(recs)
         t = np.asarray(recs[0]["t"], float)
         rng = _avg(recs, "range_m")
-        masks = [(f"{lo:g}-{hi:g} m" if np.isfinite(hi) else f"> {lo:g} m", (t < hold - 1e-9) & (rng >= lo) & (rng < hi))
-                 for lo, hi in BANDS] + [("hold", t >= hold - 1e-9)]
+        masks = [
+            (f"{lo:g}-{hi:g} m" if np.isfinite(hi) else f"> {lo:g} m", (t < hold - 1e-9) & (rng >= lo) & (rng < hi))
+            for lo, hi in BANDS
+        ] + [("hold", t >= hold - 1e-9)]
         d = {}
         for name, mask in masks:
             row = {"frames": int(mask.sum())}
-            for key, dof in (("filt_pos_nees", 3), ("filt_att_nees", 3), ("filt_vel_nees", 3), ("filt_rate_nees", 3),
-                             ("nis", 6), ("meas_nees", 6)):
+            for key, dof in (
+                ("filt_pos_nees", 3),
+                ("filt_att_nees", 3),
+                ("filt_vel_nees", 3),
+                ("filt_rate_nees", 3),
+                ("nis", 6),
+                ("meas_nees", 6),
+            ):
                 A = np.array([r[key] for r in recs], float)[:, mask]
                 ok = np.all(np.isfinite(A), axis=0)
                 avg = A[:, ok].mean(axis=0) if ok.any() else np.array([])
                 lo, hi = nees_bounds(dof, N)
-                row[key] = {"mean": float(avg.mean()) if avg.size else float("nan"),
-                            "share_within": float(np.mean((avg >= lo) & (avg <= hi))) if avg.size else float("nan")}
+                row[key] = {
+                    "mean": float(avg.mean()) if avg.size else float("nan"),
+                    "share_within": float(np.mean((avg >= lo) & (avg <= hi))) if avg.size else float("nan"),
+                }
             d[name] = row
         out[m] = d
     return out
@@ -129,20 +176,28 @@ def phases(res: dict) -> dict:
 
 def phase_table(res: dict) -> str:
     ph = phases(res)
-    rows = ["| method | phase | frames | pos NEES | att NEES | vel NEES | rate NEES | NIS | meas NEES |",
-            "|---|---|---|---|---|---|---|---|---|"]
+    rows = [
+        "| method | phase | frames | pos NEES | att NEES | vel NEES | rate NEES | NIS | meas NEES |",
+        "|---|---|---|---|---|---|---|---|---|",
+    ]
     for m, d in ph.items():
         for name, r in d.items():
             f = lambda k: f"{r[k]['mean']:.2f} ({100 * r[k]['share_within']:.0f} %)"  # noqa: E731
-            rows.append(f"| {m} | {name} | {r['frames']} | {f('filt_pos_nees')} | {f('filt_att_nees')} | "
-                        f"{f('filt_vel_nees')} | {f('filt_rate_nees')} | {f('nis')} | {f('meas_nees')} |")
-    rows += ["", f"Run-averaged NEES ({res['runs']} runs) averaged over the phase's frames (share of those frames "
-                 "inside the chi2(N d)/N bounds); 3 dof except NIS and the measurement NEES (6)."]
+            rows.append(
+                f"| {m} | {name} | {r['frames']} | {f('filt_pos_nees')} | {f('filt_att_nees')} | "
+                f"{f('filt_vel_nees')} | {f('filt_rate_nees')} | {f('nis')} | {f('meas_nees')} |"
+            )
+    rows += [
+        "",
+        f"Run-averaged NEES ({res['runs']} runs) averaged over the phase's frames (share of those frames "
+        "inside the chi2(N d)/N bounds); 3 dof except NIS and the measurement NEES (6).",
+    ]
     return "\n".join(rows)
 
 
 def figures(res: dict, out: Path) -> list[Path]:
     import matplotlib
+
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
@@ -152,7 +207,7 @@ def figures(res: dict, out: Path) -> list[Path]:
     fig, ax = plt.subplots(1, 2, figsize=(12, 4.5))
     for m, recs in per.items():
         rng = _avg(recs, "range_m")
-        l, = ax[0].loglog(rng, _avg(recs, "filt_pos_err", "rms"), label=f"{m} filter")
+        (l,) = ax[0].loglog(rng, _avg(recs, "filt_pos_err", "rms"), label=f"{m} filter")
         ax[0].loglog(rng, _avg(recs, "filt_pos_3sigma"), "--", color=l.get_color(), lw=0.8)
         ax[0].loglog(rng, _avg(recs, "meas_pos_err", "rms"), ":", color=l.get_color(), lw=0.8)
         ax[1].loglog(rng, np.degrees(_avg(recs, "filt_att_err", "rms")), color=l.get_color(), label=m)

@@ -19,7 +19,9 @@ def fmt_pose(e) -> str:
     def c(v):
         return f"[{v[0]:g}, {v[1]:g}]" if isinstance(v, tuple) else f"{v:g}"
 
-    return f"position ({', '.join(c(v) for v in e.position)}) m, attitude ({', '.join(c(v) for v in e.attitude_deg)}) deg"
+    return (
+        f"position ({', '.join(c(v) for v in e.position)}) m, attitude ({', '.join(c(v) for v in e.attitude_deg)}) deg"
+    )
 
 
 # --------------------------------------------------------------------------------------------
@@ -33,15 +35,20 @@ def generic_summary(res: Results) -> dict:
         gs: dict = {}
         gt: dict = {}
         for e in res.experiments.values():
-            for (gname, sp, sv) in e.memberships:
+            for gname, sp, sv in e.memberships:
                 if gname != g["name"]:
                     continue
                 where = "base" if sp is None else f"{sp}={sv:g}"
                 for m in g["methods"]:
                     ok, err = res.counts(e.id, m)
                     d = gs.setdefault(where, {}).setdefault(m, {}).setdefault(str(e.n), {})
-                    d.update(pdop=rnd(mean(res.values(e.id, m, "pdop"))), adop=rnd(mean(res.values(e.id, m, "adop"))),
-                             k=rnd(mean(res.values(e.id, m, "k"))), ok=ok, failed=err)
+                    d.update(
+                        pdop=rnd(mean(res.values(e.id, m, "pdop"))),
+                        adop=rnd(mean(res.values(e.id, m, "adop"))),
+                        k=rnd(mean(res.values(e.id, m, "k"))),
+                        ok=ok,
+                        failed=err,
+                    )
                     gt.setdefault(where, {}).setdefault(m, {})[str(e.n)] = rnd(mean(res.values(e.id, m, "seconds")), 6)
         out["grids"][g["name"]] = _sorted(gs)
         out["timing"][g["name"]] = _sorted(gt)
@@ -50,6 +57,7 @@ def generic_summary(res: Results) -> dict:
 
 def _sorted(d):
     if isinstance(d, dict):
+
         def key(k):
             try:
                 return (0, float(k), "")
@@ -62,6 +70,7 @@ def _sorted(d):
                 except ValueError:
                     pass
             return (2, 0.0, k)
+
         return {k: _sorted(d[k]) for k in sorted(d, key=key)}
     return d
 
@@ -88,9 +97,13 @@ def generic_report(store_dir, out_dir=None) -> dict:
         return paper_report(res, out_dir)
     summ = generic_summary(res)
     plt = _plt()
-    lines = [f"# Campaign report: {res.cfg['name']}", "",
-             f"{res.cfg['trials']} trials per experiment, root seed {res.cfg['seed']}, "
-             f"{len(res.experiments)} experiments, {len(res.rows)} stored rows.", ""]
+    lines = [
+        f"# Campaign report: {res.cfg['name']}",
+        "",
+        f"{res.cfg['trials']} trials per experiment, root seed {res.cfg['seed']}, "
+        f"{len(res.experiments)} experiments, {len(res.rows)} stored rows.",
+        "",
+    ]
     for g in res.cfg["grid"]:
         gs = summ["grids"][g["name"]]
         fig, axes = plt.subplots(1, 3, figsize=(15, 4.2))
@@ -119,15 +132,22 @@ def generic_report(store_dir, out_dir=None) -> dict:
         fname = f"grid-{g['name']}.png"
         fig.savefig(out_dir / fname, dpi=110)
         plt.close(fig)
-        lines += [f"## Grid `{g['name']}`", "", f"![{g['name']}]({fname})", "",
-                  "| scenario | method | n | mean PDOP | mean ADOP | mean k | ok | failed | mean time (s) |",
-                  "|---|---|---|---|---|---|---|---|---|"]
+        lines += [
+            f"## Grid `{g['name']}`",
+            "",
+            f"![{g['name']}]({fname})",
+            "",
+            "| scenario | method | n | mean PDOP | mean ADOP | mean k | ok | failed | mean time (s) |",
+            "|---|---|---|---|---|---|---|---|---|",
+        ]
         for where, per_m in gs.items():
             for m, per_n in per_m.items():
                 for n, d in per_n.items():
                     t = summ["timing"][g["name"]][where][m][n]
-                    lines.append(f"| {where} | {m} | {n} | {_f(d['pdop'])} | {_f(d['adop'])} | {_f(d['k'], 3)} "
-                                 f"| {d['ok']} | {d['failed']} | {_f(t, 3)} |")
+                    lines.append(
+                        f"| {where} | {m} | {n} | {_f(d['pdop'])} | {_f(d['adop'])} | {_f(d['k'], 3)} "
+                        f"| {d['ok']} | {d['failed']} | {_f(t, 3)} |"
+                    )
         lines.append("")
     errs = res.errors()
     if errs:

@@ -19,19 +19,50 @@ def image_plane(path, camera, xy, visible, hull, selected, title: str) -> str:
     fig, axs = plt.subplots(1, 2, figsize=(12, 5), gridspec_kw={"width_ratios": [1.25, 1]})
     for n, ax in enumerate(axs):
         if camera.width > 0 and camera.height > 0:
-            ax.add_patch(plt.Rectangle((-camera.cx, -camera.cy), camera.width, camera.height, fill=False, lw=1.2,
-                                       color="0.3", label=f"image frame {camera.width:g} x {camera.height:g} px"))
+            ax.add_patch(
+                plt.Rectangle(
+                    (-camera.cx, -camera.cy),
+                    camera.width,
+                    camera.height,
+                    fill=False,
+                    lw=1.2,
+                    color="0.3",
+                    label=f"image frame {camera.width:g} x {camera.height:g} px",
+                )
+            )
         ax.scatter(xy[vis, 0], xy[vis, 1], s=14, color="tab:blue", label=f"visible points ({vis.sum()})", zorder=2)
         out = ~vis & np.isfinite(xy).all(axis=1)
         if out.any():
-            ax.scatter(xy[out, 0], xy[out, 1], s=14, facecolors="none", edgecolors="0.5",
-                       label=f"outside the image ({out.sum()})", zorder=2)
+            ax.scatter(
+                xy[out, 0],
+                xy[out, 1],
+                s=14,
+                facecolors="none",
+                edgecolors="0.5",
+                label=f"outside the image ({out.sum()})",
+                zorder=2,
+            )
         if len(hull) >= 2:
             h = np.r_[hull, hull[:1]]
-            ax.plot(xy[h, 0], xy[h, 1], "-", color="tab:orange", lw=1.3,
-                    label=f"convex hull ({len(hull)} vertices)", zorder=1)
-        ax.scatter(xy[sel, 0], xy[sel, 1], s=90, facecolors="none", edgecolors="tab:red", lw=1.8,
-                   label=f"selected ({len(sel)})", zorder=3)
+            ax.plot(
+                xy[h, 0],
+                xy[h, 1],
+                "-",
+                color="tab:orange",
+                lw=1.3,
+                label=f"convex hull ({len(hull)} vertices)",
+                zorder=1,
+            )
+        ax.scatter(
+            xy[sel, 0],
+            xy[sel, 1],
+            s=90,
+            facecolors="none",
+            edgecolors="tab:red",
+            lw=1.8,
+            label=f"selected ({len(sel)})",
+            zorder=3,
+        )
         ax.set_aspect("equal")
         ax.set_xlabel("x (px from the principal point)")
         ax.set_ylabel("y (px, downward)")

@@ -9,8 +9,18 @@ import numpy as np
 
 import hullnav.report  # noqa: F401  (sets the Agg backend)
 
-COLORS = {"hull": "C0", "chan": "C9", "exchange": "C1", "greedy": "C2", "optimal": "C3", "all": "C7",
-          "random": "C5", "max-area": "C4", "relaxation": "C6", "brute-force": "C8"}
+COLORS = {
+    "hull": "C0",
+    "chan": "C9",
+    "exchange": "C1",
+    "greedy": "C2",
+    "optimal": "C3",
+    "all": "C7",
+    "random": "C5",
+    "max-area": "C4",
+    "relaxation": "C6",
+    "brute-force": "C8",
+}
 
 
 def _save(fig, path: Path, dpi=110) -> str:
@@ -29,7 +39,7 @@ def demo_figure(arrays: dict, summary: dict, path: Path) -> str:
 
     img, xy, inl, sel = arrays["image"], arrays["xy"], arrays["inliers"], arrays["selected"]
     cam, truth, est, s = arrays["camera"], arrays["true"], arrays["estimated"], arrays["plate_m"]
-    off = np.array([cam.cx - 0.5, cam.cy - 0.5])      # hullnav coordinates -> OpenCV pixel centres
+    off = np.array([cam.cx - 0.5, cam.cy - 0.5])  # hullnav coordinates -> OpenCV pixel centres
     uv = xy + off
     h, w = arrays["tex_shape"][:2]
     half = np.array([s / 2, s * h / w / 2])
@@ -45,16 +55,26 @@ def demo_figure(arrays: dict, summary: dict, path: Path) -> str:
     hi_idx = np.flatnonzero(inl)[convex_hull(xy[inl])]
     loop = np.r_[hi_idx, hi_idx[:1]]
     ax.plot(uv[loop, 0], uv[loop, 1], "-", color="cyan", lw=1.2, label=f"hull of the inliers ({len(hi_idx)})")
-    ax.plot(uv[sel, 0], uv[sel, 1], "o", mfc="none", mec="yellow", ms=11, mew=1.8,
-            label=f"selected ({len(sel)}, {summary['method']})")
+    ax.plot(
+        uv[sel, 0],
+        uv[sel, 1],
+        "o",
+        mfc="none",
+        mec="yellow",
+        ms=11,
+        mew=1.8,
+        label=f"selected ({len(sel)}, {summary['method']})",
+    )
     L = 0.4 * s
     axes = np.array([[0, 0, 0], [L, 0, 0], [0, L, 0], [0, 0, -L]])
     from matplotlib.lines import Line2D
 
     axis_colors = ("red", "lime", "dodgerblue")
     # the estimate first, thick and translucent; the truth on top, thin and dashed, so both show
-    for pose, style in ((est, dict(ls="-", lw=3.0, alpha=0.55, zorder=3)),
-                        (truth, dict(ls=(0, (4, 2)), lw=1.4, alpha=1.0, zorder=4))):
+    for pose, style in (
+        (est, dict(ls="-", lw=3.0, alpha=0.55, zorder=3)),
+        (truth, dict(ls=(0, (4, 2)), lw=1.4, alpha=1.0, zorder=4)),
+    ):
         a = project(cam, pose, axes).xy + off
         for j, c in zip(range(1, 4), axis_colors):
             ax.plot([a[0, 0], a[j, 0]], [a[0, 1], a[j, 1]], color=c, **style)
@@ -64,20 +84,34 @@ def demo_figure(arrays: dict, summary: dict, path: Path) -> str:
         labels.append(f"target {name} axis")
     handles += [Line2D([], [], color="k", lw=3.0, alpha=0.55), Line2D([], [], color="k", lw=1.4, ls=(0, (4, 2)))]
     labels += ["axes at the estimated pose", "axes at the true pose"]
-    pred = (f"error (measured): {100 * summary['position_error_m']:.2f} cm, {summary['attitude_error_deg']:.3f}°\n"
-            f"σ·DOP (predicted RMS): {100 * summary['predicted_position_sigma_m']:.2f} cm, "
-            f"{summary['predicted_attitude_sigma_deg']:.3f}°\n"
-            f"σ = {summary['sigma_px']:.3g} px (consensus RMS), PDOP {summary['dop']['pdop']:.3g} m/px, "
-            f"ADOP {summary['dop']['adop']:.3g} rad/px")
-    ax.text(0.99, 0.01, pred, transform=ax.transAxes, ha="right", va="bottom", fontsize=7.5, family="monospace",
-            bbox=dict(boxstyle="round", fc="white", alpha=0.8))
+    pred = (
+        f"error (measured): {100 * summary['position_error_m']:.2f} cm, {summary['attitude_error_deg']:.3f}°\n"
+        f"σ·DOP (predicted RMS): {100 * summary['predicted_position_sigma_m']:.2f} cm, "
+        f"{summary['predicted_attitude_sigma_deg']:.3f}°\n"
+        f"σ = {summary['sigma_px']:.3g} px (consensus RMS), PDOP {summary['dop']['pdop']:.3g} m/px, "
+        f"ADOP {summary['dop']['adop']:.3g} rad/px"
+    )
+    ax.text(
+        0.99,
+        0.01,
+        pred,
+        transform=ax.transAxes,
+        ha="right",
+        va="bottom",
+        fontsize=7.5,
+        family="monospace",
+        bbox=dict(boxstyle="round", fc="white", alpha=0.8),
+    )
     ax.set_xlim(lo[0], hi[0])
     ax.set_ylim(hi[1], lo[1])
     ax.set_xlabel("u (px)")
     ax.set_ylabel("v (px)")
-    ax.set_title(f"{summary['n_features']} matches, {summary['n_inliers']} inliers, {summary['n_selected']} selected; "
-                 f"error {100 * summary['position_error_m']:.1f} cm, {summary['attitude_error_deg']:.2f}°\n"
-                 f"(crop of the {int(cam.width)}×{int(cam.height)} frame; plate at {truth.position[2]:.1f} m)", fontsize=10)
+    ax.set_title(
+        f"{summary['n_features']} matches, {summary['n_inliers']} inliers, {summary['n_selected']} selected; "
+        f"error {100 * summary['position_error_m']:.1f} cm, {summary['attitude_error_deg']:.2f}°\n"
+        f"(crop of the {int(cam.width)}×{int(cam.height)} frame; plate at {truth.position[2]:.1f} m)",
+        fontsize=10,
+    )
     ax.legend(handles, labels, loc="lower left", fontsize=7, framealpha=0.7)
     return _save(fig, path)
 
@@ -92,8 +126,10 @@ def approach_figures(res: dict, out: Path) -> list[str]:
     for m in methods:
         r = res["per_method"][m]
         c = COLORS.get(m)
-        for ax, key, pred, scale in ((axs[0], "rms_position_m", "predicted_position_m", 1.0),
-                                     (axs[1], "rms_attitude_rad", "predicted_attitude_rad", 180 / np.pi)):
+        for ax, key, pred, scale in (
+            (axs[0], "rms_position_m", "predicted_position_m", 1.0),
+            (axs[1], "rms_attitude_rad", "predicted_attitude_rad", 180 / np.pi),
+        ):
             ax.plot(rng_m, np.array(r[key], float) * scale, "-", color=c, lw=1.6, label=f"{m} (measured)")
             ax.plot(rng_m, np.array(r[pred], float) * scale, ":", color=c, lw=1.6, label=f"{m} (σ·DOP)")
     axs[0].set_ylabel("RMS position error (m)")
@@ -113,8 +149,9 @@ def approach_figures(res: dict, out: Path) -> list[str]:
         r = res["per_method"][m]
         te = np.array(r["estimate_seconds"]) * 1e6
         axs[0].plot(rng_m, te, "-", color=COLORS.get(m), label=f"{m}: estimator")
-        axs[0].plot(rng_m, te + np.array(r["method_seconds"]) * 1e6, "--", color=COLORS.get(m), lw=1,
-                    label=f"{m}: + selection")
+        axs[0].plot(
+            rng_m, te + np.array(r["method_seconds"]) * 1e6, "--", color=COLORS.get(m), lw=1, label=f"{m}: + selection"
+        )
         axs[1].plot(rng_m, r["k"], "-", color=COLORS.get(m), label=m)
     axs[0].set_ylabel(f"estimator time (µs; start: {res['config']['init']})")
     axs[0].set_yscale("log")
@@ -124,7 +161,10 @@ def approach_figures(res: dict, out: Path) -> list[str]:
         ax.invert_xaxis()
         ax.grid(alpha=0.3, which="both")
     axs[0].set_title("estimator time from the selected points (dashed: + selection method)", fontsize=10)
-    axs[1].set_title(f"points used (of {res['config']['n_points']} features; every method but 'all' takes k = hull size)", fontsize=10)
+    axs[1].set_title(
+        f"points used (of {res['config']['n_points']} features; every method but 'all' takes k = hull size)",
+        fontsize=10,
+    )
     axs[0].legend(fontsize=7, ncol=2)
     names.append(_save(fig, out / "approach_time.png"))
     return names

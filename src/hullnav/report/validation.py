@@ -28,8 +28,9 @@ def figures(res: dict, out: Path) -> list[str]:
     # 1. measured vs predicted, per method, both starts
     fig, axs = plt.subplots(1, 2, figsize=(10, 4))
     x = np.arange(len(methods))
-    for ax, (key, pred, unit) in zip(axs, [("rms_position_m", "predicted_position_m", "m"),
-                                          ("rms_attitude_rad", "predicted_attitude_rad", "rad")]):
+    for ax, (key, pred, unit) in zip(
+        axs, [("rms_position_m", "predicted_position_m", "m"), ("rms_attitude_rad", "predicted_attitude_rad", "rad")]
+    ):
         ax.bar(x - 0.27, [res["main"]["truth"][m][pred] for m in methods], 0.27, label="predicted σ·DOP")
         ax.bar(x, [res["main"]["truth"][m][key] for m in methods], 0.27, label="measured (tracking start)")
         ax.bar(x + 0.27, [res["main"]["cold"][m][key] for m in methods], 0.27, label="measured (cold start)")
@@ -75,8 +76,15 @@ def figures(res: dict, out: Path) -> list[str]:
     fig, axs = plt.subplots(1, 2, figsize=(10, 4))
     rs = sorted(res["range_sweep"], key=float)
     for m in methods:
-        axs[0].plot([float(r) for r in rs], [res["range_sweep"][r][m]["rms_position_m"] for r in rs], "o-", label=f"{m} measured")
-        axs[0].plot([float(r) for r in rs], [res["range_sweep"][r][m]["predicted_position_m"] for r in rs], "k:", lw=0.8)
+        axs[0].plot(
+            [float(r) for r in rs],
+            [res["range_sweep"][r][m]["rms_position_m"] for r in rs],
+            "o-",
+            label=f"{m} measured",
+        )
+        axs[0].plot(
+            [float(r) for r in rs], [res["range_sweep"][r][m]["predicted_position_m"] for r in rs], "k:", lw=0.8
+        )
         axs[1].plot([float(r) for r in rs], [res["range_sweep"][r][m]["position_ratio"] for r in rs], "o-", label=m)
     axs[0].set_xscale("log")
     axs[0].set_yscale("log")
@@ -98,8 +106,7 @@ def figures(res: dict, out: Path) -> list[str]:
     w = 0.8 / len(starts)
     for j, st in enumerate(starts):
         xs = np.arange(len(methods)) + (j - (len(starts) - 1) / 2) * w
-        ax.bar(xs, [med[st][m] * 1e6 for m in methods], w,
-               label={"truth": "tracking start", "cold": "cold start"}[st])
+        ax.bar(xs, [med[st][m] * 1e6 for m in methods], w, label={"truth": "tracking start", "cold": "cold start"}[st])
     for i, m in enumerate(methods):
         top = max(med[st][m] for st in starts) * 1e6
         ax.text(i, top, f"k={res['main']['truth'][m]['mean_k']:.1f}", ha="center", va="bottom")
@@ -113,8 +120,18 @@ def figures(res: dict, out: Path) -> list[str]:
     fig, axs = plt.subplots(1, 2, figsize=(10, 4))
     ds = sorted(res["depth_sweep"], key=float)
     for m in methods:
-        axs[0].plot([float(d) for d in ds], [res["depth_sweep"][d][m]["predicted_position_m"] / sigma for d in ds], "o-", label=m)
-        axs[1].plot([float(d) for d in ds], [res["depth_sweep"][d][m]["predicted_attitude_rad"] / sigma for d in ds], "o-", label=m)
+        axs[0].plot(
+            [float(d) for d in ds],
+            [res["depth_sweep"][d][m]["predicted_position_m"] / sigma for d in ds],
+            "o-",
+            label=m,
+        )
+        axs[1].plot(
+            [float(d) for d in ds],
+            [res["depth_sweep"][d][m]["predicted_attitude_rad"] / sigma for d in ds],
+            "o-",
+            label=m,
+        )
     axs[0].set_ylabel("mean PDOP (m/px)")
     axs[1].set_ylabel("mean ADOP (rad/px)")
     for ax in axs:

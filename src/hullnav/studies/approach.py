@@ -44,20 +44,20 @@ class ApproachConfig(SensorCamera):
     end_m: float = 2.0
     frames: int = 40
     n_points: int = 60
-    target_size: float = 2.0          # side of the square target, m
-    depth: float = 0.0                # extent along the target's z axis, m (0: planar, the paper's case)
-    offset: tuple = (0.04, -0.03)     # lateral offset of the target per metre of range (line-of-sight approach)
+    target_size: float = 2.0  # side of the square target, m
+    depth: float = 0.0  # extent along the target's z axis, m (0: planar, the paper's case)
+    offset: tuple = (0.04, -0.03)  # lateral offset of the target per metre of range (line-of-sight approach)
     attitude0_deg: tuple = (20.0, 10.0, 25.0)
     rate_deg: tuple = (0.2, 0.1, 1.0)  # attitude change per frame, degrees (a slow tumble, mostly about z)
     sigma_px: float = 0.5
     outlier_fraction: float = 0.15
     threshold_px: float = 3.0
     trials: int = 5
-    init: str = "consensus"           # estimator start: "consensus" (the RANSAC pose), "cold" (the core's
-                                      # DLT initialisation) or "tracking" (the previous frame's estimate)
-    repeats: int = 5                  # timing: the fastest of this many estimator calls
+    init: str = "consensus"  # estimator start: "consensus" (the RANSAC pose), "cold" (the core's
+    # DLT initialisation) or "tracking" (the previous frame's estimate)
+    repeats: int = 5  # timing: the fastest of this many estimator calls
     seed: int = 0
-    focal_mm: float = FOCAL_MM                # the paper's Table 1 sensor (hullnav.core.sensor)
+    focal_mm: float = FOCAL_MM  # the paper's Table 1 sensor (hullnav.core.sensor)
     pixel_um: float = PIXEL_UM
     width: int = WIDTH
     height: int = HEIGHT
@@ -72,7 +72,7 @@ class ApproachConfig(SensorCamera):
 
 
 def target_points(cfg: ApproachConfig) -> np.ndarray:
-    rng = np.random.default_rng([0, 7, cfg.seed])    # the target's features: fixed for the whole approach
+    rng = np.random.default_rng([0, 7, cfg.seed])  # the target's features: fixed for the whole approach
     pts = np.zeros((cfg.n_points, 3))
     pts[:, :2] = rng.uniform(-cfg.target_size / 2, cfg.target_size / 2, (cfg.n_points, 2))
     if cfg.depth > 0:
@@ -106,8 +106,19 @@ def run_approach(cfg: ApproachConfig = ApproachConfig(), methods=DEFAULT_METHODS
     specs = {m: parse_spec(m) for m in methods}
     cam, pts = cfg.camera(), target_points(cfg)
     ranges = cfg.ranges()
-    keys = ("rms_position_m", "predicted_position_m", "rms_attitude_rad", "predicted_attitude_rad", "k",
-            "estimate_seconds", "select_seconds", "method_seconds", "failures", "outliers_selected", "gross_errors")
+    keys = (
+        "rms_position_m",
+        "predicted_position_m",
+        "rms_attitude_rad",
+        "predicted_attitude_rad",
+        "k",
+        "estimate_seconds",
+        "select_seconds",
+        "method_seconds",
+        "failures",
+        "outliers_selected",
+        "gross_errors",
+    )
     per = {m: {k: [] for k in keys} for m in methods}
     ransac = {"seconds": [], "n_visible": [], "n_inliers": [], "missed_outliers": [], "rejected_inliers": []}
     prev = {m: [None] * cfg.trials for m in methods}
@@ -115,8 +126,22 @@ def run_approach(cfg: ApproachConfig = ApproachConfig(), methods=DEFAULT_METHODS
     for f in range(cfg.frames):
         pose = cfg.pose(f)
         truth = np.r_[pose.position, pose.euler_rad]
-        acc = {m: {"e": [], "pv": [], "ea": [], "av": [], "k": [], "ts": [], "tsel": [], "tm": [], "fail": 0, "bad": 0, "gross": 0}
-               for m in methods}
+        acc = {
+            m: {
+                "e": [],
+                "pv": [],
+                "ea": [],
+                "av": [],
+                "k": [],
+                "ts": [],
+                "tsel": [],
+                "tm": [],
+                "fail": 0,
+                "bad": 0,
+                "gross": 0,
+            }
+            for m in methods
+        }
         rs = {"t": [], "nv": [], "ni": [], "miss": [], "rej": []}
         for trial in range(cfg.trials):
             rng = np.random.default_rng([trial, f, cfg.seed])
@@ -138,8 +163,17 @@ def run_approach(cfg: ApproachConfig = ApproachConfig(), methods=DEFAULT_METHODS
                 a = acc[m]
                 try:
                     t1 = time.perf_counter()
-                    sel = select_from_image(cam, P, xy, specs[m].method, criterion=specs[m].criterion, pose=cons.pose,
-                                            inliers=cons.mask, sigma_px=cfg.sigma_px, seed=trial)
+                    sel = select_from_image(
+                        cam,
+                        P,
+                        xy,
+                        specs[m].method,
+                        criterion=specs[m].criterion,
+                        pose=cons.pose,
+                        inliers=cons.mask,
+                        sigma_px=cfg.sigma_px,
+                        seed=trial,
+                    )
                     tsel = time.perf_counter() - t1
                     idx = sel.indices
                     init = {"consensus": cons.pose, "cold": None, "tracking": prev[m][trial]}[cfg.init]
@@ -196,24 +230,39 @@ def run_approach(cfg: ApproachConfig = ApproachConfig(), methods=DEFAULT_METHODS
         pe, pp = np.array(r["rms_position_m"]), np.array(r["predicted_position_m"])
         ae, ap = np.array(r["rms_attitude_rad"]), np.array(r["predicted_attitude_rad"])
         ts, tsel = np.array(r["estimate_seconds"]), np.array(r["select_seconds"])
-        s = {"mean_k": float(np.nanmean(r["k"])),
-             "median_position_ratio": float(np.nanmedian(pe / pp)),
-             "median_attitude_ratio": float(np.nanmedian(ae / ap)),
-             "position_error_m_at_end": float(pe[-1]), "attitude_error_deg_at_end": float(np.degrees(ae[-1])),
-             "position_error_m_at_start": float(pe[0]), "attitude_error_deg_at_start": float(np.degrees(ae[0])),
-             "estimate_seconds_total": float(np.nansum(ts)), "select_seconds_total": float(np.nansum(tsel)),
-             "method_seconds_total": float(np.nansum(r["method_seconds"])),
-             "failures": int(np.sum(r["failures"])), "outliers_selected": int(np.sum(r["outliers_selected"])),
-             "gross_errors": int(np.sum(r["gross_errors"])), "trials": int(cfg.frames * cfg.trials)}
+        s = {
+            "mean_k": float(np.nanmean(r["k"])),
+            "median_position_ratio": float(np.nanmedian(pe / pp)),
+            "median_attitude_ratio": float(np.nanmedian(ae / ap)),
+            "position_error_m_at_end": float(pe[-1]),
+            "attitude_error_deg_at_end": float(np.degrees(ae[-1])),
+            "position_error_m_at_start": float(pe[0]),
+            "attitude_error_deg_at_start": float(np.degrees(ae[0])),
+            "estimate_seconds_total": float(np.nansum(ts)),
+            "select_seconds_total": float(np.nansum(tsel)),
+            "method_seconds_total": float(np.nansum(r["method_seconds"])),
+            "failures": int(np.sum(r["failures"])),
+            "outliers_selected": int(np.sum(r["outliers_selected"])),
+            "gross_errors": int(np.sum(r["gross_errors"])),
+            "trials": int(cfg.frames * cfg.trials),
+        }
         if base is not None:
             tb = np.nansum(base["estimate_seconds"])
             s["estimate_time_vs_all"] = float(s["estimate_seconds_total"] / tb)
-            s["select_plus_estimate_vs_all"] = float((s["estimate_seconds_total"] + s["select_seconds_total"])
-                                                     / (tb + np.nansum(base["select_seconds"])))
-            s["method_plus_estimate_vs_all"] = float((s["estimate_seconds_total"] + s["method_seconds_total"])
-                                                     / (tb + np.nansum(base["method_seconds"])))
+            s["select_plus_estimate_vs_all"] = float(
+                (s["estimate_seconds_total"] + s["select_seconds_total"]) / (tb + np.nansum(base["select_seconds"]))
+            )
+            s["method_plus_estimate_vs_all"] = float(
+                (s["estimate_seconds_total"] + s["method_seconds_total"]) / (tb + np.nansum(base["method_seconds"]))
+            )
             s["position_error_vs_all"] = float(np.nanmedian(pe / np.array(base["rms_position_m"])))
         summary[m] = s
-    return {"config": asdict(cfg), "methods": methods, "range_m": [float(v) for v in ranges],
-            "per_method": per, "ransac": ransac, "summary": summary,
-            "seconds_total": time.perf_counter() - t_start}
+    return {
+        "config": asdict(cfg),
+        "methods": methods,
+        "range_m": [float(v) for v in ranges],
+        "per_method": per,
+        "ransac": ransac,
+        "summary": summary,
+        "seconds_total": time.perf_counter() - t_start,
+    }

@@ -25,7 +25,7 @@ from ..image.pipeline import pose_from_image
 
 @dataclass(frozen=True)
 class DemoConfig(SensorCamera):
-    position: tuple = (0.2, -0.1, 2.5)       # m, target origin in the camera frame
+    position: tuple = (0.2, -0.1, 2.5)  # m, target origin in the camera frame
     attitude_deg: tuple = (20.0, -15.0, 10.0)
     plate_m: float = 1.0
     texture: str = "astronaut"
@@ -38,7 +38,7 @@ class DemoConfig(SensorCamera):
     noise_dn: float = 1.0
     supersample: int = 3
     seed: int = 0
-    focal_mm: float = FOCAL_MM                # the paper's Table 1 sensor (hullnav.core.sensor)
+    focal_mm: float = FOCAL_MM  # the paper's Table 1 sensor (hullnav.core.sensor)
     pixel_um: float = PIXEL_UM
     width: int = WIDTH
     height: int = HEIGHT
@@ -54,7 +54,7 @@ def rotation_error_deg(a: Pose, b: Pose) -> float:
 
 
 def pose_dict(p: Pose) -> dict:
-    deg = np.asarray(p.euler_rad) / (np.pi / 180)   # as the C++ Pose converts (bit for bit)
+    deg = np.asarray(p.euler_rad) / (np.pi / 180)  # as the C++ Pose converts (bit for bit)
     return {"position": [float(v) for v in p.position], "attitude_deg": [float(v) for v in deg]}
 
 
@@ -67,8 +67,15 @@ def run_demo(cfg: DemoConfig = DemoConfig()) -> tuple[dict, dict]:
     cam, truth = cfg.camera(), cfg.pose()
     t0 = time.perf_counter()
     tex = V.texture(cfg.texture)
-    img = V.render_plate(cam, truth, tex, cfg.plate_m, supersample=cfg.supersample, noise_dn=cfg.noise_dn,
-                         rng=np.random.default_rng([cfg.seed, 1]))
+    img = V.render_plate(
+        cam,
+        truth,
+        tex,
+        cfg.plate_m,
+        supersample=cfg.supersample,
+        noise_dn=cfg.noise_dn,
+        rng=np.random.default_rng([cfg.seed, 1]),
+    )
     t1 = time.perf_counter()
     uv_t, uv_i, info = V.match_features(tex, img, cfg.detector, cfg.n_features, cfg.ratio)
     t2 = time.perf_counter()
@@ -108,8 +115,13 @@ def run_demo(cfg: DemoConfig = DemoConfig()) -> tuple[dict, dict]:
         "n_true_outliers": int(np.sum(r_true > cfg.threshold_px)),
         "n_true_outliers_kept": int(np.sum(inl & (r_true > cfg.threshold_px))),
         "method": cfg.method,
-        "dop": {"pdop": res.selection.pdop, "adop": res.selection.adop, "gdop": res.selection.gdop,
-                "at": "the consensus pose", "units": {"pdop": "m/px", "adop": "rad/px"}},
+        "dop": {
+            "pdop": res.selection.pdop,
+            "adop": res.selection.adop,
+            "gdop": res.selection.gdop,
+            "at": "the consensus pose",
+            "units": {"pdop": "m/px", "adop": "rad/px"},
+        },
         "dop_true_pose": {"pdop": d_true.pdop, "adop": d_true.adop, "gdop": d_true.gdop},
         "dop_all_inliers": {"pdop": d_all.pdop, "adop": d_all.adop, "gdop": d_all.gdop},
         "sigma_px": sigma,
@@ -118,13 +130,28 @@ def run_demo(cfg: DemoConfig = DemoConfig()) -> tuple[dict, dict]:
         "predicted_position_sigma_all_inliers_m": sigma * d_all.pdop,
         "predicted_attitude_sigma_all_inliers_deg": float(np.degrees(sigma * d_all.adop)),
         "predicted": "σ·PDOP and σ·ADOP: the RMS of the 3-D position error and of the attitude error "
-                     "(Euler angles) that σ px of independent image noise gives; σ = the consensus RMS",
+        "(Euler angles) that σ px of independent image noise gives; σ = the consensus RMS",
         "reprojection_rms_px": float(res.estimate.reprojection_rms),
         "matching": info,
         "ransac": res.consensus.as_dict(),
-        "seconds": {"render": t1 - t0, "match": t2 - t1, "pipeline": t3 - t2, **res.seconds,
-                    "estimate_selected_cold": t_sel, "estimate_all_inliers_cold": t_all},
+        "seconds": {
+            "render": t1 - t0,
+            "match": t2 - t1,
+            "pipeline": t3 - t2,
+            **res.seconds,
+            "estimate_selected_cold": t_sel,
+            "estimate_all_inliers_cold": t_all,
+        },
     }
-    arrays = {"image": img, "xy": xy, "inliers": inl, "selected": res.selection.indices, "camera": cam,
-              "true": truth, "estimated": est, "plate_m": cfg.plate_m, "tex_shape": tex.shape}
+    arrays = {
+        "image": img,
+        "xy": xy,
+        "inliers": inl,
+        "selected": res.selection.indices,
+        "camera": cam,
+        "true": truth,
+        "estimated": est,
+        "plate_m": cfg.plate_m,
+        "tex_shape": tex.shape,
+    }
     return summary, arrays

@@ -40,8 +40,12 @@ def _sizes(quick: bool) -> dict:
             "timing_n": [10, 14, 18, 22],
             "brute_max_n": 22,
             "optimal_vs_n_max": 60,
-            "sweep": {"tx": [-4.0, -2.0, 1.0, 3.0], "tz": [2.0, 5.0, 10.0, 20.0],
-                      "phi": [-60.0, -30.0, 10.0, 40.0], "psi": [-60.0, -30.0, 10.0, 40.0]},
+            "sweep": {
+                "tx": [-4.0, -2.0, 1.0, 3.0],
+                "tz": [2.0, 5.0, 10.0, 20.0],
+                "phi": [-60.0, -30.0, 10.0, 40.0],
+                "psi": [-60.0, -30.0, 10.0, 40.0],
+            },
         }
     return {
         "trials": 300,
@@ -49,10 +53,12 @@ def _sizes(quick: bool) -> dict:
         "timing_n": [10, 12, 14, 16, 18, 20, 22, 24, 26, 28, 30],
         "brute_max_n": 24,
         "optimal_vs_n_max": 60,
-        "sweep": {"tx": [-4.0, -3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0, 4.0],
-                  "tz": [2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 12.0, 15.0, 20.0],
-                  "phi": [-60.0, -50.0, -40.0, -30.0, -20.0, -10.0, 0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0],
-                  "psi": [-60.0, -50.0, -40.0, -30.0, -20.0, -10.0, 0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0]},
+        "sweep": {
+            "tx": [-4.0, -3.0, -2.0, -1.0, 0.0, 1.0, 2.0, 3.0, 4.0],
+            "tz": [2.0, 3.0, 4.0, 5.0, 6.0, 8.0, 10.0, 12.0, 15.0, 20.0],
+            "phi": [-60.0, -50.0, -40.0, -30.0, -20.0, -10.0, 0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0],
+            "psi": [-60.0, -50.0, -40.0, -30.0, -20.0, -10.0, 0.0, 10.0, 20.0, 30.0, 40.0, 50.0, 60.0],
+        },
     }
 
 
@@ -62,16 +68,24 @@ def available_methods() -> set[str]:
     return set(methods())
 
 
-def study_config(*, quick: bool = False, trials: int | None = None, seed: int = 2019,
-                 methods: set[str] | None = None, sizes: dict | None = None) -> dict:
+def study_config(
+    *,
+    quick: bool = False,
+    trials: int | None = None,
+    seed: int = 2019,
+    methods: set[str] | None = None,
+    sizes: dict | None = None,
+) -> dict:
     """The normalised campaign configuration of the paper's study."""
     have = available_methods() if methods is None else set(methods)
     for need in ("hull",):
         if need not in have:
             from ..campaign.config import ConfigError
 
-            raise ConfigError(f"the paper's study needs selection method {need!r}, which this build lacks "
-                              f"(have: {', '.join(sorted(have))})")
+            raise ConfigError(
+                f"the paper's study needs selection method {need!r}, which this build lacks "
+                f"(have: {', '.join(sorted(have))})"
+            )
     exact = "optimal" if "optimal" in have else ("brute-force" if "brute-force" in have else None)
     if exact is None:
         from ..campaign.config import ConfigError
@@ -93,7 +107,7 @@ def study_config(*, quick: bool = False, trials: int | None = None, seed: int = 
         "best4_all_adop": {"method": exact, "k": 4, "criterion": "adop", "options": ex},
         "best4_hull_pdop": {"method": exact, "k": 4, "criterion": "pdop", "from": "hull", "options": ex},
         "best4_hull_adop": {"method": exact, "k": 4, "criterion": "adop", "from": "hull", "options": ex},
-        "optimal_pdop": {"method": exact, "criterion": "pdop", "options": ex},   # k = hull size
+        "optimal_pdop": {"method": exact, "criterion": "pdop", "options": ex},  # k = hull size
         "optimal_adop": {"method": exact, "criterion": "adop", "options": ex},
     }
     extra_vs_n = []
@@ -104,34 +118,89 @@ def study_config(*, quick: bool = False, trials: int | None = None, seed: int = 
     if "chan" in have:
         m["chan"] = {"method": "chan"}
         extra_vs_n.append("chan")
-    timing_methods = ["hull", "optimal_pdop"] + (["chan"] if "chan" in have else []) \
+    timing_methods = (
+        ["hull", "optimal_pdop"]
+        + (["chan"] if "chan" in have else [])
         + (["exchange_pdop"] if "exchange" in have else [])
+    )
     brute = exact == "optimal" and "brute-force" in have
     if brute:
-        m["bruteforce_pdop"] = {"method": "brute-force", "criterion": "pdop", "options": one}   # the paper's exhaustive search
-    zeta_methods = ["hull", "optimal_pdop", "optimal_adop"] + (["exchange_pdop", "exchange_adop"] if "exchange" in have else [])
+        m["bruteforce_pdop"] = {
+            "method": "brute-force",
+            "criterion": "pdop",
+            "options": one,
+        }  # the paper's exhaustive search
+    zeta_methods = ["hull", "optimal_pdop", "optimal_adop"] + (
+        ["exchange_pdop", "exchange_adop"] if "exchange" in have else []
+    )
     grids = [
-        {"name": "vs-n", "points": sz["vs_n"],
-         "methods": ["all", "hull", "best4_all_pdop", "best4_all_adop", "best4_hull_pdop", "best4_hull_adop"] + extra_vs_n,
-         "position": TABLE1_POSITION, "attitude_deg": TABLE1_ATTITUDE},
-        {"name": "vs-n-optimal", "points": [n for n in sz["vs_n"] if n <= sz["optimal_vs_n_max"]],
-         "methods": ["hull", "optimal_pdop", "optimal_adop"],
-         "position": TABLE1_POSITION, "attitude_deg": TABLE1_ATTITUDE},
-        {"name": "fig7", "points": FIG7_N, "methods": zeta_methods,
-         "position": TABLE1_POSITION, "attitude_deg": TABLE1_ATTITUDE},
-        {"name": "timing", "points": sz["timing_n"], "methods": timing_methods,
-         "position": TABLE1_POSITION, "attitude_deg": TABLE1_ATTITUDE},
-        {"name": "sweep", "points": [SWEEP_N], "methods": zeta_methods,
-         "position": SWEEP_POSITION, "attitude_deg": SWEEP_ATTITUDE, "sweep": sz["sweep"]},
+        {
+            "name": "vs-n",
+            "points": sz["vs_n"],
+            "methods": ["all", "hull", "best4_all_pdop", "best4_all_adop", "best4_hull_pdop", "best4_hull_adop"]
+            + extra_vs_n,
+            "position": TABLE1_POSITION,
+            "attitude_deg": TABLE1_ATTITUDE,
+        },
+        {
+            "name": "vs-n-optimal",
+            "points": [n for n in sz["vs_n"] if n <= sz["optimal_vs_n_max"]],
+            "methods": ["hull", "optimal_pdop", "optimal_adop"],
+            "position": TABLE1_POSITION,
+            "attitude_deg": TABLE1_ATTITUDE,
+        },
+        {
+            "name": "fig7",
+            "points": FIG7_N,
+            "methods": zeta_methods,
+            "position": TABLE1_POSITION,
+            "attitude_deg": TABLE1_ATTITUDE,
+        },
+        {
+            "name": "timing",
+            "points": sz["timing_n"],
+            "methods": timing_methods,
+            "position": TABLE1_POSITION,
+            "attitude_deg": TABLE1_ATTITUDE,
+        },
+        {
+            "name": "sweep",
+            "points": [SWEEP_N],
+            "methods": zeta_methods,
+            "position": SWEEP_POSITION,
+            "attitude_deg": SWEEP_ATTITUDE,
+            "sweep": sz["sweep"],
+        },
     ]
-    grids.append({"name": "sensitivity-corner", "points": FIG7_N, "methods": zeta_methods,
-                  "position": TABLE1_POSITION, "attitude_deg": TABLE1_ATTITUDE, "target": CORNER})
-    grids.append({"name": "sensitivity-sweep-pose", "points": FIG7_N, "methods": zeta_methods,
-                  "position": SWEEP_POSITION, "attitude_deg": SWEEP_ATTITUDE})
+    grids.append(
+        {
+            "name": "sensitivity-corner",
+            "points": FIG7_N,
+            "methods": zeta_methods,
+            "position": TABLE1_POSITION,
+            "attitude_deg": TABLE1_ATTITUDE,
+            "target": CORNER,
+        }
+    )
+    grids.append(
+        {
+            "name": "sensitivity-sweep-pose",
+            "points": FIG7_N,
+            "methods": zeta_methods,
+            "position": SWEEP_POSITION,
+            "attitude_deg": SWEEP_ATTITUDE,
+        }
+    )
     if brute:
-        grids.append({"name": "timing-brute-force", "points": [n for n in sz["timing_n"] if n <= sz["brute_max_n"]],
-                      "methods": ["hull", "bruteforce_pdop"],
-                      "position": TABLE1_POSITION, "attitude_deg": TABLE1_ATTITUDE})
+        grids.append(
+            {
+                "name": "timing-brute-force",
+                "points": [n for n in sz["timing_n"] if n <= sz["brute_max_n"]],
+                "methods": ["hull", "bruteforce_pdop"],
+                "position": TABLE1_POSITION,
+                "attitude_deg": TABLE1_ATTITUDE,
+            }
+        )
     raw = {
         "name": "paper-2019-quick" if quick else "paper-2019",
         "study": STUDY,

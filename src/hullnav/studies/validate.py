@@ -39,13 +39,13 @@ OWN_OPTIONS = ("init", "sigma_px", "spec")
 class Scenario:
     """The validation's base experiment."""
 
-    position: tuple = (0.5, 1.0, 10.0)        # m
+    position: tuple = (0.5, 1.0, 10.0)  # m
     attitude_deg: tuple = (30.0, 10.0, 25.0)  # the paper's (phi, theta, psi)
     n_points: int = 20
     sigma_px: float = 0.5
-    target_size: float = 1.0                  # side of the square target, m
-    depth: float = 0.0                        # extent of the target along its z axis, m (0: planar)
-    focal_mm: float = FOCAL_MM                # the paper's Table 1 sensor (hullnav.core.sensor)
+    target_size: float = 1.0  # side of the square target, m
+    depth: float = 0.0  # extent of the target along its z axis, m (0: planar)
+    focal_mm: float = FOCAL_MM  # the paper's Table 1 sensor (hullnav.core.sensor)
     pixel_um: float = PIXEL_UM
     width: int = WIDTH
     height: int = HEIGHT
@@ -76,7 +76,7 @@ def validation_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator)
     pose = Pose.from_euler(pose6[:3], pose6[3:], degrees=True)
     posed = dict(zip(("tx", "ty", "tz", "phi", "theta", "psi"), pose6))
     xy_true = project(cam, pose, pts).xy
-    noise = rng.standard_normal(xy_true.shape)   # one draw, shared by every method and noise level
+    noise = rng.standard_normal(xy_true.shape)  # one draw, shared by every method and noise level
     truth = np.r_[pose.position, pose.euler_rad]
     out = []
     for label in exp["methods"]:
@@ -87,8 +87,18 @@ def validation_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator)
         opts.pop("spec", None)
         row = {"method": label, **posed}
         try:
-            sel = select(cam, pose, pts, method=m["method"], k=m["k"], criterion=m["criterion"], sigma_px=sigma,
-                         time_limit=m["time_limit"], seed=method_seed(trial, exp["id"], cfg["seed"], label), **opts)
+            sel = select(
+                cam,
+                pose,
+                pts,
+                method=m["method"],
+                k=m["k"],
+                criterion=m["criterion"],
+                sigma_px=sigma,
+                time_limit=m["time_limit"],
+                seed=method_seed(trial, exp["id"], cfg["seed"], label),
+                **opts,
+            )
             idx = np.asarray(sel.indices, dtype=np.int64)
             xy = xy_true[idx] + sigma * noise[idx]
             t0 = time.perf_counter()
@@ -97,9 +107,17 @@ def validation_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator)
             err = np.r_[est.pose.position, est.pose.euler_rad] - truth
             err[3:] = (err[3:] + np.pi) % (2 * np.pi) - np.pi
             d = dop(cam, pose, pts, subset=idx, sigma_px=sigma)
-            row.update(status="ok", k=int(len(idx)), n_visible=sel.n_visible, pdop=d.pdop, adop=d.adop, gdop=d.gdop,
-                       seconds=dt, indices=idx,
-                       extra={"err": [float(v) for v in err], "pred_var": [float(v) for v in np.diag(d.covariance)]})
+            row.update(
+                status="ok",
+                k=int(len(idx)),
+                n_visible=sel.n_visible,
+                pdop=d.pdop,
+                adop=d.adop,
+                gdop=d.gdop,
+                seconds=dt,
+                indices=idx,
+                extra={"err": [float(v) for v in err], "pred_var": [float(v) for v in np.diag(d.covariance)]},
+            )
         except HullnavError as exc:
             row.update(status="error", error=f"{type(exc).__name__}: {exc}")
         out.append(row)
@@ -140,9 +158,17 @@ def _key(x: float) -> str:
     return f"{float(x):g}"
 
 
-def campaign_config(sc: Scenario, methods=DEFAULT_METHODS, trials: int = 1000, seed: int = 0,
-                    sigmas=DEFAULT_SIGMAS, ranges=DEFAULT_RANGES, depths=DEFAULT_DEPTHS, sweep_trials: int = 300,
-                    inits=("truth", "cold")) -> dict:
+def campaign_config(
+    sc: Scenario,
+    methods=DEFAULT_METHODS,
+    trials: int = 1000,
+    seed: int = 0,
+    sigmas=DEFAULT_SIGMAS,
+    ranges=DEFAULT_RANGES,
+    depths=DEFAULT_DEPTHS,
+    sweep_trials: int = 300,
+    inits=("truth", "cold"),
+) -> dict:
     """The validation as a normalised campaign configuration.
 
     Grids: ``main`` (the scenario, ``trials`` trials, every method with each start in ``inits``),
@@ -159,16 +185,27 @@ def campaign_config(sc: Scenario, methods=DEFAULT_METHODS, trials: int = 1000, s
 
     def label(spec, init, sigma):
         name, crit, _ = parse_spec(spec)
-        ln = lab[spec] + ("" if init == "truth" else f"-{init}") \
+        ln = (
+            lab[spec]
+            + ("" if init == "truth" else f"-{init}")
             + ("" if float(sigma) == float(sc.sigma_px) else f"-s{_num_label(sigma)}")
-        mdefs.setdefault(ln, {"method": name, "criterion": crit,
-                              "options": {"init": init, "sigma_px": float(sigma), "spec": spec}})
+        )
+        mdefs.setdefault(
+            ln, {"method": name, "criterion": crit, "options": {"init": init, "sigma_px": float(sigma), "spec": spec}}
+        )
         return ln
 
     pos, att = [float(v) for v in sc.position], [float(v) for v in sc.attitude_deg]
     target = {"size_m": [float(sc.target_size)] * 2, "center_m": [0.0, 0.0], "depth_m": float(sc.depth)}
-    grids = [{"name": "main", "points": [int(sc.n_points)], "position": pos, "attitude_deg": att,
-              "methods": [label(s, i, sc.sigma_px) for i in inits for s in methods]}]
+    grids = [
+        {
+            "name": "main",
+            "points": [int(sc.n_points)],
+            "position": pos,
+            "attitude_deg": att,
+            "methods": [label(s, i, sc.sigma_px) for i in inits for s in methods],
+        }
+    ]
     sweep = {"points": [int(sc.n_points)], "position": pos, "attitude_deg": att, "trials": int(sweep_trials)}
     if sigmas:
         grids.append({**sweep, "name": "noise", "methods": [label(s, "truth", sg) for sg in sigmas for s in methods]})
@@ -177,10 +214,23 @@ def campaign_config(sc: Scenario, methods=DEFAULT_METHODS, trials: int = 1000, s
         grids.append({**sweep, "name": "range", "methods": base, "sweep": {"tz": [float(z) for z in ranges]}})
     for dz in depths:
         grids.append({**sweep, "name": f"depth-{_key(dz)}", "methods": base, "target": {"depth_m": float(dz)}})
-    raw = {"name": "validation", "study": "validation", "seed": int(seed), "trials": int(trials), "trial": TRIAL,
-           "camera": {"focal_mm": float(sc.focal_mm), "pixel_um": float(sc.pixel_um), "width": int(sc.width),
-                      "height": int(sc.height), "sigma_px": float(sc.sigma_px)},
-           "target": target, "methods": mdefs, "grid": grids}
+    raw = {
+        "name": "validation",
+        "study": "validation",
+        "seed": int(seed),
+        "trials": int(trials),
+        "trial": TRIAL,
+        "camera": {
+            "focal_mm": float(sc.focal_mm),
+            "pixel_um": float(sc.pixel_um),
+            "width": int(sc.width),
+            "height": int(sc.height),
+            "sigma_px": float(sc.sigma_px),
+        },
+        "target": target,
+        "methods": mdefs,
+        "grid": grids,
+    }
     return normalise(raw)
 
 
@@ -194,24 +244,40 @@ def _stats(recs: list[tuple], trials: int, failures: int, spec: str) -> dict:
     out = {"method": spec, "trials": trials, "failures": failures}
     if not recs:
         nan = float("nan")
-        out.update(mean_k=0.0, rms_position_m=nan, predicted_position_m=nan, position_ratio=nan,
-                   rms_attitude_rad=nan, predicted_attitude_rad=nan, attitude_ratio=nan,
-                   axis_std=[nan] * 6, axis_predicted=[nan] * 6, outliers=0, mean_estimator_seconds=nan,
-                   median_estimator_seconds=nan)
+        out.update(
+            mean_k=0.0,
+            rms_position_m=nan,
+            predicted_position_m=nan,
+            position_ratio=nan,
+            rms_attitude_rad=nan,
+            predicted_attitude_rad=nan,
+            attitude_ratio=nan,
+            axis_std=[nan] * 6,
+            axis_predicted=[nan] * 6,
+            outliers=0,
+            mean_estimator_seconds=nan,
+            median_estimator_seconds=nan,
+        )
         return out
     E = np.array([r[2] for r in recs])
     V = np.array([r[3] for r in recs])
     z = np.abs(E) / np.sqrt(V)
     rp, pp = float(np.sqrt(np.mean(np.sum(E[:, :3] ** 2, 1)))), float(np.sqrt(np.mean(np.sum(V[:, :3], 1))))
     ra, pa = float(np.sqrt(np.mean(np.sum(E[:, 3:] ** 2, 1)))), float(np.sqrt(np.mean(np.sum(V[:, 3:], 1))))
-    out.update(mean_k=math.fsum(r[0] for r in recs) / len(recs),
-               rms_position_m=rp, predicted_position_m=pp, position_ratio=rp / pp,
-               rms_attitude_rad=ra, predicted_attitude_rad=pa, attitude_ratio=ra / pa,
-               axis_std=[float(v) for v in np.sqrt(np.mean(E**2, 0))],
-               axis_predicted=[float(v) for v in np.sqrt(np.mean(V, 0))],
-               outliers=int(np.sum(np.any(z > 6, axis=1))),
-               mean_estimator_seconds=math.fsum(r[1] for r in recs) / len(recs),
-               median_estimator_seconds=float(np.median([r[1] for r in recs])))
+    out.update(
+        mean_k=math.fsum(r[0] for r in recs) / len(recs),
+        rms_position_m=rp,
+        predicted_position_m=pp,
+        position_ratio=rp / pp,
+        rms_attitude_rad=ra,
+        predicted_attitude_rad=pa,
+        attitude_ratio=ra / pa,
+        axis_std=[float(v) for v in np.sqrt(np.mean(E**2, 0))],
+        axis_predicted=[float(v) for v in np.sqrt(np.mean(V, 0))],
+        outliers=int(np.sum(np.any(z > 6, axis=1))),
+        mean_estimator_seconds=math.fsum(r[1] for r in recs) / len(recs),
+        median_estimator_seconds=float(np.median([r[1] for r in recs])),
+    )
     return out
 
 
@@ -222,7 +288,9 @@ def _load(store, cfg: dict) -> dict:
     exps = {e.id: e for e in expand(cfg)}
     acc: dict[tuple, list] = {}
     fails: dict[tuple, int] = {}
-    for eid, trial, label, status, k, secs, extra in store.rows("experiment_id, trial, method, status, k, seconds, extra"):
+    for eid, trial, label, status, k, secs, extra in store.rows(
+        "experiment_id, trial, method, status, k, seconds, extra"
+    ):
         if eid not in exps or trial >= exps[eid].trials:
             continue
         key = (eid, label)
@@ -277,12 +345,26 @@ def summarise(store, sc: Scenario | None = None) -> dict:
     if sc is None:
         c, t = cfg["camera"], cfg["target"]
         g = grids["main"]
-        sc = Scenario(position=tuple(g["position"]), attitude_deg=tuple(g["attitude_deg"]), n_points=g["points"][0],
-                      sigma_px=c["sigma_px"], target_size=t["size_m"][0], depth=t.get("depth_m", 0.0),
-                      focal_mm=c["focal_mm"], pixel_um=c["pixel_um"], width=c["width"], height=c["height"])
-    res: dict = {"scenario": asdict(sc), "methods": specs, "trials": cfg["trials"], "seed": cfg["seed"],
-                 "sweep_trials": next((g["trials"] for g in cfg["grid"] if g["name"] != "main"), None),
-                 "timing": {}}
+        sc = Scenario(
+            position=tuple(g["position"]),
+            attitude_deg=tuple(g["attitude_deg"]),
+            n_points=g["points"][0],
+            sigma_px=c["sigma_px"],
+            target_size=t["size_m"][0],
+            depth=t.get("depth_m", 0.0),
+            focal_mm=c["focal_mm"],
+            pixel_um=c["pixel_um"],
+            width=c["width"],
+            height=c["height"],
+        )
+    res: dict = {
+        "scenario": asdict(sc),
+        "methods": specs,
+        "trials": cfg["trials"],
+        "seed": cfg["seed"],
+        "sweep_trials": next((g["trials"] for g in cfg["grid"] if g["name"] != "main"), None),
+        "timing": {},
+    }
 
     def by_spec(eid, labels):
         return {M[lab]["options"]["spec"]: stats[(eid, lab)] for lab in labels if (eid, lab) in stats}
@@ -293,12 +375,19 @@ def summarise(store, sc: Scenario | None = None) -> dict:
         main[init] = by_spec(main_e, labs)
     # wall times: only here (the mean is sensitive to preemption on a shared machine; the median is not)
     res["timing"]["estimator_seconds"] = {m: s["mean_estimator_seconds"] for m, s in main.get("truth", {}).items()}
-    res["timing"]["estimator_median_seconds"] = {init: {m: s["median_estimator_seconds"] for m, s in d.items()}
-                                                 for init, d in main.items()}
-    res["timing"]["runs"] = [{"executor": r["executor"], "workers": r["workers"], "trials": r["done"],
-                              "status": r["status"],
-                              "seconds": None if r["finished"] is None else r["finished"] - r["started"]}
-                             for r in runs]
+    res["timing"]["estimator_median_seconds"] = {
+        init: {m: s["median_estimator_seconds"] for m, s in d.items()} for init, d in main.items()
+    }
+    res["timing"]["runs"] = [
+        {
+            "executor": r["executor"],
+            "workers": r["workers"],
+            "trials": r["done"],
+            "status": r["status"],
+            "seconds": None if r["finished"] is None else r["finished"] - r["started"],
+        }
+        for r in runs
+    ]
     for d in main.values():
         for s in d.values():
             s.pop("mean_estimator_seconds", None)
@@ -316,29 +405,46 @@ def summarise(store, sc: Scenario | None = None) -> dict:
             if (e, lab) in stats:
                 s = stats[(e, lab)]
                 noise.setdefault(_key(o["sigma_px"]), {})[o["spec"]] = {
-                    k: s[k] for k in ("position_ratio", "attitude_ratio", "outliers", "failures")}
+                    k: s[k] for k in ("position_ratio", "attitude_ratio", "outliers", "failures")
+                }
     res["noise_sweep"] = noise
     rng_sweep = {}
     if "range" in grids:
         for z in grids["range"]["sweep"]["tz"]:
-            rng_sweep[_key(z)] = pick(by_spec(cell("range", "tz", z), grids["range"]["methods"]),
-                                      ("position_ratio", "attitude_ratio", "rms_position_m", "predicted_position_m",
-                                       "outliers", "failures"))
+            rng_sweep[_key(z)] = pick(
+                by_spec(cell("range", "tz", z), grids["range"]["methods"]),
+                ("position_ratio", "attitude_ratio", "rms_position_m", "predicted_position_m", "outliers", "failures"),
+            )
     res["range_sweep"] = rng_sweep
     depth = {}
     for name, g in grids.items():
         if name.startswith("depth-"):
             depth[_key(g["target"].get("depth_m", 0.0))] = pick(
                 by_spec(cell(name), g["methods"]),
-                ("predicted_position_m", "predicted_attitude_rad", "position_ratio", "mean_k", "failures"))
+                ("predicted_position_m", "predicted_attitude_rad", "position_ratio", "mean_k", "failures"),
+            )
     res["depth_sweep"] = depth
     return res
 
 
-def validate(sc: Scenario, methods=DEFAULT_METHODS, trials: int = 1000, seed: int = 0,
-             sigmas=DEFAULT_SIGMAS, ranges=DEFAULT_RANGES, depths=DEFAULT_DEPTHS, sweep_trials: int = 300, *,
-             out=None, resume: bool = False, workers: int | None = 1, scheduler=None, progress: str | None = "quiet",
-             inits=("truth", "cold"), commit_seconds: float = 5.0) -> dict:
+def validate(
+    sc: Scenario,
+    methods=DEFAULT_METHODS,
+    trials: int = 1000,
+    seed: int = 0,
+    sigmas=DEFAULT_SIGMAS,
+    ranges=DEFAULT_RANGES,
+    depths=DEFAULT_DEPTHS,
+    sweep_trials: int = 300,
+    *,
+    out=None,
+    resume: bool = False,
+    workers: int | None = 1,
+    scheduler=None,
+    progress: str | None = "quiet",
+    inits=("truth", "cold"),
+    commit_seconds: float = 5.0,
+) -> dict:
     """The whole validation as a campaign: the main experiment (tracking and cold starts), sweeps
     over the noise level, the range and the target's depth extent.  Runs into ``out`` (its
     ``results.sqlite``; a temporary folder when None) with :func:`hullnav.campaign.run` — ``resume``
@@ -349,9 +455,17 @@ def validate(sc: Scenario, methods=DEFAULT_METHODS, trials: int = 1000, seed: in
     cfg = campaign_config(sc, methods, trials, seed, sigmas, ranges, depths, sweep_trials, inits)
     with tempfile.TemporaryDirectory(prefix="hullnav-validate-") as tmp:
         where = Path(tmp if out is None else out)
-        info = campaign.run(cfg, where, resume=resume, workers=workers, scheduler=scheduler, progress=progress,
-                            commit_seconds=commit_seconds)
+        info = campaign.run(
+            cfg,
+            where,
+            resume=resume,
+            workers=workers,
+            scheduler=scheduler,
+            progress=progress,
+            commit_seconds=commit_seconds,
+        )
         res = summarise(where, sc)
-    res["timing"]["campaign"] = {k: info[k] for k in ("trials_run", "already", "trials_total", "wall_seconds",
-                                                      "workers", "executor")}
+    res["timing"]["campaign"] = {
+        k: info[k] for k in ("trials_run", "already", "trials_total", "wall_seconds", "workers", "executor")
+    }
     return res
