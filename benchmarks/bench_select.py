@@ -68,9 +68,9 @@ def families_main(a):
         return
     if fams:
         print(
-            f"| family | n | k (median) | optimal median | optimal max | capped | nodes (median) | proven gap max "
-            f"| exchange median | exchange max | exchange mean ζ | exchange max ζ | exchange not optimal "
-            f"| greedy mean/max ζ | relaxation mean/max ζ | hull mean/max ζ |"
+            "| family | n | k (median) | optimal median | optimal max | capped | nodes (median) | proven gap max "
+            "| exchange median | exchange max | exchange mean ζ | exchange max ζ | exchange not optimal "
+            "| greedy mean/max ζ | relaxation mean/max ζ | hull mean/max ζ |"
         )
         print("|:---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for fam in fams:
@@ -136,7 +136,7 @@ def families_main(a):
             for lim in (1e-3, 1e-2):
                 for m in ["optimal", "exchange", "greedy", "relaxation", "brute-force"]:
                     walls, st = [], set()
-                    for rep in range(a.tl_reps):
+                    for _rep in range(a.tl_reps):
                         t0 = time.perf_counter()
                         s = hullnav.select(
                             cam,
@@ -175,8 +175,8 @@ def grid(a, fams, sizes, FAMILIES):
     optimal (default gap_tol, capped by --cap) median / max time and capped share, exchange's mean / max
     zeta against the best of optimal and exchange, and how often exchange is not the best found."""
     print(
-        f"| family | n | calls (k x criterion x trial) | optimal median | optimal max | capped | proven gap max "
-        f"| exchange median | exchange max | exchange mean ζ | exchange max ζ | exchange not best |"
+        "| family | n | calls (k x criterion x trial) | optimal median | optimal max | capped | proven gap max "
+        "| exchange median | exchange max | exchange mean ζ | exchange max ζ | exchange not best |"
     )
     print("|:---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for fam in fams:

@@ -18,8 +18,8 @@ import time
 from dataclasses import replace
 
 from hullnav.basilisk import ScenarioConfig, run_approach
-from hullnav.report.basilisk import table, write
 from hullnav.basilisk.scenario import DEFAULT_METHODS
+from hullnav.report.basilisk import table, write
 
 
 def main(argv=None) -> int:

@@ -551,7 +551,7 @@ def main(argv=None) -> int:
     for i, (name, uv) in enumerate(zip(names, dets)):
         images.append(analyse_image(back, board, uv, name, a.k, a.draws, a.seed, i, cv2, K, dist, a.time_limit))
         # calibrateCamera's own extrinsics for this view (jointly fitted with the intrinsics)
-        Rc = cv2.Rodrigues(rvecs[i])[0]
+
         pa = np.asarray(images[-1]["position_m"])
         images[-1]["vs_calibration_extrinsics"] = {"dpos_mm": 1e3 * float(np.linalg.norm(pa - tvecs[i].ravel()))}
         print(

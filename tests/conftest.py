@@ -16,7 +16,6 @@ os.environ["PYTHONPATH"] = os.pathsep.join([str(TESTS), *filter(None, [os.enviro
 import campaign_trials  # noqa: E402,F401  (registers the test-only trial functions)
 import cpp_build  # noqa: E402
 
-
 #: The integration checks: whole-system runs that take minutes (cross-compiled flight targets under
 #: emulation, real Basilisk simulations, an outside CMake project against the installed package).
 #: They carry the ``integration`` marker, run after every unit test, and are timed on their own:

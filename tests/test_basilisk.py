@@ -200,6 +200,7 @@ def test_hull_on_measured_points_biases_the_range_short():
 def _two_spacecraft(sim, task, rel_H, tumble=(0.0, 0.0, 0.0)):
     from Basilisk.simulation import spacecraft
     from Basilisk.utilities import orbitalMotion, simIncludeGravBody
+
     from hullnav.basilisk._rot import hill_dcm
 
     tgt, chs = spacecraft.Spacecraft(), spacecraft.Spacecraft()
@@ -231,6 +232,7 @@ def _two_spacecraft(sim, task, rel_H, tumble=(0.0, 0.0, 0.0)):
 @needs_bsk
 def test_pose_sensor_inside_basilisk():
     from Basilisk.utilities import SimulationBaseClass, macros
+
     from hullnav.basilisk import HullnavPoseSensor
     from hullnav.basilisk.scenario import SIGMA_CB
     from hullnav.basilisk.sensor import true_pose
@@ -295,6 +297,7 @@ def test_pose_sensor_inside_basilisk():
 @needs_bsk
 def test_pose_sensor_reports_no_pose_when_the_target_is_not_seen():
     from Basilisk.utilities import SimulationBaseClass, macros
+
     from hullnav.basilisk import HullnavPoseSensor
 
     sim = SimulationBaseClass.SimBaseClass()

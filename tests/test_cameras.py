@@ -5,7 +5,6 @@ robustness; calibration files.  Kept small: the 10 000-start study is benchmarks
 from __future__ import annotations
 
 import json
-import warnings
 
 import numpy as np
 import pytest

@@ -12,10 +12,10 @@ import pytest
 
 from hullnav import campaign
 from hullnav.campaign import ConfigError, config
-from hullnav.studies import paper
 from hullnav.campaign.executors import Chunk, InProcess
 from hullnav.campaign.progress import Progress
 from hullnav.campaign.store import COLUMNS, Store
+from hullnav.studies import paper
 
 SYN = "campaign_trials:synthetic_trial"
 SECONDS = 3 + COLUMNS.index("seconds")

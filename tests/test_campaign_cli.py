@@ -11,8 +11,8 @@ import time
 
 import pytest
 
-from hullnav.cli import main
 from hullnav.campaign.store import COLUMNS, Store
+from hullnav.cli import main
 
 CLI = [sys.executable, "-c", "import sys, campaign_trials; from hullnav.cli import main; sys.exit(main())"]
 

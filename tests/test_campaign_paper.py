@@ -9,13 +9,13 @@ import pytest
 
 import hullnav
 from hullnav import campaign
-from hullnav.studies import paper
 from hullnav.campaign.executors import InProcess
 from hullnav.campaign.results import Results
-from hullnav.report.paper import paper_report
-from hullnav.studies.paper_stats import fig7_hist, paper_summary
 from hullnav.campaign.store import Store
 from hullnav.cli import main
+from hullnav.report.paper import paper_report
+from hullnav.studies import paper
+from hullnav.studies.paper_stats import fig7_hist, paper_summary
 
 pytestmark = pytest.mark.skipif(
     not {"hull", "optimal"} <= set(hullnav.methods()), reason="needs the hull and optimal selection methods"
@@ -49,7 +49,7 @@ def test_reproduce_summary_keys_and_files(tmp_path):
     cfg = tiny_cfg()
     campaign.run(cfg, tmp_path, workers=1, progress="quiet")
     with Store(tmp_path, create=False) as st:
-        s = paper_report(Results(st), tmp_path)
+        paper_report(Results(st), tmp_path)
     for i in range(5, 12):
         assert (tmp_path / f"fig{i}.png").stat().st_size > 1000
     text = (tmp_path / "report.md").read_text()

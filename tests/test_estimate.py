@@ -26,7 +26,7 @@ def angle_between(R1, R2):
 @pytest.mark.parametrize("kind", ["planar", "tilted-plane", "general"])
 def test_noiseless_recovery(kind):
     rng = np.random.default_rng([1, len(kind)])
-    for trial in range(20):
+    for _trial in range(20):
         t = np.r_[rng.uniform(-1, 1, 2), rng.uniform(4, 25)]
         pose = hullnav.Pose.from_euler(t, rng.uniform(-40, 40, 3), degrees=True)
         n = int(rng.integers(6, 40))

@@ -8,9 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hullnav.errors import HullnavError, InvalidInputError
 
 import hullnav
-from hullnav.errors import HullnavError, InvalidInputError
 
 CAM = hullnav.Camera.from_sensor(3.8, 8.9, 1280, 768)
 POSE = hullnav.Pose.from_euler([0.5, 1.0, 10.0], [30.0, 10.0, 25.0], degrees=True)

@@ -8,12 +8,12 @@ from fractions import Fraction
 
 import numpy as np
 import pytest
+from hullnav._core import orient2d, orient2d_exact
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import hullnav
 from hullnav import InvalidInputError, convex_hull
-from hullnav._core import orient2d, orient2d_exact
 
 METHODS = ("monotone", "graham", "chan")
 
@@ -314,7 +314,7 @@ def test_near_collinear_perturbations(method):
     y = 0.3 * x + 0.1
     xy = np.c_[x, y]
     rng = np.random.default_rng(5)
-    for trial in range(20):
+    for _trial in range(20):
         p = xy.copy()
         idx = rng.choice(len(p), size=rng.integers(1, 6), replace=False)
         p[idx, 1] = np.nextafter(p[idx, 1], rng.choice([-np.inf, np.inf], size=len(idx)))

@@ -356,7 +356,7 @@ def test_printed_equations_fail_finite_differences():
     # printed attitude factor f/z_c instead of f/z_c^2
     assert rel_err(good[:, :, 3:] * zc[:, None, None], Hn[:, :, 3:]) > 0.5
     # printed d y_c/d theta = s(phi)(c(theta)c(psi) x + s(psi) y) - s(theta) z
-    cf, sf, ct, st, cp, sp = np.cos(a[0]), np.sin(a[0]), np.cos(a[1]), np.sin(a[1]), np.cos(a[2]), np.sin(a[2])
+    _cf, sf, ct, st, cp, sp = np.cos(a[0]), np.sin(a[0]), np.cos(a[1]), np.sin(a[1]), np.cos(a[2]), np.sin(a[2])
     x, y, z = pts.T
     printed = sf * (ct * cp * x + sp * y) - st * z
     correct = sf * (ct * (cp * x + sp * y) - st * z)

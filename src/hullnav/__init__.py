@@ -6,6 +6,10 @@ beyond).  The numerics live in a header-only C++17 core (``cpp/include/hullnav``
 thin layer over it.
 """
 
+import sys as _sys
+
+from .core import errors
+from .core.camera_io import read_camera, write_camera
 from .core.errors import (
     DegenerateGeometryError,
     HullnavError,
@@ -14,17 +18,12 @@ from .core.errors import (
     TooFewPointsError,
     VisibilityError,
 )
+from .core.estimate import PoorFitWarning, PoseEstimate, estimate_pose
 from .core.hull import convex_hull
 from .core.model import Camera, Dop, DopBatch, Pose, Projection, dop, jacobian, project
-from .core.select import Criterion, ExchangeStart, Method, SelectSettings, Selection, methods, select, select_settings
-from .core.estimate import PoorFitWarning, PoseEstimate, estimate_pose
-from .core.camera_io import read_camera, write_camera
-from .image.robust import Consensus, reject_outliers
+from .core.select import Criterion, ExchangeStart, Method, Selection, SelectSettings, methods, select, select_settings
 from .image.pipeline import ImagePose, pose_from_image, select_from_image
-
-import sys as _sys
-
-from .core import errors
+from .image.robust import Consensus, reject_outliers
 
 # `hullnav.errors` is the path users import the exceptions from; it is `hullnav.core.errors`.
 _sys.modules[__name__ + ".errors"] = errors

@@ -35,7 +35,7 @@ class FeatureModel:
         object.__setattr__(self, "normals", n / ln[:, None])
 
     @classmethod
-    def plate(cls, size: float = 2.0, n: int = 60, seed: int = 0, two_sided: bool = False) -> "FeatureModel":
+    def plate(cls, size: float = 2.0, n: int = 60, seed: int = 0, two_sided: bool = False) -> FeatureModel:
         """A planar target: n points on a size x size plate in its z = 0 plane, on its +z face, or
         (``two_sided``) n // 2 on each face (a thin panel seen from either side)."""
         rng = np.random.default_rng([0, 7, seed])
@@ -47,7 +47,7 @@ class FeatureModel:
         return cls(p, nrm, "plate")
 
     @classmethod
-    def box(cls, size=(2.0, 1.6, 1.2), per_face: int = 12, seed: int = 0) -> "FeatureModel":
+    def box(cls, size=(2.0, 1.6, 1.2), per_face: int = 12, seed: int = 0) -> FeatureModel:
         """A 3-D target: per_face points on each of the six faces of a box (edges ``size``, m)."""
         rng = np.random.default_rng([0, 8, seed])
         half = np.asarray(size, float) / 2

@@ -27,7 +27,7 @@ import math
 
 import numpy as np
 
-from ._rot import expm3, logm3, skew
+from ._rot import expm3, logm3
 
 
 def cw_matrix(n: float) -> np.ndarray:

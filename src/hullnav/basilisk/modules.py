@@ -80,7 +80,6 @@ class RelNavFilterModule(sysModel.SysModel):
         return HN, n, C_BN, C_CN
 
     def _init(self, t, R, cov, HN, n, C_BN, C_CN):
-        C_NH = HN.T
         # t = -C_CN (C_NH r + C_NB r_cam)  ->  r = -C_HN (C_NC t + C_NB r_cam)
         r = -HN @ (C_CN.T @ t + C_BN.T @ np.asarray(self.cameraPos_B, float))
         C_NT = C_CN.T @ R

@@ -17,19 +17,18 @@ import math
 import time
 import warnings
 from concurrent.futures import ProcessPoolExecutor
-from dataclasses import asdict, dataclass, replace
+from dataclasses import asdict, dataclass
 
 import numpy as np
-from Basilisk.architecture import messaging
 from Basilisk.simulation import extForceTorque, spacecraft
 from Basilisk.utilities import SimulationBaseClass, macros, orbitalMotion, simIncludeGravBody
 
 import hullnav
 
+from ..core.spec import POINTS, parse_spec
 from ._rot import dcm_to_mrp, hill_dcm, logm3, mrp_to_dcm
 from .features import FeatureModel
 from .filter import nees_bounds
-from ..core.spec import POINTS, parse_spec
 from .modules import ApproachGuidance, RelNavFilterModule
 from .sensor import HullnavPoseSensor
 
@@ -218,7 +217,7 @@ def _collect(cfg, sensor, filt, recT, recC, wall) -> dict:
     recT_w = recT.omega_BN_B
     idx = {t: i for i, t in enumerate(times)}
     F = len(sensor.frames)
-    nan3 = np.full(3, np.nan)
+
     out = {
         k: np.full(F, np.nan)
         for k in (

@@ -52,9 +52,9 @@ from Basilisk.architecture import messaging, sysModel
 
 import hullnav
 
+from ..core.spec import parse_spec
 from ._rot import dcm_to_mrp, mrp_to_dcm
 from .features import FeatureModel
-from ..core.spec import parse_spec
 from .frame import measure
 
 

@@ -27,7 +27,6 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..core.errors import InvalidInputError
 from ..core.sensor import PAPER_SENSOR
 from .errors import ConfigError
 

@@ -19,7 +19,7 @@ only ever imported after the parent process has accepted it.
 
 from __future__ import annotations
 
-from typing import Callable
+from collections.abc import Callable
 
 #: The campaign layer's own trial function (higher layers register theirs: hullnav.studies.validate
 #: registers ``hullnav.studies.validate:validation_trial`` when it is imported).

@@ -4,10 +4,9 @@ atomic batches (whole trials only), report progress."""
 from __future__ import annotations
 
 import math
+import sqlite3
 import time
 from pathlib import Path
-
-import sqlite3
 
 from .config import ConfigError, check_config, expand
 from .executors import Chunk, Dask, InProcess, ProcessPool, default_workers

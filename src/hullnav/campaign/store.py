@@ -24,7 +24,6 @@ from pathlib import Path
 from .config import ConfigError, canonical, config_hash, diff_keys
 from .schema import COLUMNS
 
-
 _SCHEMA = """
 CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
 CREATE TABLE IF NOT EXISTS experiments (

@@ -48,8 +48,8 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..studies.demo import DemoConfig, run_demo
     from ..core.select import methods
+    from ..studies.demo import DemoConfig, run_demo
 
     if args.method not in methods():
         raise CliError(f"--method: unknown method {args.method!r}; choose from {', '.join(sorted(methods()))}")

@@ -7,11 +7,11 @@ import json
 import numpy as np
 
 from .common import (
-    print_dop_lines,
     CliError,
     add_camera_pose_options,
     camera_pose,
     index_list,
+    print_dop_lines,
     read_points,
     visible_points,
 )

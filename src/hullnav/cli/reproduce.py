@@ -28,9 +28,9 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     from ..campaign import run as run_campaign
-    from ..studies import paper
     from ..campaign.results import Results
     from ..campaign.store import Store
+    from ..studies import paper
 
     if args.seed < 0:
         raise CliError("--seed must be >= 0")
@@ -62,10 +62,12 @@ def run(args) -> int:
     s = paper_report(res, out)
     if mode != "quiet":
         zp, za = s["zeta_p"], s["zeta_a"]
-        fr = lambda z: " / ".join(
-            "–" if z[n]["frac_below_1.1"] is None else f"{100 * z[n]['frac_below_1.1']:.0f}%"  # noqa: E731
-            for n in z
-        )
+
+        def fr(z):
+            return " / ".join(
+                "–" if z[n]["frac_below_1.1"] is None else f"{100 * z[n]['frac_below_1.1']:.0f}%" for n in z
+            )
+
         print(f"share of zeta < 1.1 at n = {', '.join(zp)}: zeta_p {fr(zp)}, zeta_A {fr(za)} (paper: about 80%)")
         print(f"wrote {out}/report.md, summary.json, fig5.png ... fig11.png ({info['wall_seconds']:.0f} s this run)")
     return 0

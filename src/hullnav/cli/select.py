@@ -8,13 +8,13 @@ import math
 import numpy as np
 
 from .common import (
-    print_dop_lines,
     CliError,
     add_camera_pose_options,
     camera_pose,
     nonneg_int,
     positive_float,
     positive_int,
+    print_dop_lines,
     read_points,
     visible_points,
 )

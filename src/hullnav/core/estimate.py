@@ -14,7 +14,6 @@ import numpy as np
 
 from .. import _core
 from .errors import InvalidInputError
-
 from .model import Camera, Pose, _attitude, _sigma, as_points, real_array, to_centered
 
 

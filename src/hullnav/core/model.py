@@ -8,7 +8,6 @@ radians (``Pose.from_euler(..., degrees=True)`` takes degrees).  DOP is per pixe
 
 from __future__ import annotations
 
-import math
 import warnings
 from dataclasses import dataclass
 

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import json
-import math
 from pathlib import Path
 
 from ..campaign.results import Results
@@ -43,7 +42,6 @@ def figures(s: dict, out: Path) -> None:
         plt.close(fig)
 
     # fig 7: distribution of zeta
-    bins = [1.0, 1.05, 1.1, 1.15, 1.2, math.inf]
     blabels = ["[1,1.05)", "[1.05,1.1)", "[1.1,1.15)", "[1.15,1.2)", "≥1.2"]
     rows = [("zeta_p", "zeta_a", "convex hull (paper)")]
     if "zeta_exchange_p" in s:
@@ -305,7 +303,7 @@ def render_report(res: Results, s: dict) -> str:
         "| target points | random on a 1 m × 1 m target surface | uniform on the square [-0.5, 0.5]² m in the target plane z = 0, **centred on the target origin** (ours) |",
         "| pose, Figs. 5–7, 10, 11 | Table 1: [0.5, 1, 10] m, [30, 10, 25]° | the same; the paper's Euler convention (`Pose.from_euler`) |",
         "| pose, Figs. 8–9 | around [1, 1, 5] m, [10, 10, 10]°; one parameter varied at a time | the same |",
-        f"| sweep ranges, Figs. 8–9 | not given | "
+        "| sweep ranges, Figs. 8–9 | not given | "
         + "; ".join(f"{p}: {', '.join(f'{v:g}' for v in vals)}" for p, vals in sw["sweep"].items())
         + " (m, deg; ours) |",
         f"| number of points, Figs. 8–9 | not given | {SWEEP_N} (ours: the middle of Fig. 7's 10, 20, 25) |",

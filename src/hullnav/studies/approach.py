@@ -29,10 +29,10 @@ from ..core.errors import HullnavError, InvalidInputError
 from ..core.estimate import estimate_pose
 from ..core.model import Camera, Pose, dop, project
 from ..core.spec import parse_spec
-from ._config import FOCAL_MM, HEIGHT, PIXEL_UM, WIDTH, SensorCamera, available_methods
 from ..image.pipeline import select_from_image
 from ..image.robust import reject_outliers
 from ..image.synthetic import add_mismatches
+from ._config import FOCAL_MM, HEIGHT, PIXEL_UM, WIDTH, SensorCamera, available_methods
 
 DEFAULT_METHODS = ("hull", "exchange", "greedy", "random", "all")
 INITS = ("consensus", "cold", "tracking")

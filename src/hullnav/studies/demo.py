@@ -19,8 +19,8 @@ import numpy as np
 from ..core.errors import InvalidInputError
 from ..core.estimate import estimate_pose
 from ..core.model import Pose, dop, project
-from ._config import FOCAL_MM, HEIGHT, PIXEL_UM, WIDTH, SensorCamera
 from ..image.pipeline import pose_from_image
+from ._config import FOCAL_MM, HEIGHT, PIXEL_UM, WIDTH, SensorCamera
 
 
 @dataclass(frozen=True)
