@@ -52,8 +52,8 @@ static int time_limit_mode() {
   std::vector<double> pts;
   SelectInput in;
   if (!read_paper_input(n, pts, in)) return 3;
-  const Method methods[] = {Method::hull, Method::all, Method::greedy, Method::exchange, Method::relaxation,
-                            Method::optimal, Method::brute_force};
+  const Method methods[] = {Method::hull,       Method::all,     Method::greedy,     Method::exchange,
+                            Method::relaxation, Method::optimal, Method::brute_force};
   for (Method meth : methods) {
     SelectSettings s;
     s.method = meth;
@@ -117,7 +117,8 @@ static int bnb_mode() {
     if (st != Status::ok && st != Status::time_limit) return 4;
   }
   std::printf("%.6g %lld %.12g %s %d %lld %.3g\n", best, static_cast<long long>(out.nodes), out.value,
-              st == Status::ok ? "ok" : "time_limit", out.proven_optimal ? 1 : 0, static_cast<long long>(out.k), out.gap);
+              st == Status::ok ? "ok" : "time_limit", out.proven_optimal ? 1 : 0, static_cast<long long>(out.k),
+              out.gap);
   return 0;
 }
 

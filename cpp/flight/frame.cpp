@@ -20,8 +20,8 @@
 #include <cstring>
 
 #include "hullnav/core.hpp"
-#include "hullnav/estimate.hpp"
 #include "hullnav/engine.hpp"
+#include "hullnav/estimate.hpp"
 #include "platform.hpp"
 
 using namespace hullnav;
@@ -318,8 +318,8 @@ int run_frame(int f, const FrameSpec& F) {
     Estimate est;
     stack_paint();
     const std::uint64_t e0 = flight::ticks();
-    const Status se = estimate_pose(cam, g_est_pts, g_est_xy, F.per_point_sigma ? g_est_w : nullptr, k, false, eo,
-                                    est, nullptr, g_est_work);
+    const Status se = estimate_pose(cam, g_est_pts, g_est_xy, F.per_point_sigma ? g_est_w : nullptr, k, false, eo, est,
+                                    nullptr, g_est_work);
     const std::uint64_t e1 = flight::ticks();
     t_sum += e1 - e0;
     const std::int64_t est_stack = stack_used();

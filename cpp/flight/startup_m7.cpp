@@ -41,8 +41,8 @@ void put_z(const char* s) { semihost(SYS_WRITE0, s); }
 
 [[noreturn]] void semihost_exit(int code) {
   // AArch32 SYS_EXIT takes the reason itself in r1; QEMU exits 0 for ApplicationExit, 1 otherwise.
-  semihost(SYS_EXIT, reinterpret_cast<const void*>(code == 0 ? ADP_Stopped_ApplicationExit
-                                                             : ADP_Stopped_RunTimeErrorUnknown));
+  semihost(SYS_EXIT,
+           reinterpret_cast<const void*>(code == 0 ? ADP_Stopped_ApplicationExit : ADP_Stopped_RunTimeErrorUnknown));
   for (;;) __asm__ volatile("wfi");
 }
 
@@ -112,7 +112,8 @@ std::int64_t heap_calls() { return 0; }  // the heap is a trap: a finished run m
 std::uintptr_t stack_top() { return reinterpret_cast<std::uintptr_t>(_estack); }
 
 std::int64_t stack_size() {
-  return static_cast<std::int64_t>(reinterpret_cast<std::uintptr_t>(_estack) - reinterpret_cast<std::uintptr_t>(_sstack));
+  return static_cast<std::int64_t>(reinterpret_cast<std::uintptr_t>(_estack) -
+                                   reinterpret_cast<std::uintptr_t>(_sstack));
 }
 
 }  // namespace flight
@@ -190,6 +191,7 @@ __attribute__((noreturn)) void Reset_Handler() {
 }
 
 // The vector table: initial stack pointer, reset, and the Cortex-M7 system exceptions.
+// clang-format off
 __attribute__((section(".isr_vector"), used)) void (*const g_vectors[16 + 32])() = {
     reinterpret_cast<void (*)()>(_estack),
     Reset_Handler,
@@ -212,5 +214,6 @@ __attribute__((section(".isr_vector"), used)) void (*const g_vectors[16 + 32])()
     Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler, Default_Handler,
     Default_Handler, Default_Handler,
 };
+// clang-format on
 
 }  // extern "C"

@@ -89,22 +89,24 @@ std::vector<PyEstimate> estimate_pose_py(const Camera& cam, CArr<double, 2> pts,
   Status s;
   {
     nb::gil_scoped_release release;
-    s = estimate_pose(cam, pts.data(), xy.data(), w.empty() ? nullptr : w.data(), n, initial.has_value(), opt,
-                      best, both ? &second : nullptr, work.data());
+    s = estimate_pose(cam, pts.data(), xy.data(), w.empty() ? nullptr : w.data(), n, initial.has_value(), opt, best,
+                      both ? &second : nullptr, work.data());
   }
   if (s == Status::too_few_points)
-    throw TooFewPoints("a general (non-coplanar) target needs at least 6 correspondences without an initial pose; "
-                       "got " + std::to_string(n) + " (pass initial=...)");
+    throw TooFewPoints(
+        "a general (non-coplanar) target needs at least 6 correspondences without an initial pose; "
+        "got " +
+        std::to_string(n) + " (pass initial=...)");
   if (s == Status::not_converged)
     throw NotConverged("pose estimation did not converge in " + std::to_string(max_iterations) + " iterations");
   if (s == Status::behind_camera)
-    throw Degenerate("pose estimation failed: no pose with every point in front of the camera fits these "
-                     "correspondences (near-degenerate geometry or inconsistent matches)");
+    throw Degenerate(
+        "pose estimation failed: no pose with every point in front of the camera fits these "
+        "correspondences (near-degenerate geometry or inconsistent matches)");
   check(s, "pose estimation");
   std::vector<PyEstimate> out;
   out.push_back(to_py(best, sigma, sigmas.has_value(), n));
-  if (both && second.iterations >= 0 && second.converged)
-    out.push_back(to_py(second, sigma, sigmas.has_value(), n));
+  if (both && second.iterations >= 0 && second.converged) out.push_back(to_py(second, sigma, sigmas.has_value(), n));
   return out;
 }
 
@@ -112,8 +114,9 @@ void register_pose_estimate(nb::module_& m) {
   nb::class_<PyEstimate>(m, "PoseEstimate",
                          "A pose estimated from 2-D/3-D correspondences (returned by :func:`hullnav.estimate_pose`).")
       .def_ro("pose", &PyEstimate::pose, "The estimated :class:`Pose`.")
-      .def_prop_ro("covariance", [](const PyEstimate& e) { return e.covariance; },
-                   "6x6 covariance of (t, attitude) at the solution: sigma^2 (H^T H)^-1 (or (H^T W H)^-1 for per-point sigma).")
+      .def_prop_ro(
+          "covariance", [](const PyEstimate& e) { return e.covariance; },
+          "6x6 covariance of (t, attitude) at the solution: sigma^2 (H^T H)^-1 (or (H^T W H)^-1 for per-point sigma).")
       .def_ro("reprojection_rms", &PyEstimate::rms, "RMS reprojection residual over all coordinates, px.")
       .def_ro("cost", &PyEstimate::cost,
               "Sum of squared reprojection residuals at the solution, px^2 (weighted by 1/sigma_i^2 for "
@@ -132,14 +135,17 @@ void register_pose_estimate(nb::module_& m) {
       .def_ro("fit_ok", &PyEstimate::fit_ok,
               "False when rms_ratio > 3: the pose does not fit the correspondences at the stated sigma "
               "(wrong camera or pixel convention, mismatches, or sigma too small). Never a plain success.")
-      .def_prop_ro("ok", [](const PyEstimate& e) { return e.converged && e.fit_ok; },
-                   "converged and fit_ok.")
-      .def_prop_ro("warning", [](const PyEstimate& e) -> std::string {
-        if (e.fit_ok) return "";
-        return "reprojection RMS " + fmt_g(e.rms) + " px is " + fmt_g(e.rms_ratio) +
-               " x the stated sigma: the pose does not fit (check the camera, pixels='opencv' vs 'centered', "
-               "the matches, sigma_px)";
-      }, "Why the fit is poor (the PoorFitWarning text), or '' when fit_ok.")
+      .def_prop_ro(
+          "ok", [](const PyEstimate& e) { return e.converged && e.fit_ok; }, "converged and fit_ok.")
+      .def_prop_ro(
+          "warning",
+          [](const PyEstimate& e) -> std::string {
+            if (e.fit_ok) return "";
+            return "reprojection RMS " + fmt_g(e.rms) + " px is " + fmt_g(e.rms_ratio) +
+                   " x the stated sigma: the pose does not fit (check the camera, pixels='opencv' vs 'centered', "
+                   "the matches, sigma_px)";
+          },
+          "Why the fit is poor (the PoorFitWarning text), or '' when fit_ok.")
       .def("__repr__", [](const PyEstimate& e) {
         return "PoseEstimate(position=[" + std::to_string(e.pose.pose.t(0)) + ", " + std::to_string(e.pose.pose.t(1)) +
                ", " + std::to_string(e.pose.pose.t(2)) + "], rms=" + std::to_string(e.rms) +

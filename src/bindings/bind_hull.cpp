@@ -40,16 +40,14 @@ HullMethod parse_method(nb::handle method) {
 std::int64_t parse_k(nb::handle k, HullMethod m) {
   if (k.is_none()) return -1;
   if (PyBool_Check(k.ptr()) || !PyIndex_Check(k.ptr()))
-    throw InvalidInput("convex_hull: k must be a positive integer or None, got " +
-                       std::string(nb::repr(k).c_str()));
+    throw InvalidInput("convex_hull: k must be a positive integer or None, got " + std::string(nb::repr(k).c_str()));
   nb::object idx = nb::steal(PyNumber_Index(k.ptr()));
   if (!idx.is_valid()) throw nb::python_error();
   int overflow = 0;
   long long v = PyLong_AsLongLongAndOverflow(idx.ptr(), &overflow);
   if (overflow > 0) v = (1LL << 62);
   if (overflow < 0 || v < 1)
-    throw InvalidInput("convex_hull: k must be a positive integer or None, got " +
-                       std::string(nb::repr(k).c_str()));
+    throw InvalidInput("convex_hull: k must be a positive integer or None, got " + std::string(nb::repr(k).c_str()));
   if (m != HullMethod::chan)
     throw InvalidInput("convex_hull: k (a cap on the vertex count) applies to method='chan' only");
   return static_cast<std::int64_t>(v);
@@ -61,12 +59,11 @@ PyArrayObject* as_xy(nb::handle obj, nb::object& keep) {
   if (PyArray_CheckExact(obj.ptr())) {
     PyArrayObject* a = reinterpret_cast<PyArrayObject*>(obj.ptr());
     // Native byte order too: a '>f8' array has type NPY_DOUBLE but its bytes read as garbage.
-    if (PyArray_TYPE(a) == NPY_DOUBLE && PyArray_NDIM(a) == 2 && PyArray_DIM(a, 1) == 2 &&
-        PyArray_ISNOTSWAPPED(a) && PyArray_ISALIGNED(a) && PyArray_STRIDE(a, 0) % 8 == 0 && PyArray_STRIDE(a, 1) % 8 == 0)
+    if (PyArray_TYPE(a) == NPY_DOUBLE && PyArray_NDIM(a) == 2 && PyArray_DIM(a, 1) == 2 && PyArray_ISNOTSWAPPED(a) &&
+        PyArray_ISALIGNED(a) && PyArray_STRIDE(a, 0) % 8 == 0 && PyArray_STRIDE(a, 1) % 8 == 0)
       return a;
   }
-  PyObject* c = PyArray_FromAny(obj.ptr(), PyArray_DescrFromType(NPY_DOUBLE), 0, 0,
-                                NPY_ARRAY_CARRAY_RO, nullptr);
+  PyObject* c = PyArray_FromAny(obj.ptr(), PyArray_DescrFromType(NPY_DOUBLE), 0, 0, NPY_ARRAY_CARRAY_RO, nullptr);
   if (!c) {
     std::string why;
     {
@@ -84,8 +81,7 @@ PyArrayObject* as_xy(nb::handle obj, nb::object& keep) {
   }
   if (PyArray_NDIM(a) != 2 || PyArray_DIM(a, 1) != 2) {
     std::string shape = "(";
-    for (int i = 0; i < PyArray_NDIM(a); ++i)
-      shape += (i ? ", " : "") + std::to_string(PyArray_DIM(a, i));
+    for (int i = 0; i < PyArray_NDIM(a); ++i) shape += (i ? ", " : "") + std::to_string(PyArray_DIM(a, i));
     if (PyArray_NDIM(a) == 1) shape += ",";
     throw InvalidInput("convex_hull: xy must have shape (n, 2), got " + shape + ")");
   }
@@ -98,7 +94,8 @@ nb::object hull_py(nb::handle xy, nb::handle method, nb::handle k_, nb::handle t
   const std::int64_t k = parse_k(k_, hm);
   double tol = 0.0;
   if (!tol_.is_none()) {
-    if (PyBool_Check(tol_.ptr()) || !(PyFloat_Check(tol_.ptr()) || PyIndex_Check(tol_.ptr()) || PyNumber_Check(tol_.ptr())))
+    if (PyBool_Check(tol_.ptr()) ||
+        !(PyFloat_Check(tol_.ptr()) || PyIndex_Check(tol_.ptr()) || PyNumber_Check(tol_.ptr())))
       throw InvalidInput("convex_hull: tol_px must be a number >= 0, got " + std::string(nb::repr(tol_).c_str()));
     tol = PyFloat_AsDouble(tol_.ptr());
     if (tol == -1.0 && PyErr_Occurred()) {
@@ -149,8 +146,10 @@ nb::object hull_py(nb::handle xy, nb::handle method, nb::handle k_, nb::handle t
                                PyArray_STRIDE(a, 0) / 8, PyArray_STRIDE(a, 1) / 8);
   if (s == Status::invalid_input) throw InvalidInput("convex_hull: coordinates must be finite (found NaN or inf)");
   check(s, "convex_hull");
-  if (tol > 0.0) check(simplify_hull(static_cast<const double*>(PyArray_DATA(a)), out, count, tol,
-                                     PyArray_STRIDE(a, 0) / 8, PyArray_STRIDE(a, 1) / 8), "convex_hull");
+  if (tol > 0.0)
+    check(simplify_hull(static_cast<const double*>(PyArray_DATA(a)), out, count, tol, PyArray_STRIDE(a, 0) / 8,
+                        PyArray_STRIDE(a, 1) / 8),
+          "convex_hull");
   npy_intp dim = static_cast<npy_intp>(count);
   nb::object res = nb::steal(PyArray_SimpleNew(1, &dim, NPY_INT64));
   if (!res.is_valid()) throw nb::python_error();
@@ -201,17 +200,18 @@ InvalidInputError
 }  // namespace
 
 void register_hull(nb::module_& m) {
-  m.def("convex_hull", &hull_py, nb::arg("xy").none(), nb::arg("method").none() = "monotone", nb::arg("k").none() = nb::none(),
-        nb::arg("tol_px").none() = nb::none(),
-        kConvexHullDoc);
-  m.def("orient2d", [](double ax, double ay, double bx, double by, double cx, double cy) {
-          return orient2d(ax, ay, bx, by, cx, cy);
-        }, "Exact sign of the orientation of (a, b, c): +1 counter-clockwise, -1 clockwise, 0 collinear.");
-  m.def("orient2d_exact",
-        [](double ax, double ay, double bx, double by, double cx, double cy) {
-          return orient2d_exact(ax, ay, bx, by, cx, cy);
-        },
-        "orient2d without the floating-point filter (tests).");
+  m.def("convex_hull", &hull_py, nb::arg("xy").none(), nb::arg("method").none() = "monotone",
+        nb::arg("k").none() = nb::none(), nb::arg("tol_px").none() = nb::none(), kConvexHullDoc);
+  m.def(
+      "orient2d",
+      [](double ax, double ay, double bx, double by, double cx, double cy) { return orient2d(ax, ay, bx, by, cx, cy); },
+      "Exact sign of the orientation of (a, b, c): +1 counter-clockwise, -1 clockwise, 0 collinear.");
+  m.def(
+      "orient2d_exact",
+      [](double ax, double ay, double bx, double by, double cx, double cy) {
+        return orient2d_exact(ax, ay, bx, by, cx, cy);
+      },
+      "orient2d without the floating-point filter (tests).");
 }
 
 }  // namespace hullnav::py

@@ -1,10 +1,10 @@
 // Bindings for the camera, the pose, projection, the Jacobian and DOP.
 #include <nanobind/eigen/dense.h>
 
-#include <Eigen/Geometry>
 #include <nanobind/stl/optional.h>
 #include <nanobind/stl/string.h>
 #include <nanobind/stl/vector.h>
+#include <Eigen/Geometry>
 
 #include <cmath>
 #include <sstream>
@@ -86,9 +86,10 @@ Mat3 read_mat3(nb::handle h, const char* what) {
 
 void set_distortion(Camera& cam, const std::vector<double>& d, const char* who) {
   if (!(d.empty() || d.size() == 4 || d.size() == 5 || d.size() == 8))
-    throw InvalidInput(std::string(who) + ": distortion must have 4, 5 or 8 coefficients "
-                       "(k1, k2, p1, p2[, k3[, k4, k5, k6]]), got " + std::to_string(d.size()) +
-                       " (thin-prism and tilt terms are not modelled)");
+    throw InvalidInput(std::string(who) +
+                       ": distortion must have 4, 5 or 8 coefficients "
+                       "(k1, k2, p1, p2[, k3[, k4, k5, k6]]), got " +
+                       std::to_string(d.size()) + " (thin-prism and tilt terms are not modelled)");
   for (double v : d)
     if (!std::isfinite(v)) throw InvalidInput(std::string(who) + ": distortion coefficients must be finite");
   for (int i = 0; i < 8; ++i) cam.dist[i] = i < static_cast<int>(d.size()) ? d[i] : 0.0;
@@ -354,8 +355,9 @@ void camera_init(Camera* c, nb::handle fx_, nb::handle fy_, nb::handle cx_, nb::
   cam.skew = skew;
   if (distortion) set_distortion(cam, *distortion, "Camera");
   if (!cam.valid())
-    throw InvalidInput("Camera: focal lengths must be finite and > 0, image size finite and >= 0, "
-                       "skew and distortion finite");
+    throw InvalidInput(
+        "Camera: focal lengths must be finite and > 0, image size finite and >= 0, "
+        "skew and distortion finite");
   new (c) Camera(cam);
 }
 
@@ -409,8 +411,7 @@ Camera camera_from_sensor(nb::handle focal_mm_, nb::handle pixel_um, nb::handle 
     throw InvalidInput(std::string("Camera.from_sensor: pixel_size_um must be a number or (px, py), got ") +
                        nb::repr(pixel_um).c_str());
   }
-  if (!(focal_mm > 0) || !(px > 0) || !(py > 0) || !std::isfinite(focal_mm) || !std::isfinite(px) ||
-      !std::isfinite(py))
+  if (!(focal_mm > 0) || !(px > 0) || !(py > 0) || !std::isfinite(focal_mm) || !std::isfinite(px) || !std::isfinite(py))
     throw InvalidInput("Camera.from_sensor: focal length and pixel size must be finite and > 0");
   if (!(width > 0) || !(height > 0) || !std::isfinite(width) || !std::isfinite(height))
     throw InvalidInput("Camera.from_sensor: image width and height must be finite and > 0");
@@ -469,8 +470,9 @@ PoseEx pose_from_matrix(nb::handle position_, nb::handle R_) {
 
 // Pose(position, rotation): deprecated; the same as Pose.from_matrix (with its own messages).
 void pose_init(PoseEx* p, nb::handle position_, nb::handle rotation_) {
-  deprecated("hullnav.Pose(position, rotation) is deprecated and will be removed in the next release; "
-             "use hullnav.Pose.from_matrix(position, rotation)");
+  deprecated(
+      "hullnav.Pose(position, rotation) is deprecated and will be removed in the next release; "
+      "use hullnav.Pose.from_matrix(position, rotation)");
   const Vec3 position = read_vec<3>(position_, "Pose: position");
   const Mat3 rotation = read_mat3(rotation_, "Pose: rotation");
   if (!position.allFinite()) throw InvalidInput("Pose: position must be finite");
@@ -490,8 +492,9 @@ PoseEx pose_from_euler(nb::handle position_, nb::handle angles_, std::optional<b
     if (!angles_.is_none()) throw InvalidInput("Pose.from_euler: give angles or angles_deg, not both");
     if (degrees && !*degrees)
       throw InvalidInput("Pose.from_euler: angles_deg= are degrees; degrees=False contradicts it");
-    deprecated("Pose.from_euler(position, angles_deg=...) is deprecated; use "
-               "Pose.from_euler(position, angles, degrees=True)");
+    deprecated(
+        "Pose.from_euler(position, angles_deg=...) is deprecated; use "
+        "Pose.from_euler(position, angles, degrees=True)");
     angles_ = old_;
     degrees = true;
   }
@@ -501,17 +504,19 @@ PoseEx pose_from_euler(nb::handle position_, nb::handle angles_, std::optional<b
   if (!position.allFinite()) throw InvalidInput("Pose.from_euler: position must be finite");
   if (!angles.allFinite()) throw InvalidInput("Pose.from_euler: angles must be finite");
   if (!degrees) {
-    deprecated("Pose.from_euler(position, angles) without degrees= reads the angles in degrees in this release; "
-               "the default becomes degrees=False (radians, as scipy's Rotation.from_euler) in the next: "
-               "pass degrees=True to keep degrees");
+    deprecated(
+        "Pose.from_euler(position, angles) without degrees= reads the angles in degrees in this release; "
+        "the default becomes degrees=False (radians, as scipy's Rotation.from_euler) in the next: "
+        "pass degrees=True to keep degrees");
     degrees = true;
   }
   return euler_pose(position, *degrees ? Vec3(angles * kDeg) : angles);
 }
 
 PoseEx pose_from_euler_rad(nb::handle position_, nb::handle angles_) {
-  deprecated("Pose.from_euler_rad(position, angles) is deprecated and will be removed in the next release; "
-             "use Pose.from_euler(position, angles, degrees=False)");
+  deprecated(
+      "Pose.from_euler_rad(position, angles) is deprecated and will be removed in the next release; "
+      "use Pose.from_euler(position, angles, degrees=False)");
   const Vec3 position = read_vec<3>(position_, "Pose.from_euler_rad: position");
   const Vec3 a = read_vec<3>(angles_, "Pose.from_euler_rad: angles_rad");
   if (!position.allFinite() || !a.allFinite()) throw InvalidInput("Pose.from_euler_rad: values must be finite");
@@ -538,8 +543,8 @@ Eigen::Matrix<double, 4, 1> pose_quaternion(const PoseEx& p) {
 std::string pose_repr(const PoseEx& p) {
   std::string s = "Pose(position=[" + fmt(p.pose.t(0)) + ", " + fmt(p.pose.t(1)) + ", " + fmt(p.pose.t(2)) + "]";
   if (p.has_angles)
-    s += ", euler_deg=[" + fmt(p.angles(0) / kDeg) + ", " + fmt(p.angles(1) / kDeg) + ", " +
-         fmt(p.angles(2) / kDeg) + "]";
+    s += ", euler_deg=[" + fmt(p.angles(0) / kDeg) + ", " + fmt(p.angles(1) / kDeg) + ", " + fmt(p.angles(2) / kDeg) +
+         "]";
   return s + ")";
 }
 
@@ -685,8 +690,7 @@ void register_camera(nb::module_& m) {
       .def_static("from_opencv", &camera_from_opencv, nb::arg("K"), nb::arg("dist").none(), nb::arg("image_size"),
                   doc::from_opencv)
       .def_static("from_sensor", &camera_from_sensor, nb::arg("focal_length_mm").none(),
-                  nb::arg("pixel_size_um").none(), nb::arg("width").none(), nb::arg("height").none(),
-                  doc::from_sensor)
+                  nb::arg("pixel_size_um").none(), nb::arg("width").none(), nb::arg("height").none(), doc::from_sensor)
       .def_static("paper", &Camera::paper, doc::paper)
       .def_ro("fx", &Camera::fx, "Focal length along x, pixels.")
       .def_ro("fy", &Camera::fy, "Focal length along y, pixels.")
@@ -695,18 +699,25 @@ void register_camera(nb::module_& m) {
       .def_ro("width", &Camera::width, "Image width, pixels (0: unbounded).")
       .def_ro("height", &Camera::height, "Image height, pixels (0: unbounded).")
       .def_ro("skew", &Camera::skew, "Skew coefficient s of K.")
-      .def_prop_ro("focal_px", [](const Camera& c) {
-        deprecated("Camera.focal_px is deprecated and will be removed in the next release; use Camera.fx");
-        return c.fx;
-      }, "Deprecated: the same as `fx`.")
-      .def_prop_ro("distortion", [](const Camera& c) {
-        Eigen::Matrix<double, 8, 1> d;
-        for (int i = 0; i < 8; ++i) d(i) = c.dist[i];
-        return d;
-      }, "OpenCV distortion coefficients (k1, k2, p1, p2, k3, k4, k5, k6), shape (8,).")
+      .def_prop_ro(
+          "focal_px",
+          [](const Camera& c) {
+            deprecated("Camera.focal_px is deprecated and will be removed in the next release; use Camera.fx");
+            return c.fx;
+          },
+          "Deprecated: the same as `fx`.")
+      .def_prop_ro(
+          "distortion",
+          [](const Camera& c) {
+            Eigen::Matrix<double, 8, 1> d;
+            for (int i = 0; i < 8; ++i) d(i) = c.dist[i];
+            return d;
+          },
+          "OpenCV distortion coefficients (k1, k2, p1, p2, k3, k4, k5, k6), shape (8,).")
       .def_prop_ro("K", &camera_matrix, "OpenCV's 3x3 camera matrix [[fx, s, cx], [0, fy, cy], [0, 0, 1]].")
-      .def_prop_ro("is_pinhole", [](const Camera& c) { return c.pinhole(); },
-                   "True without skew and distortion (the paper's camera).")
+      .def_prop_ro(
+          "is_pinhole", [](const Camera& c) { return c.pinhole(); },
+          "True without skew and distortion (the paper's camera).")
       .def("to_opencv", &camera_to_opencv, doc::to_opencv)
       .def("undistort_points", &camera_undistort, nb::arg("xy"), doc::undistort_points)
       .def("distort_points", &camera_distort, nb::arg("xn"), doc::distort_points)
@@ -725,10 +736,12 @@ void register_pose(nb::module_& m) {
                   doc::from_euler_rad)
       .def_static("from_quaternion", &pose_from_quaternion, nb::arg("position"), nb::arg("quaternion"),
                   doc::from_quaternion)
-      .def_prop_ro("position", [](const PoseEx& p) { return p.pose.t; },
-                   "t, metres, shape (3,): the target origin in the camera frame.")
-      .def_prop_ro("rotation", [](const PoseEx& p) { return p.pose.R; },
-                   "R, shape (3, 3): target-frame vectors to camera-frame vectors.")
+      .def_prop_ro(
+          "position", [](const PoseEx& p) { return p.pose.t; },
+          "t, metres, shape (3,): the target origin in the camera frame.")
+      .def_prop_ro(
+          "rotation", [](const PoseEx& p) { return p.pose.R; },
+          "R, shape (3, 3): target-frame vectors to camera-frame vectors.")
       .def_prop_ro(
           "euler_rad",
           [](const PoseEx& p) -> std::optional<Vec3> {
@@ -739,8 +752,9 @@ void register_pose(nb::module_& m) {
       .def_prop_ro(
           "euler_deg",
           [](const PoseEx& p) -> std::optional<Vec3> {
-            deprecated("Pose.euler_deg is deprecated and will be removed in the next release; "
-                       "use numpy.degrees(Pose.euler_rad)");
+            deprecated(
+                "Pose.euler_deg is deprecated and will be removed in the next release; "
+                "use numpy.degrees(Pose.euler_rad)");
             if (p.has_angles) return Vec3(p.angles / kDeg);
             return std::nullopt;
           },
@@ -759,29 +773,39 @@ void register_projection(nb::module_& m) {
 
 void register_dop(nb::module_& m) {
   nb::class_<DopResult>(m, "Dop", doc::dop)
-      .def_prop_ro("pdop", [](const DopResult& r) { return r.dop.pdop; }, "Position DOP, m/px.")
-      .def_prop_ro("adop", [](const DopResult& r) { return r.dop.adop; }, "Attitude DOP, rad/px.")
-      .def_prop_ro("gdop", [](const DopResult& r) { return r.dop.gdop; }, "Geometric DOP, sqrt(tr G).")
-      .def_prop_ro("rcond", [](const DopResult& r) { return r.dop.rcond; },
-                   "Reciprocal condition estimate of the Jacobi-scaled information matrix.")
-      .def_prop_ro("covariance", [](const DopResult& r) { return r.cov; },
-                   "6x6 covariance of (t, attitude): sigma^2 G, or (H^T W H)^-1 for per-point sigma.")
-      .def_prop_ro("G", [](const DopResult& r) { return r.G; }, "(H^T W H)^-1 (W = I for scalar sigma).")
-      .def_prop_ro("position_sigma", [](const DopResult& r) {
-        return std::sqrt(r.cov(0, 0) + r.cov(1, 1) + r.cov(2, 2));
-      }, "sqrt of the position block's trace of the covariance, metres.")
-      .def_prop_ro("attitude_sigma", [](const DopResult& r) {
-        return std::sqrt(r.cov(3, 3) + r.cov(4, 4) + r.cov(5, 5));
-      }, "sqrt of the attitude block's trace of the covariance, radians.")
+      .def_prop_ro(
+          "pdop", [](const DopResult& r) { return r.dop.pdop; }, "Position DOP, m/px.")
+      .def_prop_ro(
+          "adop", [](const DopResult& r) { return r.dop.adop; }, "Attitude DOP, rad/px.")
+      .def_prop_ro(
+          "gdop", [](const DopResult& r) { return r.dop.gdop; }, "Geometric DOP, sqrt(tr G).")
+      .def_prop_ro(
+          "rcond", [](const DopResult& r) { return r.dop.rcond; },
+          "Reciprocal condition estimate of the Jacobi-scaled information matrix.")
+      .def_prop_ro(
+          "covariance", [](const DopResult& r) { return r.cov; },
+          "6x6 covariance of (t, attitude): sigma^2 G, or (H^T W H)^-1 for per-point sigma.")
+      .def_prop_ro(
+          "G", [](const DopResult& r) { return r.G; }, "(H^T W H)^-1 (W = I for scalar sigma).")
+      .def_prop_ro(
+          "position_sigma", [](const DopResult& r) { return std::sqrt(r.cov(0, 0) + r.cov(1, 1) + r.cov(2, 2)); },
+          "sqrt of the position block's trace of the covariance, metres.")
+      .def_prop_ro(
+          "attitude_sigma", [](const DopResult& r) { return std::sqrt(r.cov(3, 3) + r.cov(4, 4) + r.cov(5, 5)); },
+          "sqrt of the attitude block's trace of the covariance, radians.")
       .def_ro("weighted", &DopResult::weighted, "True for per-point sigma (the weighted DOP).")
       .def_ro("n_points", &DopResult::n_points, "Points passed in.")
-      .def_prop_ro("n_used", [](const DopResult& r) { return (std::int64_t)r.used.size(); }, "Points used.")
-      .def_prop_ro("indices", [](const DopResult& r) {
-        std::int64_t* d;
-        auto a = new_array<std::int64_t>({r.used.size()}, d);
-        std::copy(r.used.begin(), r.used.end(), d);
-        return a;
-      }, nb::rv_policy::move, "Indices of the points used.")
+      .def_prop_ro(
+          "n_used", [](const DopResult& r) { return (std::int64_t)r.used.size(); }, "Points used.")
+      .def_prop_ro(
+          "indices",
+          [](const DopResult& r) {
+            std::int64_t* d;
+            auto a = new_array<std::int64_t>({r.used.size()}, d);
+            std::copy(r.used.begin(), r.used.end(), d);
+            return a;
+          },
+          nb::rv_policy::move, "Indices of the points used.")
       .def("__repr__", [](const DopResult& r) {
         return "Dop(pdop=" + fmt(r.dop.pdop) + ", adop=" + fmt(r.dop.adop) + ", gdop=" + fmt(r.dop.gdop) +
                ", n_used=" + std::to_string(r.used.size()) + ")";
@@ -793,28 +817,36 @@ void register_dop(nb::module_& m) {
 
 void register_dop_batch(nb::module_& m) {
   nb::class_<DopBatch>(m, "DopBatch", doc::dop_batch)
-      .def_prop_ro("pdop", [](const DopBatch& b) { return vec_to_np(b.pdop, {(size_t)b.B}); }, nb::rv_policy::move,
-                   "Position DOP per row, m/px, shape (B,); NaN where not valid.")
-      .def_prop_ro("adop", [](const DopBatch& b) { return vec_to_np(b.adop, {(size_t)b.B}); }, nb::rv_policy::move,
-                   "Attitude DOP per row, rad/px, shape (B,); NaN where not valid.")
-      .def_prop_ro("gdop", [](const DopBatch& b) { return vec_to_np(b.gdop, {(size_t)b.B}); }, nb::rv_policy::move,
-                   "Geometric DOP per row, shape (B,); NaN where not valid.")
-      .def_prop_ro("covariance", [](const DopBatch& b) {
-        std::vector<double> c(b.G);
-        if (!b.weighted)
-          for (double& x : c) x *= b.sigma * b.sigma;
-        return vec_to_np(c, {(size_t)b.B, 6, 6});
-      }, nb::rv_policy::move, "Covariance per row, shape (B, 6, 6) (as Dop.covariance).")
-      .def_prop_ro("valid", [](const DopBatch& b) {
-        bool* d;
-        auto a = new_array<bool>({(size_t)b.B}, d);
-        for (std::int64_t i = 0; i < b.B; ++i) d[i] = b.valid[i] != 0;
-        return a;
-      }, nb::rv_policy::move, "Rows whose geometry gives a pose, shape (B,) bool (errors='mask').")
+      .def_prop_ro(
+          "pdop", [](const DopBatch& b) { return vec_to_np(b.pdop, {(size_t)b.B}); }, nb::rv_policy::move,
+          "Position DOP per row, m/px, shape (B,); NaN where not valid.")
+      .def_prop_ro(
+          "adop", [](const DopBatch& b) { return vec_to_np(b.adop, {(size_t)b.B}); }, nb::rv_policy::move,
+          "Attitude DOP per row, rad/px, shape (B,); NaN where not valid.")
+      .def_prop_ro(
+          "gdop", [](const DopBatch& b) { return vec_to_np(b.gdop, {(size_t)b.B}); }, nb::rv_policy::move,
+          "Geometric DOP per row, shape (B,); NaN where not valid.")
+      .def_prop_ro(
+          "covariance",
+          [](const DopBatch& b) {
+            std::vector<double> c(b.G);
+            if (!b.weighted)
+              for (double& x : c) x *= b.sigma * b.sigma;
+            return vec_to_np(c, {(size_t)b.B, 6, 6});
+          },
+          nb::rv_policy::move, "Covariance per row, shape (B, 6, 6) (as Dop.covariance).")
+      .def_prop_ro(
+          "valid",
+          [](const DopBatch& b) {
+            bool* d;
+            auto a = new_array<bool>({(size_t)b.B}, d);
+            for (std::int64_t i = 0; i < b.B; ++i) d[i] = b.valid[i] != 0;
+            return a;
+          },
+          nb::rv_policy::move, "Rows whose geometry gives a pose, shape (B,) bool (errors='mask').")
       .def("__len__", [](const DopBatch& b) { return b.B; })
-      .def("__repr__", [](const DopBatch& b) {
-        return "DopBatch(B=" + std::to_string(b.B) + ", k=" + std::to_string(b.k) + ")";
-      });
+      .def("__repr__",
+           [](const DopBatch& b) { return "DopBatch(B=" + std::to_string(b.B) + ", k=" + std::to_string(b.k) + ")"; });
   m.def("dop_batch", &dop_batch_py, nb::arg("camera"), nb::arg("pose"), nb::arg("points"), nb::arg("subsets"),
         nb::arg("sigma") = 1.0, nb::arg("sigmas") = nb::none(), nb::arg("attitude") = 0,
         nb::arg("mask_errors") = false);

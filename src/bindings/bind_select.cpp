@@ -77,7 +77,7 @@ const char* type_text() {
 
 // One option: a read-write field named as the select() keyword, and its entry in the option table.
 template <class T>
-void option(Settings& c, const char* name, T SelectSettings::*field, SelectReason why, std::uint32_t methods,
+void option(Settings& c, const char* name, T SelectSettings::* field, SelectReason why, std::uint32_t methods,
             const char* doc) {
   c.def_rw(name, field, doc);
   option_table().push_back({name, why, type_text<T>(), methods, doc});
@@ -160,8 +160,8 @@ void register_options(Settings& c) {
   using R = SelectReason;
   using M = Method;
   const std::uint32_t all = kAllMethods;
-  const std::uint32_t limited = bit(M::max_area) | bit(M::greedy) | bit(M::exchange) | bit(M::relaxation) |
-                                bit(M::optimal) | bit(M::brute_force);
+  const std::uint32_t limited =
+      bit(M::max_area) | bit(M::greedy) | bit(M::exchange) | bit(M::relaxation) | bit(M::optimal) | bit(M::brute_force);
   const std::uint32_t hull_based = bit(M::hull) | bit(M::chan) | bit(M::max_area) | bit(M::exchange) | bit(M::optimal);
   option(c, "method", &SelectSettings::method, R::bad_method, all, "the selection method (Method)");
   option(c, "k", &SelectSettings::k, R::bad_k, all, "subset size; 0: the hull size (select's k=None)");
@@ -208,30 +208,36 @@ void register_settings(nb::module_& m) {
   c.def(nb::init<>())
       .def(nb::init<const SelectSettings&>(), nb::arg("other"), "a copy")
       .def("__copy__", [](const SelectSettings& s) { return SelectSettings(s); })
-      .def("__deepcopy__", [](const SelectSettings& s, nb::handle) { return SelectSettings(s); }, nb::arg("memo"))
+      .def(
+          "__deepcopy__", [](const SelectSettings& s, nb::handle) { return SelectSettings(s); }, nb::arg("memo"))
       .def("check", &check_settings,
            "raise InvalidInputError naming the first invalid field and its value (the C++ check())")
       .def("__repr__", [](nb::handle self) { return settings_repr(self); })
-      .def("__eq__", [](nb::handle a, nb::handle b) {
-        return nb::isinstance<SelectSettings>(b) && settings_equal(a, b);
-      });
+      .def("__eq__",
+           [](nb::handle a, nb::handle b) { return nb::isinstance<SelectSettings>(b) && settings_equal(a, b); });
   c.attr("__hash__") = nb::none();
   register_options(c);
-  c.def_static("options", [] {
-    nb::dict d;
-    for (const OptionInfo& o : option_table()) {
-      nb::list meths;
-      for (int i = 0; i < kMethodCount; ++i)
-        if (o.methods & (1u << i)) meths.append(method_name(static_cast<Method>(i)));
-      d[o.name] = nb::make_tuple(o.doc, nb::tuple(meths));
-    }
-    return d;
-  }, "{name: (what it does, the methods that read it)} for every option, in field order");
-  c.def_static("message", [](const char* name) {
-    const OptionInfo* o = find_option(name);
-    if (!o) throw InvalidInput(std::string("unknown option ") + name);
-    return option_message(*o);
-  }, nb::arg("name"), "the one text that says what an option must be");
+  c.def_static(
+      "options",
+      [] {
+        nb::dict d;
+        for (const OptionInfo& o : option_table()) {
+          nb::list meths;
+          for (int i = 0; i < kMethodCount; ++i)
+            if (o.methods & (1u << i)) meths.append(method_name(static_cast<Method>(i)));
+          d[o.name] = nb::make_tuple(o.doc, nb::tuple(meths));
+        }
+        return d;
+      },
+      "{name: (what it does, the methods that read it)} for every option, in field order");
+  c.def_static(
+      "message",
+      [](const char* name) {
+        const OptionInfo* o = find_option(name);
+        if (!o) throw InvalidInput(std::string("unknown option ") + name);
+        return option_message(*o);
+      },
+      nb::arg("name"), "the one text that says what an option must be");
 }
 
 // ---- the result ----------------------------------------------------------------------------------
@@ -286,8 +292,8 @@ nb::dict selection_dict(const PySelection& s) {
   d["status"] = status_name(s.o);
   d["proven_optimal"] = s.o.proven_optimal;
   nb::list idx;
-  const std::int64_t* p = static_cast<const std::int64_t*>(
-      nb::cast<nb::ndarray<const std::int64_t, nb::ndim<1>>>(s.indices).data());
+  const std::int64_t* p =
+      static_cast<const std::int64_t*>(nb::cast<nb::ndarray<const std::int64_t, nb::ndim<1>>>(s.indices).data());
   for (std::int64_t j = 0; j < s.o.k; ++j) idx.append(p[j]);
   d["indices"] = idx;
   for (auto kv : s.extra) d[kv.first] = kv.second;
@@ -297,31 +303,41 @@ nb::dict selection_dict(const PySelection& s) {
 void register_selection(nb::module_& m) {
   using S = PySelection;
   nb::class_<S>(m, "Selection", "A selected subset and how good it is (returned by hullnav.select).")
-      .def_prop_ro("indices", [](const S& s) { return s.indices; },
-                   "int64 indices into the input points (counter-clockwise for hull/chan, else ascending)")
+      .def_prop_ro(
+          "indices", [](const S& s) { return s.indices; },
+          "int64 indices into the input points (counter-clockwise for hull/chan, else ascending)")
       .def_prop_ro("k", [](const S& s) { return s.o.k; })
       .def_prop_ro("method", [](const S& s) { return std::string(method_name(s.method)); })
       .def_prop_ro("criterion", [](const S& s) { return std::string(criterion_name(s.criterion)); })
-      .def_prop_ro("pdop", [](const S& s) { return s.o.pdop; }, "PDOP (m/px)")
-      .def_prop_ro("adop", [](const S& s) { return s.o.adop; }, "ADOP (rad/px)")
+      .def_prop_ro(
+          "pdop", [](const S& s) { return s.o.pdop; }, "PDOP (m/px)")
+      .def_prop_ro(
+          "adop", [](const S& s) { return s.o.adop; }, "ADOP (rad/px)")
       .def_prop_ro("gdop", [](const S& s) { return s.o.gdop; })
-      .def_prop_ro("value", [](const S& s) { return s.o.value; },
-                   "the criterion's value (PDOP, ADOP, GDOP, or log det G for logdet)")
-      .def_prop_ro("seconds", [](const S& s) { return s.o.seconds; },
-                   "wall time of the method in the core (not of the DOP evaluation)")
+      .def_prop_ro(
+          "value", [](const S& s) { return s.o.value; },
+          "the criterion's value (PDOP, ADOP, GDOP, or log det G for logdet)")
+      .def_prop_ro(
+          "seconds", [](const S& s) { return s.o.seconds; },
+          "wall time of the method in the core (not of the DOP evaluation)")
       .def_prop_ro("n_points", [](const S& s) { return s.o.n_points; })
-      .def_prop_ro("n_visible", [](const S& s) { return s.o.n_candidates; },
-                   "candidates the method chose from (visible points, or candidates in front of the camera)")
+      .def_prop_ro(
+          "n_visible", [](const S& s) { return s.o.n_candidates; },
+          "candidates the method chose from (visible points, or candidates in front of the camera)")
       .def_prop_ro("hull_size", [](const S& s) { return opt_int(s.o.hull_size); })
-      .def_prop_ro("lower_bound", [](const S& s) { return to_opt(s.o.has_bound, s.o.lower_bound); },
-                   "proven lower bound on the best value of any k-subset, or None")
-      .def_prop_ro("gap", [](const S& s) { return to_opt(s.o.has_bound, s.o.gap); },
-                   "value / lower_bound - 1 (log det: value - lower_bound): a proven bound on the excess, or None")
+      .def_prop_ro(
+          "lower_bound", [](const S& s) { return to_opt(s.o.has_bound, s.o.lower_bound); },
+          "proven lower bound on the best value of any k-subset, or None")
+      .def_prop_ro(
+          "gap", [](const S& s) { return to_opt(s.o.has_bound, s.o.gap); },
+          "value / lower_bound - 1 (log det: value - lower_bound): a proven bound on the excess, or None")
       .def_prop_ro("proven_optimal", [](const S& s) { return s.o.proven_optimal; })
       .def_prop_ro("nodes", [](const S& s) { return opt_int(s.o.nodes); })
-      .def_prop_ro("status", [](const S& s) { return std::string(status_name(s.o)); },
-                   "'ok', or 'time_limit' when a limit stopped the search (the result is still valid)")
-      .def_prop_ro("extra", [](const S& s) { return s.extra; }, "method-specific details (a dict)")
+      .def_prop_ro(
+          "status", [](const S& s) { return std::string(status_name(s.o)); },
+          "'ok', or 'time_limit' when a limit stopped the search (the result is still valid)")
+      .def_prop_ro(
+          "extra", [](const S& s) { return s.extra; }, "method-specific details (a dict)")
       .def("as_dict", &selection_dict, "a JSON-ready dict of the result")
       .def("__repr__", [](const S& s) {
         return std::string("Selection(method='") + method_name(s.method) + "', k=" + std::to_string(s.o.k) + ", " +
@@ -345,9 +361,9 @@ void register_selection(nb::module_& m) {
                          std::to_string(o.n_candidates) + ")");
     case SelectReason::points_not_finite: throw InvalidInput(std::string(reason_message(o.reason)) + " at row " + row);
     case SelectReason::image_not_finite: throw InvalidInput(std::string(reason_message(o.reason)) + " at row " + row);
-    case SelectReason::bad_sigma: throw InvalidInput(std::string(reason_message(o.reason)) + " (bad at row " + row + ")");
-    case SelectReason::bad_candidate:
-      throw InvalidInput(std::string(reason_message(o.reason)) + " at position " + row);
+    case SelectReason::bad_sigma:
+      throw InvalidInput(std::string(reason_message(o.reason)) + " (bad at row " + row + ")");
+    case SelectReason::bad_candidate: throw InvalidInput(std::string(reason_message(o.reason)) + " at position " + row);
     case SelectReason::gimbal_lock: throw Degenerate(std::string(reason_message(o.reason)) + " (attitude='rotvec')");
     case SelectReason::too_few_candidates:
       throw TooFewPoints("need at least " + std::to_string(o.need) + " " + what + ", got " +
@@ -361,7 +377,8 @@ void register_selection(nb::module_& m) {
     case SelectReason::singular_selection: throw Degenerate(meth + ": " + reason_message(o.reason));
     case SelectReason::method_failed: raise(o.status, meth);
     case SelectReason::no_subset_in_time:
-      throw Error(meth + ": the time limit (" + num(s.time_limit_s) + " s) ran out before any k-subset that gives a "
+      throw Error(meth + ": the time limit (" + num(s.time_limit_s) +
+                  " s) ran out before any k-subset that gives a "
                   "pose was found; pass a longer time_limit, or use method='optimal' (it always has a subset)");
     default:
       if (o.status == Status::invalid_input) throw InvalidInput(reason_message(o.reason));

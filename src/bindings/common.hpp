@@ -17,16 +17,27 @@ namespace hullnav::py {
 
 // C++ exception types; each is registered as a Python exception derived from HullnavError,
 // which derives from ValueError.
-struct Error : std::runtime_error { using std::runtime_error::runtime_error; };
-struct InvalidInput : Error { using Error::Error; };
-struct VisibilityErr : Error { using Error::Error; };
-struct TooFewPoints : Error { using Error::Error; };
-struct Degenerate : Error { using Error::Error; };
-struct NotConverged : Error { using Error::Error; };
+struct Error : std::runtime_error {
+  using std::runtime_error::runtime_error;
+};
+struct InvalidInput : Error {
+  using Error::Error;
+};
+struct VisibilityErr : Error {
+  using Error::Error;
+};
+struct TooFewPoints : Error {
+  using Error::Error;
+};
+struct Degenerate : Error {
+  using Error::Error;
+};
+struct NotConverged : Error {
+  using Error::Error;
+};
 
 [[noreturn]] inline void raise(Status s, const std::string& what) {
-  const std::string msg = what.empty() ? std::string(status_message(s))
-                                       : what + ": " + status_message(s);
+  const std::string msg = what.empty() ? std::string(status_message(s)) : what + ": " + status_message(s);
   switch (s) {
     case Status::invalid_input: throw InvalidInput(msg);
     case Status::behind_camera: throw VisibilityErr(msg);

@@ -37,8 +37,9 @@ inline void make_linearizer(const Camera& cam, const PoseEx& pose, int attitude,
   const Attitude att = attitude == 0 ? Attitude::euler_paper : Attitude::rotvec_camera;
   const Status s = Linearizer::make(cam, pose.pose, att, pose.has_angles ? &pose.angles : nullptr, lin);
   if (s == Status::gimbal_lock)
-    throw Degenerate("the Euler attitude is at gimbal lock (theta = +-90 deg): its Jacobian is singular; "
-                     "use attitude='rotvec'");
+    throw Degenerate(
+        "the Euler attitude is at gimbal lock (theta = +-90 deg): its Jacobian is singular; "
+        "use attitude='rotvec'");
   check(s, "pose");
 }
 
@@ -69,9 +70,8 @@ inline std::string index_list(const std::vector<std::int64_t>& v) {
 // Linearise the points a call may use. idx == nullptr (k < 0): every point; otherwise the subset.
 // only_visible: drop points outside the image instead of raising. require_all == false: never
 // raise for visibility, just leave such points out (slot -1).
-inline void gather(const Linearizer& lin, const CArr<double, 2>& pts, const std::int64_t* idx,
-                   std::int64_t k, bool only_visible, const double* sigmas, Selected& out,
-                   bool require_all = true) {
+inline void gather(const Linearizer& lin, const CArr<double, 2>& pts, const std::int64_t* idx, std::int64_t k,
+                   bool only_visible, const double* sigmas, Selected& out, bool require_all = true) {
   const std::int64_t m = static_cast<std::int64_t>(pts.shape(0));
   const double* P = pts.data();
   out.slot.assign(m, -1);
@@ -81,12 +81,10 @@ inline void gather(const Linearizer& lin, const CArr<double, 2>& pts, const std:
     order.assign(idx, idx + k);
     for (std::int64_t i : order)
       if (i < 0 || i >= m)
-        throw InvalidInput("subset index " + std::to_string(i) + " out of range for " +
-                           std::to_string(m) + " points");
+        throw InvalidInput("subset index " + std::to_string(i) + " out of range for " + std::to_string(m) + " points");
     std::vector<std::int64_t> s(order);
     std::sort(s.begin(), s.end());
-    if (std::adjacent_find(s.begin(), s.end()) != s.end())
-      throw InvalidInput("subset has a duplicate index");
+    if (std::adjacent_find(s.begin(), s.end()) != s.end()) throw InvalidInput("subset has a duplicate index");
   } else {
     order.resize(m);
     for (std::int64_t i = 0; i < m; ++i) order[i] = i;
@@ -115,7 +113,10 @@ inline void gather(const Linearizer& lin, const CArr<double, 2>& pts, const std:
     double wi = 1.0;
     if (sigmas) {
       const double s = sigmas[i];
-      if (!(s > 0) || !std::isfinite(s)) { bad_sigma.push_back(i); continue; }
+      if (!(s > 0) || !std::isfinite(s)) {
+        bad_sigma.push_back(i);
+        continue;
+      }
       wi = 1.0 / (s * s);
       out.w.push_back(wi);
     }

@@ -4,8 +4,14 @@
 #include <new>
 
 namespace test_alloc {
-inline long& count() { static long c = 0; return c; }
-inline bool& armed() { static bool a = false; return a; }
+inline long& count() {
+  static long c = 0;
+  return c;
+}
+inline bool& armed() {
+  static bool a = false;
+  return a;
+}
 }  // namespace test_alloc
 
 void* operator new(std::size_t n) {
@@ -27,7 +33,10 @@ void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
 
 // Arm the counter for the lifetime of a scope.
 struct NoAllocScope {
-  NoAllocScope() { test_alloc::count() = 0; test_alloc::armed() = true; }
+  NoAllocScope() {
+    test_alloc::count() = 0;
+    test_alloc::armed() = true;
+  }
   ~NoAllocScope() { test_alloc::armed() = false; }
   long allocations() const { return test_alloc::count(); }
 };

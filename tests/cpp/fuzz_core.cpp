@@ -30,10 +30,10 @@
 //         fuzz_core --one ITERATION SEED     replays one input (the failure message names both)
 //   * under libFuzzer (clang++ -fsanitize=fuzzer,address,undefined -DHULLNAV_LIBFUZZER ...): the
 //     same LLVMFuzzerTestOneInput, coverage-guided.
-#include <csignal>
 #include <cfloat>
 #include <cinttypes>
 #include <cmath>
+#include <csignal>
 #include <cstdint>
 #include <cstdio>
 #include <cstdlib>
@@ -130,8 +130,8 @@ char g_ctx[256] = "";  // what the current call was (printed with a violation)
   std::fflush(stderr);
   std::abort();
 }
-#define CHECK(cond, what)        \
-  do {                           \
+#define CHECK(cond, what)                \
+  do {                                   \
     if (!(cond)) violation(what, #cond); \
   } while (0)
 
@@ -313,8 +313,10 @@ void fuzz_select(Src& s) {
   set.attitude = static_cast<Attitude>(s.one_in(20) ? 2 : s.below(2));
   set.certify = s.one_in(3);
   set.clamp_k = s.one_in(4);
-  const double limits[] = {kNoTimeLimit, kNoTimeLimit, kNoTimeLimit, 0.02, 0.002, 1e-300, 0.0, -1.0,
-                           std::numeric_limits<double>::quiet_NaN(), 1e300, 5e9, DBL_MAX};
+  const double limits[] = {kNoTimeLimit, kNoTimeLimit, kNoTimeLimit,
+                           0.02,         0.002,        1e-300,
+                           0.0,          -1.0,         std::numeric_limits<double>::quiet_NaN(),
+                           1e300,        5e9,          DBL_MAX};
   set.time_limit_s = limits[s.below(12)];
   if (s.one_in(8)) set.gap_tol = s.dbl(1e-3);
   else if (s.one_in(4)) set.gap_tol = 0.0;
@@ -343,9 +345,18 @@ void fuzz_select(Src& s) {
   SelectWorkspaceSize have = need;
   const int shortk = s.below(12);
   bool is_short = false;
-  if (shortk == 0 && need.doubles) { have.doubles -= 1; is_short = true; }
-  if (shortk == 1 && need.ints) { have.ints -= 1; is_short = true; }
-  if (shortk == 2 && need.hull_points) { have.hull_points -= 1; is_short = true; }
+  if (shortk == 0 && need.doubles) {
+    have.doubles -= 1;
+    is_short = true;
+  }
+  if (shortk == 1 && need.ints) {
+    have.ints -= 1;
+    is_short = true;
+  }
+  if (shortk == 2 && need.hull_points) {
+    have.hull_points -= 1;
+    is_short = true;
+  }
   const bool carved = shortk >= 3 && shortk <= 7;
   const bool carve_short = shortk == 3 && (need.doubles || need.ints);
   if (carve_short) is_short = true;
@@ -356,7 +367,8 @@ void fuzz_select(Src& s) {
   Buf<std::int64_t> wi(carved ? 0 : have.ints);
   Buf<HullPoint> whp(carved ? 0 : have.hull_points);
   const SelectWorkspace ws0 = carved ? SelectWorkspace::carve(block.p, block.n, have) : separate_blocks(wd, wi, whp);
-  if (carved) CHECK((ws0.d == nullptr) == carve_short, "carve: a buffer of the regions' bytes not carved (or a short one)");
+  if (carved)
+    CHECK((ws0.d == nullptr) == carve_short, "carve: a buffer of the regions' bytes not carved (or a short one)");
   SelectWorkspace ws = ws0;
   Buf<std::int64_t> idx(m);
   Buf<std::uint8_t> vis(m);
@@ -377,11 +389,12 @@ void fuzz_select(Src& s) {
   } else {
     st = select(in, set, ws, out);
   }
-  std::snprintf(g_ctx, sizeof g_ctx, "select method %d k %lld m %lld crit %d tl %g certify %d clamp %d short %d -> "
-                "status %d reason %d k %lld", static_cast<int>(set.method), static_cast<long long>(set.k),
-                static_cast<long long>(m), static_cast<int>(set.criterion), set.time_limit_s, set.certify ? 1 : 0,
-                set.clamp_k ? 1 : 0, is_short ? 1 : 0, static_cast<int>(st), static_cast<int>(out.reason),
-                static_cast<long long>(out.k));
+  std::snprintf(g_ctx, sizeof g_ctx,
+                "select method %d k %lld m %lld crit %d tl %g certify %d clamp %d short %d -> "
+                "status %d reason %d k %lld",
+                static_cast<int>(set.method), static_cast<long long>(set.k), static_cast<long long>(m),
+                static_cast<int>(set.criterion), set.time_limit_s, set.certify ? 1 : 0, set.clamp_k ? 1 : 0,
+                is_short ? 1 : 0, static_cast<int>(st), static_cast<int>(out.reason), static_cast<long long>(out.k));
   CHECK(allocs == 0, "select allocated on the heap");
   CHECK(st == out.status, "select: returned status != out.status");
   const int si = clamp_status(st);
@@ -395,7 +408,8 @@ void fuzz_select(Src& s) {
     CHECK(out.reason != SelectReason::none, "select: a failure without a reason code");
     CHECK(out.reason_index >= -1, "select: reason_index");
     if (is_short && out.reason == SelectReason::capacity) ++g.select_capacity_short;
-    if (!is_short) CHECK(out.reason != SelectReason::capacity, "select: capacity refused with the documented workspace");
+    if (!is_short)
+      CHECK(out.reason != SelectReason::capacity, "select: capacity refused with the documented workspace");
     return;
   }
   CHECK(!is_short, "select: a short workspace was accepted");
@@ -424,7 +438,8 @@ void fuzz_select(Src& s) {
         "select: DOP not finite");
   CHECK(std::isfinite(out.value) && std::isfinite(out.phi), "select: value not finite");
   if (out.has_bound && std::isfinite(out.lower_bound)) {
-    const double tol = is_trace(set.criterion) ? 1e-6 * std::fabs(out.value) + 1e-300 : 1e-6 * (1 + std::fabs(out.value));
+    const double tol =
+        is_trace(set.criterion) ? 1e-6 * std::fabs(out.value) + 1e-300 : 1e-6 * (1 + std::fabs(out.value));
     CHECK(out.lower_bound <= out.value + tol, "select: the lower bound exceeds the value");
   }
   CHECK(std::isfinite(out.seconds) && out.seconds >= 0, "select: seconds");
@@ -441,7 +456,8 @@ void fuzz_select(Src& s) {
     const Status st2 = select(in, set, ws, o2);
     CHECK(st2 == st && o2.k == out.k, "select: not deterministic (status or k)");
     for (std::int64_t a = 0; a < out.k; ++a) CHECK(idx2.p[a] == out.indices[a], "select: not deterministic (indices)");
-    CHECK(o2.value == out.value || (std::isnan(o2.value) && std::isnan(out.value)), "select: not deterministic (value)");
+    CHECK(o2.value == out.value || (std::isnan(o2.value) && std::isnan(out.value)),
+          "select: not deterministic (value)");
   }
 }
 
@@ -486,7 +502,8 @@ void check_hull(const XY& P, std::int64_t n, const std::int64_t* H, std::int64_t
       CHECK(orient_idx(P, H[0], H[1], j) == 0, "hull: two vertices but points off their line");
       const double lo = std::fmin(P.x(H[0]), P.x(H[1])), hi = std::fmax(P.x(H[0]), P.x(H[1]));
       const double ylo = std::fmin(P.y(H[0]), P.y(H[1])), yhi = std::fmax(P.y(H[0]), P.y(H[1]));
-      CHECK(P.x(j) >= lo && P.x(j) <= hi && P.y(j) >= ylo && P.y(j) <= yhi, "hull: a collinear point beyond the end points");
+      CHECK(P.x(j) >= lo && P.x(j) <= hi && P.y(j) >= ylo && P.y(j) <= yhi,
+            "hull: a collinear point beyond the end points");
     }
     return;
   }
@@ -512,11 +529,24 @@ void fuzz_hull(Src& s) {
   const double scale = shape == 5 ? 1e300 : (shape == 6 ? 1e-300 : (shape == 7 ? 1e15 : 1.0));
   for (std::int64_t i = 0; i < n; ++i) {
     double x = scale * s.sym(), y = scale * s.sym();
-    if (shape == 1) { x = std::floor(4 * x); y = std::floor(4 * y); }     // a small grid: collinear runs, duplicates
+    if (shape == 1) {
+      x = std::floor(4 * x);
+      y = std::floor(4 * y);
+    }     // a small grid: collinear runs, duplicates
     if (shape == 2) y = 0.25 * x + 1.0;                                   // collinear (rounded)
-    if (shape == 3 && i > 0) { x = buf.p[0]; y = buf.p[cs]; }             // one point
-    if (shape == 4) { const double a = 6.283185307179586 * s.unit(); x = std::cos(a); y = std::sin(a); }  // a circle
-    if (shape == 8) { x = 1.0 + std::ldexp(static_cast<double>(s.below(4)), -52); y = 1.0 + std::ldexp(static_cast<double>(s.below(4)), -52); }  // ulp grid
+    if (shape == 3 && i > 0) {
+      x = buf.p[0];
+      y = buf.p[cs];
+    }             // one point
+    if (shape == 4) {
+      const double a = 6.283185307179586 * s.unit();
+      x = std::cos(a);
+      y = std::sin(a);
+    }  // a circle
+    if (shape == 8) {
+      x = 1.0 + std::ldexp(static_cast<double>(s.below(4)), -52);
+      y = 1.0 + std::ldexp(static_cast<double>(s.below(4)), -52);
+    }  // ulp grid
     buf.p[i * rs] = x;
     buf.p[i * rs + cs] = y;
   }
@@ -533,7 +563,10 @@ void fuzz_hull(Src& s) {
   for (HullMethod meth : methods) {
     HullWorkspaceSize need = hull_workspace_size(n, meth, -1);
     bool is_short = false;
-    if (s.one_in(10) && need.points > 0) { need.points -= 1; is_short = true; }
+    if (s.one_in(10) && need.points > 0) {
+      need.points -= 1;
+      is_short = true;
+    }
     Buf<HullPoint> wp(need.points);
     Buf<std::int64_t> wi(need.ints);
     Buf<std::int64_t> out(n);
@@ -591,7 +624,13 @@ void fuzz_hull(Src& s) {
   }
   // simplify_hull: a subset of the hull from the same start vertex
   {
-    const double tols[] = {0.0, 1e-3, 0.1, 1.0, 1e300, -1.0, std::numeric_limits<double>::quiet_NaN(),
+    const double tols[] = {0.0,
+                           1e-3,
+                           0.1,
+                           1.0,
+                           1e300,
+                           -1.0,
+                           std::numeric_limits<double>::quiet_NaN(),
                            std::numeric_limits<double>::infinity()};
     const double tol = tols[s.below(8)] * (scale >= 1.0 ? scale : 1.0);
     Buf<std::int64_t> hv(href);
@@ -691,7 +730,8 @@ void fuzz_dop(Src& s) {
   CHECK(idx_ok_range, "dop: accepted an index out of range");
   CHECK(k >= minp, "dop: fewer points than min_points accepted");
   CHECK(G.allFinite(), "dop: ok with a covariance that is not finite");
-  CHECK(std::isfinite(d.pdop) && std::isfinite(d.adop) && std::isfinite(d.gdop), "dop: ok with a DOP that is not finite");
+  CHECK(std::isfinite(d.pdop) && std::isfinite(d.adop) && std::isfinite(d.gdop),
+        "dop: ok with a DOP that is not finite");
   CHECK(d.rcond > kSingularRcond && d.rcond <= 1.0 + 1e-12, "dop: rcond out of range");
 }
 
@@ -740,8 +780,8 @@ void fuzz_estimate(Src& s) {
     CHECK(guard.allocations() == 0, "estimate_pose allocated on the heap");
   }
   std::snprintf(g_ctx, sizeof g_ctx, "estimate_pose m %lld initial %d weights %d iterations %d -> status %d cost %g",
-                static_cast<long long>(m), use_initial ? 1 : 0, use_w ? 1 : 0, opt.max_iterations,
-                static_cast<int>(st), best.cost);
+                static_cast<long long>(m), use_initial ? 1 : 0, use_w ? 1 : 0, opt.max_iterations, static_cast<int>(st),
+                best.cost);
   CHECK(clamp_status(st) <= static_cast<int>(Status::time_limit), "estimate_pose: status out of range");
   if (st != Status::ok && st != Status::not_converged) {
     ++g.est_fail;

@@ -30,8 +30,14 @@ static Camera distorted_camera(bool rational) {
   c.width = 640;
   c.height = 480;
   c.skew = 0.7;
-  const double d[8] = {-0.2651, -0.0467, 0.00183, -0.000315, 0.2523, rational ? 0.05 : 0.0,
-                       rational ? -0.02 : 0.0, rational ? 0.01 : 0.0};
+  const double d[8] = {-0.2651,
+                       -0.0467,
+                       0.00183,
+                       -0.000315,
+                       0.2523,
+                       rational ? 0.05 : 0.0,
+                       rational ? -0.02 : 0.0,
+                       rational ? 0.01 : 0.0};
   for (int i = 0; i < 8; ++i) c.dist[i] = d[i];
   return c;
 }

@@ -49,8 +49,8 @@ int main() {
     unsigned long long seed;
     long both_below;
     double hull_tol;
-    if (std::scanf("%ld %d %ld %d %d %d %llu %d %ld %d %d %d %lf", &m, &method, &k, &crit, &att, &certify, &seed, &start,
-                   &both_below, &direction, &has_sigma, &has_image, &hull_tol) != 13 ||
+    if (std::scanf("%ld %d %ld %d %d %d %llu %d %ld %d %d %d %lf", &m, &method, &k, &crit, &att, &certify, &seed,
+                   &start, &both_below, &direction, &has_sigma, &has_image, &hull_tol) != 13 ||
         m < 0 || m > kMax)
       return 3;
     for (long i = 0; i < m; ++i) {

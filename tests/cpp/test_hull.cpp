@@ -54,20 +54,19 @@ int main() {
     HullWorkspace tiny = ws[0];
     tiny.n_points = n > 0 ? 1 : 0;
     std::int64_t c2 = 0;
-    const Status cap = n > 0 ? convex_hull(xy.data(), n, HullMethod::monotone, -1, tiny, out[0].data(), c2)
-                             : Status::capacity;
-    std::printf("set %d %d %d %d %d %ld\n", static_cast<int>(st[0]), static_cast<int>(st[1]),
-                static_cast<int>(st[2]), static_cast<int>(st[3]), static_cast<int>(cap), allocs);
+    const Status cap =
+        n > 0 ? convex_hull(xy.data(), n, HullMethod::monotone, -1, tiny, out[0].data(), c2) : Status::capacity;
+    std::printf("set %d %d %d %d %d %ld\n", static_cast<int>(st[0]), static_cast<int>(st[1]), static_cast<int>(st[2]),
+                static_cast<int>(st[3]), static_cast<int>(cap), allocs);
     for (int m = 0; m < 4; ++m) print(names[m], out[m].data(), st[m] == Status::ok ? count[m] : 0);
   }
   // Exact predicate spot checks: values where the naive determinant gets the sign wrong or
   // overflows / underflows.
   const double t = 1e-300, big = 1e300;
-  std::printf("orient %d %d %d %d %d\n",
-              orient2d(0.5, 0.5, 12.0, 12.0, 24.0, 24.0),                        // collinear: 0
-              orient2d(0.5 + 0x1p-53, 0.5, 12.0, 12.0, 24.0, 24.0),              // naive gets 0
-              orient2d(-big, -big, big, big, -big, big),                         // overflow: +1
-              orient2d(0.0, 0.0, t, 0.0, 0.0, 5e-324),                           // underflow: +1
-              orient2d(0.0, 0.0, 4.9e-324, 4.9e-324, 9.9e-324, 9.9e-324));       // subnormal line: 0
+  std::printf("orient %d %d %d %d %d\n", orient2d(0.5, 0.5, 12.0, 12.0, 24.0, 24.0),  // collinear: 0
+              orient2d(0.5 + 0x1p-53, 0.5, 12.0, 12.0, 24.0, 24.0),  // naive gets 0
+              orient2d(-big, -big, big, big, -big, big),  // overflow: +1
+              orient2d(0.0, 0.0, t, 0.0, 0.0, 5e-324),  // underflow: +1
+              orient2d(0.0, 0.0, 4.9e-324, 4.9e-324, 9.9e-324, 9.9e-324));  // subnormal line: 0
   return 0;
 }

@@ -30,8 +30,7 @@ struct Camera {
   double dist[8] = {0, 0, 0, 0, 0, 0, 0, 0};  // OpenCV order: k1 k2 p1 p2 k3 k4 k5 k6
 
   // Sensor values: focal length in millimetres, pixel pitch in micrometres.
-  static Camera from_sensor(double focal_mm, double pixel_x_um, double pixel_y_um, double w,
-                            double h) {
+  static Camera from_sensor(double focal_mm, double pixel_x_um, double pixel_y_um, double w, double h) {
     Camera c;
     c.fx = focal_mm * 1e3 / pixel_x_um;
     c.fy = focal_mm * 1e3 / pixel_y_um;
@@ -46,9 +45,8 @@ struct Camera {
   static Camera paper() { return from_sensor(3.8, 8.9, 8.9, 1280.0, 768.0); }
 
   bool valid() const {
-    bool ok = std::isfinite(fx) && std::isfinite(fy) && fx > 0 && fy > 0 && std::isfinite(cx) &&
-              std::isfinite(cy) && std::isfinite(width) && std::isfinite(height) && width >= 0 &&
-              height >= 0 && std::isfinite(skew);
+    bool ok = std::isfinite(fx) && std::isfinite(fy) && fx > 0 && fy > 0 && std::isfinite(cx) && std::isfinite(cy) &&
+              std::isfinite(width) && std::isfinite(height) && width >= 0 && height >= 0 && std::isfinite(skew);
     for (double d : dist) ok = ok && std::isfinite(d);
     return ok;
   }
@@ -62,8 +60,8 @@ struct Camera {
 
   // Distort normalised coordinates; J (row-major 2x2, optional) = d(x_d, y_d)/d(x_n, y_n).
   void distort(double xn, double yn, double& xd, double& yd, double* J = nullptr) const {
-    const double k1 = dist[0], k2 = dist[1], p1 = dist[2], p2 = dist[3], k3 = dist[4], k4 = dist[5],
-                 k5 = dist[6], k6 = dist[7];
+    const double k1 = dist[0], k2 = dist[1], p1 = dist[2], p2 = dist[3], k3 = dist[4], k4 = dist[5], k5 = dist[6],
+                 k6 = dist[7];
     const double r2 = xn * xn + yn * yn, r4 = r2 * r2, r6 = r4 * r2;
     const double a = 1.0 + k1 * r2 + k2 * r4 + k3 * r6;
     const double b = 1.0 + k4 * r2 + k5 * r4 + k6 * r6;
@@ -87,7 +85,12 @@ struct Camera {
     if (pinhole()) {
       x = fx * xn;
       y = fy * yn;
-      if (J) { J[0] = fx; J[1] = 0.0; J[2] = 0.0; J[3] = fy; }
+      if (J) {
+        J[0] = fx;
+        J[1] = 0.0;
+        J[2] = 0.0;
+        J[3] = fy;
+      }
       return;
     }
     double xd, yd, D[4];

@@ -39,8 +39,8 @@ inline void symmetrize_from_upper(Mat6& A) {
 }
 
 // Information matrix of a subset (idx == nullptr: points 0..k-1). w == nullptr: unit weights.
-inline Status information(const double* H, const double* w, const std::int64_t* idx, std::int64_t k,
-                          std::int64_t m, Mat6& A) {
+inline Status information(const double* H, const double* w, const std::int64_t* idx, std::int64_t k, std::int64_t m,
+                          Mat6& A) {
   A.setZero();
   for (std::int64_t j = 0; j < k; ++j) {
     const std::int64_t i = idx ? idx[j] : j;
@@ -84,8 +84,8 @@ inline void dop_from_covariance(const Mat6& G, Dop& out) {
 }
 
 // DOP of a subset of linearised points. Needs at least min_points points.
-inline Status dop_of_subset(const double* H, const double* w, const std::int64_t* idx, std::int64_t k,
-                            std::int64_t m, Dop& out, Mat6& G, std::int64_t min_points = 4) {
+inline Status dop_of_subset(const double* H, const double* w, const std::int64_t* idx, std::int64_t k, std::int64_t m,
+                            Dop& out, Mat6& G, std::int64_t min_points = 4) {
   if (k < min_points) return Status::too_few_points;
   Mat6 A;
   Status s = information(H, w, idx, k, m, A);

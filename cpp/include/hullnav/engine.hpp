@@ -79,11 +79,11 @@ struct SelectOutput {
   bool grown = false;                   // max-area: k > hull size, grown by greedy forward selection
   double area_px2 = 0;                  // max-area: the k-gon's area
   double seconds = 0;                   // wall time of the selection: linearisation, visibility, hull and
-                                        // method (not the result's DOP); the paper's hull time includes its hull
-  Status status = Status::ok;           // ok, time_limit (result valid), or the error
+                       // method (not the result's DOP); the paper's hull time includes its hull
+  Status status = Status::ok;  // ok, time_limit (result valid), or the error
   SelectReason reason = SelectReason::none;
-  std::int64_t reason_index = -1;       // the offending row / position, where one applies
-  std::int64_t need = 4;                // the minimum subset size (4 planar, 6 otherwise)
+  std::int64_t reason_index = -1;  // the offending row / position, where one applies
+  std::int64_t need = 4;  // the minimum subset size (4 planar, 6 otherwise)
 };
 
 
@@ -151,27 +151,27 @@ inline void reset_output(SelectOutput& out, std::int64_t m) {
 
 // The engine's regions of the caller's workspace (select_workspace_size() sized them).
 struct Buffers {
-  double* U = nullptr;              // 12 m: rows (then compacted, weighted, candidates first)
-  double* xy = nullptr;             // 2 m: image coordinates (compacted)
-  double* hxy = nullptr;            // 2 m: hull vertex coordinates (max-area)
-  std::int64_t* map = nullptr;      // m: candidate -> input row
-  std::int64_t* hull = nullptr;     // m: hull of the candidates (candidate indices)
-  std::int64_t* sel = nullptr;      // m: the selection (candidate indices)
-  std::int64_t* flag = nullptr;     // m: scratch flags
-  Arena A;                          // the method's arena (the rest of the workspace)
+  double* U = nullptr;  // 12 m: rows (then compacted, weighted, candidates first)
+  double* xy = nullptr;  // 2 m: image coordinates (compacted)
+  double* hxy = nullptr;  // 2 m: hull vertex coordinates (max-area)
+  std::int64_t* map = nullptr;  // m: candidate -> input row
+  std::int64_t* hull = nullptr;  // m: hull of the candidates (candidate indices)
+  std::int64_t* sel = nullptr;  // m: the selection (candidate indices)
+  std::int64_t* flag = nullptr;  // m: scratch flags
+  Arena A;  // the method's arena (the rest of the workspace)
   HullWorkspace hws;
 };
 
 // Reserve: check the inputs' pointers and that the workspace is large enough, then carve it.
-inline Status reserve(const SelectInput& in, const SelectSettings& set, const SelectWorkspace& ws,
-                      SelectOutput& out, Buffers& B) {
+inline Status reserve(const SelectInput& in, const SelectSettings& set, const SelectWorkspace& ws, SelectOutput& out,
+                      Buffers& B) {
   const std::int64_t m = in.m;
   if (m < 0 || (m > 0 && (!in.points || !out.indices)) || (in.n_candidates < 0) ||
       (in.n_candidates > 0 && !in.candidates))
     return fail(out, Status::invalid_input, SelectReason::bad_input);
   const SelectWorkspaceSize need = select_workspace_size(set, m);
-  if (ws.nd < need.doubles || ws.ni < need.ints || ws.nhp < need.hull_points ||
-      (need.doubles && !ws.d) || (need.ints && !ws.i) || (need.hull_points && !ws.hp))
+  if (ws.nd < need.doubles || ws.ni < need.ints || ws.nhp < need.hull_points || (need.doubles && !ws.d) ||
+      (need.ints && !ws.i) || (need.hull_points && !ws.hp))
     return fail(out, Status::capacity, SelectReason::capacity);
   const std::size_t M = static_cast<std::size_t>(m);
   B.U = ws.d;
@@ -293,8 +293,7 @@ inline Status take_hull(const SelectSettings& set, Buffers& B, std::int64_t n, S
 
 // Resolve k: 0 is the hull size (raised to the minimum for the DOP-aware methods, every candidate for
 // "all"); otherwise between the minimum and the candidates (clamp_k: a larger k takes them all).
-inline Status resolve_k(const SelectSettings& set, std::int64_t n, std::int64_t h, SelectOutput& out,
-                        std::int64_t& k) {
+inline Status resolve_k(const SelectSettings& set, std::int64_t n, std::int64_t h, SelectOutput& out, std::int64_t& k) {
   const Method meth = set.method;
   if (set.k == 0) {
     k = meth == Method::all ? n : h;
@@ -329,10 +328,10 @@ inline SelectOptions method_options(const SelectSettings& set, std::chrono::stea
 // A method's run: its result, the size of the selection, and what it proves.
 struct MethodRun {
   SelectResult R;
-  std::int64_t ks = 0;   // size of the selection (the hull may have fewer than k vertices)
-  bool bound = false;    // the method's own lower bound applies (R.phi_lower)
-  bool proven = false;   // optimal / brute force: proven optimal (not only within gap_tol)
-  Status s = Status::ok; // ok or time_limit
+  std::int64_t ks = 0;  // size of the selection (the hull may have fewer than k vertices)
+  bool bound = false;  // the method's own lower bound applies (R.phi_lower)
+  bool proven = false;  // optimal / brute force: proven optimal (not only within gap_tol)
+  Status s = Status::ok;  // ok or time_limit
 };
 
 // The usual check after an algorithm: ok and time_limit (a complete subset) go on, the rest fail.
@@ -398,9 +397,7 @@ inline Status run_exchange_optimal(const SelectSettings& set, const SelectProble
     // backward elimination is O(n^2); measured on far-range n = 1000 it reaches the optimum where the
     // other starts stop 0.2-0.3 % above it; at n = 60 it cost up to 15 ms on paper-scenario instances
     // where its solve needs 1500 iterations, 40x the rest of exchange, for no measured gain at n <= 200)
-    default:
-      mask = (h > 0 ? 1 : 0) | 2 | (n <= set.both_below ? 4 : 0) | (n > kRelaxationStartAbove ? 16 : 0);
-      break;
+    default: mask = (h > 0 ? 1 : 0) | 2 | (n <= set.both_below ? 4 : 0) | (n > kRelaxationStartAbove ? 16 : 0); break;
   }
   if (mask & 1) {
     o.initial = B.hull;
@@ -459,8 +456,8 @@ inline void run_random(const SelectSettings& set, Buffers& B, std::int64_t n, st
 }
 
 // Run the method on the n candidates: the selection into B.sel (run.ks of them).
-inline Status run_method(const SelectSettings& set, const SelectProblem& P, Buffers& B, std::int64_t h,
-                         std::int64_t k, SelectOptions& o, SelectOutput& out, MethodRun& run) {
+inline Status run_method(const SelectSettings& set, const SelectProblem& P, Buffers& B, std::int64_t h, std::int64_t k,
+                         SelectOptions& o, SelectOutput& out, MethodRun& run) {
   const std::int64_t n = P.n;
   run.R.idx = B.sel;
   run.ks = k;
@@ -597,8 +594,8 @@ inline Status select(const SelectInput& in, const SelectSettings& set, SelectWor
 }
 
 // Convenience overload: the plain case (no measured coordinates, every point a candidate).
-inline Status select(const Camera& cam, const Pose& pose, const double* points, std::int64_t m,
-                     const double* sigma_px, const SelectSettings& set, SelectWorkspace& ws, SelectOutput& out) {
+inline Status select(const Camera& cam, const Pose& pose, const double* points, std::int64_t m, const double* sigma_px,
+                     const SelectSettings& set, SelectWorkspace& ws, SelectOutput& out) {
   SelectInput in;
   in.camera = cam;
   in.pose = pose;

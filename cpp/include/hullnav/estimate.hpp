@@ -39,9 +39,9 @@ struct Estimate {
   bool converged = false;
   Attitude chart = Attitude::euler_paper;  // the chart G is in: covariance_chart, or rotvec when the
                                            // Euler chart is singular at the solution (gimbal lock)
-  int candidate = 0;                       // which start won (estimate_pose: 0 the DLT/homography
-                                           // start, 1 its planar mirror, 2 the plane-fit homography,
-                                           // 3 its mirror, -1 the caller's initial pose)
+  int candidate = 0;  // which start won (estimate_pose: 0 the DLT/homography
+                      // start, 1 its planar mirror, 2 the plane-fit homography,
+                      // 3 its mirror, -1 the caller's initial pose)
 };
 
 inline Mat3 rodrigues(const Vec3& w) {
@@ -64,8 +64,7 @@ inline Mat3 nearest_rotation(const Mat3& M) {
 
 // Plane fit: centroid c and an orthonormal frame B (columns e1, e2, n). planar == true when the
 // points' spread along n is below tol times their spread in the plane.
-inline void plane_frame(const double* P, std::int64_t m, Vec3& c, Mat3& B, bool& planar,
-                        double tol = 1e-6) {
+inline void plane_frame(const double* P, std::int64_t m, Vec3& c, Mat3& B, bool& planar, double tol = 1e-6) {
   c.setZero();
   for (std::int64_t i = 0; i < m; ++i) c += Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]);
   c /= static_cast<double>(m);
@@ -191,8 +190,8 @@ inline Status init_dlt(const double* P, const double* uv, std::int64_t m, Mat3& 
 }
 
 // Weighted reprojection cost at (R, t). Returns behind_camera if a point has z_c <= 0.
-inline Status reprojection_cost(const Camera& cam, const Mat3& R, const Vec3& t, const double* P,
-                                const double* xy, const double* w, std::int64_t m, double& cost) {
+inline Status reprojection_cost(const Camera& cam, const Mat3& R, const Vec3& t, const double* P, const double* xy,
+                                const double* w, std::int64_t m, double& cost) {
   cost = 0.0;
   for (std::int64_t i = 0; i < m; ++i) {
     const Vec3 s = R * Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]) + t;
@@ -247,8 +246,8 @@ inline void push_in_front(const double* P, std::int64_t m, const Vec3& centroid,
 }
 
 // Levenberg–Marquardt refinement from (R, t) in `out.pose`.
-inline Status refine_pose(const Camera& cam, const double* P, const double* xy, const double* w,
-                          std::int64_t m, const EstimateOptions& opt, Estimate& out) {
+inline Status refine_pose(const Camera& cam, const double* P, const double* xy, const double* w, std::int64_t m,
+                          const EstimateOptions& opt, Estimate& out) {
   Mat3 R = out.pose.R;
   Vec3 t = out.pose.t;
   double cost;
@@ -269,8 +268,7 @@ inline Status refine_pose(const Camera& cam, const double* P, const double* xy, 
     for (std::int64_t i = 0; i < m; ++i) {
       Mat26 J;
       Vec2 q;
-      if (lin.jacobian(Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]), J, q) != Status::ok)
-        return Status::behind_camera;
+      if (lin.jacobian(Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]), J, q) != Status::ok) return Status::behind_camera;
       const double wi = w ? w[i] : 1.0;
       const Vec2 r(xy[2 * i] - q(0), xy[2 * i + 1] - q(1));
       A.noalias() += wi * J.transpose() * J;
@@ -345,17 +343,17 @@ inline void planar_flip(const Pose& p, const Vec3& centroid, const Vec3& normal_
 
 // Refine one start and keep it when it beats `best` (lower cost; a converged result beats one
 // that is not).  Returns the refinement's status.
-inline Status try_candidate(const Camera& cam, const double* P, const double* xy, const double* w,
-                            std::int64_t m, const EstimateOptions& opt, const Pose& start, int id,
-                            Estimate& best, bool& have, Estimate* runner_up, Pose* refined = nullptr) {
+inline Status try_candidate(const Camera& cam, const double* P, const double* xy, const double* w, std::int64_t m,
+                            const EstimateOptions& opt, const Pose& start, int id, Estimate& best, bool& have,
+                            Estimate* runner_up, Pose* refined = nullptr) {
   Estimate e;
   e.pose = start;
   const Status s = refine_pose(cam, P, xy, w, m, opt, e);
   if (s != Status::ok && s != Status::not_converged) return s;
   if (refined) *refined = e.pose;
   e.candidate = id;
-  const bool better = !have || (e.converged && !best.converged) ||
-                      (e.converged == best.converged && e.cost < best.cost);
+  const bool better =
+      !have || (e.converged && !best.converged) || (e.converged == best.converged && e.cost < best.cost);
   if (better) {
     if (have && runner_up) *runner_up = best;
     best = e;
@@ -403,9 +401,9 @@ inline bool finite_estimate(const Estimate& e) {
 //     point behind the camera is repaired, not refused.
 // With `use_initial`, the caller's pose is refined alone (>= 3 points: refinement only).
 // `second` (optional) receives the runner-up of the planar ambiguity (iterations = -1: none).
-inline Status estimate_pose(const Camera& cam, const double* P, const double* xy, const double* w,
-                            std::int64_t m, bool use_initial, const EstimateOptions& opt,
-                            Estimate& best, Estimate* second, double* work /* 4*m doubles */) {
+inline Status estimate_pose(const Camera& cam, const double* P, const double* xy, const double* w, std::int64_t m,
+                            bool use_initial, const EstimateOptions& opt, Estimate& best, Estimate* second,
+                            double* work /* 4*m doubles */) {
   if (m < (use_initial ? 3 : 4)) return Status::too_few_points;
   for (std::int64_t i = 0; i < 3 * m; ++i)
     if (!std::isfinite(P[i])) return Status::invalid_input;

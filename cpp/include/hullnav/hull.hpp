@@ -102,42 +102,82 @@ inline bool load(const double* xy, std::int64_t n, std::int64_t rs, std::int64_t
 // strictly inside their convex hull (the angles seen from it would otherwise increase all the way
 // round), so no vertex is ever dropped, whatever the rounding in choosing the extremes.
 // Returns the number of points written to P, or -1 on a NaN/inf coordinate.
-inline std::int64_t load_filtered(const double* xy, std::int64_t n, std::int64_t rs, std::int64_t cs,
-                                  HullPoint* P) {
+inline std::int64_t load_filtered(const double* xy, std::int64_t n, std::int64_t rs, std::int64_t cs, HullPoint* P) {
   // Pass 1: finiteness and the extremes, in CCW order of direction:
   // min y, max x-y, max x, max x+y, max y, min x-y, min x, min x+y.
   std::int64_t e[8] = {0, 0, 0, 0, 0, 0, 0, 0};
   double v[8];
   {
     const double x = xy[0], y = xy[cs];
-    v[0] = y; v[1] = x - y; v[2] = x; v[3] = x + y; v[4] = y; v[5] = x - y; v[6] = x; v[7] = x + y;
+    v[0] = y;
+    v[1] = x - y;
+    v[2] = x;
+    v[3] = x + y;
+    v[4] = y;
+    v[5] = x - y;
+    v[6] = x;
+    v[7] = x + y;
   }
   bool finite = true;
   for (std::int64_t j = 0; j < n; ++j) {
     const double x = xy[j * rs], y = xy[j * rs + cs], d = x - y, s = x + y;
     finite &= std::isfinite(x) & std::isfinite(y);
-    if (y < v[0]) { v[0] = y; e[0] = j; }
-    if (d > v[1]) { v[1] = d; e[1] = j; }
-    if (x > v[2]) { v[2] = x; e[2] = j; }
-    if (s > v[3]) { v[3] = s; e[3] = j; }
-    if (y > v[4]) { v[4] = y; e[4] = j; }
-    if (d < v[5]) { v[5] = d; e[5] = j; }
-    if (x < v[6]) { v[6] = x; e[6] = j; }
-    if (s < v[7]) { v[7] = s; e[7] = j; }
+    if (y < v[0]) {
+      v[0] = y;
+      e[0] = j;
+    }
+    if (d > v[1]) {
+      v[1] = d;
+      e[1] = j;
+    }
+    if (x > v[2]) {
+      v[2] = x;
+      e[2] = j;
+    }
+    if (s > v[3]) {
+      v[3] = s;
+      e[3] = j;
+    }
+    if (y > v[4]) {
+      v[4] = y;
+      e[4] = j;
+    }
+    if (d < v[5]) {
+      v[5] = d;
+      e[5] = j;
+    }
+    if (x < v[6]) {
+      v[6] = x;
+      e[6] = j;
+    }
+    if (s < v[7]) {
+      v[7] = s;
+      e[7] = j;
+    }
   }
   if (!finite) return -1;
   double px[8], py[8];
-  for (int t = 0; t < 8; ++t) { px[t] = xy[e[t] * rs]; py[t] = xy[e[t] * rs + cs]; }
+  for (int t = 0; t < 8; ++t) {
+    px[t] = xy[e[t] * rs];
+    py[t] = xy[e[t] * rs + cs];
+  }
   double ex[8], ey[8], dx[8], dy[8], mg[8];
   int m = 0;
   for (int t = 0; t < 8; ++t) {
     if (m > 0 && ex[m - 1] == px[t] && ey[m - 1] == py[t]) continue;
-    ex[m] = px[t]; ey[m] = py[t]; ++m;
+    ex[m] = px[t];
+    ey[m] = py[t];
+    ++m;
   }
   while (m > 1 && ex[m - 1] == ex[0] && ey[m - 1] == ey[0]) --m;
   std::int64_t w = 0;
   if (m < 3) {
-    for (std::int64_t j = 0; j < n; ++j) { P[w].x = xy[j * rs]; P[w].y = xy[j * rs + cs]; P[w].i = j; ++w; }
+    for (std::int64_t j = 0; j < n; ++j) {
+      P[w].x = xy[j * rs];
+      P[w].y = xy[j * rs + cs];
+      P[w].i = j;
+      ++w;
+    }
     return w;
   }
   const double sx = v[2] - v[6], sy = v[4] - v[0];  // bounding box size
@@ -150,7 +190,11 @@ inline std::int64_t load_filtered(const double* xy, std::int64_t n, std::int64_t
     mg[t] = A * (std::fabs(dx[t]) * sy + std::fabs(dy[t]) * sx) + detail::kUnderflowSlack;
   }
   for (int t = m; t < 8; ++t) {  // pad with repeats of edge 0 (harmless for an "all edges" test)
-    ex[t] = ex[0]; ey[t] = ey[0]; dx[t] = dx[0]; dy[t] = dy[0]; mg[t] = mg[0];
+    ex[t] = ex[0];
+    ey[t] = ey[0];
+    dx[t] = dx[0];
+    dy[t] = dy[0];
+    mg[t] = mg[0];
   }
   auto inside = [&](double x, double y) {
     bool in = true;
@@ -173,7 +217,10 @@ inline std::int64_t load_filtered(const double* xy, std::int64_t n, std::int64_t
     const double x = xy[j * rs], y = xy[j * rs + cs];
     if (x > bl && x < br && y > bb && y < bt) continue;
     if (inside(x, y)) continue;
-    P[w].x = x; P[w].y = y; P[w].i = j; ++w;
+    P[w].x = x;
+    P[w].y = y;
+    P[w].i = j;
+    ++w;
   }
   return w;
 }
@@ -347,7 +394,8 @@ inline std::int64_t wrap_tangent(const HullPoint* G, std::int64_t h, const HullP
     const int tc = cw(p, G[0], G[c]);
     if (sc == 0 || tc == 0) return wrap_linear(G, h, p);
     const bool pred = (s0 > 0) ? (sc > 0 && tc < 0) : (sc > 0 || tc > 0);
-    if (pred) hi = c; else lo = c + 1;
+    if (pred) hi = c;
+    else lo = c + 1;
   }
   const std::int64_t c = lo;
   const std::int64_t nx = (c + 1 == h) ? 0 : c + 1;
@@ -358,9 +406,9 @@ inline std::int64_t wrap_tangent(const HullPoint* G, std::int64_t h, const HullP
 // One round of Chan's algorithm with groups of m consecutive input points. Writes up to `limit`
 // wrap vertices (clockwise from p0) into out; returns the count, or -1 if the wrap did not close
 // within `limit` vertices and capped == false.
-inline std::int64_t chan_round(const double* xy, std::int64_t n, std::int64_t rs, std::int64_t cs,
-                               std::int64_t m, std::int64_t limit, bool capped, const HullPoint& p0,
-                               HullPoint* P, std::int64_t* cnt, std::int64_t* out) {
+inline std::int64_t chan_round(const double* xy, std::int64_t n, std::int64_t rs, std::int64_t cs, std::int64_t m,
+                               std::int64_t limit, bool capped, const HullPoint& p0, HullPoint* P, std::int64_t* cnt,
+                               std::int64_t* out) {
   const std::int64_t groups = (n + m - 1) / m;
   for (std::int64_t g = 0; g < groups; ++g) {
     const std::int64_t b = g * m, e = std::min(n, b + m);
@@ -394,7 +442,10 @@ inline std::int64_t chan_round(const double* xy, std::int64_t n, std::int64_t rs
         c = wrap_tangent(G, h, cur);
         if (c < 0) continue;
       }
-      if (bg < 0 || wrap_better(cur, P[bg * m + bp], G[c])) { bg = g; bp = c; }
+      if (bg < 0 || wrap_better(cur, P[bg * m + bp], G[c])) {
+        bg = g;
+        bp = c;
+      }
     }
     if (bg < 0) return count;  // every point coincides with p0
     const HullPoint& nxt = P[bg * m + bp];
@@ -413,16 +464,15 @@ inline std::int64_t chan_round(const double* xy, std::int64_t n, std::int64_t rs
 //   method: monotone (default; with an Akl-Toussaint prefilter for large n), graham, chan.
 //   k: cap on the number of vertices, chan only (-1: none; the real output-sensitive algorithm).
 //   out: capacity >= n (or >= min(n, k)); count receives the number of vertices.
-inline Status convex_hull(const double* xy, std::int64_t n, HullMethod method, std::int64_t k,
-                          const HullWorkspace& ws, std::int64_t* out, std::int64_t& count,
-                          std::int64_t row_stride = 2, std::int64_t col_stride = 1) {
+inline Status convex_hull(const double* xy, std::int64_t n, HullMethod method, std::int64_t k, const HullWorkspace& ws,
+                          std::int64_t* out, std::int64_t& count, std::int64_t row_stride = 2,
+                          std::int64_t col_stride = 1) {
   using namespace hull_detail;
   count = 0;
   if (n < 0 || (n > 0 && (xy == nullptr || out == nullptr))) return Status::invalid_input;
   if (k == 0 || k < -1 || (k > 0 && method != HullMethod::chan)) return Status::invalid_input;
   const HullWorkspaceSize need = hull_workspace_size(n, method, k);
-  if (ws.n_points < need.points || ws.n_ints < need.ints || (need.points && !ws.points) ||
-      (need.ints && !ws.ints))
+  if (ws.n_points < need.points || ws.n_ints < need.ints || (need.points && !ws.points) || (need.ints && !ws.ints))
     return Status::capacity;
   if (n == 0) return Status::ok;
   HullPoint* P = ws.points;

@@ -37,8 +37,7 @@ struct Linearizer {
   // Build from a pose. For the Euler parameterisation the angles are taken from `angles` when
   // given (so a pose built from angles is linearised at exactly those angles), otherwise they
   // are extracted from R.
-  static Status make(const Camera& cam, const Pose& pose, Attitude att, const Vec3* angles,
-                     Linearizer& out) {
+  static Status make(const Camera& cam, const Pose& pose, Attitude att, const Vec3* angles, Linearizer& out) {
     if (!cam.valid() || !pose.t.allFinite() || !pose.R.allFinite()) return Status::invalid_input;
     out.cam = cam;
     out.R = pose.R;
@@ -102,8 +101,12 @@ struct Linearizer {
     xy(0) = ax * s(0);
     xy(1) = ay * s(1);
     // translation block: (f/z) [1 0 -x/z; 0 1 -y/z]
-    H(0, 0) = ax; H(0, 1) = 0.0; H(0, 2) = -ax * xz;
-    H(1, 0) = 0.0; H(1, 1) = ay; H(1, 2) = -ay * yz;
+    H(0, 0) = ax;
+    H(0, 1) = 0.0;
+    H(0, 2) = -ax * xz;
+    H(1, 0) = 0.0;
+    H(1, 1) = ay;
+    H(1, 2) = -ay * yz;
     // attitude block: (f/z) (dS/da_k - (x/z, y/z) dz/da_k)
     for (int k = 0; k < 3; ++k) {
       const Vec3 ds = dR[k] * p;
@@ -120,15 +123,16 @@ enum Visibility : std::uint8_t { visible = 0, outside_image = 1, behind = 2, not
 // Project and linearise m points (row-major m x 3). Writes H (m x 2 x 6, row-major), xy (m x 2)
 // and vis (m). Points behind the camera get NaN coordinates and a zero Jacobian; the function
 // still returns ok: visibility is reported per point for the caller to act on.
-inline Status linearise_points(const Linearizer& lin, const double* pts, std::int64_t m, double* H,
-                               double* xy, std::uint8_t* vis) {
+inline Status linearise_points(const Linearizer& lin, const double* pts, std::int64_t m, double* H, double* xy,
+                               std::uint8_t* vis) {
   for (std::int64_t i = 0; i < m; ++i) {
     const Vec3 p(pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]);
     double* Hi = H ? H + 12 * i : nullptr;
     if (!p.allFinite()) {
       vis[i] = not_finite;
       if (xy) xy[2 * i] = xy[2 * i + 1] = std::nan("");
-      if (Hi) for (int j = 0; j < 12; ++j) Hi[j] = 0.0;
+      if (Hi)
+        for (int j = 0; j < 12; ++j) Hi[j] = 0.0;
       continue;
     }
     Mat26 J;
@@ -137,11 +141,15 @@ inline Status linearise_points(const Linearizer& lin, const double* pts, std::in
     if (s != Status::ok) {
       vis[i] = behind;
       if (xy) xy[2 * i] = xy[2 * i + 1] = std::nan("");
-      if (Hi) for (int j = 0; j < 12; ++j) Hi[j] = 0.0;
+      if (Hi)
+        for (int j = 0; j < 12; ++j) Hi[j] = 0.0;
       continue;
     }
     vis[i] = lin.cam.in_image(q(0), q(1)) ? visible : outside_image;
-    if (xy) { xy[2 * i] = q(0); xy[2 * i + 1] = q(1); }
+    if (xy) {
+      xy[2 * i] = q(0);
+      xy[2 * i + 1] = q(1);
+    }
     if (Hi) {
       for (int r = 0; r < 2; ++r)
         for (int c = 0; c < 6; ++c) Hi[6 * r + c] = J(r, c);
@@ -152,8 +160,7 @@ inline Status linearise_points(const Linearizer& lin, const double* pts, std::in
 
 // Project m points (row-major m x 3) without a Jacobian: xy (m x 2, centred pixels; NaN behind the
 // camera or not finite) and vis (m).  Depends only on the rotation, never on an attitude chart.
-inline Status project_points(const Linearizer& lin, const double* pts, std::int64_t m, double* xy,
-                             std::uint8_t* vis) {
+inline Status project_points(const Linearizer& lin, const double* pts, std::int64_t m, double* xy, std::uint8_t* vis) {
   for (std::int64_t i = 0; i < m; ++i) {
     const Vec3 p(pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]);
     Vec2 q;

@@ -140,8 +140,7 @@ inline int orient2d(double ax, double ay, double bx, double by, double cx, doubl
   const double detleft = (ax - cx) * (by - cy);
   const double detright = (ay - cy) * (bx - cx);
   const double det = detleft - detright;
-  const double errbound = detail::kCcwErrBoundA * (std::fabs(detleft) + std::fabs(detright)) +
-                          detail::kUnderflowSlack;
+  const double errbound = detail::kCcwErrBoundA * (std::fabs(detleft) + std::fabs(detright)) + detail::kUnderflowSlack;
   if (det > errbound) return 1;
   if (-det > errbound) return -1;
   return orient2d_exact(ax, ay, bx, by, cx, cy);

@@ -35,7 +35,8 @@ namespace detail {
 // "rows i and j differ by less than tau relative" (single linkage, union-find in grp), for the
 // smallest tau in {0.003, 0.01, 0.03, 0.1} that leaves 2..kMaxGroups components (pairs found by a sweep
 // along the row coordinate with the widest range; ord: n ints of scratch).  Returns the number of
-// groups (grp[i] in 0..ng-1), or 0 when no such partition exists, n > 2000, or the deadline passed.  Any partition keeps the search exact; a good one only makes it faster.
+// groups (grp[i] in 0..ng-1), or 0 when no such partition exists, n > 2000, or the deadline passed.  Any partition
+// keeps the search exact; a good one only makes it faster.
 inline int find_clusters(const SelectProblem& P, std::int64_t* grp, std::int64_t* tmp, std::int64_t* ord,
                          const Deadline& dl, double max_tau = 0.1) {
   const std::int64_t n = P.n;
@@ -92,7 +93,7 @@ inline int find_clusters(const SelectProblem& P, std::int64_t* grp, std::int64_t
         }
       }
     }
-  int ng = 0;
+    int ng = 0;
     for (std::int64_t i = 0; i < n; ++i) tmp[i] = -1;
     for (std::int64_t i = 0; i < n && ng <= kMaxGroups; ++i) {
       const std::int64_t r = root(i);
@@ -326,7 +327,8 @@ inline bool composition_bounds(std::int64_t n, std::int64_t k, const std::int64_
     ++C.size[grp[i]];
   }
   for (std::int64_t i = 0; i < n; ++i) ord[i] = i;
-  std::sort(ord, ord + n, [&](std::int64_t x, std::int64_t y) { return grp[x] < grp[y] || (grp[x] == grp[y] && g[x] < g[y]); });
+  std::sort(ord, ord + n,
+            [&](std::int64_t x, std::int64_t y) { return grp[x] < grp[y] || (grp[x] == grp[y] && g[x] < g[y]); });
   for (std::int64_t r = 0; r < n; ++r) gs[r] = g[ord[r]];
   for (int c = 0, r = 0; c < ng; ++c) {
     C.gstart[c] = r;
@@ -382,7 +384,14 @@ struct OptimalSearch {
   double root_lb = -kInf;  // a valid bound on every subset
 
   OptimalSearch(const SelectProblem& P_, std::int64_t k_, const SelectOptions& o, const Deadline& d, SelectResult& R_)
-      : P(P_), k(k_), n(P_.n), opt(o), dl(d), R(R_), trace(is_trace(P_.crit)), gtol(o.gap_tol),
+      : P(P_),
+        k(k_),
+        n(P_.n),
+        opt(o),
+        dl(d),
+        R(R_),
+        trace(is_trace(P_.crit)),
+        gtol(o.gap_tol),
         maxit(o.max_iter > 0 ? o.max_iter : 200 + P_.n) {}
 
   // The incumbent from exchange (under the same deadline); R.idx receives it.
@@ -583,7 +592,9 @@ struct OptimalSearch {
       if (W.state[i] == 1) tmp[q++] = i;
       else if (W.state[i] == 0) W.scratch[f++] = i;
     }
-    auto heavier = [&](std::int64_t x, std::int64_t y) { return W.w[x] > W.w[y] || (W.w[x] == W.w[y] && W.g[x] < W.g[y]); };
+    auto heavier = [&](std::int64_t x, std::int64_t y) {
+      return W.w[x] > W.w[y] || (W.w[x] == W.w[y] && W.g[x] < W.g[y]);
+    };
     if (Gr) {
       for_each_group(W.scratch, f, grp, Gr->ng, [&](int c, std::int64_t* seg, std::int64_t* end) {
         const std::int64_t len = end - seg, mc = std::min(Gr->m[c], len);

@@ -156,16 +156,21 @@ inline void brute_range(const SelectProblem& P, std::int64_t k, const SelectOpti
       for (std::int64_t j = 0; j < k; ++j) R.best[j] = c[1 + j];
     }
   };
-  auto near_best = [&](double v) {
-    return v <= R.best_phi + 1e-7 * std::abs(R.best_phi) + (tr ? 0.0 : 1e-9);
-  };
+  auto near_best = [&](double v) { return v <= R.best_phi + 1e-7 * std::abs(R.best_phi) + (tr ? 0.0 : 1e-9); };
   if (valid) consider_fresh(phi);
   R.evaluated = 1;
   const bool trivial = !(n > k && k > 1);
   for (std::int64_t step = 1; step < R.count && !trivial; ++step) {
     if ((step & 1023) == 0) {
-      if (stop->load(std::memory_order_relaxed)) { R.stopped = true; return; }
-      if (dl.passed()) { stop->store(true); R.stopped = true; return; }
+      if (stop->load(std::memory_order_relaxed)) {
+        R.stopped = true;
+        return;
+      }
+      if (dl.passed()) {
+        stop->store(true);
+        R.stopped = true;
+        return;
+      }
     }
     std::int64_t out, in;
     if (!revolving_door_next(c, k, out, in)) break;

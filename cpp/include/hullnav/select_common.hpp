@@ -62,28 +62,28 @@ struct SelectOptions : SelectSettings {
   const std::int64_t* initial = nullptr;  // exchange/optimal: a start subset (indices), or nullptr
   std::int64_t n_initial = 0;
   int starts = 0;                      // exchange: bit 1 initial, 2 forward greedy, 4 backward greedy,
-                                       // 16 the rounded relaxation, 8 perturbation restarts from the
-                                       // two best (0: initial when given, else backward greedy)
-  std::int64_t refactor_every = 32;    // brute-force: fresh factorisation period (and an error
-                                       // estimate triggers one earlier: select_brute.hpp)
+                   // 16 the rounded relaxation, 8 perturbation restarts from the
+                   // two best (0: initial when given, else backward greedy)
+  std::int64_t refactor_every = 32;  // brute-force: fresh factorisation period (and an error
+                                     // estimate triggers one earlier: select_brute.hpp)
 };
 
 // Result written by every algorithm.  idx must hold k entries (caller-provided).
 struct SelectResult {
   std::int64_t* idx = nullptr;
   std::int64_t k = 0;
-  double phi = std::numeric_limits<double>::infinity();     // surrogate of the chosen subset
+  double phi = std::numeric_limits<double>::infinity();  // surrogate of the chosen subset
   double phi_lower = -std::numeric_limits<double>::infinity();  // proven lower bound on phi* (or -inf)
   std::int64_t nodes = 0;
-  std::int64_t evaluated = 0;   // subsets (brute force) or swaps (exchange) evaluated
-  int start = 0;                // exchange: the start that won (1 initial, 2 forward, 4 backward,
-                                // 8 perturbation restart, 16 relaxation); relaxation: the rounding that won (0 the
-                                // k largest weights, 1 the warm start, 2 half + greedy, 3 repaired)
-  int partition = 0;            // optimal: what the root branched on (0 nothing, 1 clusters of
-                                // near-duplicate points, 2 regions of the root relaxation's support)
-  bool proven = false;          // optimal / brute force: true when the subset is proven optimal (the
-                                // search closed, gap 0 up to ties); false when it is only proven
-                                // within gap_tol (optimal) or was stopped (time_limit).
+  std::int64_t evaluated = 0;  // subsets (brute force) or swaps (exchange) evaluated
+  int start = 0;  // exchange: the start that won (1 initial, 2 forward, 4 backward,
+                  // 8 perturbation restart, 16 relaxation); relaxation: the rounding that won (0 the
+                  // k largest weights, 1 the warm start, 2 half + greedy, 3 repaired)
+  int partition = 0;  // optimal: what the root branched on (0 nothing, 1 clusters of
+                      // near-duplicate points, 2 regions of the root relaxation's support)
+  bool proven = false;  // optimal / brute force: true when the subset is proven optimal (the
+                        // search closed, gap 0 up to ties); false when it is only proven
+                        // within gap_tol (optimal) or was stopped (time_limit).
   Status status = Status::ok;
 };
 
@@ -197,8 +197,7 @@ inline void info_of(const double* U, const std::int64_t* idx, std::int64_t k, Ma
 }
 
 // Fresh evaluation of a subset: G = A^{-1} (robust singularity test of dop.hpp) and phi.
-inline Status evaluate_subset(const SelectProblem& P, const std::int64_t* idx, std::int64_t k, Mat6& G,
-                              double& phi) {
+inline Status evaluate_subset(const SelectProblem& P, const std::int64_t* idx, std::int64_t k, Mat6& G, double& phi) {
   Mat6 A;
   info_of(P.U, idx, k, A);
   const Status s = invert_information(A, G, nullptr);
@@ -240,7 +239,7 @@ inline bool inv2_pd(const Mat2& S, Mat2& Si, double tol, double* det_out = nullp
 // Returns false when the result would be (numerically) singular (removal only).
 struct Rank2 {
   Mat62 V = Mat62::Zero();  // G U
-  Mat2 Si = Mat2::Zero();   // S^{-1}
+  Mat2 Si = Mat2::Zero();  // S^{-1}
   double dphi = 0;
 };
 
@@ -285,7 +284,7 @@ inline std::int64_t binom_sat(std::int64_t n, std::int64_t k) {
   for (std::int64_t j = 1; j <= k; ++j) {
     const std::int64_t f = n - k + j;
     if (r > cap / f) return cap;  // conservative: saturates slightly early near 2^62
-    r = r * f / j;                // exact: r * f is divisible by j
+    r = r * f / j;  // exact: r * f is divisible by j
   }
   return r;
 }

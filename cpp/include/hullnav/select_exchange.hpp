@@ -4,7 +4,8 @@
 // from the two best of them, see below): 1 = opt.initial (e.g. the image-plane hull) — trimmed to k points by greedy
 // backward elimination when it has more, grown by greedy forward selection when it has fewer —
 // 2 = greedy forward selection, 4 = greedy backward elimination from all points, 16 = the continuous
-// relaxation rounded (select_relaxation).  0 means opt.initial when given, else backward.  A singular initial start falls back to the backward-greedy start.
+// relaxation rounded (select_relaxation).  0 means opt.initial when given, else backward.  A singular initial start
+// falls back to the backward-greedy start.
 //
 // Each pass evaluates every swap (i out of S, j in S) exactly with two rank-2 steps on the current
 // covariance G (precomputed V_j = G U_j for the k members):
@@ -51,9 +52,18 @@ struct ExchangePass {
   const bool tr;
   int r0 = 0, r1 = 0;
 
-  ExchangePass(const SelectProblem& P_, std::int64_t* S_, std::int64_t k_, std::int64_t* member_,
-               std::int64_t* order_, double* addv_, double* gv_, double* Vs_, const Deadline& dl_)
-      : P(P_), S(S_), k(k_), member(member_), order(order_), addv(addv_), gv(gv_), Vs(Vs_), dl(dl_), c(P_.crit),
+  ExchangePass(const SelectProblem& P_, std::int64_t* S_, std::int64_t k_, std::int64_t* member_, std::int64_t* order_,
+               double* addv_, double* gv_, double* Vs_, const Deadline& dl_)
+      : P(P_),
+        S(S_),
+        k(k_),
+        member(member_),
+        order(order_),
+        addv(addv_),
+        gv(gv_),
+        Vs(Vs_),
+        dl(dl_),
+        c(P_.crit),
         tr(is_trace(P_.crit)) {
     crit_block(c, r0, r1);
   }

@@ -215,8 +215,10 @@ inline bool relax_repair_groups(const SelectProblem& P, RelaxGroups& Gr, RelaxWo
   std::int64_t nf[kMaxGroups] = {}, nin[kMaxGroups] = {};
   for (std::int64_t i = 0; i < P.n; ++i) {
     const std::int64_t c = Gr.grp[i];
-    if (W.state[i] == 1) { W.w[i] = 1.0; ++nin[c]; }
-    else if (W.state[i] == 2) W.w[i] = 0.0;
+    if (W.state[i] == 1) {
+      W.w[i] = 1.0;
+      ++nin[c];
+    } else if (W.state[i] == 2) W.w[i] = 0.0;
     else {
       W.w[i] = std::min(std::max(W.w[i], 0.0), 1.0);
       cur[c] += W.w[i];
@@ -500,7 +502,9 @@ inline Status select_relaxation(const SelectProblem& P, std::int64_t k, const Se
   // kept prefix halved until the subset is non-singular; its last resort, the empty prefix, is plain
   // greedy forward selection, which always completes.  So the method never fails on a problem where
   // some k-subset fixes the pose and greedy finds one.
-  auto heavier = [&](std::int64_t x, std::int64_t y) { return W.w[x] > W.w[y] || (W.w[x] == W.w[y] && W.g[x] < W.g[y]); };
+  auto heavier = [&](std::int64_t x, std::int64_t y) {
+    return W.w[x] > W.w[y] || (W.w[x] == W.w[y] && W.g[x] < W.g[y]);
+  };
   for (std::int64_t i = 0; i < P.n; ++i) W.scratch[i] = i;
   std::partial_sort(W.scratch, W.scratch + k, W.scratch + P.n, heavier);  // O(n log k)
   double phi;

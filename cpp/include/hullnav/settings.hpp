@@ -126,22 +126,22 @@ struct SelectSettings {
   bool certify = false;                 // add the relaxation's lower bound on the best k-subset
   bool clamp_k = false;                 // a k above the candidates takes them all instead of failing
   double time_limit_s = kNoTimeLimit;   // +inf: none; else finite > 0, checked in every phase of every
-                                        // method (wall time <= about 1.2 x the limit + 1 ms)
-  double gap_tol = 1e-4;                // optimal: stop once value <= (1 + gap_tol) x the proven bound
-                                        // (log det: additive); 0: proven exact
-  std::uint64_t seed = 0;               // random
-  int threads = 1;                      // brute-force: 0 = hardware concurrency; 1 never starts a thread
+                                       // method (wall time <= about 1.2 x the limit + 1 ms)
+  double gap_tol = 1e-4;  // optimal: stop once value <= (1 + gap_tol) x the proven bound
+                          // (log det: additive); 0: proven exact
+  std::uint64_t seed = 0;  // random
+  int threads = 1;  // brute-force: 0 = hardware concurrency; 1 never starts a thread
   ExchangeStart start = ExchangeStart::auto_;  // exchange / optimal
-  std::int64_t both_below = 40;         // exchange auto start: also backward greedy when n <= both_below
-  int restarts = 3;                     // exchange: perturbation restarts from the two best starts (0: none)
-  int direction = -1;                   // greedy: -1 backward elimination, +1 forward selection
-  std::int64_t max_nodes = 10000000;    // optimal: node limit (status time_limit when hit)
-  double max_subsets = 2e9;             // brute-force: refuse more subsets unless a time limit is set
-                                        // (+inf: no cap)
-  double rel_tol = 1e-7;                // relaxation / certify: relative convergence of the bound
-  std::int64_t max_iter = 0;            // relaxation: iterations (0: automatic)
-  double hull_tol_px = 0.0;             // hull: drop vertices within this distance of their neighbours' line
-                                        // (simplify_hull, hull.hpp); 0: the strict exact hull
+  std::int64_t both_below = 40;  // exchange auto start: also backward greedy when n <= both_below
+  int restarts = 3;  // exchange: perturbation restarts from the two best starts (0: none)
+  int direction = -1;  // greedy: -1 backward elimination, +1 forward selection
+  std::int64_t max_nodes = 10000000;  // optimal: node limit (status time_limit when hit)
+  double max_subsets = 2e9;  // brute-force: refuse more subsets unless a time limit is set
+                             // (+inf: no cap)
+  double rel_tol = 1e-7;  // relaxation / certify: relative convergence of the bound
+  std::int64_t max_iter = 0;  // relaxation: iterations (0: automatic)
+  double hull_tol_px = 0.0;  // hull: drop vertices within this distance of their neighbours' line
+                             // (simplify_hull, hull.hpp); 0: the strict exact hull
 };
 
 // Is `s` a valid set of settings?  On false, *why (when given) says which field is wrong.  The engine
@@ -183,8 +183,7 @@ inline const char* reason_message(SelectReason r) {
     case SelectReason::bad_criterion: return "criterion must be pdop, adop, gdop or logdet";
     case SelectReason::bad_attitude: return "attitude must be euler or rotvec";
     case SelectReason::bad_k: return "k must be >= 0 (0: the hull size)";
-    case SelectReason::bad_time_limit:
-      return "time_limit must be a finite number of seconds > 0 (or no limit)";
+    case SelectReason::bad_time_limit: return "time_limit must be a finite number of seconds > 0 (or no limit)";
     case SelectReason::bad_gap_tol: return "gap_tol must be a finite number >= 0 (0: exact)";
     case SelectReason::bad_threads: return "threads must be an integer in 0..1024 (0: all cores)";
     case SelectReason::bad_start: return "start must be auto, hull, forward or backward";

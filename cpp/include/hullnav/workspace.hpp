@@ -21,10 +21,11 @@ struct SelectWorkspaceSize {
   std::size_t doubles = 0, ints = 0, hull_points = 0;
 
   // The most a region's alignment can cost: a buffer of bytes() bytes fits at any address.
-  static constexpr std::size_t kMaxAlign =
-      alignof(double) > alignof(std::int64_t)
-          ? (alignof(double) > alignof(HullPoint) ? alignof(double) : alignof(HullPoint))
-          : (alignof(std::int64_t) > alignof(HullPoint) ? alignof(std::int64_t) : alignof(HullPoint));
+  static constexpr std::size_t kMaxAlign = alignof(double) > alignof(std::int64_t)
+                                               ? (alignof(double) > alignof(HullPoint) ? alignof(double)
+                                                                                       : alignof(HullPoint))
+                                               : (alignof(std::int64_t) > alignof(HullPoint) ? alignof(std::int64_t)
+                                                                                             : alignof(HullPoint));
   constexpr std::size_t bytes() const {
     return sizeof(double) * doubles + sizeof(std::int64_t) * ints + sizeof(HullPoint) * hull_points +
            3 * (kMaxAlign - 1);
@@ -51,8 +52,8 @@ namespace engine_detail {
 
 // Region at the next multiple of `align` from base + off, `count` elements of `elem` bytes; false
 // when it does not end within `bytes` (no overflow).
-inline bool carve_region(std::uintptr_t base, std::size_t bytes, std::size_t align, std::size_t elem,
-                         std::size_t count, std::size_t& off, std::size_t& at) {
+inline bool carve_region(std::uintptr_t base, std::size_t bytes, std::size_t align, std::size_t elem, std::size_t count,
+                         std::size_t& off, std::size_t& at) {
   const std::size_t pad = (align - (base + off) % align) % align;
   if (pad > bytes - off) return false;
   off += pad;
