@@ -92,21 +92,10 @@ inline bool load(const double* xy, std::int64_t n, std::int64_t rs, std::int64_t
   return ok;
 }
 
-// Load with the Akl-Toussaint prefilter: points certified strictly inside the polygon of the 8
-// extreme points in the directions 0, 45, ..., 315 degrees are interior to the hull, hence never
-// vertices, and are not copied. "Certified": the orientation's sign is proven by a floating-point
-// error bound (each edge's bound is precomputed from the bounding box: Shewchuk's ccwerrboundA
-// applied to the largest products the box allows); uncertain points are kept. Points strictly
-// inside an axis-aligned box whose corners are certified inside every edge are dropped with four
-// comparisons. A point strictly left of every edge of a closed polygon over input points lies
-// strictly inside their convex hull (the angles seen from it would otherwise increase all the way
-// round), so no vertex is ever dropped, whatever the rounding in choosing the extremes.
-// Returns the number of points written to P, or -1 on a NaN/inf coordinate.
-inline std::int64_t load_filtered(const double* xy, std::int64_t n, std::int64_t rs, std::int64_t cs, HullPoint* P) {
-  // Pass 1: finiteness and the extremes, in CCW order of direction:
-  // min y, max x-y, max x, max x+y, max y, min x-y, min x, min x+y.
-  std::int64_t e[8] = {0, 0, 0, 0, 0, 0, 0, 0};
-  double v[8];
+// Pass 1 of load_filtered: finiteness (the return value) and the extreme points e[8] with their
+// values v[8], in CCW order of direction: min y, max x-y, max x, max x+y, max y, min x-y, min x, min x+y.
+inline bool extremes8(const double* xy, std::int64_t n, std::int64_t rs, std::int64_t cs, std::int64_t* e, double* v) {
+  for (int t = 0; t < 8; ++t) e[t] = 0;
   {
     const double x = xy[0], y = xy[cs];
     v[0] = y;
@@ -155,6 +144,23 @@ inline std::int64_t load_filtered(const double* xy, std::int64_t n, std::int64_t
       e[7] = j;
     }
   }
+  return finite;
+}
+
+// Load with the Akl-Toussaint prefilter: points certified strictly inside the polygon of the 8
+// extreme points in the directions 0, 45, ..., 315 degrees are interior to the hull, hence never
+// vertices, and are not copied. "Certified": the orientation's sign is proven by a floating-point
+// error bound (each edge's bound is precomputed from the bounding box: Shewchuk's ccwerrboundA
+// applied to the largest products the box allows); uncertain points are kept. Points strictly
+// inside an axis-aligned box whose corners are certified inside every edge are dropped with four
+// comparisons. A point strictly left of every edge of a closed polygon over input points lies
+// strictly inside their convex hull (the angles seen from it would otherwise increase all the way
+// round), so no vertex is ever dropped, whatever the rounding in choosing the extremes.
+// Returns the number of points written to P, or -1 on a NaN/inf coordinate.
+inline std::int64_t load_filtered(const double* xy, std::int64_t n, std::int64_t rs, std::int64_t cs, HullPoint* P) {
+  std::int64_t e[8];
+  double v[8];
+  const bool finite = extremes8(xy, n, rs, cs, e, v);
   if (!finite) return -1;
   double px[8], py[8];
   for (int t = 0; t < 8; ++t) {
