@@ -8,7 +8,7 @@ every restart setting given, both figures in the same run:
     python benchmarks/bench_exchange_defaults.py [--restarts 0,3,4,8] [--instances 6] [--sizes 60,200]
 
 The optimum is `optimal` with gap_tol = 0 (proven).  Timings: the median of 200 calls per setting,
-interleaved with the dop calls they are divided by.
+each in its own loop, divided by the median of a loop of dop calls on the same points just before.
 """
 
 from __future__ import annotations
@@ -26,20 +26,26 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from select_families import CAM, FAMILIES, PAPER_POSE  # noqa: E402
 
 
-def cost_ratio(settings: dict[str, dict], n: int = 60, instances: int = 20, reps: int = 10) -> dict[str, float]:
-    """Median over instances x reps of time(select(exchange, **kw)) / time(dop(all points))."""
+def _median_time(f, reps: int) -> float:
+    ts = []
+    for _ in range(reps):
+        t0 = time.perf_counter()
+        f()
+        ts.append(time.perf_counter() - t0)
+    return float(np.median(ts))
+
+
+def cost_ratio(settings: dict[str, dict], n: int = 60, instances: int = 20, reps: int = 30) -> dict[str, float]:
+    """Median over instances of median time(select(exchange, **kw)) / median time(dop(all points)),
+    each timed in its own loop of ``reps`` calls (steady state), the settings in turn per instance."""
     ratios = {name: [] for name in settings}
     for t in range(instances):
         rng = np.random.default_rng([t, n, 2019])
         pts = np.c_[rng.uniform(-0.5, 0.5, (n, 2)), np.zeros(n)]
-        for _ in range(reps):
-            t0 = time.perf_counter()
-            hullnav.dop(CAM, PAPER_POSE, pts)
-            t_dop = time.perf_counter() - t0
-            for name, kw in settings.items():
-                t0 = time.perf_counter()
-                hullnav.select(CAM, PAPER_POSE, pts, "exchange", **kw)
-                ratios[name].append((time.perf_counter() - t0) / t_dop)
+        for name, kw in settings.items():
+            t_dop = _median_time(lambda: hullnav.dop(CAM, PAPER_POSE, pts), reps)
+            t_sel = _median_time(lambda: hullnav.select(CAM, PAPER_POSE, pts, "exchange", **kw), reps)
+            ratios[name].append(t_sel / t_dop)
     return {name: float(np.median(r)) for name, r in ratios.items()}
 
 

@@ -351,9 +351,10 @@ struct ExchangeRun {
   // forward selection (the dropped points excluded), searches again, and replaces the track's subset
   // when better.  Deterministic.  Measured (benchmarks/bench_exchange_defaults.py, 13 families,
   // n = 60 and 200, 12 instances each, k = hull size): the restarts that found a better subset were
-  // almost all the q = 3 ones of the former 1, 2, 3 cycle; 3 restarts of q = 3 (the default) end
-  // as close to the optimum (worst family mean zeta 1.00026, max 1.0019) as the 8 of the cycle
-  // (1.00030, 1.0036) at about half their cost; 4 reach 1.00018 / 1.00075 (docs/benchmarks.md).
+  // almost all the q = 3 ones of the former 1, 2, 3 cycle.  Default 2 restarts of q = 3: worst family
+  // mean zeta 1.00028, max 1.0027 (the former 8-cycle: 1.00030, 1.0036) at 20.6 x one dop call from
+  // Python at n = 60 (the 8-cycle: 31-39 x); 3 and 4 restarts: 1.00026 / 1.0019 and 1.00018 / 1.00075
+  // at 25 x (docs/benchmarks.md, "Exchange's default").
   void run_restarts() {
     std::uint64_t x = 0x9E3779B97F4A7C15ull ^ static_cast<std::uint64_t>(P.n * 131 + k);
     auto rnd = [&](std::int64_t m) {

@@ -133,7 +133,7 @@ struct SelectSettings {
   int threads = 1;  // brute-force: 0 = hardware concurrency; 1 never starts a thread
   ExchangeStart start = ExchangeStart::auto_;  // exchange / optimal
   std::int64_t both_below = 40;  // exchange auto start: also backward greedy when n <= both_below
-  int restarts = 3;  // exchange: perturbation restarts from the two best starts (0: none)
+  int restarts = 2;  // exchange: perturbation restarts from the two best starts (0: none)
   int direction = -1;  // greedy: -1 backward elimination, +1 forward selection
   std::int64_t max_nodes = 10000000;  // optimal: node limit (status time_limit when hit)
   double max_subsets = 2e9;  // brute-force: refuse more subsets unless a time limit is set

@@ -311,7 +311,7 @@ def select(
         bounded; a stopped search returns its best subset with status "time_limit"), ``gap_tol``
         (optimal), ``seed`` (random; None: fresh entropy), ``threads`` (brute-force; default 1,
         None or 0: all cores), ``start`` (exchange/optimal: "auto", "hull", "forward", "backward"
-        or an :class:`ExchangeStart`), ``both_below``, ``restarts`` (exchange, 3; 0: none),
+        or an :class:`ExchangeStart`), ``both_below``, ``restarts`` (exchange, 2; 0: none),
         ``direction`` (greedy: "backward" or "forward"), ``max_nodes`` (optimal), ``max_subsets``
         (brute-force refuses more subsets without a time limit; inf: no cap), ``rel_tol`` and
         ``max_iter`` (relaxation, certificate), ``attitude`` ("euler" or "rotvec"), ``clamp_k``
