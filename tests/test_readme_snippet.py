@@ -6,11 +6,14 @@ call fails with Status::capacity, never overruns)."""
 
 from __future__ import annotations
 
+import hashlib
 import re
+import tempfile
+from pathlib import Path
 
 import pytest
 
-from cpp_build import ROOT, build, have_compiler, run
+from cpp_build import ROOT, build, have_compiler, prebuild, run
 
 MAIN = r"""
 // ---- appended by tests/test_readme_snippet.py ----
@@ -49,13 +52,31 @@ def test_engine_page_shows_the_readme_call():
     assert cpp_call_block(ROOT / "docs" / "engine.md") == cpp_call_block(ROOT / "README.md")
 
 
+def _snippet_source() -> Path:
+    """The README block + MAIN, written at import (content-addressed) so that it compiles in the
+    background with the other C++ test programs instead of inside the test."""
+    try:
+        text = cpp_call_block(ROOT / "README.md") + MAIN
+    except AssertionError:  # no block: the tests below say so
+        text = "int main() { return 1; }\n"
+    src = Path(tempfile.gettempdir()) / f"hullnav-readme-{hashlib.sha1(text.encode()).hexdigest()[:12]}.cpp"
+    if not src.exists() or src.read_text() != text:
+        src.write_text(text)
+    return src
+
+
+SNIPPET = _snippet_source()
+EXTRA = ["-DHULLNAV_README_SNIPPET"]  # its own build (the appended main includes <cstdio> after code)
+if have_compiler():
+    prebuild(SNIPPET, extra=EXTRA)
+
+
 @pytest.mark.skipif(not have_compiler(), reason="no C++ compiler")
 def test_readme_cpp_call_compiles_as_written_and_runs(tmp_path):
     block = cpp_call_block(ROOT / "README.md")
     assert len([ln for ln in block.splitlines() if ln.strip() and not ln.strip().startswith("//")]) <= 12
-    src = tmp_path / "readme_snippet.cpp"
-    src.write_text(block + MAIN)
-    out = dict(line.split(maxsplit=1) for line in run(build(src, tmp_path)).splitlines())
+    assert SNIPPET.read_text() == block + MAIN
+    out = dict(line.split(maxsplit=1) for line in run(build(SNIPPET, tmp_path, extra=EXTRA)).splitlines())
     rows = [int(v) for v in out["fits"].split()]
     k, idx = rows[0], rows[1:]
     assert 4 <= k <= 30 and len(idx) == k

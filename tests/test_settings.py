@@ -126,17 +126,17 @@ def test_the_exported_enums_work_wherever_names_do():
 
 
 def test_select_settings_is_what_select_runs():
-    s = select_settings("exchange", 7, "adop", restarts=2, start="backward", certify=True)
+    s = select_settings("exchange", 7, "adop", restarts=5, start="backward", certify=True)
     assert repr(s) == (
-        "SelectSettings(k=7, criterion=Criterion.adop, certify=True, start=ExchangeStart.backward, restarts=2)"
+        "SelectSettings(k=7, criterion=Criterion.adop, certify=True, start=ExchangeStart.backward, restarts=5)"
     )
-    a = hullnav.select(CAM, _pose(), PTS, "exchange", 7, "adop", restarts=2, start="backward", certify=True)
+    a = hullnav.select(CAM, _pose(), PTS, "exchange", 7, "adop", restarts=5, start="backward", certify=True)
     b = _core.select(CAM, _pose(), PTS, s)
     assert a.indices.tolist() == b.indices.tolist() and a.value == b.value and a.lower_bound == b.lower_bound
     assert s == copy.copy(s) and s == copy.deepcopy(s) and s != SelectSettings()
     t = SelectSettings(s)
     t.restarts = 3
-    assert s.restarts == 2 and t != s
+    assert s.restarts == 5 and t != s
     assert repr(SelectSettings()) == "SelectSettings()"
 
 
