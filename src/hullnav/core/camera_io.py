@@ -174,6 +174,11 @@ def write_camera(camera: Camera, path, format: str | None = None) -> None:
     format : {"yaml", "json"}, optional
         Default: "json" for a name ending in .json, else "yaml".
 
+    Returns
+    -------
+    None
+        The file is written.
+
     Raises
     ------
     InvalidInputError

@@ -106,6 +106,11 @@ def methods() -> dict[str, str]:
 
     Every method also reads the common options (``attitude``, ``certify``, ``clamp_k``); the list
     after each description names the method-specific ones (scipy's ``show_options``, as a dict).
+
+    Returns
+    -------
+    dict of str to str
+        Method name (as ``select`` takes it) to its description and the options it reads.
     """
     out = {}
     for name, doc in _DOCS.items():

@@ -193,6 +193,34 @@ def pose_from_image(
     ``pixels="opencv"`` takes raw cv2 detections (u, v from the top-left corner, distorted).
     The result's ``estimate.fit_ok`` is False (and ``.ok`` too) when the reprojection RMS is far
     above ``sigma_px``.
+
+    Parameters
+    ----------
+    camera : Camera
+        The camera the points were measured with.
+    points : (m, 3) array_like
+        Target-frame points of the correspondences, metres.
+    image_xy : (m, 2) array_like
+        Their measured image points, in the convention ``pixels`` names.
+    method, k, criterion
+        The selection among the inliers, as in :func:`select_from_image`.
+    robust : bool
+        Reject outliers first (:func:`reject_outliers`).
+    initial : Pose, optional
+        A prior pose: the selection is linearised there and the estimate starts there.
+    sigma_px : float or (m,) array_like
+        Image noise, pixels.
+    threshold_px, seed, ransac
+        Outlier rejection: its inlier threshold, seed and further keyword arguments.
+    pixels : {"centered", "opencv"}
+        The convention of ``image_xy``.
+    **options
+        Selection options, as in :func:`select_from_image`.
+
+    Returns
+    -------
+    ImagePose
+        The consensus, the selection, the estimate and the time each step took.
     """
     t0 = time.perf_counter()
     pts, xy = _check_inputs(camera, points, image_xy, pixels)

@@ -151,8 +151,38 @@ def reject_outliers(
     the consensus pose's residuals are in the real, distorted image.  ``model``: "auto" (homography if every z = 0, else "dlt"),
     "homography" (planar targets only) or "dlt" (needs points that are not coplanar).
     ``min_inliers`` (default: the minimal sample + 2, i.e. 6 for a homography, 8 for the DLT) is the
-    least support a consensus must have: a minimal sample always fits itself.  Returns a
-    :class:`Consensus`.
+    least support a consensus must have: a minimal sample always fits itself.
+
+    Parameters
+    ----------
+    camera : Camera
+        The camera the points were measured with.
+    points : (m, 3) or (m, 2) array_like
+        Target-frame points, metres ((m, 2): z = 0).
+    image_xy : (m, 2) array_like
+        Measured image points, in the convention ``pixels`` names.
+    model : {"auto", "homography", "dlt"}
+        The minimal-sample model (see above).
+    threshold_px : float
+        Inlier threshold on the reprojection error, pixels.
+    confidence, min_iterations, max_iterations
+        Adaptive termination: stop once a sample of inliers has been drawn with this confidence,
+        within these iteration bounds.
+    refine : int
+        Local refinements of the best hypothesis on its inliers.
+    min_inliers : int, optional
+        The least support a consensus must have (default above).
+    seed : int
+        The sampler's seed (same seed, same inliers).
+    batch : int
+        Hypotheses scored per NumPy batch.
+    pixels : {"centered", "opencv"}
+        The convention of ``image_xy``.
+
+    Returns
+    -------
+    Consensus
+        The inlier mask, the consensus pose and the iterations run.
     """
     t_start = time.perf_counter()
     pts, xy = _check_inputs(camera, points, image_xy, pixels)
