@@ -38,7 +38,7 @@ PAPER_CAMERA = PAPER_SENSOR  # camera.preset = "paper"
 #: What a configuration's ``study`` may be ("paper-2019" is made by ``hullnav reproduce`` only and
 #: "validation" by ``hullnav validate``: their reports need their own grids, so a campaign file may
 #: not claim them).
-STUDIES = ("generic", "paper-2019", "validation")
+STUDIES = ("generic", "paper-2019", "validation", "speedplus")
 FILE_STUDIES = ("generic",)
 
 # Limits, checked before anything is planned or allocated (docs/campaigns.md, "Limits").
@@ -141,6 +141,48 @@ def _norm_camera(d) -> dict:
             out[k] = _int(d[k], f"camera.{k}", minimum=1)
     out["focal_mm"], out["pixel_um"] = float(out["focal_mm"]), float(out["pixel_um"])
     out["sigma_px"] = _num(d.get("sigma_px", 1.0), "camera.sigma_px", positive=True)
+    return out
+
+
+#: The ``scene`` table of the speedplus study (rendered frames): key -> (kind, minimum, maximum).
+SCENE_KEYS = {
+    "target": ("name", None, None),
+    "camera": ("name", None, None),
+    "k": ("int", 4, MAX_POINTS),
+    "earth_share": ("num", 0.0, 1.0),
+    "max_phase_deg": ("num", 0.0, 180.0),
+    "fov_fraction": ("num", 0.01, 1.0),
+    "prior_position": ("num", 0.0, 1.0),
+    "prior_attitude_deg": ("num", 0.0, 90.0),
+    "noise_sigma": ("num", 0.0, 100.0),
+    "blur_sigma": ("num", 0.0, 20.0),
+    "generic": ("bool", None, None),
+    "threshold_px": ("num", 0.01, 1000.0),
+    "time_limit": ("num", 0.001, 3600.0),
+}
+
+
+def _norm_scene(d) -> dict:
+    d = _table(d, "scene")
+    _unknown(d, tuple(SCENE_KEYS), "scene")
+    missing = [k for k in SCENE_KEYS if k not in d]
+    if missing:
+        raise ConfigError(f"scene: missing {', '.join(missing)}")
+    out: dict[str, Any] = {}
+    for k, (kind, lo, hi) in SCENE_KEYS.items():
+        v, key = d[k], f"scene.{k}"
+        if kind == "name":
+            out[k] = _str(v, key)
+            continue
+        if kind == "bool":
+            if not isinstance(v, bool):
+                raise ConfigError(f"{key}: expected true or false, got {v!r}")
+            out[k] = v
+            continue
+        v = _int(v, key, minimum=lo, maximum=hi) if kind == "int" else _num(v, key)
+        if kind == "num" and not lo <= v <= hi:
+            raise ConfigError(f"{key}: must be in [{lo:g}, {hi:g}], got {v:g}")
+        out[k] = v
     return out
 
 
@@ -266,7 +308,7 @@ def normalise(raw: dict, *, studies=STUDIES) -> dict:
     (:data:`MAX_TRIALS` ...), that ``trial`` names a registered trial function, and that function's
     own check of the methods and options (for the built-in trial: :func:`hullnav.select`'s)."""
     raw = _table(raw, "config")
-    _unknown(raw, ("name", "seed", "trials", "camera", "target", "methods", "grid", "trial", "study"), "")
+    _unknown(raw, ("name", "seed", "trials", "camera", "target", "methods", "grid", "trial", "study", "scene"), "")
     cfg: dict[str, Any] = {"schema": SCHEMA_VERSION}
     cfg["name"] = _str(raw.get("name", "campaign"), "name")
     cfg["seed"] = _int(raw.get("seed", 0), "seed", minimum=0)
@@ -289,6 +331,10 @@ def normalise(raw: dict, *, studies=STUDIES) -> dict:
             else ""
         )
         raise ConfigError(f"study: must be one of {', '.join(studies)}, got {cfg['study']!r}{extra}")
+    if "scene" in raw:
+        if cfg["study"] != "speedplus":
+            raise ConfigError("scene: only the speedplus study (made by `hullnav speedplus`) has a scene table")
+        cfg["scene"] = _norm_scene(raw["scene"])
     if "methods" not in raw:
         raise ConfigError("methods: missing (a table of [methods.<label>] entries)")
     mt = _table(raw["methods"], "methods")

@@ -15,7 +15,7 @@ import sys
 from .common import CliError, HullnavArgumentParser, fail
 
 #: Sub-command modules, in the order ``hullnav --help`` lists them.
-COMMANDS = ["reproduce", "campaign", "dop", "select", "validate", "demo", "approach"]
+COMMANDS = ["reproduce", "campaign", "dop", "select", "validate", "speedplus", "demo", "approach"]
 
 
 def build_parser() -> HullnavArgumentParser:
@@ -35,7 +35,7 @@ def build_parser() -> HullnavArgumentParser:
 
 #: Commands that draw figures (matplotlib, the ``[plot]`` extra): checked before anything runs, so a
 #: missing matplotlib is one line and nothing written, not a traceback after a whole campaign.
-PLOTTING = {"reproduce", "validate", "demo", "approach"}
+PLOTTING = {"reproduce", "validate", "speedplus", "demo", "approach"}
 PLOT_HINT = "matplotlib is not installed (it draws the figures): pip install 'hullnav[plot]'"
 
 
