@@ -22,6 +22,7 @@ from .core.estimate import PoorFitWarning, PoseEstimate, estimate_pose
 from .core.hull import convex_hull
 from .core.model import Camera, Dop, DopBatch, Pose, Projection, dop, jacobian, project
 from .core.select import Criterion, ExchangeStart, Method, Selection, SelectSettings, methods, select, select_settings
+from .image.covariance import CornerCovariance, corner_covariance
 from .image.pipeline import ImagePose, pose_from_image, select_from_image
 from .image.robust import Consensus, reject_outliers
 
@@ -52,6 +53,8 @@ __all__ = [
     "select_from_image",
     "pose_from_image",
     "ImagePose",
+    "corner_covariance",
+    "CornerCovariance",
     "Selection",
     "SelectSettings",
     "select_settings",
