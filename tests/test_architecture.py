@@ -29,6 +29,7 @@ PKG = ROOT / "src" / "hullnav"
 LAYERS: list[tuple[str, ...]] = [
     ("_core",),  # the compiled extension (src/bindings, built by CMake)
     ("core",),  # the numeric API: model, hull, select, estimate, errors
+    ("scene",),  # targets from meshes, ray-cast visibility and illumination, headless rendering (issue #23)
     ("image",),  # the image front-end: outliers, pipeline, rendering/vision
     ("hullnav",),  # hullnav/__init__.py: re-exports core and image (hullnav.__all__)
     ("campaign",),  # the campaign engine: config, store, runner, executors, results
