@@ -46,6 +46,7 @@ MAX_TRIALS = 10_000_000  # trials of one campaign, all experiments together
 MAX_EXPERIMENTS = 100_000  # grid cells (point counts x scenarios) of one campaign
 MAX_POINTS = 100_000  # target points of one experiment
 MAX_CONFIG_BYTES = 1 << 20  # a campaign file (1 MiB)
+MAX_TIME_LIMIT = 1e6  # seconds: a method's time_limit (about 11.6 days; the CLI's --time-limit has the same bound)
 
 
 # --------------------------------------------------------------------------------------------
@@ -86,6 +87,8 @@ def _int(v, key: str, *, minimum: int | None = None, maximum: int | None = None)
 def _str(v, key: str) -> str:
     if not isinstance(v, str) or not v:
         raise ConfigError(f"{key}: expected a non-empty string, got {v!r}")
+    if any(ord(c) < 32 or ord(c) == 127 for c in v):  # NUL, escape sequences, newlines: never in a name
+        raise ConfigError(f"{key}: control characters are not allowed, got {v[:80]!r}")
     return v
 
 
@@ -233,6 +236,8 @@ def _norm_method(label: str, d) -> dict:
     m["options"] = dict(sorted(_table(opts, f"{key}.options").items()))
     if "time_limit" in d:
         m["time_limit"] = _num(d["time_limit"], f"{key}.time_limit", positive=True)
+        if m["time_limit"] > MAX_TIME_LIMIT:
+            raise ConfigError(f"{key}.time_limit: must be <= {MAX_TIME_LIMIT:g} s (the limit), got {m['time_limit']:g}")
     else:
         m["time_limit"] = None
     return m
@@ -243,6 +248,10 @@ def _norm_grid(i: int, d, methods: dict, target: dict) -> dict:
     d = _table(d, key)
     _unknown(d, ("name", "points", "methods", "position", "attitude_deg", "sweep", "target", "trials"), key)
     name = _str(d.get("name", f"grid{i}"), f"{key}.name")
+    if len(name) > 100 or "/" in name or "\\" in name or name in (".", ".."):  # the report's file grid-<name>.png
+        raise ConfigError(
+            f"{key}.name: a grid name names a file: at most 100 characters, no '/' or '\\', got {name[:80]!r}"
+        )
     key = f"grid[{i}] ({name})"
     if "points" not in d:
         raise ConfigError(f"{key}.points: missing (a list of point counts)")

@@ -168,6 +168,44 @@ def check_selection_config(cfg: dict) -> None:
             raise
         except InvalidInputError as exc:
             raise ConfigError(f"{key}: {exc}") from None
+    _check_sizes(cfg)
+
+
+#: max-area's dynamic programme: (k + 1) x points workspace entries at most (the engine's limit, 512 MiB).
+MAX_AREA_ENTRIES = 1 << 25
+BRUTE_MAX_SUBSETS = 2e9  # brute force without a time limit: the engine's default max_subsets
+
+
+def _check_sizes(cfg: dict) -> None:
+    """The size limits the engine applies in every trial, checked here for each grid's point counts
+    with every point visible (so `campaign check` refuses what `campaign run` would refuse trial by
+    trial): max-area's workspace, brute force's subset count without a time limit."""
+    from math import comb, lgamma, log
+
+    from .errors import ConfigError
+
+    for g in cfg["grid"]:
+        for label in g["methods"]:
+            m = cfg["methods"][label]
+            for n in g["points"]:
+                k = m["k"]
+                where = f"grid {g['name']!r}, points = {n}, methods.{label}"
+                if m["method"] == "max-area":
+                    kk = n if k is None or k > n else k
+                    if (kk + 1) * n > MAX_AREA_ENTRIES:
+                        raise ConfigError(
+                            f"{where}: max-area with {n} points and k = {'the hull size' if k is None else k} needs "
+                            f"up to (k + 1) x {n} workspace entries, more than the limit of {MAX_AREA_ENTRIES}; "
+                            "set a smaller k or use exchange"
+                        )
+                if m["method"] == "brute-force" and m["time_limit"] is None and k is not None and k <= n:
+                    cap = float(m["options"].get("max_subsets", BRUTE_MAX_SUBSETS))
+                    log_c = lgamma(n + 1) - lgamma(k + 1) - lgamma(n - k + 1)  # exact below, cheap for any n
+                    if cap < float("inf") and (log_c > log(cap) + 1 or (log_c > log(cap) - 1 and comb(n, k) > cap)):
+                        raise ConfigError(
+                            f"{where}: brute force over C({n}, {k}) subsets, more than max_subsets = {cap:g}; set "
+                            "time_limit, a larger max_subsets, or use optimal"
+                        )
 
 
 def selection_trial(cfg: dict, exp: dict, trial: int, rng: np.random.Generator) -> list[dict]:

@@ -1,8 +1,8 @@
-"""Options shared by ``hullnav reproduce`` and ``hullnav campaign run``."""
+"""Options shared by the commands that run a campaign (``reproduce``, ``validate``, ``campaign run``, ...)."""
 
 from __future__ import annotations
 
-from .common import positive_float, positive_int
+from .common import COMMIT_SECONDS, MAX_WORKERS, _g, cap_workers, commit_seconds, workers_int
 
 
 def add_exec_options(p) -> None:
@@ -10,9 +10,10 @@ def add_exec_options(p) -> None:
     x = g.add_mutually_exclusive_group()
     x.add_argument(
         "--workers",
-        type=positive_int,
+        type=workers_int,
         metavar="N",
-        help="local worker processes (default: the number of usable cores; 1 runs in this process)",
+        help=f"local worker processes, 1..{MAX_WORKERS} (default: the number of usable cores; 1 runs in this "
+        "process); never more than the campaign has trials",
     )
     x.add_argument(
         "--scheduler",
@@ -27,10 +28,11 @@ def add_exec_options(p) -> None:
     )
     g.add_argument(
         "--commit-seconds",
-        type=positive_float,
+        type=commit_seconds,
         default=5.0,
         metavar="S",
-        help="commit finished trials to the store at least every S seconds (5); a kill loses at most that",
+        help=f"commit finished trials to the store at least every S seconds (5; {_g(COMMIT_SECONDS[0])}.."
+        f"{_g(COMMIT_SECONDS[1])}); a kill loses at most that",
     )
     y = g.add_mutually_exclusive_group()
     y.add_argument("--quiet", action="store_true", help="no progress output")
@@ -43,3 +45,18 @@ def add_exec_options(p) -> None:
 
 def progress_mode(args) -> str | None:
     return "quiet" if args.quiet else args.progress
+
+
+def campaign_trials(cfg: dict) -> int:
+    """The trials of a normalised campaign configuration, all experiments together."""
+    from ..campaign.config import expand
+
+    return sum(e.trials for e in expand(cfg))
+
+
+def workers_for(args, cfg: dict) -> int | None:
+    """``--workers`` capped at what the campaign can use: at most one worker per trial (and at most
+    MAX_WORKERS); None with ``--scheduler`` (Dask decides)."""
+    if getattr(args, "scheduler", None):
+        return None
+    return cap_workers(args.workers, campaign_trials(cfg))

@@ -6,10 +6,61 @@ import json
 import sys
 from pathlib import Path
 
-from .common import CliError, positive_float, positive_int
+from .common import (
+    MAX_WORKERS,
+    SIGMA_PX_RANGE,
+    CliError,
+    _g,
+    cap_workers,
+    integer,
+    number,
+    points_int,
+    seed_int,
+    sigma_px,
+    trials_int,
+    workers_int,
+)
+
+#: Limits of the approach's numbers (docs/cli.md): ranges and sizes in metres, durations in seconds.
+RANGE_M = (1e-2, 1e5)
+SIZE_M = (1e-2, 1e3)
+MAX_SECONDS = 86_400.0  # --approach-s, --hold-s: a day
+MIN_SPAN_PX = 5.0  # the target spans at least this many pixels at --start (else no feature is resolved)
+MAX_BASILISK_FRAMES = 10_000  # camera frames of one Basilisk run: --frame-hz x (--approach-s + --hold-s)
+
+#: Options of one engine only: (dest, option) -> the engine that reads it.  Given to the other engine,
+#: they would do nothing, and are refused.
+KINEMATIC_ONLY = {
+    "frames": "--frames",
+    "points": "--points",
+    "target_size": "--target-size",
+    "depth": "--depth",
+    "sigma_px": "--sigma-px",
+    "outliers": "--outliers",
+    "trials": "--trials",
+    "init": "--init",
+}
+BASILISK_ONLY = {
+    "quick": "--quick",
+    "runs": "--runs",
+    "frame_hz": "--frame-hz",
+    "approach_s": "--approach-s",
+    "hold_s": "--hold-s",
+    "reproducible": "--reproducible",
+    "workers": "--workers",
+    "scheduler": "--scheduler",
+    "resume": "--resume",
+}
+
+
+#: The fastest camera the Basilisk engine can serve: one frame per frame budget (select + estimate,
+#: ScenarioConfig.frame_budget_s = 10 ms; a test checks the two agree).  A constant: importing
+#: Basilisk to read it would cost seconds on every command line.
+FRAME_HZ_MAX = 100.0
 
 
 def add_parser(sub) -> None:
+    from ..campaign.config import MAX_EXPERIMENTS
     from ..studies.approach import DEFAULT_METHODS, ApproachConfig
 
     c = ApproachConfig()
@@ -19,22 +70,60 @@ def add_parser(sub) -> None:
         description="A chaser approaches the target from --start to --end metres while the target "
         "rotates slowly. Each frame: project the features, add noise and mismatches, reject "
         "outliers, select with each method, estimate the pose. Writes approach_error.png, "
-        "approach_time.png and summary.json.",
+        "approach_time.png and summary.json. Options of the other engine are refused.",
     )
+    rng = number(*RANGE_M, unit="m")
+    size = number(*SIZE_M, unit="m")
     p.add_argument("--out", default="out/approach", help="output folder (out/approach)")
-    p.add_argument("--start", type=positive_float, default=None, help="initial range, m (20; basilisk: 50)")
-    p.add_argument("--end", type=positive_float, default=None, help="final range, m (2)")
-    p.add_argument("--frames", type=positive_int, default=c.frames, help="frames, geometrically spaced in range (40)")
-    p.add_argument("--points", type=positive_int, default=c.n_points, help="feature points on the target (60)")
-    p.add_argument("--target-size", type=positive_float, default=c.target_size, help="side of the square target, m (2)")
-    p.add_argument("--depth", type=float, default=c.depth, help="target extent along its z axis, m (0: planar)")
-    p.add_argument("--sigma-px", type=positive_float, default=c.sigma_px, help="image noise, px (0.5)")
-    p.add_argument("--outliers", type=float, default=c.outlier_fraction, help="fraction of mismatches (0.15)")
-    p.add_argument("--trials", type=positive_int, default=c.trials, help="noise draws per frame (5)")
     p.add_argument(
+        "--start",
+        type=rng,
+        default=None,
+        help=f"initial range, m (20; basilisk: 50; {_g(RANGE_M[0])}..{_g(RANGE_M[1])})",
+    )
+    p.add_argument("--end", type=rng, default=None, help="final range, m (2; beyond the target's own radius)")
+    k = p.add_argument_group("kinematic engine")
+    k.add_argument(
+        "--frames",
+        type=integer(2, MAX_EXPERIMENTS, "the campaign limit MAX_EXPERIMENTS"),
+        default=None,
+        help=f"frames, geometrically spaced in range ({c.frames}; 2..{MAX_EXPERIMENTS})",
+    )
+    k.add_argument("--points", type=points_int(6), default=None, help=f"feature points on the target ({c.n_points})")
+    k.add_argument(
+        "--target-size",
+        type=size,
+        default=None,
+        help=f"side of the square target, m ({c.target_size:g}; {_g(SIZE_M[0])}..{_g(SIZE_M[1])})",
+    )
+    k.add_argument(
+        "--depth",
+        type=number(0.0, SIZE_M[1], unit="m"),
+        default=None,
+        help=f"target extent along its z axis, m (0: planar; at most {_g(SIZE_M[1])})",
+    )
+    k.add_argument(
+        "--sigma-px",
+        type=sigma_px,
+        default=None,
+        help=f"image noise, px ({c.sigma_px:g}; {_g(SIGMA_PX_RANGE[0])}..{_g(SIGMA_PX_RANGE[1])})",
+    )
+    k.add_argument(
+        "--outliers",
+        type=number(0.0, 0.6, hi_open=True),
+        default=None,
+        help=f"fraction of mismatches ({c.outlier_fraction:g}; in [0, 0.6))",
+    )
+    k.add_argument(
+        "--trials",
+        type=trials_int(),
+        default=None,
+        help=f"noise draws per frame ({c.trials}; --frames x --trials at most the campaign limit MAX_TRIALS)",
+    )
+    k.add_argument(
         "--init",
         choices=("consensus", "cold", "tracking"),
-        default=c.init,
+        default=None,
         help="estimator start: the RANSAC pose, the core's DLT (cold) or the previous frame (consensus)",
     )
     p.add_argument(
@@ -43,7 +132,7 @@ def add_parser(sub) -> None:
         help=f"comma-separated selection methods (kinematic: {','.join(DEFAULT_METHODS)}; basilisk: "
         "all,hull,hull@predicted,exchange:gdop,optimal:gdop,random)",
     )
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=seed_int, default=0, help="seed (0; 0..2**63-1)")
     p.add_argument("--quiet", action="store_true")
     p.add_argument(
         "--engine",
@@ -55,10 +144,26 @@ def add_parser(sub) -> None:
     )
     b = p.add_argument_group("basilisk engine (a Monte Carlo campaign: resumable, local or on Dask)")
     b.add_argument("--quick", action="store_true", help="one approach per method (about 1 minute)")
-    b.add_argument("--runs", type=positive_int, default=None, help="approaches per method (1 quick, else 10)")
-    b.add_argument("--frame-hz", type=positive_float, default=None, help="camera frame rate, Hz (1)")
-    b.add_argument("--approach-s", type=positive_float, default=None, help="duration of the approach, s (240)")
-    b.add_argument("--hold-s", type=float, default=None, help="time held at the final range, s (20)")
+    b.add_argument("--runs", type=trials_int(), default=None, help="approaches per method (1 quick, else 10)")
+    b.add_argument(
+        "--frame-hz",
+        type=number(0.0, FRAME_HZ_MAX, lo_open=True, unit="Hz"),
+        default=None,
+        help=f"camera frame rate, Hz (1; at most {FRAME_HZ_MAX:g}: one frame per 10 ms frame budget; and at "
+        f"most {MAX_BASILISK_FRAMES} frames a run)",
+    )
+    b.add_argument(
+        "--approach-s",
+        type=number(1.0, MAX_SECONDS, unit="s"),
+        default=None,
+        help=f"duration of the approach, s (240; 1..{MAX_SECONDS:g})",
+    )
+    b.add_argument(
+        "--hold-s",
+        type=number(0.0, MAX_SECONDS, unit="s"),
+        default=None,
+        help=f"time held at the final range, s (20; 0..{MAX_SECONDS:g})",
+    )
     b.add_argument(
         "--reproducible",
         action="store_true",
@@ -66,7 +171,12 @@ def add_parser(sub) -> None:
         "optimal): the numbers then do not depend on the machine's load",
     )
     x = b.add_mutually_exclusive_group()
-    x.add_argument("--workers", type=positive_int, default=1, help="local worker processes (1: this process)")
+    x.add_argument(
+        "--workers",
+        type=workers_int,
+        default=None,
+        help=f"local worker processes (1: this process; 1..{MAX_WORKERS}, never more than --runs)",
+    )
     x.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster, e.g. tcp://host:8786")
     b.add_argument(
         "--resume",
@@ -74,6 +184,33 @@ def add_parser(sub) -> None:
         help="continue the campaign stored in --out (only the missing runs; refused if the set-up differs)",
     )
     p.set_defaults(func=run)
+
+
+def _refuse_other_engine(args) -> None:
+    other = KINEMATIC_ONLY if args.engine == "basilisk" else BASILISK_ONLY
+    for dest, opt in other.items():
+        v = getattr(args, dest, None)
+        if v is not None and v is not False:
+            engine = "kinematic" if args.engine == "basilisk" else "basilisk"
+            raise CliError(f"{opt}: an option of the {engine} engine; with --engine {args.engine} it would do nothing")
+
+
+def _check_ranges(start: float, end: float, radius: float, size: float, focal_px: float) -> None:
+    """--start beyond --end; --end beyond the target's radius (else a point is behind the camera);
+    at --start the target spans at least MIN_SPAN_PX pixels."""
+    if not start > end:
+        raise CliError(f"--start ({start:g} m) must be beyond --end ({end:g} m)")
+    if not end > radius:
+        raise CliError(
+            f"--end: at {end:g} m the target (radius {radius:.3g} m) reaches behind the camera; --end must exceed "
+            f"{radius:.3g} m"
+        )
+    span = focal_px * size / start
+    if span < MIN_SPAN_PX:
+        raise CliError(
+            f"--start: at {start:g} m the target spans {span:.2g} px (at least {MIN_SPAN_PX:g} px are needed); "
+            f"--start must be at most {focal_px * size / MIN_SPAN_PX:.4g} m"
+        )
 
 
 def run_basilisk(args) -> int:
@@ -95,8 +232,6 @@ def run_basilisk(args) -> int:
         raise CliError("--methods: no method given")
     if len(set(methods)) != len(methods):
         raise CliError("--methods: a method is listed twice")
-    if args.hold_s is not None and args.hold_s < 0:
-        raise CliError(f"--hold-s must be >= 0, got {args.hold_s}")
     runs = args.runs if args.runs is not None else (1 if args.quick else 10)
     base = ScenarioConfig()
     pick = lambda v, d: d if v is None else v  # noqa: E731
@@ -109,8 +244,22 @@ def run_basilisk(args) -> int:
         hold_s=pick(args.hold_s, base.hold_s),
         budget_limits_search=not args.reproducible,
     )
-    if not scen.start_m > scen.end_m:
-        raise CliError(f"--start ({scen.start_m:g} m) must be beyond --end ({scen.end_m:g} m)")
+    import numpy as np
+
+    radius = float(np.linalg.norm(np.asarray(scen.features().points), axis=1).max())
+    _check_ranges(scen.start_m, scen.end_m, radius, 2 * radius, float(scen.focal_px))
+    frames = scen.frame_hz * scen.duration_s
+    if frames > MAX_BASILISK_FRAMES:
+        raise CliError(
+            f"--frame-hz: {scen.frame_hz:g} Hz over {scen.duration_s:g} s (--approach-s + --hold-s) is {frames:.4g} "
+            f"frames a run, more than the limit of {MAX_BASILISK_FRAMES}"
+        )
+    if frames < 2:
+        raise CliError(
+            f"--frame-hz: {scen.frame_hz:g} Hz over {scen.duration_s:g} s (--approach-s + --hold-s) is less than "
+            "2 frames a run"
+        )
+    workers = None if args.scheduler else cap_workers(1 if args.workers is None else args.workers, runs)
     try:
         res = run_campaign(
             args.out,
@@ -119,7 +268,7 @@ def run_basilisk(args) -> int:
             runs=runs,
             seed=args.seed,
             resume=args.resume,
-            workers=args.workers,
+            workers=workers,
             scheduler=args.scheduler,
             progress="quiet" if args.quiet else None,
         )
@@ -147,35 +296,40 @@ def run_basilisk(args) -> int:
 
 
 def run(args) -> int:
+    _refuse_other_engine(args)
     if args.engine == "basilisk":
         return run_basilisk(args)
+    from ..campaign.config import MAX_TRIALS
     from ..studies.approach import DEFAULT_METHODS, ApproachConfig, run_approach
 
     if args.methods is None:
         args.methods = ",".join(DEFAULT_METHODS)
     c = ApproachConfig()
-    args.start = c.start_m if args.start is None else args.start
-    args.end = c.end_m if args.end is None else args.end
-    if args.points < 6:
-        raise CliError("--points must be at least 6")
-    if not (0 <= args.outliers < 0.6):
-        raise CliError(f"--outliers must be in [0, 0.6), got {args.outliers}")
-    if args.depth < 0:
-        raise CliError("--depth must be >= 0")
+    pick = lambda v, d: d if v is None else v  # noqa: E731
+    start, end = pick(args.start, c.start_m), pick(args.end, c.end_m)
+    frames, trials = pick(args.frames, c.frames), pick(args.trials, c.trials)
+    size, depth = pick(args.target_size, c.target_size), pick(args.depth, c.depth)
+    if frames * trials > MAX_TRIALS:
+        raise CliError(
+            f"--frames x --trials: {frames} x {trials} = {frames * trials} pose estimates per method, more than "
+            f"the campaign limit MAX_TRIALS = {MAX_TRIALS}"
+        )
+    radius = ((size / 2) ** 2 * 2 + (depth / 2) ** 2) ** 0.5  # the farthest corner from the target's origin
+    _check_ranges(start, end, radius, size, c.focal_mm * 1e3 / c.pixel_um)
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     if not methods:
         raise CliError("--methods: no method given")
     cfg = ApproachConfig(
-        start_m=args.start,
-        end_m=args.end,
-        frames=args.frames,
-        n_points=args.points,
-        target_size=args.target_size,
-        depth=args.depth,
-        sigma_px=args.sigma_px,
-        outlier_fraction=args.outliers,
-        trials=args.trials,
-        init=args.init,
+        start_m=start,
+        end_m=end,
+        frames=frames,
+        n_points=pick(args.points, c.n_points),
+        target_size=size,
+        depth=depth,
+        sigma_px=pick(args.sigma_px, c.sigma_px),
+        outlier_fraction=pick(args.outliers, c.outlier_fraction),
+        trials=trials,
+        init=pick(args.init, c.init),
         seed=args.seed,
     )
     log = None if args.quiet else (lambda s: print(f"[approach] {s}", file=sys.stderr, flush=True))

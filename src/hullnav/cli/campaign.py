@@ -5,7 +5,7 @@ from __future__ import annotations
 import sys
 from pathlib import Path
 
-from ._campaign_opts import add_exec_options, progress_mode
+from ._campaign_opts import add_exec_options, progress_mode, workers_for
 from .common import CliError
 
 
@@ -56,7 +56,7 @@ def _run(args) -> int:
             cfg,
             out,
             resume=args.resume,
-            workers=args.workers,
+            workers=workers_for(args, cfg),
             scheduler=args.scheduler,
             progress=progress_mode(args),
             commit_seconds=args.commit_seconds,

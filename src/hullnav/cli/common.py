@@ -23,6 +23,22 @@ MAX_CELL_CHARS = 1000  # characters in one CSV cell
 MAX_LINE_CHARS = 3 * (MAX_CELL_CHARS + 3)  # characters in one line: three quoted cells and commas
 MAX_INT = 2**31 - 1  # integer options (--width, --trials, --workers, ...)
 
+#: Ranges of the numeric options, checked at parse time (docs/cli.md, "Limits of the numeric options").
+#: The counts come from the campaign limits (hullnav.campaign.config: MAX_POINTS, MAX_TRIALS,
+#: MAX_EXPERIMENTS); the others are where the models stop making sense.
+SIGMA_PX_RANGE = (1e-6, 1e6)  # image noise, px (= hullnav.core.model SIGMA_MIN, SIGMA_MAX)
+FOCAL_MM_RANGE = (1e-2, 1e4)  # focal length, mm
+PIXEL_UM_RANGE = (1e-2, 1e4)  # pixel pitch, um
+MAX_IMAGE_PX = 100_000  # --width / --height
+MAX_COORD_M = 1e6  # every component of --position, m
+MAX_ANGLE_DEG = 360.0  # every component of --attitude-deg
+RANGE_M = (1e-2, 1e6)  # a range or a size in metres (--start, --end, --target-size, --plate-m)
+TIME_LIMIT_S = (1e-6, 1e6)  # --time-limit (about 11.6 days at most)
+COMMIT_SECONDS = (1e-2, 86_400.0)  # --commit-seconds
+THRESHOLD_PX = (1e-3, 1e4)  # RANSAC thresholds, px
+MAX_SEED = 2**63 - 1  # seeds: 0..2**63-1
+MAX_WORKERS = 256  # --workers; a run also never starts more workers than it has trials (cap_workers)
+
 
 class CliError(Exception):
     """A user error found by the CLI itself (bad file, bad option)."""
@@ -41,30 +57,85 @@ class HullnavArgumentParser(argparse.ArgumentParser):
         sys.exit(2)
 
 
-def float_list(n: int | None = None, name: str = "value"):
-    """argparse type: comma-separated finite floats (exactly n when n is given)."""
+def _g(v: float) -> str:
+    return f"{v:g}"
+
+
+def float_list(n: int | None = None, name: str = "value", max_abs: float | None = None):
+    """argparse type: comma-separated finite floats (exactly n when n is given; each within
+    ``max_abs`` of 0 when given).  argparse names the option in front of the message."""
 
     def parse(text: str):
         try:
-            vals = [float(v) for v in text.split(",")]
+            vals = [float(v) for v in text.split(",")] if len(text) <= 10 * MAX_CELL_CHARS else None
         except ValueError:
-            raise argparse.ArgumentTypeError(f"{name}: expected comma-separated numbers, got {text!r}") from None
+            vals = None
+        if vals is None:
+            raise argparse.ArgumentTypeError(f"expected comma-separated numbers, got {_short(text)}") from None
         if n is not None and len(vals) != n:
-            raise argparse.ArgumentTypeError(f"{name}: expected {n} comma-separated numbers, got {text!r}")
+            raise argparse.ArgumentTypeError(f"expected {n} comma-separated numbers, got {_short(text)}")
         if not all(math.isfinite(v) for v in vals):
-            raise argparse.ArgumentTypeError(f"{name}: values must be finite, got {text!r}")
+            raise argparse.ArgumentTypeError(f"values must be finite, got {_short(text)}")
+        if max_abs is not None and any(abs(v) > max_abs for v in vals):
+            raise argparse.ArgumentTypeError(
+                f"each value must be in [-{_g(max_abs)}, {_g(max_abs)}], got {_short(text)}"
+            )
         return vals
 
+    parse.__name__ = name  # argparse says "invalid <name> value" for other errors
+    return parse
+
+
+def number(lo: float, hi: float, *, lo_open: bool = False, hi_open: bool = False, unit: str = ""):
+    """argparse type: a finite float in [lo, hi] (``lo_open``/``hi_open``: the bound excluded)."""
+    u = f" {unit}" if unit else ""
+    span = f"{'(' if lo_open else '['}{_g(lo)}, {_g(hi)}{')' if hi_open else ']'}"
+
+    def parse(text: str) -> float:
+        try:
+            v = float(text) if len(text) <= 100 else None
+        except ValueError:
+            v = None
+        if v is None:
+            raise argparse.ArgumentTypeError(f"expected a number, got {_short(text)}")
+        if not math.isfinite(v):
+            raise argparse.ArgumentTypeError(f"expected a finite number in {span}{u}, got {_short(text)}")
+        if (v <= lo if lo_open else v < lo) or (v >= hi if hi_open else v > hi):
+            raise argparse.ArgumentTypeError(f"expected a number in {span}{u}, got {_short(text)}")
+        return v
+
+    parse.__name__ = "number"
+    return parse
+
+
+def integer(lo: int, hi: int, what: str = ""):
+    """argparse type: an integer in [lo, hi] (``what`` says where the upper bound comes from)."""
+    why = f" ({what})" if what else ""
+
+    def parse(text: str) -> int:
+        try:
+            v = int(text) if len(text) <= 30 else None
+        except ValueError:
+            v = None
+        if v is None:
+            raise argparse.ArgumentTypeError(f"expected an integer, got {_short(text)}")
+        if not lo <= v <= hi:
+            raise argparse.ArgumentTypeError(f"expected an integer in {lo}..{hi}{why}, got {_short(text)}")
+        return v
+
+    parse.__name__ = "integer"
     return parse
 
 
 def positive_float(text: str) -> float:
     try:
-        v = float(text)
+        v = float(text) if len(text) <= 100 else None
     except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number, got {text!r}") from None
+        v = None
+    if v is None:
+        raise argparse.ArgumentTypeError(f"expected a number, got {_short(text)}")
     if not (math.isfinite(v) and v > 0):
-        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {text!r}")
+        raise argparse.ArgumentTypeError(f"expected a finite number > 0, got {_short(text)}")
     return v
 
 
@@ -90,9 +161,46 @@ def nonneg_int(text: str) -> int:
         v = int(text) if len(text) <= 30 else None
     except ValueError:
         v = None
-    if v is None or not 0 <= v < 2**63:
+    if v is None or not 0 <= v <= MAX_SEED:
         raise argparse.ArgumentTypeError(f"expected an integer in 0..2**63-1, got {_short(text)}")
     return v
+
+
+#: The shared option types (docs/cli.md, "Limits of the numeric options").
+seed_int = nonneg_int
+sigma_px = number(*SIGMA_PX_RANGE, unit="px")
+seconds_limit = number(*TIME_LIMIT_S, unit="s")
+commit_seconds = number(*COMMIT_SECONDS, unit="s")
+metres = number(*RANGE_M, unit="m")
+threshold_px = number(*THRESHOLD_PX, unit="px")
+fraction = number(0.0, 1.0)
+position_m = float_list(3, "position", max_abs=MAX_COORD_M)
+attitude_deg = float_list(3, "attitude", max_abs=MAX_ANGLE_DEG)
+workers_int = integer(1, MAX_WORKERS, "the most worker processes a run starts")
+
+
+def points_int(lo: int):
+    """argparse type: a point count in lo..MAX_POINTS (the campaign limit)."""
+    from ..campaign.config import MAX_POINTS
+
+    return integer(lo, MAX_POINTS, "the campaign limit MAX_POINTS")
+
+
+def trials_int(lo: int = 1):
+    """argparse type: a trial count in lo..MAX_TRIALS (the campaign limit)."""
+    from ..campaign.config import MAX_TRIALS
+
+    return integer(lo, MAX_TRIALS, "the campaign limit MAX_TRIALS")
+
+
+def cap_workers(workers: int | None, trials: int) -> int | None:
+    """The worker processes a run starts: never more than it has trials (nor :data:`MAX_WORKERS`);
+    None (the default: the usable cores) is capped the same way."""
+    if workers is None:
+        from ..campaign.executors import default_workers
+
+        workers = default_workers()
+    return max(1, min(int(workers), int(trials), MAX_WORKERS))
 
 
 def index_list(text: str) -> list[int]:
@@ -110,59 +218,76 @@ def index_list(text: str) -> list[int]:
     return vals
 
 
+#: The sensor options, which a --camera FILE replaces (given together, they would do nothing).
+SENSOR_OPTIONS = ("focal_mm", "pixel_um", "width", "height")
+
+
 def add_camera_pose_options(p: argparse.ArgumentParser) -> None:
     g = p.add_argument_group("camera (default: the paper's Table 1 camera)")
     g.add_argument(
         "--focal-mm",
-        type=positive_float,
-        default=PAPER_SENSOR["focal_mm"],
-        help=f"focal length, mm ({PAPER_SENSOR['focal_mm']:g})",
+        type=number(*FOCAL_MM_RANGE, unit="mm"),
+        default=None,
+        help=f"focal length, mm ({PAPER_SENSOR['focal_mm']:g}; {_g(FOCAL_MM_RANGE[0])}..{_g(FOCAL_MM_RANGE[1])})",
     )
     g.add_argument(
         "--pixel-um",
-        type=positive_float,
-        default=PAPER_SENSOR["pixel_um"],
-        help=f"pixel pitch, um ({PAPER_SENSOR['pixel_um']:g})",
+        type=number(*PIXEL_UM_RANGE, unit="um"),
+        default=None,
+        help=f"pixel pitch, um ({PAPER_SENSOR['pixel_um']:g}; {_g(PIXEL_UM_RANGE[0])}..{_g(PIXEL_UM_RANGE[1])})",
+    )
+    px = integer(1, MAX_IMAGE_PX)
+    g.add_argument(
+        "--width", type=px, default=None, help=f"image width, px ({PAPER_SENSOR['width']}; 1..{MAX_IMAGE_PX})"
     )
     g.add_argument(
-        "--width", type=positive_int, default=PAPER_SENSOR["width"], help=f"image width, px ({PAPER_SENSOR['width']})"
-    )
-    g.add_argument(
-        "--height",
-        type=positive_int,
-        default=PAPER_SENSOR["height"],
-        help=f"image height, px ({PAPER_SENSOR['height']})",
+        "--height", type=px, default=None, help=f"image height, px ({PAPER_SENSOR['height']}; 1..{MAX_IMAGE_PX})"
     )
     g.add_argument(
         "--camera",
         metavar="FILE",
         default=None,
         help="calibration file (OpenCV FileStorage YAML with camera_matrix, distortion_coefficients, "
-        "image_width, image_height; or hullnav's JSON form); overrides the sensor options",
+        "image_width, image_height; or hullnav's JSON form); replaces the sensor options (refused together)",
     )
-    g.add_argument(
-        "--pixels",
-        choices=("centered", "opencv"),
-        default="centered",
-        help="pixel convention of image coordinates read or printed (centered: from the principal "
-        "point; opencv: u, v from the top-left corner)",
-    )
+    # No command that takes these options reads or prints image coordinates (they read 3-D points and
+    # print DOP and row indices), so a pixel convention would do nothing: refused when given.
+    g.add_argument("--pixels", choices=("centered", "opencv"), default=None, help=argparse.SUPPRESS)
     g = p.add_argument_group("pose (default: the paper's Table 1 pose)")
     g.add_argument(
         "--position",
-        type=float_list(3, "--position"),
+        type=position_m,
         default=list(PAPER_POSITION),
         metavar="X,Y,Z",
-        help="target origin in the camera frame, m (0.5,1,10)",
+        help=f"target origin in the camera frame, m (0.5,1,10; each within +-{_g(MAX_COORD_M)})",
     )
     g.add_argument(
         "--attitude-deg",
-        type=float_list(3, "--attitude-deg"),
+        type=attitude_deg,
         default=list(PAPER_ATTITUDE_DEG),
         metavar="PHI,THETA,PSI",
-        help="the paper's Euler angles, degrees (30,10,25)",
+        help=f"the paper's Euler angles, degrees (30,10,25; each within +-{MAX_ANGLE_DEG:g})",
     )
-    p.add_argument("--sigma-px", type=positive_float, default=1.0, help="image noise, px (1)")
+    p.add_argument(
+        "--sigma-px",
+        type=sigma_px,
+        default=1.0,
+        help=f"image noise, px (1; {_g(SIGMA_PX_RANGE[0])}..{_g(SIGMA_PX_RANGE[1])})",
+    )
+
+
+def check_camera_options(args, command: str) -> None:
+    """Refuse the camera options that would do nothing (called by each command's ``run``)."""
+    if getattr(args, "pixels", None) is not None:
+        raise CliError(
+            f"--pixels: `hullnav {command}` reads no image coordinates and prints none (only 3-D points, "
+            "DOP and row indices), so a pixel convention does nothing here"
+        )
+    if getattr(args, "camera", None):
+        given = [o for o in SENSOR_OPTIONS if getattr(args, o, None) is not None]
+        if given:
+            opt = "--" + given[0].replace("_", "-")
+            raise CliError(f"{opt}: --camera FILE gives the whole camera, so {opt} would do nothing; drop one of them")
 
 
 def camera_pose(args):
@@ -177,7 +302,8 @@ def camera_pose(args):
         except HullnavError as exc:
             raise CliError(f"--camera: {exc}") from None
     else:
-        cam = Camera.from_sensor(args.focal_mm, args.pixel_um, args.width, args.height)
+        s = {o: PAPER_SENSOR[o] if getattr(args, o, None) is None else getattr(args, o) for o in SENSOR_OPTIONS}
+        cam = Camera.from_sensor(s["focal_mm"], s["pixel_um"], s["width"], s["height"])
     pose = Pose.from_euler(args.position, args.attitude_deg, degrees=True)
     return cam, pose
 

@@ -5,7 +5,10 @@ from __future__ import annotations
 import json
 from pathlib import Path
 
-from .common import CliError, float_list, positive_float, positive_int
+from .common import THRESHOLD_PX, CliError, _g, attitude_deg, integer, number, position_m, seed_int, threshold_px
+
+#: The plate's width, m: from a coin to a building.
+PLATE_M = (1e-2, 1e2)
 
 
 def add_parser(sub) -> None:
@@ -22,27 +25,42 @@ def add_parser(sub) -> None:
     p.add_argument("--out", default="out/demo", help="output folder (out/demo)")
     p.add_argument(
         "--position",
-        type=float_list(3, "--position"),
+        type=position_m,
         default=list(d.position),
         metavar="X,Y,Z",
-        help="plate centre in the camera frame, m (0.2,-0.1,2.5)",
+        help="plate centre in the camera frame, m (0.2,-0.1,2.5; Z > 0)",
     )
     p.add_argument(
         "--attitude-deg",
-        type=float_list(3, "--attitude-deg"),
+        type=attitude_deg,
         default=list(d.attitude_deg),
         metavar="PHI,THETA,PSI",
         help="the paper's Euler angles, degrees (20,-15,10)",
     )
-    p.add_argument("--plate-m", type=positive_float, default=d.plate_m, help="plate width, m (1)")
+    p.add_argument(
+        "--plate-m",
+        type=number(*PLATE_M, unit="m"),
+        default=d.plate_m,
+        help=f"plate width, m (1; {_g(PLATE_M[0])}..{_g(PLATE_M[1])})",
+    )
     from ..image.vision import TEXTURES
 
     p.add_argument("--texture", choices=TEXTURES, default=d.texture, help="scikit-image sample image (astronaut)")
     p.add_argument("--detector", choices=("orb", "sift"), default=d.detector)
     p.add_argument("--method", default=d.method, help="selection method (hull)")
-    p.add_argument("--k", type=positive_int, default=None, help="points to select (default: the hull size)")
-    p.add_argument("--threshold-px", type=positive_float, default=d.threshold_px, help="RANSAC threshold, px (3)")
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument(
+        "--k",
+        type=integer(4, d.n_features, "the features the demo detects"),
+        default=None,
+        help=f"points to select (default: the hull size; 4..{d.n_features})",
+    )
+    p.add_argument(
+        "--threshold-px",
+        type=threshold_px,
+        default=d.threshold_px,
+        help=f"RANSAC threshold, px (3; {_g(THRESHOLD_PX[0])}..{_g(THRESHOLD_PX[1])})",
+    )
+    p.add_argument("--seed", type=seed_int, default=0, help="seed (0; 0..2**63-1)")
     p.add_argument("--json", action="store_true", help="print demo.json to stdout")
     p.set_defaults(func=run)
 

@@ -10,6 +10,7 @@ from .common import (
     CliError,
     add_camera_pose_options,
     camera_pose,
+    check_camera_options,
     index_list,
     print_dop_lines,
     read_points,
@@ -34,6 +35,7 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     from ..core.model import dop
 
+    check_camera_options(args, "dop")
     pts = read_points(args.points)
     cam, pose = camera_pose(args)
     proj = visible_points(cam, pose, pts)

@@ -6,8 +6,8 @@ import json
 import sys
 from pathlib import Path
 
-from ._campaign_opts import add_exec_options, progress_mode
-from .common import CliError, nonneg_int, positive_int
+from ._campaign_opts import add_exec_options, progress_mode, workers_for
+from .common import CliError, seed_int, trials_int
 
 
 def add_parser(sub) -> None:
@@ -19,8 +19,14 @@ def add_parser(sub) -> None:
         "fig5.png ... fig11.png, report.md, summary.json and results.sqlite into --out.",
     )
     p.add_argument("--quick", action="store_true", help="30 trials and coarser sweeps (a few minutes on 2 cores)")
-    p.add_argument("--trials", type=positive_int, metavar="N", help="trials per experiment (default 300; --quick 30)")
-    p.add_argument("--seed", type=nonneg_int, default=2019, metavar="S", help="root seed (2019)")
+    p.add_argument(
+        "--trials",
+        type=trials_int(),
+        metavar="N",
+        help="trials per experiment (default 300; --quick 30; all experiments together at most the campaign "
+        "limit MAX_TRIALS)",
+    )
+    p.add_argument("--seed", type=seed_int, default=2019, metavar="S", help="root seed (2019; 0..2**63-1)")
     p.add_argument("--out", metavar="DIR", help="output directory (default: reproduction, or reproduction-quick)")
     add_exec_options(p)
     p.set_defaults(func=run)
@@ -42,7 +48,7 @@ def run(args) -> int:
             cfg,
             out,
             resume=args.resume,
-            workers=args.workers,
+            workers=workers_for(args, cfg),
             scheduler=args.scheduler,
             progress=mode,
             commit_seconds=args.commit_seconds,

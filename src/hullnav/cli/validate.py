@@ -7,8 +7,19 @@ import sys
 import time
 from pathlib import Path
 
-from ._campaign_opts import add_exec_options, progress_mode
-from .common import CliError, float_list, positive_float, positive_int
+from ._campaign_opts import add_exec_options, campaign_trials, progress_mode
+from .common import (
+    SIGMA_PX_RANGE,
+    CliError,
+    _g,
+    attitude_deg,
+    cap_workers,
+    points_int,
+    position_m,
+    seed_int,
+    sigma_px,
+    trials_int,
+)
 
 SCENARIOS = {
     "paper": ((0.5, 1.0, 10.0), (30.0, 10.0, 25.0)),  # Table 1
@@ -25,20 +36,35 @@ def add_parser(sub) -> None:
         "resumable campaign (results.sqlite in --out; --resume, --workers, --scheduler) and "
         "writes summary.json and the figures.",
     )
-    p.add_argument("--scenario", choices=sorted(SCENARIOS), default="paper", help="base pose (default: paper Table 1)")
-    p.add_argument("--position", type=float_list(3, "--position"), metavar="X,Y,Z", help="override the position, m")
-    p.add_argument("--attitude-deg", type=float_list(3, "--attitude-deg"), metavar="PHI,THETA,PSI")
-    p.add_argument("--points", type=positive_int, default=20, help="feature points per trial (20)")
-    p.add_argument("--sigma-px", type=positive_float, default=0.5, help="image noise, px (0.5)")
-    p.add_argument("--trials", type=positive_int, default=5000, help="trials of the main experiment (5000)")
-    p.add_argument("--sweep-trials", type=positive_int, default=500, help="trials per sweep point (500)")
+    p.add_argument(
+        "--scenario",
+        choices=sorted(SCENARIOS),
+        default=None,
+        help="base pose (default: paper Table 1); refused when --position and --attitude-deg replace it",
+    )
+    p.add_argument(
+        "--position",
+        type=position_m,
+        metavar="X,Y,Z",
+        help="override the position, m (the target in front of the camera: Z > 0)",
+    )
+    p.add_argument("--attitude-deg", type=attitude_deg, metavar="PHI,THETA,PSI", help="override the attitude, degrees")
+    p.add_argument("--points", type=points_int(4), default=20, help="feature points per trial (20; at least 4)")
+    p.add_argument(
+        "--sigma-px",
+        type=sigma_px,
+        default=0.5,
+        help=f"image noise, px (0.5; {_g(SIGMA_PX_RANGE[0])}..{_g(SIGMA_PX_RANGE[1])})",
+    )
+    p.add_argument("--trials", type=trials_int(), default=5000, help="trials of the main experiment (5000)")
+    p.add_argument("--sweep-trials", type=trials_int(), default=500, help="trials per sweep point (500)")
     p.add_argument(
         "--methods",
         default="hull,exchange,exchange:gdop,all",
         help="comma-separated selection methods, each optionally METHOD:CRITERION "
         "(default hull,exchange,exchange:gdop,all)",
     )
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=seed_int, default=0, help="root seed (0; 0..2**63-1)")
     p.add_argument(
         "--out", default="out/validate", help="output folder (out/validate): results.sqlite, summary.json, figures"
     )
@@ -47,9 +73,14 @@ def add_parser(sub) -> None:
 
 
 def run(args) -> int:
-    from ..studies.validate import Scenario, validate
+    from ..campaign.errors import ConfigError
+    from ..studies.validate import Scenario, campaign_config, validate
 
-    pos, att = SCENARIOS[args.scenario]
+    if args.scenario is not None and args.position is not None and args.attitude_deg is not None:
+        raise CliError("--scenario: --position and --attitude-deg replace its whole pose, so it would do nothing")
+    pos, att = SCENARIOS[args.scenario or "paper"]
+    if args.position is not None and not args.position[2] > 0:
+        raise CliError(f"--position: the target must be in front of the camera (Z > 0), got Z = {args.position[2]:g}")
     sc = Scenario(
         position=tuple(args.position or pos),
         attitude_deg=tuple(args.attitude_deg or att),
@@ -63,6 +94,13 @@ def run(args) -> int:
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     if not methods:
         raise CliError("--methods: no method given")
+    try:  # the limits of the whole campaign (all grids together), named by the options that set them
+        trials = campaign_trials(campaign_config(sc, methods, args.trials, args.seed, sweep_trials=args.sweep_trials))
+    except ConfigError as exc:
+        if "trials" in str(exc).split(":")[0]:
+            raise CliError(f"--trials / --sweep-trials: {exc}") from None
+        raise
+    workers = None if args.scheduler else cap_workers(args.workers, trials)
     out = Path(args.out)
     t0 = time.perf_counter()
     try:
@@ -74,7 +112,7 @@ def run(args) -> int:
             sweep_trials=args.sweep_trials,
             out=out,
             resume=args.resume,
-            workers=args.workers,
+            workers=workers,
             scheduler=args.scheduler,
             progress=progress_mode(args),
             commit_seconds=args.commit_seconds,

@@ -10,9 +10,11 @@ import numpy as np
 import hullnav.report  # noqa: F401  (sets the Agg backend)
 
 
-def image_plane(path, camera, xy, visible, hull, selected, title: str) -> str:
+def image_plane(path, camera, xy, visible, hull, selected, title: str, fmt: str | None = None) -> str:
     """Draw the image frame, all projected points (visible ones filled), the convex hull of the
-    visible points and the selected points; image y downward as on the sensor. Returns the path."""
+    visible points and the selected points; image y downward as on the sensor. Returns the path.
+    ``fmt`` (e.g. "png"): the file format, and then exactly ``path`` is written (matplotlib would
+    otherwise append ``.png`` to a name without an extension)."""
     xy = np.asarray(xy, dtype=float)
     vis = np.asarray(visible, dtype=bool)
     sel = np.asarray(selected, dtype=np.int64)
@@ -83,6 +85,6 @@ def image_plane(path, camera, xy, visible, hull, selected, title: str) -> str:
     fig.suptitle(title, fontsize=10)
     fig.tight_layout()
     path = Path(path)
-    fig.savefig(path, dpi=110)
+    fig.savefig(path, dpi=110, format=fmt)
     plt.close(fig)
     return str(path)

@@ -23,7 +23,28 @@ COLORS = {
 }
 
 
+def _no_empty_log(fig) -> None:
+    """Draw linear any log-scaled axis with no positive finite data (e.g. every trial failed):
+    matplotlib refuses to draw such an axis ("Data has no positive values")."""
+    for ax in fig.axes:
+        for name in ("x", "y"):
+            if getattr(ax, f"get_{name}scale")() != "log":
+                continue
+            i = 0 if name == "x" else 1
+            vals = [np.asarray(ln.get_xydata(), dtype=float).reshape(-1, 2)[:, i] for ln in ax.get_lines()]
+            for p in ax.patches:
+                try:
+                    b = p.get_bbox()
+                except Exception:  # noqa: BLE001 (a patch without a box holds no data)
+                    continue
+                vals.append(np.array([b.x0, b.x1] if i == 0 else [b.y0, b.y1], dtype=float))
+            v = np.concatenate(vals) if vals else np.zeros(0)
+            if not np.any(np.isfinite(v) & (v > 0)):
+                getattr(ax, f"set_{name}scale")("linear")
+
+
 def _save(fig, path: Path, dpi=110) -> str:
+    _no_empty_log(fig)
     fig.tight_layout()
     fig.savefig(path, dpi=dpi)
     plt.close(fig)
