@@ -5,12 +5,20 @@ process as each finishes (in completion order — the store does not care).  Inf
 failures (a worker process that dies, a Dask ``KilledWorker``) never lose trials: the chunk is
 resubmitted, split into single trials after its first failure, and a single trial that keeps
 killing its worker is recorded as an error row ("worker died") after ``max_attempts`` tries.
+
+Local workers die with their parent: each is a direct child of the campaign process (the "spawn"
+start method: a forkserver would sit between them, and its workers hold it alive) and, on Linux,
+asks the kernel for ``SIGKILL`` when its parent dies (``prctl(PR_SET_PDEATHSIG)``); everywhere a
+watchdog thread also waits on the pipe multiprocessing keeps to the parent (EOF when the parent
+dies) and checks the parent pid.  So a ``kill -9`` of a run leaves no worker behind.
 """
 
 from __future__ import annotations
 
 import os
 import re
+import sys
+import threading
 from dataclasses import dataclass, field
 
 from .trial import run_chunk
@@ -71,6 +79,81 @@ class InProcess:
             on_done(c, run_chunk(cfg, c.exp, c.trials))
 
 
+#: How often (s) a worker's watchdog checks that its parent is alive, where it cannot wait on the
+#: parent's pipe.
+WATCHDOG_INTERVAL = 0.5
+
+
+def _set_pdeathsig() -> bool:
+    """Linux: ask for SIGKILL when the parent dies (``prctl(PR_SET_PDEATHSIG, SIGKILL)``)."""
+    if not sys.platform.startswith("linux"):
+        return False
+    try:
+        import ctypes
+        import signal
+
+        libc = ctypes.CDLL(None, use_errno=True)
+        pr_set_pdeathsig = 1
+        return libc.prctl(pr_set_pdeathsig, int(signal.SIGKILL), 0, 0, 0) == 0
+    except (OSError, AttributeError, ValueError):  # pragma: no cover - no libc / no prctl
+        return False
+
+
+def _parent_gone(parent_pid: int) -> bool:
+    return os.getppid() != parent_pid
+
+
+def _watchdog(parent_pid: int) -> None:
+    import multiprocessing as mp
+
+    parent = mp.parent_process()
+    sentinel = None
+    if parent is not None:
+        try:
+            sentinel = parent.sentinel
+        except (ValueError, AttributeError):  # pragma: no cover
+            sentinel = None
+    if sentinel is not None:
+        from multiprocessing.connection import wait
+
+        while not _parent_gone(parent_pid):
+            if wait([sentinel], timeout=WATCHDOG_INTERVAL * 10):
+                break  # EOF on the parent's pipe: the parent is gone
+    else:  # pragma: no cover - not a multiprocessing child
+        import time
+
+        while not _parent_gone(parent_pid):
+            time.sleep(WATCHDOG_INTERVAL)
+    os._exit(70)
+
+
+def _exit_quietly() -> None:
+    """A worker's last atexit step: flush and ``os._exit(0)``, as a forked worker always ends.  The
+    interpreter's teardown after a spawned worker's last task does nothing useful here, and it
+    would print nanobind's leak report for the cameras the trial caches at module level."""
+    for f in (sys.stdout, sys.stderr):
+        try:
+            f.flush()
+        except Exception:  # noqa: BLE001, S110 - a closed stream: nothing to flush
+            pass
+    os._exit(0)
+
+
+def worker_init(parent_pid: int) -> None:
+    """A local worker's initializer: die with the campaign process ``parent_pid`` (see the module
+    docstring).  Never raises (a failing initializer would break the pool)."""
+    try:
+        import atexit
+
+        atexit.register(_exit_quietly)
+        _set_pdeathsig()
+        if _parent_gone(parent_pid):  # it died before the request took effect
+            os._exit(70)
+        threading.Thread(target=_watchdog, args=(parent_pid,), name="hullnav-parent-watchdog", daemon=True).start()
+    except Exception:  # noqa: BLE001 - pragma: no cover - the pool must still work
+        pass
+
+
 class ProcessPool:
     """A local process pool (``--workers N``; default: the usable cores)."""
 
@@ -84,8 +167,15 @@ class ProcessPool:
         import multiprocessing as mp
         from concurrent.futures import ProcessPoolExecutor
 
-        method = "forkserver" if "forkserver" in mp.get_all_start_methods() else "spawn"
-        return ProcessPoolExecutor(max_workers=self.workers, mp_context=mp.get_context(method))
+        # "spawn": every worker a direct child of this process (so PR_SET_PDEATHSIG and the parent's
+        # pipe refer to it); a forkserver's workers keep the forkserver alive after a kill -9 of this
+        # process, and it them.
+        return ProcessPoolExecutor(
+            max_workers=self.workers,
+            mp_context=mp.get_context("spawn"),
+            initializer=worker_init,
+            initargs=(os.getpid(),),
+        )
 
     def run(self, cfg, chunks, on_done) -> None:
         """At most ``workers`` chunks are in flight, so after a worker dies exactly the chunks that

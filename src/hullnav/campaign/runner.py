@@ -1,5 +1,11 @@
 """Run a campaign: find the missing trials, hand them to an executor in chunks, store the rows in
-atomic batches (whole trials only), report progress."""
+atomic batches (whole trials only), report progress.
+
+A missing trial is one without a row for every method of its experiment, whatever the ``runs``
+bookkeeping says; a trial with only some of its rows is rerun and only its absent rows are written
+(:meth:`Store.write` never replaces a stored row).  Rows are checked before they are written (every
+method of the experiment once, values of their columns' types), so a faulty trial function records
+error rows instead of poisoning the store."""
 
 from __future__ import annotations
 
@@ -11,7 +17,8 @@ from pathlib import Path
 from .config import ConfigError, check_config, expand
 from .executors import Chunk, Dask, InProcess, ProcessPool, default_workers
 from .progress import Progress
-from .store import Store, StoreError, describe, writer_lock
+from .schema import COLUMNS
+from .store import INTEGER_COLUMNS, REAL_COLUMNS, TEXT_COLUMNS, Store, StoreError, describe, writer_lock
 
 DEFAULT_DB = "results.sqlite"
 
@@ -38,6 +45,76 @@ def plan(cfg: dict, done: dict[int, set[int]], workers: int, max_chunk: int = 20
     # expensive first (a rough proxy: points x methods), then by id: better load balance at the end
     chunks.sort(key=lambda c: (-c.exp["n"] * len(c.exp["methods"]), c.exp["id"], c.trials[0]))
     return chunks
+
+
+_KINDS = (
+    {c: "integer" for c in INTEGER_COLUMNS} | {c: "number" for c in REAL_COLUMNS} | {c: "text" for c in TEXT_COLUMNS}
+)
+
+
+def _bad_value(row: tuple) -> str | None:
+    for c, v in zip(COLUMNS, row[3:]):
+        kind = _KINDS.get(c)
+        if kind is None or v is None:
+            continue
+        ok = (
+            (type(v) is int)
+            if kind == "integer"
+            else (type(v) in (int, float))
+            if kind == "number"
+            else isinstance(v, str)
+        )
+        if not ok:
+            return f"{c} = {str(v)[:40]!r} ({type(v).__name__}) is not {'an' if kind == 'integer' else 'a'} {kind}"
+    if row[3] not in ("ok", "error"):
+        return f"status = {str(row[3])[:40]!r} is not 'ok' or 'error'"
+    return None
+
+
+def _error_row(eid: int, t: int, method: str, message: str) -> tuple:
+    vals = {c: None for c in COLUMNS}
+    vals.update(status="error", error=message)
+    return (eid, t, method, *[vals[c] for c in COLUMNS])
+
+
+def checked_rows(chunk: Chunk, rows: list[tuple]) -> list[tuple]:
+    """The rows of a chunk as the store must hold them: exactly one per (trial, method of the
+    experiment). A trial whose function returned a row for another method, two rows for one method
+    or none for a method, and a row with a value of the wrong type, become error rows naming the
+    problem — so every trial is stored whole, once, and every stored value has its column's type."""
+    eid = int(chunk.exp["id"])
+    methods = list(chunk.exp["methods"])
+    by_trial: dict[int, list[tuple]] = {int(t): [] for t in chunk.trials}
+    stray = []
+    for r in rows:
+        if r[0] == eid and r[1] in by_trial:
+            by_trial[r[1]].append(r)
+        else:
+            stray.append(r)
+    if stray:  # pragma: no cover - run_chunk labels rows with the chunk's experiment and trials
+        raise RuntimeError(f"a chunk of experiment {eid} returned rows of another experiment or trial")
+    out = []
+    for t, rs in by_trial.items():
+        labels = [r[2] for r in rs]
+        problem = None
+        unknown = [m for m in labels if m not in methods]
+        if unknown:
+            problem = f"the trial function returned a row for method {unknown[0]!r}, which this experiment does not run"
+        elif len(set(labels)) != len(labels):
+            dup = next(m for m in labels if labels.count(m) > 1)
+            problem = f"the trial function returned {labels.count(dup)} rows for method {dup!r}"
+        if problem is not None:
+            out.extend(_error_row(eid, t, m, problem) for m in methods)
+            continue
+        have = {r[2]: r for r in rs}
+        for m in methods:
+            r = have.get(m)
+            if r is None:
+                out.append(_error_row(eid, t, m, "the trial function returned no row for this method"))
+                continue
+            why = _bad_value(r)
+            out.append(r if why is None else _error_row(eid, t, m, f"the trial function returned {why}"))
+    return out
 
 
 def make_executor(workers: int | None = None, scheduler=None, connect_timeout: float = 10.0):
@@ -112,7 +189,7 @@ def _run_locked(
     try:
         exps = expand(cfg)
         store.init_config(cfg, exps, resume=resume, version=__version__)
-        done = store.done_trials()
+        done = store.done_trials(exps)  # complete trials only: the rows decide, not the bookkeeping
         ntotal = sum(e.trials for e in exps)
         already = sum(len(v) for v in done.values())
         chunks = plan(cfg, done, executor.workers)
@@ -130,6 +207,7 @@ def _run_locked(
             state["last"] = time.monotonic()
 
         def on_done(chunk, rows):
+            rows = checked_rows(chunk, rows)
             buf.extend(rows)
             state["trials"] += len(chunk.trials)
             state["errors"] += sum(1 for r in rows if r[3] != "ok")

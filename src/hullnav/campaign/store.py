@@ -10,6 +10,14 @@ by every run for its whole duration, so a second run on the same directory is re
 (:class:`StoreBusyError`) instead of racing the first.  A file that is not a hullnav store (empty
 when read, garbage, another SQLite database) and a read-only store give one :class:`StoreError`
 naming the file; nothing already stored is changed by either.
+
+A store defends itself (docs/campaigns.md, "Results stores that defend themselves"): every open of an
+existing store — a resume, a report, an export — first runs :func:`check_store`: SQLite's
+``PRAGMA quick_check``, the schema (exactly the tables, columns, keys and nothing else that this
+version writes), the writing version (a store written by a newer hullnav is refused), the stored
+configuration, the rows (each one of a trial the configuration defines) and every value's type
+(a number in a numeric column, the row named otherwise).  A store that fails is refused with one
+:class:`StoreError` line before anything is written.
 """
 
 from __future__ import annotations
@@ -17,11 +25,12 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import sqlite3
 import time
 from pathlib import Path
 
-from .config import ConfigError, canonical, config_hash, diff_keys
+from .config import ConfigError, canonical, config_hash, diff_keys, expand
 from .schema import COLUMNS
 
 _SCHEMA = """
@@ -63,13 +72,56 @@ class StoreBusyError(StoreError):
     """Another process is writing to this results store."""
 
 
+class StoreCorruptError(StoreError):
+    """A damaged results store: SQLite's integrity check fails, a value is not of its column's type,
+    a row belongs to no trial of the stored configuration, or the configuration itself is damaged."""
+
+
+class StoreSchemaError(StoreError):
+    """A results store whose schema is not exactly the one this version writes (a missing or an
+    unknown table, column, key, index, view or trigger)."""
+
+
+class StoreVersionError(StoreError):
+    """A results store written by a newer hullnav than this one."""
+
+
+#: Columns of ``results`` by the type their values must have (None is allowed in every one of them
+#: except the key and ``status``).
+INTEGER_COLUMNS = ("k", "n_visible", "nodes")
+REAL_COLUMNS = (
+    "pdop",
+    "adop",
+    "gdop",
+    "value",
+    "seconds",
+    "lower_bound",
+    "gap",
+    "tx",
+    "ty",
+    "tz",
+    "phi",
+    "theta",
+    "psi",
+)
+TEXT_COLUMNS = ("error", "search_status", "indices", "extra")
+JSON_COLUMNS = ("indices", "extra")
+STATUSES = ("ok", "error")
+assert set(INTEGER_COLUMNS + REAL_COLUMNS + TEXT_COLUMNS + ("status",)) == set(COLUMNS)
+
+
 def describe(path, exc: BaseException) -> str:
     """One line for an SQLite error on the store ``path``."""
     text = str(exc)
     low = text.lower()
     if "readonly" in low or "read-only" in low or "read only" in low:
         return f"{path}: the results store is read-only ({text}); nothing was written"
-    if "not a database" in low or "malformed" in low or "file is encrypted" in low:
+    if "malformed" in low:
+        return (
+            f"{path}: the results store is damaged (SQLite: {text}); nothing was written — restore it "
+            "from a copy, or choose another --out"
+        )
+    if "not a database" in low or "file is encrypted" in low:
         return f"{path}: not a hullnav results store (not a valid SQLite database: {text})"
     if "locked" in low or "busy" in low:
         return f"{path}: the results store is locked by another process ({text})"
@@ -124,6 +176,315 @@ def writer_lock(path):
         os.close(fd)  # releases the lock
 
 
+# ---- the checks before a store is used ----------------------------------------------------------
+_TABLES = ("meta", "experiments", "results", "runs")
+_REFERENCE: dict | None = None
+
+
+def _schema_of(db) -> dict:
+    """Every schema object but SQLite's own: {(type, name): (columns, indexes)}, where a table's
+    columns are ``PRAGMA table_info`` rows (name, declared type, NOT NULL, default, primary key) and
+    its indexes the (unique, origin, partial, columns) of ``PRAGMA index_list``."""
+    out = {}
+    for typ, name in db.execute(
+        "SELECT type, name FROM sqlite_master WHERE name NOT LIKE 'sqlite\\_%' ESCAPE '\\' ORDER BY type, name"
+    ):
+        cols, idx = (), ()
+        if typ == "table":
+            q = name.replace('"', '""')
+            cols = tuple(tuple(r[1:]) for r in db.execute(f'PRAGMA table_info("{q}")'))
+            idx = []
+            for _, iname, unique, origin, partial in db.execute(f'PRAGMA index_list("{q}")'):
+                qi = iname.replace('"', '""')
+                icols = tuple(r[2] for r in db.execute(f'PRAGMA index_info("{qi}")'))
+                idx.append((unique, origin, partial, icols))
+            idx = tuple(sorted(idx))
+        out[(typ, name)] = (cols, idx)
+    return out
+
+
+def _reference() -> dict:
+    global _REFERENCE
+    if _REFERENCE is None:
+        db = sqlite3.connect(":memory:")
+        try:
+            db.executescript(_SCHEMA)
+            _REFERENCE = _schema_of(db)
+        finally:
+            db.close()
+    return _REFERENCE
+
+
+def _release(version: str) -> tuple[int, ...] | None:
+    """The release numbers of a version string ("0.1.0", "99.0", "1.2.3rc1" -> (1, 2, 3)); None for
+    a string without one."""
+    m = re.match(r"\s*v?(\d{1,9}(?:\.\d{1,9})*)", version)
+    if m is None:
+        return None
+    rel = [int(x) for x in m.group(1).split(".")]
+    while len(rel) > 1 and rel[-1] == 0:
+        rel.pop()
+    return tuple(rel)
+
+
+def _shown(v, width: int = 40) -> str:
+    r = repr(v)
+    return r if len(r) <= width else r[: width - 3] + "..."
+
+
+def _name(v, width: int = 40) -> str:
+    """A name or version as text: itself when short and printable, else its (shortened) repr."""
+    if isinstance(v, str) and v.isprintable() and len(v) <= width and v.strip() == v and v:
+        return v
+    return _shown(v, width)
+
+
+def _check_schema(db, path) -> None:
+    have, want = _schema_of(db), _reference()
+    tables = {n for t, n in have if t == "table"}
+    if not tables & set(_TABLES):
+        raise StoreSchemaError(
+            f"{path}: not a hullnav results store (an SQLite database without the campaign tables); "
+            "choose another --out"
+        )
+    missing = [n for n in _TABLES if ("table", n) not in have]
+    if missing:
+        raise StoreSchemaError(
+            f"{path}: not a complete hullnav results store: table{'s' if len(missing) > 1 else ''} "
+            f"{', '.join(missing)} missing; refused, nothing was written"
+        )
+    extra = sorted(k for k in have if k not in want)
+    if extra:
+        t, n = extra[0]
+        raise StoreSchemaError(
+            f"{path}: the results store holds {t} {_name(n)}, which this hullnav does not write "
+            "(an unknown schema); refused, nothing was written"
+        )
+    for key in want:
+        if key not in have:  # an index of ours
+            raise StoreSchemaError(f"{path}: the results store lacks {key[0]} {key[1]}; refused, nothing was written")
+        (hc, hi), (wc, wi) = have[key], want[key]
+        name = key[1]
+        if hc != wc:
+            hn, wn = [c[0] for c in hc], [c[0] for c in wc]
+            unknown = [c for c in hn if c not in wn]
+            lost = [c for c in wn if c not in hn]
+            if unknown:
+                why = f"an unknown column {name}.{_name(unknown[0])} (not written by this hullnav)"
+            elif lost:
+                why = f"column {name}.{lost[0]} is missing"
+            else:
+                diff = next(i for i, (a, b) in enumerate(zip(hc, wc)) if a != b) if hn == wn else None
+                why = (
+                    f"column {name}.{hc[diff][0]} is declared {hc[diff][1:]!r}, expected {wc[diff][1:]!r}"
+                    if diff is not None
+                    else f"the columns of {name} are in another order"
+                )
+            raise StoreSchemaError(f"{path}: not this hullnav's results schema: {why}; refused, nothing was written")
+        if hi != wi:
+            raise StoreSchemaError(
+                f"{path}: not this hullnav's results schema: the keys or indexes of table {name} differ; "
+                "refused, nothing was written"
+            )
+
+
+def _value_problem(col: str, v) -> str | None:
+    """Why a stored value does not fit its column, or None."""
+    if col in INTEGER_COLUMNS or col in ("experiment_id", "trial"):
+        if v is None and col not in ("experiment_id", "trial"):
+            return None
+        if type(v) is int:
+            return None if col != "trial" or v >= 0 else f"{col} = {v} is negative"
+        return f"{col} holds {type(v).__name__} {_shown(v)}, not an integer"
+    if col in REAL_COLUMNS:
+        if v is None or type(v) in (int, float):
+            return None
+        return f"{col} holds {type(v).__name__} {_shown(v)}, not a number"
+    if col == "status":
+        return None if v in STATUSES else f"status holds {_shown(v)}, not 'ok' or 'error'"
+    if col == "method":
+        return None if type(v) is str else f"method holds {type(v).__name__} {_shown(v)}, not text"
+    if v is None:
+        return None
+    if type(v) is not str:
+        return f"{col} holds {type(v).__name__} {_shown(v)}, not text"
+    if col in JSON_COLUMNS:
+        try:
+            json.loads(v)
+        except ValueError:
+            return f"{col} holds {_shown(v)}, not JSON"
+    return None
+
+
+def _bad_value_sql() -> str:
+    """A WHERE clause matching every results row with a value of the wrong type, in SQL (one scan).
+
+    ``c + 0 IS NOT c`` is true exactly for text and blobs (a number plus 0 is itself; NULL + 0 is
+    NULL), and cheaper than ``typeof``; an integer column also refuses a real with a fraction."""
+    conds = [f"{c} + 0 IS NOT {c} OR {c} != CAST({c} AS INTEGER)" for c in ("experiment_id", "trial")]
+    conds += ["experiment_id IS NULL OR trial IS NULL OR trial < 0", "method IS NULL OR typeof(method) != 'text'"]
+    conds += ["status IS NOT 'ok' AND status IS NOT 'error'"]
+    conds += [f"{c} + 0 IS NOT {c} OR {c} != CAST({c} AS INTEGER)" for c in INTEGER_COLUMNS]
+    conds += [f"{c} + 0 IS NOT {c}" for c in REAL_COLUMNS]
+    conds += [f"{c} IS NOT NULL AND typeof({c}) != 'text'" for c in TEXT_COLUMNS]
+    return " OR ".join(f"({c})" for c in conds)
+
+
+def _has_json1(db) -> bool:
+    try:
+        db.execute("SELECT json_valid('1')").fetchone()
+        return True
+    except sqlite3.Error:  # pragma: no cover - SQLite built without JSON
+        return False
+
+
+def _row_name(rowid, eid, trial, method) -> str:
+    return f"results row {rowid} (experiment_id {eid}, trial {trial}, method {_shown(method)})"
+
+
+def _check_rows(db, path, cfg: dict | None) -> None:
+    sql = _bad_value_sql()
+    if _has_json1(db):
+        sql += "".join(f" OR ({c} IS NOT NULL AND typeof({c}) = 'text' AND NOT json_valid({c}))" for c in JSON_COLUMNS)
+    cols = ("experiment_id", "trial", "method", *COLUMNS)
+    bad = db.execute(f"SELECT rowid, * FROM results WHERE {sql} ORDER BY rowid LIMIT 1").fetchone()
+    if bad is not None:
+        nbad = db.execute(f"SELECT COUNT(*) FROM results WHERE {sql}").fetchone()[0]
+        vals = dict(zip(cols, bad[1:]))
+        why = next((w for c in cols if (w := _value_problem(c, vals[c])) is not None), "a value of the wrong type")
+        more = f" ({nbad - 1} more row{'s' if nbad > 2 else ''} like it)" if nbad > 1 else ""
+        raise StoreCorruptError(
+            f"{path}: {_row_name(bad[0], *bad[1:4])}: {why}{more}; the store is damaged, refused, nothing was written"
+        )
+    if cfg is None:
+        if db.execute("SELECT 1 FROM results LIMIT 1").fetchone() is not None:
+            raise StoreCorruptError(
+                f"{path}: the results store holds results but no campaign configuration; refused, nothing was written"
+            )
+        return
+    exps = _experiments(path, cfg)
+    want = {e.id: (e.trials, frozenset(e.methods), e.key, e.n) for e in exps}
+    stored = {r[0]: r[1:] for r in db.execute("SELECT experiment_id, key, n FROM experiments")}
+    for eid, (_, _, key, n) in want.items():
+        if stored.get(eid) != (key, n):
+            raise StoreCorruptError(
+                f"{path}: the experiments table does not match the stored configuration (experiment_id {eid} "
+                f"{'is missing' if eid not in stored else 'differs'}); refused, nothing was written"
+            )
+    if len(stored) != len(want):
+        eid = next(e for e in stored if e not in want)
+        raise StoreCorruptError(
+            f"{path}: the experiments table holds experiment_id {eid}, which the stored configuration does not "
+            "define; refused, nothing was written"
+        )
+    # every row a trial and a method of the configuration: two passes over the key index, then the
+    # first culprit
+    for eid, method in db.execute("SELECT DISTINCT experiment_id, method FROM results"):
+        w = want.get(eid)
+        if w is None or method not in w[1]:
+            what = (
+                "no experiment of the stored configuration has this id"
+                if w is None
+                else "the experiment does not run this method"
+            )
+            rowid, trial = db.execute(
+                "SELECT rowid, trial FROM results WHERE experiment_id = ? AND method = ? ORDER BY rowid LIMIT 1",
+                (eid, method),
+            ).fetchone()
+            raise StoreCorruptError(
+                f"{path}: {_row_name(rowid, eid, trial, method)}: {what}; refused, nothing was written"
+            )
+    for eid, last in db.execute("SELECT experiment_id, MAX(trial) FROM results GROUP BY 1"):
+        n = want[eid][0]
+        if not last < n:
+            rowid, trial, method = db.execute(
+                "SELECT rowid, trial, method FROM results WHERE experiment_id = ? AND trial >= ? ORDER BY rowid LIMIT 1",
+                (eid, n),
+            ).fetchone()
+            raise StoreCorruptError(
+                f"{path}: {_row_name(rowid, eid, trial, method)}: the experiment has trials 0-{n - 1}; "
+                "refused, nothing was written"
+            )
+
+
+def _experiments(path, cfg: dict):
+    try:
+        return expand(cfg)
+    except (ConfigError, KeyError, TypeError, ValueError, AttributeError) as exc:
+        raise StoreCorruptError(
+            f"{path}: the stored campaign configuration cannot be read by this hullnav ({type(exc).__name__}: "
+            f"{_shown(str(exc), 80)}); refused, nothing was written"
+        ) from None
+
+
+def check_store(db, path, *, need_config: bool) -> dict | None:
+    """Check an open store before it is used; return its configuration (None: none stored yet).
+
+    In order: SQLite's ``PRAGMA quick_check`` (:class:`StoreCorruptError`), the schema — exactly the
+    tables, columns, keys and indexes this version writes, nothing missing and nothing else (a
+    table, column, index, view or trigger it does not know: :class:`StoreSchemaError`) —, the
+    writing version (``meta.hullnav_version``: newer than this hullnav, :class:`StoreVersionError`),
+    the stored configuration (valid JSON, its hash, readable by this version), the experiments table,
+    every row (a trial and a method of the configuration) and every value (an integer or a number in
+    the numeric columns, text in the text columns, JSON in ``indices`` and ``extra``, ``status`` ok or
+    error: :class:`StoreCorruptError` naming the first bad row and counting the others).  Nothing is
+    written.  ``need_config``: a store without a configuration is refused (a reader's check).
+    """
+    from .. import __version__
+
+    try:
+        problems = [r[0] for r in db.execute("PRAGMA quick_check(20)").fetchall()]
+    except sqlite3.DatabaseError as exc:
+        msg = describe(path, exc)
+        raise (StoreCorruptError if "damaged" in msg else StoreError)(msg) from None
+    if problems != ["ok"]:
+        first = " ".join(str(problems[0]).split()) if problems else "no answer"
+        more = f" (and {len(problems) - 1} more problems)" if len(problems) > 1 else ""
+        raise StoreCorruptError(
+            f"{path}: the results store is damaged (SQLite integrity check: {_shown(first, 120)}{more}); "
+            "nothing was written — restore it from a copy, or choose another --out"
+        )
+    _check_schema(db, path)
+    meta = {}
+    for k, v in db.execute("SELECT key, value FROM meta"):
+        meta[k] = v
+    cfg_text = meta.get("config")
+    if cfg_text is None:
+        if need_config:
+            raise StoreError(
+                f"{path}: the store holds no campaign configuration (a run that never started, or not a hullnav store)"
+            )
+        _check_rows(db, path, None)
+        return None
+    version = meta.get("hullnav_version")
+    if version is None:
+        raise StoreCorruptError(
+            f"{path}: the results store does not say which hullnav wrote it (meta.hullnav_version is missing); "
+            "refused, nothing was written"
+        )
+    rel, ours = _release(str(version)), _release(__version__)
+    if rel is not None and ours is not None and rel > ours:
+        raise StoreVersionError(
+            f"{path}: the results store was written by hullnav {_name(str(version), 30)}, newer than this "
+            f"hullnav {__version__}; use that version (or newer) to resume or report it; refused, nothing was written"
+        )
+    try:
+        cfg = json.loads(cfg_text)
+    except (TypeError, ValueError):
+        cfg = None
+    if not isinstance(cfg, dict):
+        raise StoreCorruptError(
+            f"{path}: the stored campaign configuration is corrupt (not a JSON object); refused, nothing was written"
+        )
+    if meta.get("config_hash") != config_hash(cfg):
+        raise StoreCorruptError(
+            f"{path}: the stored campaign configuration does not match its hash (meta.config_hash): the store was "
+            "edited or damaged; refused, nothing was written"
+        )
+    _check_rows(db, path, cfg)
+    return cfg
+
+
 class Store:
     """An open campaign store."""
 
@@ -149,26 +510,11 @@ class Store:
                     os.remove(self.path.with_name(self.path.name + suffix))
         self.path.parent.mkdir(parents=True, exist_ok=True)
         self.db = None
+        self.checked_config = None
         try:
             self.db = sqlite3.connect(str(self.path), timeout=60.0, isolation_level=None)
-            if not fresh:
-                tables = {r[0] for r in self.db.execute("SELECT name FROM sqlite_master WHERE type = 'table'")}
-                if not {"meta", "experiments", "results", "runs"} <= tables:
-                    raise StoreError(
-                        f"{self.path}: not a hullnav results store (an SQLite database without "
-                        "the campaign tables); choose another --out"
-                    )
-            if not create:
-                row = self.db.execute("SELECT value FROM meta WHERE key = 'config'").fetchone()
-                try:
-                    ok = row is not None and isinstance(json.loads(row[0]), dict)
-                except (TypeError, ValueError):
-                    ok = False
-                if not ok:
-                    raise StoreError(
-                        f"{self.path}: the store holds no campaign configuration (a run that "
-                        "never started, or not a hullnav store)"
-                    )
+            if not fresh:  # an existing file: checked before anything is written (check_store)
+                self.checked_config = check_store(self.db, self.path, need_config=not create)
             if create:
                 self.db.execute("PRAGMA journal_mode=WAL")
                 self.db.execute("PRAGMA synchronous=FULL")
@@ -242,17 +588,32 @@ class Store:
     def transaction(self):
         return _Tx(self.db)
 
-    def done_trials(self) -> dict[int, set[int]]:
-        """experiment id -> set of trials whose rows are stored."""
+    def done_trials(self, experiments=None) -> dict[int, set[int]]:
+        """experiment id -> the set of its *complete* trials: those with a row for every method of
+        the experiment (``experiments``: the campaign's, default the stored configuration's).
+
+        What counts is the rows themselves, never the ``runs`` bookkeeping: a trial with a row
+        missing (deleted, or lost) is not done, and ``--resume`` reruns it."""
+        if experiments is None:
+            cfg = self.config()
+            experiments = [] if cfg is None else _experiments(self.path, cfg)
+        want = {e.id: len(e.methods) for e in experiments}
         out: dict[int, set[int]] = {}
-        for e, t in self.db.execute("SELECT DISTINCT experiment_id, trial FROM results"):
-            out.setdefault(e, set()).add(t)
+        # the store was checked (check_store): every row is one of a method of its experiment, and
+        # the UNIQUE key holds each once, so a trial is complete when it has as many rows as methods
+        for e, t, n in self.db.execute("SELECT experiment_id, trial, COUNT(*) FROM results GROUP BY 1, 2"):
+            if e in want and n >= want[e]:
+                out.setdefault(e, set()).add(t)
         return out
 
     def write(self, rows) -> None:
-        """Insert whole trials' rows in one atomic transaction."""
+        """Insert whole trials' rows in one atomic transaction.
+
+        A row whose (experiment, trial, method) is already stored is left as it is (``INSERT OR
+        IGNORE``): a trial rerun because some of its rows were missing fills exactly those, and
+        nothing already written is ever changed or duplicated."""
         with self.transaction():
-            self.db.executemany(f"INSERT OR REPLACE INTO results VALUES ({', '.join('?' * (3 + len(COLUMNS)))})", rows)
+            self.db.executemany(f"INSERT OR IGNORE INTO results VALUES ({', '.join('?' * (3 + len(COLUMNS)))})", rows)
 
     def count(self) -> int:
         return self.db.execute("SELECT COUNT(*) FROM results").fetchone()[0]

@@ -137,6 +137,7 @@ def _time(x) -> str:
 
 
 def paper_report(res: Results, out: Path) -> dict:
+    res.require_complete("the paper study's report")  # its figures pair methods trial by trial
     out = Path(out)
     s = paper_summary(res)
     s["fig7_hist"] = fig7_hist(res)
