@@ -23,8 +23,9 @@ re-detection on re-noised images, against the residual sigma; the calibration's 
 the NEES of DOP-optimal, hull and random subsets under each noise model:
 
   (i)   ``scalar``: sigma from each view's all-corner residuals, iid (today's model);
-  (ii)  ``tensor``: per-point 2 x 2 covariances from the corners' structure tensor (Forstner),
-        scaled by the image noise;
+  (ii)  ``point_cov``: per-point 2 x 2 covariances from the image (``hullnav.corner_covariance``,
+        cornerSubPix linearised, with the image's noise level); ``point_cov_scaled``: their shape
+        scaled to the view's residual level;
   (iii) ``+calib``: the model before plus the calibration covariance J_c Sigma_c J_c^T;
   (iv)  ``field``: a spatially correlated residual field (the lens-model/board error common to
         neighbouring corners) with white detection noise, fitted on half of the views and tested on
@@ -44,6 +45,7 @@ import numpy as np
 from ..core.calibration import intrinsics_jacobian
 from ..core.errors import InvalidInputError
 from ..core.model import Camera, Pose, jacobian, project
+from ..image.covariance import corner_covariance
 
 PATTERN = (9, 6)  # inner corners (columns, rows)
 SQUARE_M = 0.025  # assumed (left_intrinsics.yml's square_size)
@@ -475,7 +477,7 @@ def nees_band(dof: int, n: int, level: float = 0.95) -> tuple[float, float]:
     return float(q(-z)), float(q(z))
 
 
-MODELS = ("scalar", "tensor", "tensor_scaled", "tensor_scaled+calib", "field", "field+calib")
+MODELS = ("scalar", "point_cov", "point_cov_scaled", "point_cov_scaled+calib", "field", "field+calib")
 
 
 def prepare(data=None, size=(640, 480)) -> dict:
@@ -496,7 +498,8 @@ def prepare(data=None, size=(640, 480)) -> dict:
 
 def view_models(prep: dict, v: int, field: dict | None, tensor: np.ndarray | None) -> dict:
     """The noise models of view v (``MODELS``); ``field``: the correlation/inflation parameters
-    fitted on other views (None: left out); ``tensor``: the per-point structure-tensor covariances."""
+    fitted on other views (None: left out); ``tensor``: the per-point image covariances
+    (``hullnav.corner_covariance``)."""
     f = prep["fits"][v]
     s = f["sigma_px"]
     m = len(prep["board"])
@@ -505,10 +508,10 @@ def view_models(prep: dict, v: int, field: dict | None, tensor: np.ndarray | Non
     cal = Jc @ Sc @ Jc.T
     out = {"scalar": Model(np.tile(np.eye(2) * s * s, (m, 1, 1)), np.eye(2 * m) * s * s)}
     if tensor is not None:
-        out["tensor"] = Model(tensor, block_matrix(tensor))
+        out["point_cov"] = Model(tensor, block_matrix(tensor))
         lam = s * s / np.mean(np.trace(tensor, axis1=1, axis2=2) / 2)
-        out["tensor_scaled"] = Model(tensor * lam, block_matrix(tensor * lam))
-        out["tensor_scaled+calib"] = Model(tensor * lam, block_matrix(tensor * lam) + cal)
+        out["point_cov_scaled"] = Model(tensor * lam, block_matrix(tensor * lam))
+        out["point_cov_scaled+calib"] = Model(tensor * lam, block_matrix(tensor * lam) + cal)
     out["scalar+calib"] = Model(out["scalar"].blocks, out["scalar"].S + cal)
     if field is not None:
         b, S = field_covariance(s, field)
@@ -644,14 +647,20 @@ def run(
     out["sigma_px"] = [f["sigma_px"] for f in fits]
     # detection noise predicted from the image and measured by re-detection
     noise = [image_noise(g) for g in prep["grays"]]
-    need = detection or any(m.startswith("tensor") for m in models)
-    tensors = [tensor_covariance(g, d, s) if need else None for g, d, s in zip(prep["grays"], dets, noise)]
+    need = detection or any(m.startswith("point_cov") for m in models)
+    tensors = [corner_covariance(g, d, window=SUBPIX_WIN) if need else None for g, d in zip(prep["grays"], dets)]
     det = (
         {}
         if not need
         else {
             "image_noise_grey": noise,
-            "tensor_std_px_mean": [float(np.mean(np.sqrt(np.trace(t, axis1=1, axis2=2) / 2))) for t in tensors],
+            "corner_covariance_std_px_mean": [
+                float(np.mean(np.sqrt(np.trace(t, axis1=1, axis2=2) / 2))) for t in tensors
+            ],
+            "forstner_std_px_mean": [
+                float(np.mean(np.sqrt(np.trace(tensor_covariance(g, d, s), axis1=1, axis2=2) / 2)))
+                for g, d, s in zip(prep["grays"], dets, noise)
+            ],
         }
     )
     if detection_draws and need:
