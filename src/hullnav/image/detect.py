@@ -1,0 +1,614 @@
+"""A keypoint front-end for rendered or real images of a known target: 2-D–3-D matches with covariances.
+
+:func:`detect` takes an image, the camera, the :class:`hullnav.scene.Target` and a prior pose and
+returns :class:`Detections` (docs/detect.md):
+
+1. **Generic features** (``generic=True``, needs the ``[render]`` extra): a model keyframe is
+   rendered at the prior pose with depth (:func:`hullnav.scene.render`, no noise, no Earth); ORB
+   features are detected in both images (the image's search masked to the keyframe's silhouette
+   grown by ``search_px``), matched by Hamming distance with Lowe's ratio test and a cross-check, and
+   each matched keyframe pixel is back-projected through its depth (z along the optical axis) to a
+   target-frame point.  Features whose 3 x 3 depth neighbourhood leaves the target or spans more
+   than 1 % of the depth (a silhouette or a depth step) are dropped.  The matches are then cleaned
+   by :func:`hullnav.reject_outliers` (MSAC + refinement), whose pose — the *refined prior* — also
+   predicts the landmarks.  Covariance: (s sigma_0)^2 I with s = 1.2^octave, the feature's pyramid
+   scale, and sigma_0 measured on rendered frames (docs/detect.md).
+2. **Landmarks** (the target's keypoints): the keypoints the prior says are visible (and lit, with
+   ``sun``) (:func:`hullnav.scene.visibility`) are projected with the refined prior (or the prior,
+   ``pixels="opencv"``); around each prediction, Shi–Tomasi corners (the structure tensor's smaller
+   eigenvalue, Sobel / 8 gradients, a 5 x 5 Gaussian window, local maxima above ``min_snr`` sigma_n^2)
+   are candidates.  Without a refined prior a global image shift is first found by voting (the
+   displacement most candidates of different keypoints agree on).  A keypoint is associated with
+   its nearest candidate when no second candidate is about as near (``ambiguity_px``) and the
+   candidate is not nearer to another keypoint's prediction; the corner is refined by
+   ``cv2.cornerSubPix`` (window ``window``, shrunk to stay off neighbouring keypoints); a
+   refinement that wanders more than 2 px, a corner whose :func:`hullnav.corner_covariance` falls
+   back, and (with a keyframe) a patch whose normalised cross-correlation with the keyframe's patch
+   is below ``min_ncc`` are rejected.  Covariance: :func:`hullnav.corner_covariance` (cornerSubPix
+   linearised, the image's noise).
+
+Everything is in OpenCV pixels (integer at a pixel centre), as :func:`hullnav.project` with
+``pixels="opencv"`` and ``cv2`` use.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..core.errors import InvalidInputError
+from ..core.model import Camera, Pose, project
+from .covariance import _cv2, corner_covariance, estimate_noise
+
+#: sigma_0 of a generic feature at pyramid level 0 (px), per detector: the RMS per axis of the
+#: matched features' reprojection error with the true pose on rendered frames (docs/detect.md).
+GENERIC_SIGMA0 = {"orb": 0.9, "akaze": 0.8, "sift": 0.7}
+FEATURES = tuple(GENERIC_SIGMA0)
+
+
+@dataclass(frozen=True, eq=False)
+class Detections:
+    """2-D–3-D matches found by :func:`detect`.
+
+    Parameters
+    ----------
+    points : numpy.ndarray, shape (n, 3)
+        Target-frame points of the matches, metres (a keypoint, or a generic feature's
+        back-projected surface point).
+    index : numpy.ndarray of int, shape (n,)
+        Index into ``target.keypoints``; -1 for a generic feature.
+    uv : numpy.ndarray, shape (n, 2)
+        Image positions, OpenCV pixels.
+    cov : numpy.ndarray, shape (n, 2, 2)
+        Image covariance of each position, px^2 (OpenCV pixels).
+    response : numpy.ndarray, shape (n,)
+        Landmarks: the Shi–Tomasi response over sigma_n^2; generic features: the detector's response.
+    scale : numpy.ndarray, shape (n,)
+        Landmarks: 1; generic features: the pyramid scale of the feature (1.2^octave for ORB).
+    predicted : numpy.ndarray, shape (n, 2)
+        Where the (refined) prior put each match: the keypoint's projection, or the generic
+        point's projection by the refined prior.
+    noise_sigma : float
+        The image noise used for the covariances, grey levels.
+    prior : Pose
+        The prior pose given.
+    window : numpy.ndarray of int, shape (n,)
+        Landmarks: cornerSubPix's half window used (and given to :func:`hullnav.corner_covariance`);
+        0 for generic features.
+    refined_prior : Pose or None
+        The pose fitted to the generic matches (None without generic features or too few).
+    keyframe : object or None
+        The rendered keyframe (:class:`hullnav.scene.Frame`) or None.
+    searched : numpy.ndarray of int
+        The keypoints searched (those the prior said were detectable).
+    notes : tuple of str
+        What was skipped and why (no render extra, too few matches, ...).
+    """
+
+    points: np.ndarray
+    index: np.ndarray
+    uv: np.ndarray
+    cov: np.ndarray
+    response: np.ndarray
+    scale: np.ndarray
+    predicted: np.ndarray
+    noise_sigma: float
+    prior: Pose
+    window: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+    refined_prior: Pose | None = None
+    keyframe: object = None
+    searched: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+    notes: tuple = ()
+
+    def __len__(self) -> int:
+        return len(self.index)
+
+    @property
+    def landmarks(self) -> np.ndarray:
+        """Boolean mask of the landmark detections (``index >= 0``)."""
+        return self.index >= 0
+
+    def __repr__(self) -> str:
+        n_l = int(np.count_nonzero(self.index >= 0))
+        return f"Detections({len(self)} matches: {n_l} landmarks, {len(self) - n_l} generic; sigma_n={self.noise_sigma:.3g})"
+
+
+# ------------------------------------------------------------------------------------------
+# checks
+
+
+def _check_image(image, camera: Camera) -> np.ndarray:
+    if not isinstance(image, np.ndarray):
+        raise InvalidInputError(f"image must be a numpy array, got {type(image).__name__}")
+    img = image[..., 0] if image.ndim == 3 and image.shape[2] == 1 else image
+    if img.ndim != 2:
+        raise InvalidInputError(f"image must be a 2-D grey-level image (H, W), got shape {image.shape}")
+    if img.dtype != np.uint8:
+        raise InvalidInputError(f"image must be uint8 (8-bit grey levels), got dtype {img.dtype}")
+    w, h = int(round(camera.width)), int(round(camera.height))
+    if img.shape != (h, w):
+        raise InvalidInputError(f"image is {img.shape[1]} x {img.shape[0]} but the camera's image is {w} x {h}")
+    return np.ascontiguousarray(img)
+
+
+def _int(v, name, lo, hi):
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
+        raise InvalidInputError(f"{name} must be an integer in [{lo}, {hi}], got {v!r}")
+    return int(v)
+
+
+def _pos(v, name, lo=0.0, hi=math.inf, *, allow_zero=False):
+    if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, float, np.integer, np.floating)):
+        raise InvalidInputError(f"{name} must be a number, got {v!r}")
+    v = float(v)
+    if not (math.isfinite(v) and (v > lo or (allow_zero and v == lo)) and v <= hi):
+        raise InvalidInputError(f"{name} must be a finite number in ({lo}, {hi}], got {v!r}")
+    return v
+
+
+# ------------------------------------------------------------------------------------------
+# landmarks
+
+
+def _shi_tomasi(cv2, img: np.ndarray) -> np.ndarray:
+    """The structure tensor's smaller eigenvalue, (grey levels / px)^2: Sobel / 8, Gaussian window 5 x 5."""
+    f = img.astype(np.float32)
+    gx = cv2.Sobel(f, cv2.CV_32F, 1, 0, ksize=3) / 8.0
+    gy = cv2.Sobel(f, cv2.CV_32F, 0, 1, ksize=3) / 8.0
+    a = cv2.GaussianBlur(gx * gx, (5, 5), 1.0)
+    b = cv2.GaussianBlur(gx * gy, (5, 5), 1.0)
+    c = cv2.GaussianBlur(gy * gy, (5, 5), 1.0)
+    return 0.5 * (a + c) - np.sqrt(0.25 * (a - c) ** 2 + b * b)
+
+
+def _candidates(cv2, R: np.ndarray, thresh: float, border: int):
+    """Local maxima (3 x 3) of a response map above ``thresh``, away from the image border: (k, 2) px, (k,) values."""
+    peak = (R >= cv2.dilate(R, np.ones((3, 3), np.uint8))) & (R > thresh)
+    peak[:border, :] = False
+    peak[-border:, :] = False
+    peak[:, :border] = False
+    peak[:, -border:] = False
+    v, u = np.nonzero(peak)
+    return np.c_[u, v].astype(np.float64), R[v, u].astype(np.float64)
+
+
+def _vote_shift(pred, cand, radius, bin_px):
+    """The image shift most keypoints agree on: a 2-D histogram of prediction -> candidate displacements,
+    each keypoint voting once per bin; returns (shift, votes)."""
+    votes = {}
+    for p in pred:
+        d = cand - p
+        near = np.hypot(d[:, 0], d[:, 1]) <= radius
+        if not near.any():
+            continue
+        bins = {(int(math.floor(x / bin_px)), int(math.floor(y / bin_px))) for x, y in d[near]}
+        for b in bins:  # a keypoint votes once in a bin and its 8 neighbours (the displacement may straddle bins)
+            for dx in (-1, 0, 1):
+                for dy in (-1, 0, 1):
+                    votes.setdefault((b[0] + dx, b[1] + dy), set()).add(id(p))
+    if not votes:
+        return np.zeros(2), 0
+    best = max(votes, key=lambda k: (len(votes[k]), -abs(k[0]) - abs(k[1])))
+    return (np.array(best, float) + 0.5) * bin_px, len(votes[best])
+
+
+def _ncc(a: np.ndarray, b: np.ndarray) -> float:
+    a = a - a.mean()
+    b = b - b.mean()
+    den = math.sqrt(float((a * a).sum() * (b * b).sum()))
+    return float((a * b).sum() / den) if den > 0 else 0.0
+
+
+def _patch(cv2, img, uv, r):
+    return cv2.getRectSubPix(img.astype(np.float32), (2 * r + 1, 2 * r + 1), (float(uv[0]), float(uv[1])))
+
+
+def _landmarks(cv2, img, cand, cresp, window, ambiguity_px, min_ncc, kf_img, kf_px, pred, searched, radius):
+    """Associate each searched keypoint with a Shi-Tomasi candidate near its prediction and refine it:
+    (index, uv, predicted, response, window) arrays.
+
+    Each keypoint's nearest candidate within ``radius``, unless a second one is about as near
+    (ambiguous); refined and checked (cornerSubPix stays within 2 px, the keyframe patch
+    correlates); then greedily by distance, each candidate to one keypoint only (a keypoint whose
+    nearest candidate went to a nearer keypoint is dropped, not given its second choice)."""
+    crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 50, 1e-4)
+    ps = pred[searched]
+    ok_pred = np.all(np.isfinite(ps), axis=1)
+    if not len(cand) or not ok_pred.any():
+        return np.zeros(0, int), np.zeros((0, 2)), np.zeros((0, 2)), np.zeros(0), np.zeros(0, int)
+    choice = []
+    for j in np.flatnonzero(ok_pred):
+        d = np.hypot(*(cand - ps[j]).T)
+        near = np.flatnonzero(d <= radius)
+        if not len(near):
+            continue
+        order = near[np.argsort(d[near])]
+        c0 = order[0]
+        if len(order) > 1 and d[order[1]] - d[c0] < ambiguity_px and cresp[order[1]] > 0.5 * cresp[c0]:
+            continue  # ambiguous: two corners about as near
+        choice.append((float(d[c0]), int(j), int(c0)))
+    valid = []
+    good = ps[ok_pred]
+    for dist, j, c0 in sorted(choice):
+        k = int(searched[j])
+        gaps = np.hypot(*(good - cand[c0]).T)
+        gaps = gaps[gaps > dist + 1e-9]  # the other keypoints' predictions
+        gap = float(gaps.min()) if len(gaps) else 1e6
+        win = int(max(3, min(window, math.floor(0.5 * gap) - 1)))
+        q = None
+        for w in sorted({win, min(win, 5), 3}, reverse=True):  # a smaller window where nearby edges pull
+            q0 = cand[c0].astype(np.float32).reshape(1, 1, 2)
+            qw = cv2.cornerSubPix(img, q0, (w, w), (-1, -1), crit).reshape(2).astype(np.float64)
+            if np.all(np.isfinite(qw)) and np.hypot(*(qw - cand[c0])) <= 2.0:
+                q, win = qw, w
+                break
+        if q is None:
+            continue  # the refinement wandered off with every window
+        if kf_img is not None and np.all(np.isfinite(kf_px[k])):
+            r = max(win, 5)
+            if _ncc(_patch(cv2, img, q, r), _patch(cv2, kf_img, kf_px[k], r)) < min_ncc:
+                continue  # does not look like the model's corner
+        valid.append((dist, j, c0, q, win))
+    taken = set()
+    idx, uvs, preds, resps, wins = [], [], [], [], []
+    for _, j, c0, q, win in valid:  # sorted by distance
+        if c0 in taken:
+            continue  # the corner went to a keypoint predicted nearer to it
+        taken.add(c0)
+        idx.append(int(searched[j]))
+        uvs.append(q)
+        preds.append(ps[j])
+        resps.append(float(cresp[c0]))
+        wins.append(win)
+    return (
+        np.asarray(idx, int),
+        np.asarray(uvs, float).reshape(-1, 2),
+        np.asarray(preds, float).reshape(-1, 2),
+        np.asarray(resps, float),
+        np.asarray(wins, int),
+    )
+
+
+# ------------------------------------------------------------------------------------------
+# generic features
+
+
+def _detector(cv2, features, max_features):
+    if features == "orb":
+        return cv2.ORB_create(
+            nfeatures=max_features, scaleFactor=1.2, nlevels=8, edgeThreshold=15, patchSize=15, fastThreshold=10
+        )
+    if features == "akaze":
+        return cv2.AKAZE_create(threshold=5e-4)
+    return cv2.SIFT_create(nfeatures=max_features)
+
+
+def _octave_scale(kp, features):
+    if features == "orb":
+        return 1.2**kp.octave
+    if features == "akaze":
+        return 2.0 ** (kp.octave & 0xFF)
+    octave = kp.octave & 0xFF
+    octave = octave - 256 if octave >= 128 else octave
+    return 2.0**octave
+
+
+def _match(cv2, d1, d2, features, ratio):
+    """Ratio test (1 -> 2) and cross-check (the best 2 -> 1 match agrees): list of (i1, i2)."""
+    norm = cv2.NORM_L2 if features == "sift" else cv2.NORM_HAMMING
+    bf = cv2.BFMatcher(norm)
+    fwd = bf.knnMatch(d1, d2, k=2)
+    back = bf.match(d2, d1)
+    best_back = {m.queryIdx: m.trainIdx for m in back}
+    out = []
+    for pair in fwd:
+        if len(pair) < 2:
+            continue
+        m, n = pair
+        if m.distance < ratio * n.distance and best_back.get(m.trainIdx) == m.queryIdx:
+            out.append((m.queryIdx, m.trainIdx))
+    return out
+
+
+def _backproject(camera: Camera, pose: Pose, uv: np.ndarray, z: np.ndarray) -> np.ndarray:
+    """OpenCV pixels with camera-frame depth z -> target-frame points."""
+    xn = np.asarray(camera.undistort_points(np.ascontiguousarray(uv - [camera.cx, camera.cy], dtype=np.float64)))
+    pc = np.c_[xn * z[:, None], z]
+    R, t = np.asarray(pose.rotation), np.asarray(pose.position)
+    return (pc - t) @ R  # R^T (p - t), row-wise
+
+
+def _generic(cv2, img, camera, target, prior, sun, features, max_features, ratio, search_px, keyframe, notes):
+    """Generic 2-D-3-D matches against a keyframe rendered at the prior: (points, uv, scale, response, keyframe)."""
+    empty = (np.zeros((0, 3)), np.zeros((0, 2)), np.zeros(0), np.zeros(0), keyframe)
+    if keyframe is None:
+        from ..scene import RenderUnavailableError, render
+
+        try:
+            keyframe = render(camera, prior, target, sun, noise_sigma=0.0, blur_sigma=0.6)
+        except RenderUnavailableError as exc:
+            notes.append(f"generic features skipped: no renderer ({exc})")
+            return empty
+    kf_img, depth, kmask = np.asarray(keyframe.image), np.asarray(keyframe.depth), np.asarray(keyframe.mask)
+    if not kmask.any():
+        notes.append("generic features skipped: the target is not in the keyframe")
+        return (*empty[:4], keyframe)
+    det = _detector(cv2, features, max_features)
+    grow = int(max(3, round(search_px)))
+    near = cv2.distanceTransform((~kmask).astype(np.uint8), cv2.DIST_L2, 3) <= grow
+    k1, d1 = det.detectAndCompute(img, near.astype(np.uint8) * 255)
+    k2, d2 = det.detectAndCompute(kf_img, kmask.astype(np.uint8) * 255)
+    if d1 is None or d2 is None or len(k1) < 2 or len(k2) < 2:
+        notes.append("generic features: too few features")
+        return (*empty[:4], keyframe)
+    pairs = _match(cv2, d1, d2, features, ratio)
+    if not pairs:
+        return (*empty[:4], keyframe)
+    i1 = np.array([p[0] for p in pairs])
+    i2 = np.array([p[1] for p in pairs])
+    uv = np.array([k1[i].pt for i in i1], float)
+    kuv = np.array([k2[i].pt for i in i2], float)
+    # a match that moves much more than the prior allows is wrong
+    disp = uv - kuv
+    keep = np.hypot(*(disp - np.median(disp, axis=0)).T) <= search_px
+    # depth at the keyframe pixel: the 3 x 3 neighbourhood on the target and within 1 % of its depth
+    h, w = depth.shape
+    iu = np.clip(np.round(kuv[:, 0]).astype(int), 1, w - 2)
+    iv = np.clip(np.round(kuv[:, 1]).astype(int), 1, h - 2)
+    nb = np.stack([depth[iv + dv, iu + du] for dv in (-1, 0, 1) for du in (-1, 0, 1)], axis=1)
+    with np.errstate(invalid="ignore"):
+        ok_depth = np.isfinite(nb).all(axis=1) & ((np.nanmax(nb, axis=1) - np.nanmin(nb, axis=1)) <= 0.01 * nb[:, 4])
+    keep &= ok_depth
+    if not keep.any():
+        return (*empty[:4], keyframe)
+    # bilinear depth at the sub-pixel keyframe position (all four neighbours are on the target)
+    ku = kuv[keep]
+    x0, y0 = np.floor(ku[:, 0]).astype(int), np.floor(ku[:, 1]).astype(int)
+    x0, y0 = np.clip(x0, 0, w - 2), np.clip(y0, 0, h - 2)
+    fx, fy = ku[:, 0] - x0, ku[:, 1] - y0
+    z = (
+        (1 - fx) * (1 - fy) * depth[y0, x0]
+        + fx * (1 - fy) * depth[y0, x0 + 1]
+        + (1 - fx) * fy * depth[y0 + 1, x0]
+        + fx * fy * depth[y0 + 1, x0 + 1]
+    ).astype(np.float64)
+    good = np.isfinite(z) & (z > 0)
+    pts = _backproject(camera, prior, ku[good], z[good])
+    sel = np.flatnonzero(keep)[good]
+    scale = np.array([_octave_scale(k1[i1[j]], features) for j in sel])
+    resp = np.array([k1[i1[j]].response for j in sel], float)
+    return pts, uv[sel], scale, resp, keyframe
+
+
+def _consensus(cv2, camera, pts, uv, threshold_px, seed):
+    """The generic matches' consensus: ``cv2.solvePnPRansac`` (EPnP hypotheses, its fixed-state sampler
+    fed the matches in an order drawn from ``seed``), then Levenberg-Marquardt on the inliers and a
+    re-classification by the refined pose; (pose, inlier indices) or (None, [])."""
+    K, dist, _ = camera.to_opencv()
+    K = np.array(K, dtype=np.float64)
+    dist = np.array(dist, dtype=np.float64).reshape(-1, 1)
+    order = np.random.default_rng([seed, 0x44455443]).permutation(len(pts))
+    P, U = np.ascontiguousarray(pts[order], np.float64), np.ascontiguousarray(uv[order], np.float64)
+    try:
+        ok, rvec, tvec, inl = cv2.solvePnPRansac(
+            P,
+            U,
+            K,
+            dist,
+            iterationsCount=1000,
+            reprojectionError=float(threshold_px),
+            confidence=0.999,
+            flags=cv2.SOLVEPNP_EPNP,
+        )
+    except cv2.error:
+        return None, np.zeros(0, int)
+    if not ok or inl is None or len(inl) < 6:
+        return None, np.zeros(0, int)
+    inl = np.asarray(inl, int).ravel()
+    crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_COUNT, 50, 1e-10)
+    for _ in range(3):
+        rvec, tvec = cv2.solvePnPRefineLM(P[inl], U[inl], K, dist, rvec, tvec, criteria=crit)
+        proj, _ = cv2.projectPoints(P, rvec, tvec, K, dist)
+        new = np.flatnonzero(np.hypot(*(proj.reshape(-1, 2) - U).T) <= threshold_px)
+        if len(new) < 6 or np.array_equal(new, inl):
+            break
+        inl = new
+    pose = Pose.from_matrix(np.asarray(tvec, float).ravel(), cv2.Rodrigues(rvec)[0])
+    return pose, np.sort(order[inl])
+
+
+# ------------------------------------------------------------------------------------------
+
+
+def detect(
+    image,
+    camera: Camera,
+    target,
+    prior_pose: Pose,
+    *,
+    sun=None,
+    generic: bool = True,
+    search_px: float = 60.0,
+    max_features: int = 500,
+    features: str = "orb",
+    window: int = 7,
+    min_snr: float = 4.0,
+    ambiguity_px: float = 2.0,
+    min_ncc: float = 0.5,
+    ratio: float = 0.8,
+    threshold_px: float = 3.0,
+    keyframe=None,
+    seed: int = 0,
+) -> Detections:
+    """Find the target's landmarks and generic features in an image: 2-D–3-D matches with covariances.
+
+    Parameters
+    ----------
+    image : numpy.ndarray of uint8, shape (H, W)
+        The grey-level image (the camera's distorted pixels), e.g. :attr:`hullnav.scene.Frame.image`.
+    camera : Camera
+        The camera (its image size must be the image's).
+    target : hullnav.scene.Target
+        The target (mesh and keypoints).
+    prior_pose : Pose
+        The prior pose of the target in the camera frame (as everywhere in hullnav).
+    sun : array_like, shape (3,), optional
+        Towards the Sun in the camera frame: keypoints the prior puts in shadow are not searched,
+        and the keyframe is lit by it.
+    generic : bool
+        Also match generic features against a keyframe rendered at the prior (needs the
+        ``[render]`` extra; skipped with a note without it).
+    search_px : float
+        How far (px) a landmark or a feature may lie from where the prior puts it.
+    max_features : int
+        Generic features detected per image (ORB's ``nfeatures``).
+    features : {"orb", "akaze", "sift"}
+        The generic feature detector and descriptor.
+    window : int
+        cornerSubPix's half window (px) for landmarks, shrunk near other keypoints (at least 3).
+    min_snr : float
+        Shi–Tomasi threshold: the response (the tensor's smaller eigenvalue, (grey level/px)^2) over
+        sigma_n^2.
+    ambiguity_px : float
+        A second candidate this much farther than the nearest or less makes a landmark ambiguous
+        (rejected).
+    min_ncc : float
+        With a keyframe: the least normalised cross-correlation between the image and keyframe
+        patches of a landmark (-1 disables the test).
+    ratio : float
+        Lowe's ratio for the generic matches.
+    threshold_px : float
+        The outlier threshold (px) of the generic matches' consensus (:func:`hullnav.reject_outliers`).
+    keyframe : hullnav.scene.Frame, optional
+        A keyframe already rendered at ``prior_pose`` (with the same camera and Sun), to reuse.
+    seed : int
+        Seed of the consensus' sampler.
+
+    Returns
+    -------
+    Detections
+
+    Raises
+    ------
+    InvalidInputError
+        A non-uint8, non-2-D or wrongly sized image, a bad camera, pose, target or option.
+    """
+    cv2 = _cv2()
+    from ..scene import visibility
+
+    if not isinstance(camera, Camera):
+        raise InvalidInputError(f"camera must be a hullnav.Camera, got {type(camera).__name__}")
+    if not isinstance(prior_pose, Pose):
+        raise InvalidInputError(f"prior_pose must be a hullnav.Pose, got {type(prior_pose).__name__}")
+    img = _check_image(image, camera)
+    if not isinstance(generic, (bool, np.bool_)):
+        raise InvalidInputError(f"generic must be a bool, got {generic!r}")
+    search_px = _pos(search_px, "search_px", 0.0, 1e5)
+    max_features = _int(max_features, "max_features", 1, 1_000_000)
+    if features not in FEATURES:
+        raise InvalidInputError(f"features must be one of {', '.join(FEATURES)}; got {features!r}")
+    window = _int(window, "window", 3, 64)
+    min_snr = _pos(min_snr, "min_snr", 0.0, 1e9)
+    ambiguity_px = _pos(ambiguity_px, "ambiguity_px", 0.0, 1e5, allow_zero=True)
+    if isinstance(min_ncc, bool) or not isinstance(min_ncc, (int, float)) or not -1.0 <= min_ncc <= 1.0:
+        raise InvalidInputError(f"min_ncc must be a number in [-1, 1], got {min_ncc!r}")
+    ratio = _pos(ratio, "ratio", 0.0, 1.0)
+    threshold_px = _pos(threshold_px, "threshold_px", 0.0, 1e4)
+    seed = _int(seed, "seed", 0, 2**63 - 1)
+    vis = visibility(camera, prior_pose, target, sun)
+    notes: list[str] = []
+    sigma_n = max(estimate_noise(img), 0.5 / math.sqrt(3.0))
+
+    # (b) generic features first: their consensus pose refines the prior for the landmarks
+    g_pts, g_uv, g_scale, g_resp = np.zeros((0, 3)), np.zeros((0, 2)), np.zeros(0), np.zeros(0)
+    refined = None
+    if generic:
+        g_pts, g_uv, g_scale, g_resp, keyframe = _generic(
+            cv2, img, camera, target, prior_pose, sun, features, max_features, ratio, search_px, keyframe, notes
+        )
+        if len(g_pts) >= 8:
+            refined, inl = _consensus(cv2, camera, g_pts, g_uv, threshold_px, seed)
+            if refined is None:
+                notes.append("generic matches: no consensus")
+            g_pts, g_uv, g_scale, g_resp = g_pts[inl], g_uv[inl], g_scale[inl], g_resp[inl]
+        else:
+            notes.append(f"generic matches: {len(g_pts)} (< 8), no refined prior")
+            g_pts, g_uv, g_scale, g_resp = g_pts[:0], g_uv[:0], g_scale[:0], g_resp[:0]
+
+    # (a) landmarks: a first search around the (refined) prior's predictions, a consensus pose of
+    # everything found, then a second, tight search around that pose's predictions
+    kp = np.asarray(target.keypoints, dtype=float)
+    R = _shi_tomasi(cv2, img)
+    cand, cresp = _candidates(cv2, R, min_snr * sigma_n**2, window + 3)
+    kf_img = None if keyframe is None or min_ncc <= -1.0 else np.asarray(keyframe.image)
+    kf_px = np.asarray(project(camera, prior_pose, kp, pixels="opencv").xy, dtype=float)  # the keyframe's keypoints
+    args = (cv2, img, cand, cresp, window, ambiguity_px, min_ncc, kf_img, kf_px)
+    guide = refined if refined is not None else prior_pose
+    vis = visibility(camera, guide, target, sun) if refined is not None else vis
+    searched = np.flatnonzero(vis.detectable)
+    pred = np.asarray(project(camera, guide, kp, pixels="opencv").xy, dtype=float)
+    radius = search_px / 3.0 if refined is not None else search_px
+    if refined is None and len(searched) >= 2 and len(cand):
+        shift, votes = _vote_shift(pred[searched], cand, search_px, 4.0)
+        if votes >= 2:
+            pred = pred + shift
+            radius = min(search_px, 12.0)
+        else:
+            notes.append("landmarks: no image shift agreed by two keypoints")
+    found = _landmarks(*args, pred, searched, radius)
+    n_all = len(found[0]) + len(g_pts)
+    if n_all >= 6:
+        P = np.vstack([kp[found[0]], g_pts])
+        U = np.vstack([found[1], g_uv])
+        pose1, inl = _consensus(cv2, camera, P, U, threshold_px, seed)
+        if pose1 is not None and len(inl) >= 6:
+            vis1 = visibility(camera, pose1, target, sun)
+            searched = np.flatnonzero(vis1.detectable)
+            pred = np.asarray(project(camera, pose1, kp, pixels="opencv").xy, dtype=float)
+            again = _landmarks(*args, pred, searched, max(3.0 * threshold_px, 6.0))
+            # keep the first round's landmarks that the consensus accepted and the second did not find
+            keep1 = np.isin(np.arange(len(found[0])), inl) & ~np.isin(found[0], again[0])
+            found = tuple(np.concatenate([a, f[keep1]]) for a, f in zip(again, found))
+            refined = pose1
+    l_idx, l_uv, l_pred, l_resp, l_win = found
+    l_cov = np.zeros((len(l_uv), 2, 2))
+    ok = np.zeros(len(l_uv), bool)
+    for w in np.unique(l_win):  # the covariance with the window each corner was refined with
+        sel = l_win == w
+        cc = corner_covariance(img, l_uv[sel], window=int(w), noise_sigma=sigma_n, full=True)
+        l_cov[sel], ok[sel] = cc.cov, cc.ok
+    l_idx, l_uv, l_pred, l_resp, l_win, l_cov = (
+        l_idx[ok],
+        l_uv[ok],
+        l_pred[ok],
+        l_resp[ok] / sigma_n**2,
+        l_win[ok],
+        l_cov[ok],
+    )
+    # the generic covariance: (scale sigma_0)^2 I
+    s0 = GENERIC_SIGMA0[features]
+    g_cov = (g_scale * s0)[:, None, None] ** 2 * np.eye(2)
+    g_pred = (
+        np.asarray(project(camera, refined, g_pts, pixels="opencv").xy, dtype=float).reshape(-1, 2)
+        if refined is not None and len(g_pts)
+        else np.full((len(g_pts), 2), np.nan)
+    )
+    n_l = len(l_idx)
+    return Detections(
+        points=np.vstack([kp[np.asarray(l_idx, int)] if n_l else np.zeros((0, 3)), g_pts]),
+        index=np.r_[np.asarray(l_idx, int), -np.ones(len(g_pts), int)],
+        uv=np.vstack([l_uv, g_uv]),
+        cov=np.concatenate([l_cov, g_cov]),
+        response=np.r_[np.asarray(l_resp, float), g_resp],
+        scale=np.r_[np.ones(n_l), g_scale],
+        window=np.r_[l_win, np.zeros(len(g_pts), int)],
+        predicted=np.vstack([np.asarray(l_pred, float).reshape(-1, 2), g_pred]),
+        noise_sigma=float(sigma_n),
+        prior=prior_pose,
+        refined_prior=refined,
+        keyframe=keyframe,
+        searched=searched,
+        notes=tuple(notes),
+    )
