@@ -281,14 +281,13 @@ def render(
         cov = cv2.remap(
             np.ascontiguousarray(zc[..., 1]), m1, m2, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0
         )
-        depth = cv2.remap(
-            np.ascontiguousarray(zc[..., 0]),
-            pm[4],
-            pm[5],
-            cv2.INTER_NEAREST,
-            borderMode=cv2.BORDER_CONSTANT,
-            borderValue=0,
-        )
+        z = np.ascontiguousarray(zc[..., 0])
+        near = cv2.remap(z, pm[4], pm[5], cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+        zsum = cv2.remap(z * zc[..., 1], m1, m2, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
+        lin = zsum / np.where(cov > 0, cov, 1.0)
+        # linear interpolation on a surface (exact for a plane to second order), the nearest sample
+        # across a depth step (where interpolating would invent a surface between two)
+        depth = np.where(np.abs(lin - near) <= 0.01 * near, lin, near)
     mask = cov >= 0.5
     depth = np.where(mask & (depth > 0), depth, np.nan).astype(np.float32)
     mask = mask & np.isfinite(depth)
