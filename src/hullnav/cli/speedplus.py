@@ -51,8 +51,8 @@ def run(args) -> int:
         from ..scene import targets
     except ImportError as exc:
         raise CliError(f"the render extra is not installed ({exc.name}): pip install 'hullnav[render]'") from None
-    if args.target not in targets.names():
-        raise CliError(f"--target: unknown target {args.target!r} (known: {', '.join(targets.names())})")
+    if args.target not in list(targets.TARGETS):
+        raise CliError(f"--target: unknown target {args.target!r} (known: {', '.join(list(targets.TARGETS))})")
     methods = [m.strip() for m in args.methods.split(",") if m.strip()]
     if not methods:
         raise CliError("--methods: no method given")

@@ -162,7 +162,7 @@ def _scene_objects(scene: dict):
     cams = {"speedplus": speedplus_camera}
     if scene["camera"] not in cams:
         raise InvalidInputError(f"scene.camera: unknown camera {scene['camera']!r} (known: {', '.join(cams)})")
-    return cams[scene["camera"]](), targets.by_name(scene["target"])
+    return cams[scene["camera"]](), targets.get(scene["target"])
 
 
 _OBJ_CACHE: dict = {}
