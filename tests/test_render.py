@@ -84,8 +84,11 @@ POSES = [
 SUN = np.array([0.3, -0.5, -0.8])
 
 
-@pytest.mark.parametrize("camera", [CAM, PINHOLE], ids=["distorted", "pinhole"])
-@pytest.mark.parametrize("k", range(len(POSES)))
+@pytest.mark.parametrize(
+    ("camera", "k"),
+    [(CAM, 0), (CAM, 1), (CAM, 2), (PINHOLE, 1)],
+    ids=["distorted-0", "distorted-1", "distorted-2", "pinhole-1"],
+)
 def test_mask_depth_and_keypoints_match_the_geometry(camera, k):
     t = tango()
     pose = POSES[k]

@@ -267,36 +267,73 @@ def render(
         rw, rh, pcx, pcy = w, h, float(camera.cx), float(camera.cy)
     else:
         rw, rh, pcx, pcy = pm[:4]
-    rad, zc = _draw(target, R, t, s, earth, camera, rw, rh, pcx, pcy, ambient, exposure, samples, shadow_map, seed)
+    bg, box, trad, tz, tcov = _draw(
+        target, R, t, s, earth, camera, rw, rh, pcx, pcy, ambient, exposure, samples, shadow_map, seed
+    )
 
     import cv2
 
-    if pm is None:
-        img = rad
-        cov = zc[..., 1]
-        depth = zc[..., 0]
-    else:
-        m1, m2 = pm[6], pm[7]
-        img = cv2.remap(rad, m1, m2, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
-        cov = cv2.remap(
-            np.ascontiguousarray(zc[..., 1]), m1, m2, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0
-        )
-        z = np.ascontiguousarray(zc[..., 0])
-        near = cv2.remap(z, pm[4], pm[5], cv2.INTER_NEAREST, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
-        zsum = cv2.remap(z * zc[..., 1], m1, m2, cv2.INTER_LINEAR, borderMode=cv2.BORDER_CONSTANT, borderValue=0)
-        lin = zsum / np.where(cov > 0, cov, 1.0)
-        # linear interpolation on a surface (exact for a plane to second order), the nearest sample
-        # across a depth step (where interpolating would invent a surface between two)
-        depth = np.where(np.abs(lin - near) <= 0.01 * near, lin, near)
-    mask = cov >= 0.5
-    depth = np.where(mask & (depth > 0), depth, np.nan).astype(np.float32)
-    mask = mask & np.isfinite(depth)
+    border = {"borderMode": cv2.BORDER_CONSTANT, "borderValue": 0}
+    depth = np.full((h, w), np.nan, np.float32)
+    mask = np.zeros((h, w), bool)
+    obox = None
+    if box is not None:
+        x0, y0, x1, y1 = box
+        if bg is not None:  # the target over the Earth (trad is premultiplied by its coverage)
+            bg[y0:y1, x0:x1] = trad + (1.0 - np.clip(tcov, 0.0, 1.0)) * bg[y0:y1, x0:x1]
+        if pm is None:
+            obox = box
+            cov, z = tcov, tz
+            if bg is None:
+                img = np.zeros((h, w), np.float32)
+                img[y0:y1, x0:x1] = trad
+            else:
+                img = bg
+        else:
+            obox = _output_box(camera, box, pcx, pcy, w, h)
+        if pm is not None and obox is not None:
+            ox0, oy0, ox1, oy1 = obox
+            sl = (slice(oy0, oy1), slice(ox0, ox1))
+            m1 = pm[6][sl] - np.array([x0, y0], np.int16)  # fixed-point maps into the box crop
+            m2 = pm[7][sl]
+            mx, my = pm[4][sl] - np.float32(x0), pm[5][sl] - np.float32(y0)
+            cov = cv2.remap(tcov, m1, m2, cv2.INTER_LINEAR, **border)
+            near = cv2.remap(tz, mx, my, cv2.INTER_NEAREST, **border)
+            zsum = cv2.remap(tz * tcov, m1, m2, cv2.INTER_LINEAR, **border)
+            lin = zsum / np.where(cov > 0, cov, 1.0)
+            # linear interpolation on a surface (exact for a plane to second order), the nearest
+            # sample across a depth step (where interpolating would invent a surface between two)
+            z = np.where(np.abs(lin - near) <= 0.01 * near, lin, near)
+            if bg is None:
+                img = np.zeros((h, w), np.float32)
+                img[sl] = cv2.remap(trad, m1, m2, cv2.INTER_LINEAR, **border)
+        if obox is not None:
+            ox0, oy0, ox1, oy1 = obox
+            m = (cov >= 0.5) & (z > 0)
+            mask[oy0:oy1, ox0:ox1] = m
+            depth[oy0:oy1, ox0:ox1] = np.where(m, z, np.nan)
+    if bg is not None and pm is not None:
+        img = cv2.remap(bg, pm[6], pm[7], cv2.INTER_LINEAR, **border)
+    elif bg is not None:
+        img = bg
+    elif obox is None:
+        img = np.zeros((h, w), np.float32)
     if blur_sigma > 0:
-        img = cv2.GaussianBlur(img, (0, 0), blur_sigma, borderType=cv2.BORDER_REPLICATE)
+        if bg is not None:
+            img = cv2.GaussianBlur(img, (0, 0), blur_sigma, borderType=cv2.BORDER_REPLICATE)
+        elif obox is not None:  # black elsewhere: blur the target's box and a 4-sigma margin
+            r = int(np.ceil(4 * blur_sigma)) + 1
+            ox0, oy0, ox1, oy1 = obox
+            ex = (slice(max(oy0 - r, 0), min(oy1 + r, h)), slice(max(ox0 - r, 0), min(ox1 + r, w)))
+            img[ex] = cv2.GaussianBlur(img[ex], (0, 0), blur_sigma, borderType=cv2.BORDER_REPLICATE)
     if noise_sigma > 0:
-        rng = np.random.default_rng(seed)
-        img = img + noise_sigma * rng.standard_normal(img.shape, dtype=np.float32)
-    image = np.clip(np.rint(img), 0, 255).astype(np.uint8)
+        noise = np.random.default_rng(seed).standard_normal((h, w), dtype=np.float32)
+        noise *= np.float32(noise_sigma)
+        noise += img
+        img = noise
+    np.clip(img, 0.0, 255.0, out=img)
+    img += np.float32(0.5)  # round half up (img >= 0)
+    image = img.astype(np.uint8)
     lit = vis.lit if vis.lit is not None else np.zeros(len(vis), bool)
     return Frame(
         image=image,
@@ -311,6 +348,32 @@ def render(
         visibility=vis,
         seed=int(seed),
     )
+
+
+def _output_box(camera, box, pcx, pcy, w, h):
+    """The output (distorted) pixel box covering a box of the pinhole render, or None."""
+    x0, y0, x1, y1 = box
+    n = 16
+    us = np.linspace(x0 - 1.0, x1, n)
+    vs = np.linspace(y0 - 1.0, y1, n)
+    edge = np.concatenate(
+        [
+            np.stack([us, np.full(n, y0 - 1.0)], 1),
+            np.stack([us, np.full(n, float(y1))], 1),
+            np.stack([np.full(n, x0 - 1.0), vs], 1),
+            np.stack([np.full(n, float(x1)), vs], 1),
+        ]
+    )
+    xn = np.ascontiguousarray(np.stack([(edge[:, 0] - pcx) / camera.fx, (edge[:, 1] - pcy) / camera.fy], 1))
+    px = np.asarray(camera.distort_points(xn)) + np.array([camera.cx, camera.cy])
+    if not np.isfinite(px).all():
+        return 0, 0, w, h
+    ox0, oy0 = (int(np.floor(px[:, 0].min())) - 3, int(np.floor(px[:, 1].min())) - 3)
+    ox1, oy1 = (int(np.ceil(px[:, 0].max())) + 4, int(np.ceil(px[:, 1].max())) + 4)
+    ox0, oy0, ox1, oy1 = max(ox0, 0), max(oy0, 0), min(ox1, w), min(oy1, h)
+    if ox1 <= ox0 or oy1 <= oy0:
+        return None
+    return ox0, oy0, ox1, oy1
 
 
 def _light_matrix(s_t: np.ndarray, radius: float) -> np.ndarray:
@@ -387,20 +450,16 @@ def _draw_earth(r, earth, camera, s, gain, rw, rh, pcx, pcy, seed) -> np.ndarray
 
 
 def _draw(target, R, t, s, earth, camera, rw, rh, pcx, pcy, ambient, exposure, samples, shadow_size, seed):
-    """Radiance (rh, rw) and (z, coverage) (rh, rw, 2) of the pinhole render."""
+    """The pinhole render: Earth background (rh, rw) or None, the target's box (x0, y0, x1, y1) or None,
+    and in that box the target's radiance (premultiplied by coverage), camera z and coverage."""
     r = context()
     ctx = r.ctx
     gain = 255.0 * exposure
     fx, fy = float(camera.fx), float(camera.fy)
-    radiance = (
-        _draw_earth(r, earth, camera, s, gain, rw, rh, pcx, pcy, seed)
-        if earth is not None
-        else np.zeros((rh, rw), np.float32)
-    )
-    zc = np.zeros((rh, rw, 2), np.float32)
+    bg = _draw_earth(r, earth, camera, s, gain, rw, rh, pcx, pcy, seed) if earth is not None else None
     box = _target_box(target, R, t, fx, fy, pcx, pcy, rw, rh)
     if box is None:
-        return radiance, zc
+        return bg, None, None, None, None
     x0, y0, x1, y1 = box
     bw, bh = x1 - x0, y1 - y0
     # framebuffers come in sizes rounded up to 128 px (reused across frames); draw into the corner
@@ -456,10 +515,6 @@ def _draw(target, R, t, s, earth, camera, rw, rh, pcx, pcy, ambient, exposure, s
     tzc = np.frombuffer(rs.read(viewport=vp, attachment=1, components=2, dtype="f4"), dtype=np.float32).reshape(
         bh, bw, 2
     )
-    cov = tzc[..., 1]
-    z = np.where(cov > 0, tzc[..., 0] / np.where(cov > 0, cov, 1.0), 0.0)
-    bg = radiance[y0:y1, x0:x1]
-    radiance[y0:y1, x0:x1] = trad + (1.0 - np.clip(cov, 0.0, 1.0)) * bg
-    zc[y0:y1, x0:x1, 0] = z
-    zc[y0:y1, x0:x1, 1] = cov
-    return radiance, zc
+    cov = np.ascontiguousarray(tzc[..., 1])
+    z = np.where(cov > 0, tzc[..., 0] / np.where(cov > 0, cov, 1.0), 0.0).astype(np.float32)
+    return bg, box, trad.copy(), z, cov
