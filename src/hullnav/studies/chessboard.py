@@ -355,12 +355,14 @@ def corner_class() -> np.ndarray:
 
 class Model:
     """A noise model of one view: the estimator's 2 x 2 weights ``W`` (m, 2, 2) and the full
-    2m x 2m covariance ``S`` the prediction uses (pixel noise, correlations, calibration)."""
+    2m x 2m covariance ``S`` the prediction uses (pixel noise, correlations, calibration).
+    ``consistent``: S is the block-diagonal of the weights' inverses (then A_S S A_S^T = G_S)."""
 
-    def __init__(self, blocks: np.ndarray, S: np.ndarray):
+    def __init__(self, blocks: np.ndarray, S: np.ndarray | None = None):
         self.blocks = blocks
         self.W = np.linalg.inv(blocks)
-        self.S = S
+        self.consistent = S is None
+        self.S = block_matrix(blocks) if S is None else S
 
 
 def block_matrix(blocks: np.ndarray) -> np.ndarray:
@@ -415,14 +417,19 @@ def _pair_terms(H: np.ndarray, model: Model) -> tuple[np.ndarray, np.ndarray]:
 
 
 def subset_pcov_trace(info: np.ndarray, P: np.ndarray, subsets: np.ndarray) -> np.ndarray:
-    """trace of the position block of A_S S A_S^T for a batch of subsets (B, k)."""
+    """trace of the position block of A_S S A_S^T for a batch of subsets (B, k); P None: the
+    model is consistent and the trace is that of G_S."""
     N = info[subsets].sum(axis=1)
-    M = P[subsets[:, :, None], subsets[:, None, :]].sum(axis=(1, 2))
-    ok = np.linalg.cond(N) < 1e12
+    dn = 1.0 / np.sqrt(np.einsum("bii->bi", N))
+    ok = np.linalg.det(N * dn[:, :, None] * dn[:, None, :]) > 1e-14  # not collinear/degenerate
     out = np.full(len(subsets), np.inf)
     if ok.any():
         G = np.linalg.inv(N[ok])
-        C = G @ M[ok] @ G
+        if P is None:  # a consistent model: A_S S A_S^T = G_S
+            out[ok] = np.trace(G[:, :3, :3], axis1=1, axis2=2)
+            return out
+        M = P[subsets[ok][:, :, None], subsets[ok][:, None, :]].sum(axis=(1, 2))
+        C = G @ M @ G
         out[ok] = np.trace(C[:, :3, :3], axis1=1, axis2=2)
     return out
 
@@ -430,7 +437,11 @@ def subset_pcov_trace(info: np.ndarray, P: np.ndarray, subsets: np.ndarray) -> n
 def select_optimal(H: np.ndarray, model: Model, k: int, starts) -> np.ndarray:
     """The k-subset with the smallest predicted position variance under the model: best-improvement
     exchange (swap one member for one non-member) from each start, the best result."""
-    info, P = _pair_terms(H, model)
+    if model.consistent:
+        info = np.einsum("kai,kab,kbj->kij", H, model.W, H)
+        P = None
+    else:
+        info, P = _pair_terms(H, model)
     m = len(H)
     best, best_f = None, np.inf
     for s0 in starts:
@@ -506,11 +517,11 @@ def view_models(prep: dict, v: int, field: dict | None, tensor: np.ndarray | Non
     Jc = f["Jc"].reshape(2 * m, -1)
     Sc = prep["loo"][v]["cov_intrinsics"]
     cal = Jc @ Sc @ Jc.T
-    out = {"scalar": Model(np.tile(np.eye(2) * s * s, (m, 1, 1)), np.eye(2 * m) * s * s)}
+    out = {"scalar": Model(np.tile(np.eye(2) * s * s, (m, 1, 1)))}
     if tensor is not None:
-        out["point_cov"] = Model(tensor, block_matrix(tensor))
+        out["point_cov"] = Model(tensor)
         lam = s * s / np.mean(np.trace(tensor, axis1=1, axis2=2) / 2)
-        out["point_cov_scaled"] = Model(tensor * lam, block_matrix(tensor * lam))
+        out["point_cov_scaled"] = Model(tensor * lam)
         out["point_cov_scaled+calib"] = Model(tensor * lam, block_matrix(tensor * lam) + cal)
     out["scalar+calib"] = Model(out["scalar"].blocks, out["scalar"].S + cal)
     if field is not None:
@@ -646,8 +657,8 @@ def run(
     )
     out["sigma_px"] = [f["sigma_px"] for f in fits]
     # detection noise predicted from the image and measured by re-detection
-    noise = [image_noise(g) for g in prep["grays"]]
     need = detection or any(m.startswith("point_cov") for m in models)
+    noise = [image_noise(g) if need else None for g in prep["grays"]]
     tensors = [corner_covariance(g, d, window=SUBPIX_WIN) if need else None for g, d in zip(prep["grays"], dets)]
     det = (
         {}
@@ -740,13 +751,11 @@ def run(
             s = bfits[v]["sigma_px"]
             bm = {}
             if "board" in models:
-                bm["board"] = Model(np.tile(np.eye(2) * s * s, (len(board), 1, 1)), np.eye(2 * len(board)) * s * s)
+                bm["board"] = Model(np.tile(np.eye(2) * s * s, (len(board), 1, 1)))
             if "board+field" in models:
                 b, S = field_covariance(s, field_params(BZ[fold != fold[v]]))
                 bm["board+field"] = Model(b, S)
-            bm_scalar = {
-                "scalar": Model(np.tile(np.eye(2) * s * s, (len(board), 1, 1)), np.eye(2 * len(board)) * s * s)
-            }
+            bm_scalar = {"scalar": Model(np.tile(np.eye(2) * s * s, (len(board), 1, 1)))}
             brow = score_view(bprep, v, {**bm_scalar, **bm}, ks, draws, seed)
             row.update({k: brow[k] for k in bm})
         per_view.append(row)
