@@ -77,6 +77,8 @@ class Detections:
     window : numpy.ndarray of int, shape (n,)
         Landmarks: cornerSubPix's half window used (and given to :func:`hullnav.corner_covariance`);
         0 for generic features.
+    bias : numpy.ndarray, shape (n, 2)
+        The model offset subtracted from each landmark (``correct_bias``), px; 0 for generic features.
     refined_prior : Pose or None
         The pose fitted to the generic matches (None without generic features or too few).
     keyframe : object or None
@@ -97,6 +99,7 @@ class Detections:
     noise_sigma: float
     prior: Pose
     window: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
+    bias: np.ndarray = field(default_factory=lambda: np.zeros((0, 2)))
     refined_prior: Pose | None = None
     keyframe: object = None
     searched: np.ndarray = field(default_factory=lambda: np.zeros(0, int))
@@ -271,6 +274,29 @@ def _landmarks(cv2, img, cand, cresp, window, ambiguity_px, min_ncc, kf_img, kf_
     )
 
 
+def _model_offsets(cv2, kf_img, uv, pred, kf_px, wins):
+    """Where the detector puts each landmark on the model, relative to the keypoint: the image corner
+    mapped into the keyframe (by the prediction's displacement: keyframe keypoint - prediction),
+    refined there by cornerSubPix with the same window; offset = that corner - the keyframe's exact
+    keypoint.  (offsets (n, 2), ok (n,)): not ok where the keyframe's refinement wanders > 1.5 px."""
+    crit = (cv2.TERM_CRITERIA_EPS + cv2.TERM_CRITERIA_MAX_ITER, 50, 1e-4)
+    h, w = kf_img.shape
+    off = np.zeros((len(uv), 2))
+    ok = np.zeros(len(uv), bool)
+    for i, (q, p, kk, win) in enumerate(zip(uv, pred, kf_px, wins)):
+        start = q + (kk - p)
+        if not (
+            np.all(np.isfinite(start)) and win + 2 <= start[0] <= w - 3 - win and win + 2 <= start[1] <= h - 3 - win
+        ):
+            continue
+        s0 = start.astype(np.float32).reshape(1, 1, 2)
+        qk = cv2.cornerSubPix(kf_img, s0, (int(win), int(win)), (-1, -1), crit).reshape(2).astype(np.float64)
+        if np.all(np.isfinite(qk)) and np.hypot(*(qk - start)) <= 1.5:
+            off[i] = qk - kk
+            ok[i] = True
+    return off, ok
+
+
 # ------------------------------------------------------------------------------------------
 # generic features
 
@@ -324,13 +350,8 @@ def _generic(cv2, img, camera, target, prior, sun, features, max_features, ratio
     """Generic 2-D-3-D matches against a keyframe rendered at the prior: (points, uv, scale, response, keyframe)."""
     empty = (np.zeros((0, 3)), np.zeros((0, 2)), np.zeros(0), np.zeros(0), keyframe)
     if keyframe is None:
-        from ..scene import RenderUnavailableError, render
-
-        try:
-            keyframe = render(camera, prior, target, sun, noise_sigma=0.0, blur_sigma=0.6)
-        except RenderUnavailableError as exc:
-            notes.append(f"generic features skipped: no renderer ({exc})")
-            return empty
+        notes.append("generic features skipped: no keyframe")
+        return empty
     kf_img, depth, kmask = np.asarray(keyframe.image), np.asarray(keyframe.depth), np.asarray(keyframe.mask)
     if not kmask.any():
         notes.append("generic features skipped: the target is not in the keyframe")
@@ -439,6 +460,7 @@ def detect(
     min_ncc: float = 0.5,
     ratio: float = 0.8,
     threshold_px: float = 3.0,
+    correct_bias: bool = True,
     keyframe=None,
     seed: int = 0,
 ) -> Detections:
@@ -458,8 +480,10 @@ def detect(
         Towards the Sun in the camera frame: keypoints the prior puts in shadow are not searched,
         and the keyframe is lit by it.
     generic : bool
-        Also match generic features against a keyframe rendered at the prior (needs the
-        ``[render]`` extra; skipped with a note without it).
+        Also match generic features against the keyframe.  The keyframe (rendered at the prior
+        without noise, needs the ``[render]`` extra; skipped with a note without it) is rendered
+        when ``generic``, ``correct_bias`` or the ``min_ncc`` test needs it; with all three off
+        nothing is rendered.
     search_px : float
         How far (px) a landmark or a feature may lie from where the prior puts it.
     max_features : int
@@ -481,6 +505,11 @@ def detect(
         Lowe's ratio for the generic matches.
     threshold_px : float
         The outlier threshold (px) of the generic matches' consensus (:func:`hullnav.reject_outliers`).
+    correct_bias : bool
+        With a keyframe: subtract from each landmark the offset the same corner refinement shows on
+        the keyframe between the corner it finds and the exact keypoint (a thin panel's other corner,
+        an antenna's tip too thin to see, the blur's bias); a landmark without a stable counterpart in
+        the keyframe is dropped.
     keyframe : hullnav.scene.Frame, optional
         A keyframe already rendered at ``prior_pose`` (with the same camera and Sun), to reuse.
     seed : int
@@ -503,8 +532,9 @@ def detect(
     if not isinstance(prior_pose, Pose):
         raise InvalidInputError(f"prior_pose must be a hullnav.Pose, got {type(prior_pose).__name__}")
     img = _check_image(image, camera)
-    if not isinstance(generic, (bool, np.bool_)):
-        raise InvalidInputError(f"generic must be a bool, got {generic!r}")
+    for name, v in (("generic", generic), ("correct_bias", correct_bias)):
+        if not isinstance(v, (bool, np.bool_)):
+            raise InvalidInputError(f"{name} must be a bool, got {v!r}")
     search_px = _pos(search_px, "search_px", 0.0, 1e5)
     max_features = _int(max_features, "max_features", 1, 1_000_000)
     if features not in FEATURES:
@@ -524,6 +554,13 @@ def detect(
     # (b) generic features first: their consensus pose refines the prior for the landmarks
     g_pts, g_uv, g_scale, g_resp = np.zeros((0, 3)), np.zeros((0, 2)), np.zeros(0), np.zeros(0)
     refined = None
+    if keyframe is None and (generic or correct_bias or min_ncc > -1.0):
+        from ..scene import RenderUnavailableError, render
+
+        try:
+            keyframe = render(camera, prior_pose, target, sun, noise_sigma=0.0, blur_sigma=0.6)
+        except RenderUnavailableError as exc:
+            notes.append(f"no keyframe: no renderer ({exc})")
     if generic:
         g_pts, g_uv, g_scale, g_resp, keyframe = _generic(
             cv2, img, camera, target, prior_pose, sun, features, max_features, ratio, search_px, keyframe, notes
@@ -574,18 +611,23 @@ def detect(
             refined = pose1
     l_idx, l_uv, l_pred, l_resp, l_win = found
     l_cov = np.zeros((len(l_uv), 2, 2))
-    ok = np.zeros(len(l_uv), bool)
+    ok = np.ones(len(l_uv), bool)
+    l_bias = np.zeros((len(l_uv), 2))
+    if correct_bias and keyframe is not None and len(l_uv):
+        l_bias, ok = _model_offsets(cv2, np.asarray(keyframe.image), l_uv, l_pred, kf_px[l_idx], l_win)
     for w in np.unique(l_win):  # the covariance with the window each corner was refined with
         sel = l_win == w
         cc = corner_covariance(img, l_uv[sel], window=int(w), noise_sigma=sigma_n, full=True)
-        l_cov[sel], ok[sel] = cc.cov, cc.ok
-    l_idx, l_uv, l_pred, l_resp, l_win, l_cov = (
+        l_cov[sel], ok[sel] = cc.cov, ok[sel] & cc.ok
+    l_uv = l_uv - l_bias  # the detector's offset from the keypoint, as seen on the model (0 without)
+    l_idx, l_uv, l_pred, l_resp, l_win, l_cov, l_bias = (
         l_idx[ok],
         l_uv[ok],
         l_pred[ok],
         l_resp[ok] / sigma_n**2,
         l_win[ok],
         l_cov[ok],
+        l_bias[ok],
     )
     # the generic covariance: (scale sigma_0)^2 I
     s0 = GENERIC_SIGMA0[features]
@@ -604,6 +646,7 @@ def detect(
         response=np.r_[np.asarray(l_resp, float), g_resp],
         scale=np.r_[np.ones(n_l), g_scale],
         window=np.r_[l_win, np.zeros(len(g_pts), int)],
+        bias=np.vstack([l_bias, np.zeros((len(g_pts), 2))]),
         predicted=np.vstack([np.asarray(l_pred, float).reshape(-1, 2), g_pred]),
         noise_sigma=float(sigma_n),
         prior=prior_pose,

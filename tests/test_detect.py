@@ -1,0 +1,210 @@
+"""hullnav.image.detect.detect (issue #23): the keypoint front-end on rendered frames with exact truth.
+
+Small SPEED+-like cameras (480 x 300, the SPEED+ field of view and distortion), the Tango target,
+priors perturbed by a few cm and about 2 deg: landmarks within ~1 px of ``frame.keypoints_px`` with the
+right index, generic features whose 3-D points lie on the model's surface and reproject with the true
+pose, a grossly wrong prior giving fewer detections and not wrong ones, the landmark-only path (no
+keyframe), hostile input.  Measured accuracy on full-size frames is in docs/detect.md.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+pytest.importorskip("trimesh", reason="hullnav.scene needs trimesh (pip install 'hullnav[render]')")
+pytest.importorskip("moderngl", reason="rendering needs moderngl (pip install 'hullnav[render]')")
+cv2 = pytest.importorskip("cv2", reason="the front-end needs opencv-python-headless (pip install 'hullnav[render]')")
+
+import hullnav  # noqa: E402
+from hullnav import InvalidInputError  # noqa: E402
+from hullnav.image.detect import Detections, detect  # noqa: E402
+from hullnav.scene import RenderUnavailableError, render, speedplus_camera, tango  # noqa: E402
+
+CAM = speedplus_camera(scale=0.25)  # 480 x 300
+SUN = np.array([0.4, -0.5, -0.75]) / np.linalg.norm([0.4, -0.5, -0.75])
+# (range m, Euler angles deg): views where the Tango model shows several lit corners
+VIEWS = [(3.5, (20, 30, 10)), (4.0, (-40, 10, 60)), (4.5, (70, 50, -20))]
+
+
+def rotvec(v):
+    v = np.asarray(v, float)
+    th = np.linalg.norm(v)
+    if th == 0:
+        return np.eye(3)
+    k = v / th
+    K = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+    return np.eye(3) + np.sin(th) * K + (1 - np.cos(th)) * K @ K
+
+
+def perturbed(pose, dt, dr_deg):
+    return hullnav.Pose.from_matrix(
+        np.asarray(pose.position) + dt, rotvec(np.radians(dr_deg)) @ np.asarray(pose.rotation)
+    )
+
+
+@pytest.fixture(scope="module")
+def target():
+    return tango()
+
+
+@pytest.fixture(scope="module")
+def frames(target):
+    out = []
+    try:
+        for i, (r, ang) in enumerate(VIEWS):
+            pose = hullnav.Pose.from_euler([0.05, -0.03, r], ang, degrees=True)
+            fr = render(CAM, pose, target, SUN, noise_sigma=2.0, blur_sigma=0.6, seed=i)
+            prior = perturbed(pose, [0.03, -0.02, 0.04], [1.5, -1.0, 2.0])
+            out.append((fr, prior, detect(fr.image, CAM, target, prior, sun=SUN, seed=i)))
+    except RenderUnavailableError as exc:
+        pytest.skip(f"no headless OpenGL context (EGL/Mesa: apt-get install libegl1 libgl1-mesa-dri): {exc}")
+    return out
+
+
+def landmark_errors(fr, det):
+    L = det.index >= 0
+    return np.hypot(*(det.uv[L] - fr.keypoints_px[det.index[L]]).T)
+
+
+def test_detections_are_consistent(frames):
+    for _, _, det in frames:
+        assert isinstance(det, Detections)
+        n = len(det)
+        assert det.points.shape == (n, 3) and det.uv.shape == (n, 2) and det.cov.shape == (n, 2, 2)
+        assert det.index.shape == det.response.shape == det.scale.shape == det.window.shape == (n,)
+        assert np.all(np.linalg.eigvalsh(det.cov) > 0)  # SPD, every detection
+        np.testing.assert_allclose(det.cov, np.swapaxes(det.cov, 1, 2))
+        L = det.landmarks
+        np.testing.assert_array_equal(det.points[L], fr_target_points(det))
+        assert len(set(det.index[L].tolist())) == L.sum()  # one detection per keypoint
+        assert set(det.index[L].tolist()) <= set(det.searched.tolist())
+        assert det.noise_sigma == pytest.approx(2.0, rel=0.25)
+        assert "Detections(" in repr(det)
+
+
+def fr_target_points(det):
+    return tango().keypoints[det.index[det.landmarks]]
+
+
+def test_landmarks_within_a_pixel_with_the_right_index(frames):
+    errs = np.concatenate([landmark_errors(fr, det) for fr, _, det in frames])
+    assert len(errs) >= 12, len(errs)  # 19 of 26 visible and lit keypoints found (measured)
+    assert np.median(errs) < 0.4, errs  # measured median 0.15 px
+    assert np.mean(errs < 1.0) >= 0.85 and errs.max() < 3.0, errs
+    for fr, _, det in frames:  # only keypoints the truth says are visible
+        assert np.all(fr.visible[det.index[det.landmarks]])
+
+
+def test_generic_points_lie_on_the_surface_and_reproject(frames, target):
+    n = 0
+    for fr, _, det in frames:
+        G = ~det.landmarks
+        if not G.any():
+            continue
+        n += int(G.sum())
+        # back-projected through the keyframe's depth: on the model's surface
+        _, dist, _ = target.mesh.nearest.on_surface(det.points[G])
+        assert np.percentile(dist, 90) < 0.01, np.sort(dist)[-5:]  # metres
+        # and where the true pose puts them
+        d = det.uv[G] - hullnav.project(CAM, fr.pose, det.points[G], pixels="opencv").xy
+        e = np.hypot(*d.T)
+        assert np.median(e) < 2.0 and e.max() < 9.0, np.sort(e)
+        # within their covariance ((scale sigma_0)^2 I): the whitened error inside chi2_2's 99.9 %
+        m2 = np.einsum("ni,nij,nj->n", d, np.linalg.inv(det.cov[G]), d)
+        assert np.mean(m2 < 13.8) >= 0.85, np.sort(m2)  # measured 0.88-1.0 per frame
+        np.testing.assert_array_equal(det.window[G], 0)
+        assert np.all(det.scale[G] >= 1.0)
+    assert n >= 20, n
+
+
+def test_wrong_prior_gives_fewer_detections_not_wrong_ones(frames, target):
+    fr, _, good = frames[0]
+    for dt, dr in (
+        ([0.0, 0.0, 0.0], [0.0, 0.0, 35.0]),
+        ([0.4, -0.3, 0.0], [0.0, 0.0, 0.0]),
+        ([0.0, 0.0, 0.0], [30, -25, 0]),
+    ):
+        bad = perturbed(fr.pose, dt, dr)
+        det = detect(fr.image, CAM, target, bad, sun=SUN)
+        e = landmark_errors(fr, det)
+        assert np.all(e < 3.0), (dt, dr, e)  # no wrong landmark
+        assert det.landmarks.sum() <= good.landmarks.sum()
+        G = ~det.landmarks
+        if G.any():
+            eg = np.hypot(*(det.uv[G] - hullnav.project(CAM, fr.pose, det.points[G], pixels="opencv").xy).T)
+            assert np.mean(eg < 5.0) >= 0.9, np.sort(eg)
+
+
+def test_landmarks_with_and_without_a_keyframe(frames, target):
+    fr, prior, full = frames[1]
+    # no generic features, the keyframe still corrects the landmarks
+    det = detect(fr.image, CAM, target, prior, sun=SUN, generic=False)
+    assert det.keyframe is not None and np.all(det.landmarks)  # refined_prior: the landmarks' own consensus
+    e = landmark_errors(fr, det)
+    assert len(e) >= 3 and np.all(e < 3.0), e
+    # nothing rendered: the corners the detector sees, not the keypoints; a thin antenna's tip is
+    # found where it becomes visible (measured up to ~7 px short of the keypoint), the body's corners
+    # within a few pixels
+    bare = detect(fr.image, CAM, target, prior, sun=SUN, generic=False, correct_bias=False, min_ncc=-1.0)
+    assert bare.keyframe is None
+    np.testing.assert_array_equal(bare.bias, 0.0)
+    e = landmark_errors(fr, bare)
+    body = bare.index < 8
+    assert body.sum() >= 3 and np.all(e[body] < 3.0), e
+    assert len(bare) >= len(det)
+
+
+def test_deterministic(frames, target):
+    fr, prior, det = frames[2]
+    again = detect(fr.image, CAM, target, prior, sun=SUN, seed=2)
+    np.testing.assert_array_equal(again.uv, det.uv)
+    np.testing.assert_array_equal(again.index, det.index)
+
+
+@pytest.mark.parametrize(
+    ("image", "kw", "match"),
+    [
+        (np.zeros((0, 0), np.uint8), {}, "camera's image"),
+        (np.zeros((300, 480), np.float32), {}, "uint8"),
+        (np.zeros((300, 480, 3), np.uint8), {}, "2-D"),
+        (np.zeros((200, 320), np.uint8), {}, "camera's image"),
+        ("image", {}, "numpy array"),
+        (np.zeros((300, 480), np.uint8), {"search_px": -1.0}, "search_px"),
+        (np.zeros((300, 480), np.uint8), {"search_px": np.nan}, "search_px"),
+        (np.zeros((300, 480), np.uint8), {"features": "surf"}, "features"),
+        (np.zeros((300, 480), np.uint8), {"max_features": 0}, "max_features"),
+        (np.zeros((300, 480), np.uint8), {"window": 1}, "window"),
+        (np.zeros((300, 480), np.uint8), {"generic": "yes"}, "generic"),
+        (np.zeros((300, 480), np.uint8), {"min_ncc": 2.0}, "min_ncc"),
+        (np.zeros((300, 480), np.uint8), {"ratio": 1.5}, "ratio"),
+        (np.zeros((300, 480), np.uint8), {"seed": -1}, "seed"),
+        (np.zeros((300, 480), np.uint8), {"sun": [0.0, 0.0, 0.0]}, "[Ss]un"),
+    ],
+)
+def test_hostile_input(target, image, kw, match):
+    prior = hullnav.Pose.from_euler([0.0, 0.0, 4.0], [20, 30, 10], degrees=True)
+    with pytest.raises(InvalidInputError, match=match):
+        detect(image, CAM, target, prior, **kw)
+
+
+def test_hostile_camera_pose_target(target):
+    img = np.zeros((300, 480), np.uint8)
+    prior = hullnav.Pose.from_euler([0.0, 0.0, 4.0], [20, 30, 10], degrees=True)
+    with pytest.raises(InvalidInputError, match="camera"):
+        detect(img, "cam", target, prior)
+    with pytest.raises(InvalidInputError, match="prior_pose"):
+        detect(img, CAM, target, np.eye(4))
+    with pytest.raises(InvalidInputError, match="target"):
+        detect(img, CAM, "tango", prior)
+
+
+def test_blank_image_gives_no_detections(target):
+    prior = hullnav.Pose.from_euler([0.0, 0.0, 4.0], [20, 30, 10], degrees=True)
+    rng = np.random.default_rng(0)
+    img = np.clip(rng.normal(20, 2, (300, 480)), 0, 255).astype(np.uint8)
+    try:
+        det = detect(img, CAM, target, prior, sun=SUN)
+    except RenderUnavailableError as exc:
+        pytest.skip(f"no headless OpenGL context: {exc}")
+    assert len(det) <= 2  # pure noise: no corner survives the tests (a chance ORB match at most)
