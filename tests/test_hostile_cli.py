@@ -508,3 +508,389 @@ def test_second_writer_refused_within_1s_while_another_process_writes(tmp_path, 
         status = db.execute("SELECT status FROM runs").fetchall()
     assert len(keys) == len(set(keys)) == 40
     assert status == [("complete",)]
+
+
+# ---- every number of every command, checked at parse time (issue #22) ----------------------------
+# Each case: exit 2, one line on stderr naming the option, no traceback, nothing written to --out, and
+# nothing run (the engines below are replaced by a trap).  "{pts}" is POINTS.csv, "{out}" the --out
+# folder, "{cam}" a camera file, "{toml:NAME}" a campaign file from TOMLS.
+
+TOMLS = {
+    "good": GOOD_TOML,
+    "nul": GOOD_TOML.replace("[[grid]]", '[[grid]]\nname = "a\\u0000b"'),
+    "esc": GOOD_TOML.replace("[[grid]]", '[[grid]]\nname = "a\\u001b[2Jb"'),
+    "newline": GOOD_TOML.replace("[[grid]]", '[[grid]]\nname = "a\\nb"'),
+    "slash": GOOD_TOML.replace("[[grid]]", '[[grid]]\nname = "../../x"'),
+    "name-nul": GOOD_TOML.replace('name = "h"', 'name = "h\\u0000"'),
+    "bf-1e300": GOOD_TOML.replace('method = "hull"', 'method = "brute-force"\ntime_limit = 1e300\nk = 6'),
+    "bf-size": GOOD_TOML.replace('method = "hull"', 'method = "brute-force"\nk = 20').replace("[6]", "[40]"),
+    "maxarea-100k": GOOD_TOML.replace('method = "hull"', 'method = "max-area"').replace("[6]", "[100000]"),
+}
+
+S = ["--frames", "3", "--trials", "1", "--points", "10", "--quiet"]  # a small kinematic approach
+B = ["--engine", "basilisk", "--quick", "--quiet"]  # the Basilisk approach
+V = ["--trials", "2", "--sweep-trials", "1", "--quiet", "--workers", "1"]  # a small validation
+
+
+def _camera_file(tmp_path):
+    p = tmp_path / "cam.json"
+    p.write_text(
+        '{"camera_matrix": [[500, 0, 320], [0, 500, 240], [0, 0, 1]], "distortion_coefficients": [0, 0, 0, 0, 0], '
+        '"image_width": 640, "image_height": 480}'
+    )
+    return p
+
+
+def _dop_select(option, value, fragment=None):
+    return [(c, [c, "{pts}", option, value], fragment or option) for c in ("dop", "select")]
+
+
+NUMBER_CASES = [
+    # dop / select: the camera, the pose, the noise (values the engine refused without naming the option, or took)
+    *_dop_select("--sigma-px", "1e300"),
+    *_dop_select("--sigma-px", "1e-300"),
+    *_dop_select("--sigma-px", "nan"),
+    *_dop_select("--sigma-px", "-inf"),
+    *_dop_select("--focal-mm", "1e300"),
+    *_dop_select("--focal-mm", "1e-300"),
+    *_dop_select("--focal-mm", "inf"),
+    *_dop_select("--pixel-um", "1e300"),
+    *_dop_select("--pixel-um", "1e-300"),
+    *_dop_select("--width", "2147483647"),
+    *_dop_select("--height", "2147483647"),
+    *_dop_select("--width", "0"),
+    *_dop_select("--position", "0,0,1e300"),
+    *_dop_select("--position", "1e300,0,10"),
+    *_dop_select("--position", "0,0,nan"),
+    *_dop_select("--position", "0,0"),
+    *_dop_select("--position", "0,0,-10", "--position"),  # every point behind the camera
+    *_dop_select("--attitude-deg", "1e300,0,0"),
+    *_dop_select("--attitude-deg", "0,inf,0"),
+    *_dop_select("--pixels", "opencv"),  # accepted and ignored before: no command here reads image coordinates
+    *_dop_select("--pixels", "centered"),
+    ("dop", ["dop", "{pts}", "--camera", "{cam}", "--focal-mm", "5"], "--focal-mm"),  # ignored with --camera
+    ("select", ["select", "{pts}", "--camera", "{cam}", "--width", "640"], "--width"),
+    # select's own options
+    ("select", ["select", "{pts}", "--k", "2147483647"], "--k"),
+    ("select", ["select", "{pts}", "--k", "0"], "--k"),
+    ("select", ["select", "{pts}", "--method", "exchange", "--time-limit", "1e300"], "--time-limit"),
+    ("select", ["select", "{pts}", "--method", "exchange", "--time-limit", "1e-300"], "--time-limit"),
+    ("select", ["select", "{pts}", "--method", "exchange", "--time-limit", "nan"], "--time-limit"),
+    ("select", ["select", "{pts}", "--method", "hull", "--time-limit", "1"], "--time-limit"),  # hull does not search
+    ("select", ["select", "{pts}", "--method", "hull", "--seed", "3"], "--seed"),  # only random reads a seed
+    ("select", ["select", "{pts}", "--method", "random", "--k", "4", "--seed", "1e3"], "--seed"),
+    ("select", ["select", "{pts}", "--plot", "{out}/x.txt"], "--plot"),  # no such image format
+    ("select", ["select", "{pts}", "--plot", "{out}/no/such/x.png"], "--plot"),
+    ("select", ["select", "{pts}", "--plot", "{out}"], "--plot"),  # a folder
+    # validate
+    ("validate", ["validate", *V, "--out", "{out}", "--position", "0,0,-10"], "--position"),  # behind the camera
+    ("validate", ["validate", *V, "--out", "{out}", "--position", "0,0,0"], "--position"),
+    ("validate", ["validate", *V, "--out", "{out}", "--position", "0,0,1e300"], "--position"),
+    ("validate", ["validate", *V, "--out", "{out}", "--attitude-deg", "1e300,0,0"], "--attitude-deg"),
+    ("validate", ["validate", *V, "--out", "{out}", "--points", "2147483647"], "--points"),
+    ("validate", ["validate", *V, "--out", "{out}", "--points", "3"], "--points"),
+    ("validate", ["validate", *V, "--out", "{out}", "--trials", "2147483647"], "--trials"),
+    ("validate", ["validate", *V, "--out", "{out}", "--sweep-trials", "2147483647"], "--sweep-trials"),
+    ("validate", ["validate", "--trials", "9000000", "--sweep-trials", "9000000", "--out", "{out}"], "--trials"),
+    ("validate", ["validate", *V, "--out", "{out}", "--seed", "-1"], "--seed"),
+    ("validate", ["validate", *V, "--out", "{out}", "--sigma-px", "1e300"], "--sigma-px"),
+    ("validate", ["validate", *V, "--out", "{out}", "--commit-seconds", "1e300"], "--commit-seconds"),
+    ("validate", ["validate", *V, "--out", "{out}", "--commit-seconds", "1e-300"], "--commit-seconds"),
+    ("validate", ["validate", *V, "--out", "{out}", "--commit-seconds", "nan"], "--commit-seconds"),
+    ("validate", ["validate", *V, "--out", "{out}", "--workers", "0"], "--workers"),
+    ("validate", ["validate", *V, "--out", "{out}", "--workers", "99999999999999999999"], "--workers"),
+    (
+        "validate",
+        ["validate", *V, "--out", "{out}", "--scenario", "fig8", "--position", "1,1,5", "--attitude-deg", "1,1,1"],
+        "--scenario",
+    ),
+    # demo
+    ("demo", ["demo", "--out", "{out}", "--k", "2147483647"], "--k"),
+    ("demo", ["demo", "--out", "{out}", "--k", "3"], "--k"),
+    ("demo", ["demo", "--out", "{out}", "--seed", "-1"], "--seed"),
+    ("demo", ["demo", "--out", "{out}", "--plate-m", "1e300"], "--plate-m"),
+    ("demo", ["demo", "--out", "{out}", "--plate-m", "1e-300"], "--plate-m"),
+    ("demo", ["demo", "--out", "{out}", "--threshold-px", "1e300"], "--threshold-px"),
+    ("demo", ["demo", "--out", "{out}", "--threshold-px", "nan"], "--threshold-px"),
+    ("demo", ["demo", "--out", "{out}", "--position", "0,0,1e300"], "--position"),
+    ("demo", ["demo", "--out", "{out}", "--position", "0,0,-1"], "--position"),
+    ("demo", ["demo", "--out", "{out}", "--attitude-deg", "1e300,0,0"], "--attitude-deg"),
+    # approach, kinematic engine
+    ("approach", ["approach", "--out", "{out}", *S, "--seed", "-1"], "--seed"),
+    ("approach", ["approach", "--out", "{out}", *S, "--depth", "inf"], "--depth"),
+    ("approach", ["approach", "--out", "{out}", *S, "--depth", "nan"], "--depth"),
+    ("approach", ["approach", "--out", "{out}", *S, "--depth", "1e300"], "--depth"),
+    ("approach", ["approach", "--out", "{out}", *S, "--depth", "-1"], "--depth"),
+    ("approach", ["approach", "--out", "{out}", *S, "--target-size", "1e300"], "--target-size"),
+    ("approach", ["approach", "--out", "{out}", *S, "--target-size", "1e-300"], "--target-size"),
+    ("approach", ["approach", "--out", "{out}", *S, "--sigma-px", "1e300"], "--sigma-px"),
+    ("approach", ["approach", "--out", "{out}", *S, "--end", "1e-300"], "--end"),
+    ("approach", ["approach", "--out", "{out}", *S, "--end", "1"], "--end"),  # the 2 m target reaches the camera
+    ("approach", ["approach", "--out", "{out}", *S, "--start", "1e300"], "--start"),
+    ("approach", ["approach", "--out", "{out}", *S, "--start", "1000"], "--start"),  # the target spans 0.9 px
+    ("approach", ["approach", "--out", "{out}", *S, "--start", "2", "--end", "3"], "--start"),
+    ("approach", ["approach", "--out", "{out}", "--quiet", "--frames", "2147483647"], "--frames"),
+    ("approach", ["approach", "--out", "{out}", "--quiet", "--frames", "1"], "--frames"),
+    ("approach", ["approach", "--out", "{out}", "--quiet", "--points", "2147483647"], "--points"),
+    ("approach", ["approach", "--out", "{out}", "--quiet", "--trials", "2147483647"], "--trials"),
+    ("approach", ["approach", "--out", "{out}", "--quiet", "--frames", "100000", "--trials", "1000"], "--frames"),
+    ("approach", ["approach", "--out", "{out}", *S, "--outliers", "nan"], "--outliers"),
+    ("approach", ["approach", "--out", "{out}", *S, "--outliers", "0.6"], "--outliers"),
+    ("approach", ["approach", "--out", "{out}", *S, "--frame-hz", "2"], "--frame-hz"),  # a Basilisk option
+    ("approach", ["approach", "--out", "{out}", *S, "--runs", "2"], "--runs"),
+    ("approach", ["approach", "--out", "{out}", *S, "--workers", "4"], "--workers"),
+    ("approach", ["approach", "--out", "{out}", *S, "--quick"], "--quick"),
+    # approach, Basilisk engine (refused at parse time or before Basilisk is imported)
+    ("approach", ["approach", *B, "--out", "{out}", "--frame-hz", "1e6"], "--frame-hz"),
+    ("approach", ["approach", *B, "--out", "{out}", "--frame-hz", "1e-300"], "--frame-hz"),
+    ("approach", ["approach", *B, "--out", "{out}", "--hold-s", "inf"], "--hold-s"),
+    ("approach", ["approach", *B, "--out", "{out}", "--hold-s", "nan"], "--hold-s"),
+    ("approach", ["approach", *B, "--out", "{out}", "--hold-s", "-1"], "--hold-s"),
+    ("approach", ["approach", *B, "--out", "{out}", "--approach-s", "1e300"], "--approach-s"),
+    ("approach", ["approach", *B, "--out", "{out}", "--runs", "2147483647"], "--runs"),
+    ("approach", ["approach", *B, "--out", "{out}", "--seed", "-1"], "--seed"),
+    ("approach", ["approach", *B, "--out", "{out}", "--end", "1e-300"], "--end"),
+    ("approach", ["approach", *B, "--out", "{out}", "--frames", "10"], "--frames"),  # a kinematic option
+    ("approach", ["approach", *B, "--out", "{out}", "--sigma-px", "2"], "--sigma-px"),
+    ("approach", ["approach", *B, "--out", "{out}", "--init", "cold"], "--init"),
+    # reproduce
+    (
+        "reproduce",
+        ["reproduce", "--quick", "--quiet", "--out", "{out}", "--commit-seconds", "1e300"],
+        "--commit-seconds",
+    ),
+    ("reproduce", ["reproduce", "--quick", "--quiet", "--out", "{out}", "--commit-seconds", "inf"], "--commit-seconds"),
+    ("reproduce", ["reproduce", "--quick", "--quiet", "--out", "{out}", "--trials", "2147483647"], "--trials"),
+    ("reproduce", ["reproduce", "--quick", "--quiet", "--out", "{out}", "--seed", str(2**63)], "--seed"),
+    ("reproduce", ["reproduce", "--quick", "--quiet", "--out", "{out}", "--workers", "-3"], "--workers"),
+    # campaign run: numbers and names
+    ("campaign", ["campaign", "run", "{toml:good}", "--out", "{out}", "--commit-seconds", "inf"], "--commit-seconds"),
+    ("campaign", ["campaign", "run", "{toml:good}", "--out", "{out}", "--commit-seconds", "0"], "--commit-seconds"),
+    ("campaign", ["campaign", "run", "{toml:good}", "--out", "{out}", "--workers", "1e3"], "--workers"),
+]
+# campaign files that `campaign run` refused (or died on, or never finished) and `campaign check` accepted:
+# now refused by both, before any trial, naming the key
+CHECK_AND_RUN = [
+    ("nul", "grid[0].name"),  # a traceback in the report (embedded null byte) before
+    ("esc", "grid[0].name"),
+    ("newline", "grid[0].name"),
+    ("slash", "grid[0].name"),
+    ("name-nul", "name"),
+    ("bf-1e300", "time_limit"),  # never finished before
+    ("bf-size", "max_subsets"),  # every trial an error row before
+    ("maxarea-100k", "max-area"),  # every trial an error row before
+]
+NUMBER_CASES += [
+    (f"campaign {a}", ["campaign", a, "{toml:" + name + "}"] + (["--out", "{out}", "--quiet"] if a == "run" else []), f)
+    for name, f in CHECK_AND_RUN
+    for a in ("check", "run")
+]
+
+
+@pytest.fixture
+def trap(monkeypatch):
+    """Replace what would run (selection, the studies, the campaign engine) by a recorder."""
+    import hullnav.campaign as campaign_pkg
+    import hullnav.campaign.runner as runner_mod
+    import hullnav.core.select as select_mod
+    import hullnav.studies.approach as approach_mod
+    import hullnav.studies.demo as demo_mod
+
+    called = []
+
+    def rec(name):
+        def f(*a, **kw):
+            called.append(name)
+            raise AssertionError(f"{name} ran")
+
+        return f
+
+    monkeypatch.setattr(select_mod, "select", rec("select"))
+    monkeypatch.setattr(campaign_pkg, "run", rec("campaign.run"))
+    monkeypatch.setattr(runner_mod, "run", rec("campaign.runner.run"))
+    monkeypatch.setattr(approach_mod, "run_approach", rec("run_approach"))
+    monkeypatch.setattr(demo_mod, "run_demo", rec("run_demo"))
+    return called
+
+
+def _fill(argv, tmp_path, pts):
+    out = []
+    for a in argv:
+        if a.startswith("{toml:"):
+            name = a[6:-1]
+            p = tmp_path / f"{name}.toml"
+            p.write_text(TOMLS[name])
+            a = str(p)
+        out.append(a.format(pts=pts, out=tmp_path / "o", cam=tmp_path / "cam.json"))
+    return out
+
+
+@pytest.mark.parametrize("cmd,argv,fragment", NUMBER_CASES, ids=[" ".join(c[1][:1] + c[1][-2:]) for c in NUMBER_CASES])
+def test_every_number_refused_at_once(cmd, argv, fragment, pts, tmp_path, capsys, trap):
+    _camera_file(tmp_path)
+    o = tmp_path / "o"
+    o.mkdir()  # an empty --out (and a folder for `--plot {out}`): still empty afterwards
+    code, out, err = run(capsys, *_fill(argv, tmp_path, pts))
+    one_line_2(code, err, fragment)
+    assert not trap, f"ran {trap} before refusing"
+    assert not any(o.iterdir()), f"wrote into --out: {sorted(o.iterdir())}"
+
+
+# ---- --workers: capped at what the work can use ---------------------------------------------------
+
+
+def _descendants(pid: int) -> set[int]:
+    kids: dict[int, list[int]] = {}
+    for d in os.listdir("/proc"):
+        if d.isdigit():
+            try:
+                with open(f"/proc/{d}/stat") as fh:
+                    ppid = int(fh.read().rsplit(")", 1)[1].split()[1])
+            except (OSError, ValueError, IndexError):
+                continue
+            kids.setdefault(ppid, []).append(int(d))
+    out, todo = set(), [pid]
+    while todo:
+        for c in kids.get(todo.pop(), []):
+            if c not in out:
+                out.add(c)
+                todo.append(c)
+    return out
+
+
+@pytest.mark.skipif(not os.path.isdir("/proc/self"), reason="needs Linux /proc")
+def test_workers_1000_on_24_trials(tmp_path):
+    """`--workers 1000` on 24 trials started 27 processes (908 MiB); now at most
+    min(1000, 24, worker_limit()) workers (worker_limit: twice the usable cores) plus the
+    multiprocessing helper, and every trial is stored once."""
+    import subprocess
+    import time
+
+    from hullnav.cli.common import worker_limit
+
+    cfg = tmp_path / "s.toml"
+    cfg.write_text(SYNTH_TOML.format(trials=24, sleep=0.05))
+    out = tmp_path / "o"
+    cli = [sys.executable, "-c", "import sys, campaign_trials; from hullnav.cli import main; sys.exit(main())"]
+    args = ["campaign", "run", str(cfg), "--out", str(out), "--workers", "1000", "--quiet", "--no-report"]
+    p = subprocess.Popen(cli + args, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    peak = 0
+    while p.poll() is None:
+        peak = max(peak, len(_descendants(p.pid)))
+        time.sleep(0.01)
+    assert p.returncode == 0, p.stderr.read()
+    cap = min(24, worker_limit())
+    print(f"--workers 1000 on 24 trials: at most {peak} child processes (cap {cap})")
+    assert 1 <= peak <= cap + 2  # the workers, the resource tracker / fork server
+    with sqlite3.connect(out / "results.sqlite") as db:
+        assert db.execute("SELECT COUNT(DISTINCT trial) FROM results").fetchone()[0] == 24
+
+
+@pytest.mark.parametrize(
+    "argv,trials",
+    [
+        (["campaign", "run", "{toml:good}", "--out", "{out}", "--workers", "2147483647", "--quiet"], 2),
+        (["campaign", "run", "{toml:good}", "--out", "{out}", "--quiet"], 2),  # the default is capped too
+        (["reproduce", "--quick", "--out", "{out}", "--workers", "2147483647", "--quiet"], None),
+        (["validate", "--trials", "1", "--sweep-trials", "1", "--out", "{out}", "--workers", "1000", "--quiet"], None),
+    ],
+)
+def test_workers_capped(argv, trials, pts, tmp_path, capsys, monkeypatch):
+    """What the command passes to the campaign engine: min(--workers, trials, worker_limit())."""
+    import hullnav.campaign as campaign_pkg
+    from hullnav.cli.common import worker_limit
+
+    seen = {}
+
+    def fake_run(cfg, out, **kw):
+        from hullnav.campaign.config import expand
+
+        seen["workers"], seen["trials"] = kw["workers"], sum(e.trials for e in expand(cfg))
+        raise KeyboardInterrupt  # every command stops there: "interrupted", status 130
+
+    monkeypatch.setattr(campaign_pkg, "run", fake_run)
+    code, _, err = run(capsys, *_fill(argv, tmp_path, pts))
+    assert code == 130, err
+    assert seen["workers"] == min(2147483647 if "--workers" in argv else os.cpu_count(), seen["trials"], worker_limit())
+    if trials is not None:
+        assert seen["trials"] == trials
+
+
+# ---- --plot writes exactly the file it reports ------------------------------------------------------
+
+
+@pytest.mark.parametrize(
+    "name,magic", [("noext", b"\x89PNG"), ("fig.png", b"\x89PNG"), ("fig.PDF", b"%PDF"), ("fig.svg", b"<?xml")]
+)
+def test_plot_writes_exactly_the_file_it_reports(name, magic, pts, tmp_path, capsys):
+    pytest.importorskip("matplotlib")
+    target = tmp_path / "plots" / name
+    target.parent.mkdir()
+    code, out, err = run(capsys, "select", pts, "--plot", target, "--json")
+    assert code == 0, err
+    import json
+
+    assert json.loads(out)["plot"] == str(target)
+    assert sorted(p.name for p in target.parent.iterdir()) == [name]  # noext: no noext.png beside it
+    assert target.read_bytes()[:5].startswith(magic)
+
+
+# ---- figures on degenerate data: drawn, never a traceback -------------------------------------------
+
+
+def _degenerate(value):
+    m = ["hull", "exchange"]
+    stat = {
+        k: value
+        for k in (
+            "rms_position_m",
+            "predicted_position_m",
+            "rms_attitude_rad",
+            "predicted_attitude_rad",
+            "position_ratio",
+            "attitude_ratio",
+            "mean_k",
+        )
+    }
+    stat.update(axis_std=[value] * 6, axis_predicted=[value] * 6, outliers=0)
+    validation = {
+        "methods": m,
+        "scenario": {"sigma_px": 0.5},
+        "main": {"truth": {x: stat for x in m}, "cold": {x: stat for x in m}},
+        "noise_sweep": {"0.5": {x: stat for x in m}, "2.0": {x: stat for x in m}},
+        "range_sweep": {"5.0": {x: stat for x in m}, "10.0": {x: stat for x in m}},
+        "depth_sweep": {"0.0": {x: stat for x in m}, "0.5": {x: stat for x in m}},
+        "timing": {"estimator_median_seconds": {"truth": {x: value for x in m}, "cold": {x: value for x in m}}},
+    }
+    per = {k: [value] * 3 for k in stat if k not in ("axis_std", "axis_predicted", "outliers")}
+    per.update(estimate_seconds=[value] * 3, method_seconds=[value] * 3, k=[value] * 3)
+    approach = {
+        "range_m": [20.0, 6.3, 2.0],
+        "methods": m,
+        "config": {"sigma_px": 0.5, "outlier_fraction": 0.15, "trials": 1, "init": "consensus", "n_points": 10},
+        "per_method": {x: per for x in m},
+    }
+    return validation, approach
+
+
+@pytest.mark.parametrize("value", [float("nan"), 0.0], ids=["nan", "zero"])
+def test_figures_on_degenerate_data(value, tmp_path):
+    """Every trial failed (NaN), or every error is 0: a log axis with no positive value made
+    matplotlib raise ("Data has no positive values") after the whole run (`validate --position
+    0,0,-10`, `approach --depth 1e300`); such an axis is now drawn linear."""
+    pytest.importorskip("matplotlib")
+    from hullnav.report.pipeline import approach_figures
+    from hullnav.report.validation import figures
+
+    validation, approach = _degenerate(value)
+    assert len(figures(validation, tmp_path / "v")) == 6
+    assert len(approach_figures(approach, tmp_path / "a")) == 2
+    assert all(p.stat().st_size > 1000 for p in (tmp_path / "v").iterdir())
+
+
+def test_frame_hz_bound_is_the_frame_budget():
+    pytest.importorskip("Basilisk")
+    from hullnav.basilisk.scenario import ScenarioConfig
+    from hullnav.cli.approach import FRAME_HZ_MAX
+
+    assert FRAME_HZ_MAX == pytest.approx(1.0 / ScenarioConfig.frame_budget_s)

@@ -18,7 +18,9 @@ from .common import CliError, HullnavArgumentParser, fail
 COMMANDS = ["reproduce", "campaign", "dop", "select", "validate", "speedplus", "demo", "approach"]
 
 
-def build_parser() -> HullnavArgumentParser:
+def build_parser(only: str | None = None) -> HullnavArgumentParser:
+    """The whole parser; ``only``: with that sub-command alone (what ``main`` parses a command line
+    with: argparse spends about 10 ms per sub-command building it)."""
     from .. import __version__
 
     parser = HullnavArgumentParser(
@@ -28,7 +30,7 @@ def build_parser() -> HullnavArgumentParser:
     parser.add_argument("--version", action="version", version=f"hullnav {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND", parser_class=HullnavArgumentParser)
     sub.required = True
-    for name in COMMANDS:
+    for name in COMMANDS if only is None else [only]:
         importlib.import_module(f".{name}", __name__).add_parser(sub)
     return parser
 
@@ -50,7 +52,8 @@ def needs_matplotlib(args) -> bool:
 def main(argv: list[str] | None = None) -> int:
     from ..core.errors import HullnavError
 
-    parser = build_parser()
+    first = (sys.argv[1:] if argv is None else argv)[:1]
+    parser = build_parser(first[0] if first and first[0] in COMMANDS else None)
     args = parser.parse_args(argv)
     if needs_matplotlib(args) and importlib.util.find_spec("matplotlib") is None:
         return fail(f"hullnav {args.command}: error: {PLOT_HINT}")

@@ -12,8 +12,8 @@ def add_exec_options(p) -> None:
         "--workers",
         type=workers_int,
         metavar="N",
-        help=f"local worker processes, 1..{MAX_WORKERS} (default: the number of usable cores; 1 runs in this "
-        "process); never more than the campaign has trials",
+        help="local worker processes (default: the number of usable cores; 1 runs in this process); a run "
+        f"starts at most min(N, its trials, 2 x the usable cores, {MAX_WORKERS})",
     )
     x.add_argument(
         "--scheduler",

@@ -57,6 +57,7 @@ BASILISK_ONLY = {
 #: ScenarioConfig.frame_budget_s = 10 ms; a test checks the two agree).  A constant: importing
 #: Basilisk to read it would cost seconds on every command line.
 FRAME_HZ_MAX = 100.0
+FRAME_HZ_MIN = 1e-3  # one frame in 1000 s (and a run needs at least 2 frames: checked with the durations)
 
 
 def add_parser(sub) -> None:
@@ -147,9 +148,9 @@ def add_parser(sub) -> None:
     b.add_argument("--runs", type=trials_int(), default=None, help="approaches per method (1 quick, else 10)")
     b.add_argument(
         "--frame-hz",
-        type=number(0.0, FRAME_HZ_MAX, lo_open=True, unit="Hz"),
+        type=number(FRAME_HZ_MIN, FRAME_HZ_MAX, unit="Hz"),
         default=None,
-        help=f"camera frame rate, Hz (1; at most {FRAME_HZ_MAX:g}: one frame per 10 ms frame budget; and at "
+        help=f"camera frame rate, Hz (1; {FRAME_HZ_MIN:g}..{FRAME_HZ_MAX:g}: one frame per 10 ms frame budget; and at "
         f"most {MAX_BASILISK_FRAMES} frames a run)",
     )
     b.add_argument(
@@ -175,7 +176,8 @@ def add_parser(sub) -> None:
         "--workers",
         type=workers_int,
         default=None,
-        help=f"local worker processes (1: this process; 1..{MAX_WORKERS}, never more than --runs)",
+        help=f"local worker processes (1: this process); at most min(N, --runs, 2 x the usable cores, {MAX_WORKERS}) "
+        "start",
     )
     x.add_argument("--scheduler", metavar="ADDRESS", help="run on a Dask cluster, e.g. tcp://host:8786")
     b.add_argument(

@@ -37,7 +37,7 @@ TIME_LIMIT_S = (1e-6, 1e6)  # --time-limit (about 11.6 days at most)
 COMMIT_SECONDS = (1e-2, 86_400.0)  # --commit-seconds
 THRESHOLD_PX = (1e-3, 1e4)  # RANSAC thresholds, px
 MAX_SEED = 2**63 - 1  # seeds: 0..2**63-1
-MAX_WORKERS = 256  # --workers; a run also never starts more workers than it has trials (cap_workers)
+MAX_WORKERS = 256  # a run starts at most min(--workers, its trials, 2 x the usable cores, 256) workers
 
 
 class CliError(Exception):
@@ -176,7 +176,7 @@ threshold_px = number(*THRESHOLD_PX, unit="px")
 fraction = number(0.0, 1.0)
 position_m = float_list(3, "position", max_abs=MAX_COORD_M)
 attitude_deg = float_list(3, "attitude", max_abs=MAX_ANGLE_DEG)
-workers_int = integer(1, MAX_WORKERS, "the most worker processes a run starts")
+workers_int = positive_int  # 1..2**31-1; a run starts at most cap_workers(N, its trials) of them
 
 
 def points_int(lo: int):
@@ -193,14 +193,24 @@ def trials_int(lo: int = 1):
     return integer(lo, MAX_TRIALS, "the campaign limit MAX_TRIALS")
 
 
-def cap_workers(workers: int | None, trials: int) -> int | None:
-    """The worker processes a run starts: never more than it has trials (nor :data:`MAX_WORKERS`);
-    None (the default: the usable cores) is capped the same way."""
+def worker_limit() -> int:
+    """The most local worker processes a run starts: twice the usable cores (CPU-bound trials gain
+    nothing from more; the factor leaves room for a trial that waits, and keeps ``--workers 2`` on a
+    one-core machine), at least 2 and at most :data:`MAX_WORKERS`."""
+    from ..campaign.executors import default_workers
+
+    return max(2, min(MAX_WORKERS, 2 * default_workers()))
+
+
+def cap_workers(workers: int | None, trials: int) -> int:
+    """The worker processes a run starts: min(``workers``, ``trials``, :func:`worker_limit`) — never
+    more than it has trials or than the machine can use.  None (the default: the usable cores) is
+    capped the same way."""
     if workers is None:
         from ..campaign.executors import default_workers
 
         workers = default_workers()
-    return max(1, min(int(workers), int(trials), MAX_WORKERS))
+    return max(1, min(int(workers), int(trials), worker_limit()))
 
 
 def index_list(text: str) -> list[int]:
