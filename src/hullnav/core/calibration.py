@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .errors import InvalidInputError
+from .errors import DegenerateGeometryError, InvalidInputError, TooFewPointsError, VisibilityError
 from .model import Camera, Pose, _check, as_points, jacobian, real_array
 
 #: OpenCV's intrinsics order (``stdDeviationsIntrinsics``, 18 values).
@@ -87,8 +87,6 @@ def intrinsics_jacobian(camera: Camera, pose: Pose, points) -> np.ndarray:
         raise InvalidInputError("points must be finite (no NaN or inf)")
     s = pts @ np.asarray(pose.rotation).T + np.asarray(pose.position)
     if np.any(~(s[:, 2] > 0.0)):
-        from .errors import VisibilityError
-
         raise VisibilityError(f"points are behind the camera: {np.flatnonzero(~(s[:, 2] > 0.0))[:8].tolist()}")
     xn, yn = s[:, 0] / s[:, 2], s[:, 1] / s[:, 2]
     k1, k2, p1, p2, k3, k4, k5, k6 = (float(d) for d in camera.distortion)
@@ -276,8 +274,6 @@ def calibration_covariance(
         Geometry that cannot give a pose (singular information matrix); ``attitude="euler"`` at
         gimbal lock.
     """
-    from .errors import DegenerateGeometryError, TooFewPointsError
-
     _check(camera, pose)
     pts = as_points(points)
     m = pts.shape[0]
