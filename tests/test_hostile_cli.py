@@ -798,6 +798,7 @@ def test_workers_1000_on_24_trials(tmp_path):
 def test_workers_capped(argv, trials, pts, tmp_path, capsys, monkeypatch):
     """What the command passes to the campaign engine: min(--workers, trials, worker_limit())."""
     import hullnav.campaign as campaign_pkg
+    from hullnav.campaign.executors import default_workers
     from hullnav.cli.common import worker_limit
 
     seen = {}
@@ -811,7 +812,8 @@ def test_workers_capped(argv, trials, pts, tmp_path, capsys, monkeypatch):
     monkeypatch.setattr(campaign_pkg, "run", fake_run)
     code, _, err = run(capsys, *_fill(argv, tmp_path, pts))
     assert code == 130, err
-    assert seen["workers"] == min(2147483647 if "--workers" in argv else os.cpu_count(), seen["trials"], worker_limit())
+    asked = int(argv[argv.index("--workers") + 1]) if "--workers" in argv else default_workers()
+    assert seen["workers"] == min(asked, seen["trials"], worker_limit())
     if trials is not None:
         assert seen["trials"] == trials
 

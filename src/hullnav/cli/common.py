@@ -176,7 +176,6 @@ threshold_px = number(*THRESHOLD_PX, unit="px")
 fraction = number(0.0, 1.0)
 position_m = float_list(3, "position", max_abs=MAX_COORD_M)
 attitude_deg = float_list(3, "attitude", max_abs=MAX_ANGLE_DEG)
-workers_int = positive_int  # 1..2**31-1; a run starts at most cap_workers(N, its trials) of them
 
 
 def points_int(lo: int):
@@ -200,6 +199,13 @@ def worker_limit() -> int:
     from ..campaign.executors import default_workers
 
     return max(2, min(MAX_WORKERS, 2 * default_workers()))
+
+
+def workers_int(text: str) -> int:
+    """argparse type of ``--workers``: an integer in 1..2**31-1, capped at once at
+    :func:`worker_limit` (so every command, whatever it does with it, starts at most that many);
+    the commands that know their trial count cap it further (:func:`cap_workers`)."""
+    return min(positive_int(text), worker_limit())
 
 
 def cap_workers(workers: int | None, trials: int) -> int:
