@@ -30,6 +30,12 @@ the NEES of DOP-optimal, hull and random subsets under each noise model:
   (iv)  ``field``: a spatially correlated residual field (the lens-model/board error common to
         neighbouring corners) with white detection noise, fitted on half of the views and tested on
         the other half.
+  (v)   ``board``: the scalar model on the board's real geometry (each corner's 3-D offset from the
+        nominal grid, :func:`refine_board`) and its calibration, both estimated from the other views;
+        ``board+field``: with a field fitted on the corrected residuals.
+
+Finding (docs/uncertainty.md): the residuals are ~100x the detector's noise and come from the board's
+geometry; (v) puts the DOP-optimal subsets' NEES inside the band, (i)-(iv) do not.
 
 Needs OpenCV (``pip install opencv-python-headless``).  Numbers only; docs/uncertainty.md has the
 tables.
