@@ -175,9 +175,9 @@ void main() {
         float tt = b - sqrt(disc);
         vec3 nrm = (tt * d - centre) / radius;
         vec3 q = spin * nrm;
-        float land = smoothstep(0.50, 0.56, fbm(q * 3.0 + shift));
-        float cloud = smoothstep(0.45, 0.75, fbm(q * 7.0 + shift.zxy + 11.0));
-        float a = mix(mix(0.06, 0.22, land), 0.85, cloud) * albedo / 0.3;
+        float land = smoothstep(0.50, 0.56, fbm(q * 6.0 + shift));
+        float cloud = smoothstep(0.42, 0.68, fbm(q * 16.0 + shift.zxy + 11.0));
+        float a = mix(mix(0.08, 0.25, land), 0.9, cloud) * albedo / 0.3;
         float mu = max(dot(nrm, sun), 0.0) * s_on;
         float mu0 = max(dot(nrm, -d), 0.0);
         rad = gain * a * mu * (0.6 + 0.4 * mu0);
