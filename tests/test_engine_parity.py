@@ -1,7 +1,8 @@
 """One selection engine: a compiled C++ program calling hullnav::select (engine.hpp, on-board flags,
 no Python) and hullnav.select return the same indices and values for every method, on 1 200 random
 instances (planar and non-planar targets, every criterion, per-point sigma, points off the image,
-measured image coordinates, hull tolerances hull_tol_px > 0 in about 30 % of the calls), with no
+measured image coordinates, hull tolerances hull_tol_px > 0 in about 30 % of the calls, per-point
+2 x 2 image covariances point_cov in about 25 % of the calls without per-point sigma), with no
 heap allocation on the C++ path and a capacity error (never an overrun) for a workspace one element
 short."""
 
@@ -71,9 +72,23 @@ def instances():
                 both_below=int(rng.integers(0, 60)),
                 direction="forward" if rng.random() < 0.3 else "backward",
                 hull_tol=hull_tol(c),
+                cov=point_cov(c, n) if sigma is None else None,
             )
         )
     return out
+
+
+def point_cov(c: int, n: int):
+    """point_cov for call c: None in about 75 % of the calls, else n anisotropic, correlated SPD
+    covariances (principal sigmas 0.1-3 px, random orientations).  Its own stream (the other fields
+    of every call are unchanged)."""
+    rng = np.random.default_rng([c, 12])
+    if rng.random() < 0.75:
+        return None
+    s = rng.uniform(0.1, 3.0, (n, 2))
+    a = rng.uniform(0, np.pi, n)
+    R = np.stack([np.c_[np.cos(a), -np.sin(a)], np.c_[np.sin(a), np.cos(a)]], axis=1)
+    return np.einsum("nij,nj,nkj->nik", R, s**2, R)
 
 
 def hull_tol(c: int) -> float:
@@ -117,6 +132,8 @@ def text(cases) -> str:
             )
             + " "
             + repr(c["hull_tol"])
+            + " "
+            + str(int(c["cov"] is not None))
         )
         for i, q in enumerate(c["pts"]):
             row = [repr(float(v)) for v in q]
@@ -124,6 +141,8 @@ def text(cases) -> str:
                 row.append(repr(float(c["sigma"][i])))
             if c["image"] is not None:
                 row += [repr(float(v)) for v in c["image"][i]]
+            if c["cov"] is not None:
+                row += [repr(float(v)) for v in c["cov"][i].ravel()]
             lines.append(" ".join(row))
     return "\n".join(lines) + "\n"
 
@@ -140,6 +159,8 @@ def python_select(c):
         threads=1,
         hull_tol_px=c["hull_tol"],
     )
+    if c["cov"] is not None:
+        kw["point_cov"] = c["cov"]
     cam = hullnav.Camera.paper()
     if c["image"] is not None:
         return hullnav.select_from_image(
@@ -156,7 +177,7 @@ def test_cpp_engine_and_python_select_agree(exe):
     cases = instances()[: N_CASES // 4] if exe.name.endswith("_san") else instances()
     out = run(exe, input=text(cases)).splitlines()
     assert len(out) == len(cases)
-    n_ok = n_err = n_tol = n_tol_changed = 0
+    n_ok = n_err = n_tol = n_tol_changed = n_cov = 0
     per_method = dict.fromkeys(METHODS, 0)
     for c, line in zip(cases, out):
         f = line.split()
@@ -179,6 +200,7 @@ def test_cpp_engine_and_python_select_agree(exe):
         if s.lower_bound is not None and math.isfinite(s.lower_bound):
             assert float(f[8]) == pytest.approx(s.lower_bound, rel=1e-12, abs=1e-300)
         n_ok += 1
+        n_cov += c["cov"] is not None
         per_method[c["method"]] += 1
         if c["hull_tol"] > 0:
             n_tol += 1
@@ -190,3 +212,4 @@ def test_cpp_engine_and_python_select_agree(exe):
     assert n_ok >= (900 if full else 200) and n_err >= (20 if full else 5), (n_ok, n_err)
     assert min(per_method.values()) >= (60 if full else 15), per_method
     assert n_tol >= (200 if full else 50) and n_tol_changed >= (8 if full else 1), (n_tol, n_tol_changed)
+    assert n_cov >= (150 if full else 30), n_cov  # selections with per-point covariances (C++ = Python)

@@ -8,6 +8,8 @@
 #include <cstdio>
 #include <vector>
 
+#include <Eigen/Eigenvalues>
+
 #include "common.hpp"
 #include "hullnav/estimate.hpp"
 #include "model_glue.hpp"
@@ -23,7 +25,8 @@ std::string fmt_g(double v) {
 
 struct PyEstimate {
   PoseEx pose;
-  Mat6 covariance;
+  Mat6 covariance;                             // the pixel-noise part: sigma^2 (H^T H)^-1 or (H^T W H)^-1
+  Mat6 covariance_calibration = Mat6::Zero();  // the calibration part (set by the caller; zero by default)
   double rms, cost;
   int iterations;
   bool converged;
@@ -56,10 +59,23 @@ PyEstimate to_py(const Estimate& e, double sigma, bool weighted, std::int64_t m)
   return r;
 }
 
+// A calibration covariance as the caller gives it: 6x6, finite, symmetric (to 1e-9 relative) and positive
+// semi-definite (to rounding); stored symmetrised.
+Mat6 check_calibration_covariance(const Mat6& C) {
+  if (!C.allFinite()) throw InvalidInput("covariance_calibration must be finite (6x6)");
+  const double scale = C.cwiseAbs().maxCoeff();
+  if ((C - C.transpose()).cwiseAbs().maxCoeff() > 1e-9 * scale)
+    throw InvalidInput("covariance_calibration must be symmetric (6x6)");
+  const Mat6 S = 0.5 * (C + C.transpose());
+  Eigen::SelfAdjointEigenSolver<Mat6> es(S, Eigen::EigenvaluesOnly);
+  if (es.eigenvalues()(0) < -1e-12 * scale) throw InvalidInput("covariance_calibration must be positive semi-definite");
+  return S;
+}
+
 std::vector<PyEstimate> estimate_pose_py(const Camera& cam, CArr<double, 2> pts, CArr<double, 2> xy,
                                          std::optional<PoseEx> initial, double sigma,
                                          std::optional<CArr<double, 1>> sigmas, int attitude, bool both,
-                                         int max_iterations) {
+                                         int max_iterations, std::optional<CArr<double, 3>> point_cov) {
   const std::int64_t n = static_cast<std::int64_t>(pts.shape(0));
   if (pts.shape(1) != 3) throw InvalidInput("points must have shape (m, 3)");
   if (xy.shape(0) != pts.shape(0) || xy.shape(1) != 2)
@@ -80,6 +96,22 @@ std::vector<PyEstimate> estimate_pose_py(const Camera& cam, CArr<double, 2> pts,
   } else if (!(sigma > 0) || !std::isfinite(sigma)) {
     throw InvalidInput("sigma_px must be finite and > 0");
   }
+  PointNoise noise{w.empty() ? nullptr : w.data(), nullptr};
+  if (point_cov) {
+    if (static_cast<std::int64_t>(point_cov->shape(0)) != n || point_cov->shape(1) != 2 || point_cov->shape(2) != 2)
+      throw InvalidInput("point_cov must have shape (" + std::to_string(n) + ", 2, 2)");
+    if (sigmas) throw InvalidInput("give sigma_px or point_cov, not both");
+    for (std::int64_t i = 0; i < n; ++i) {
+      double L[3];
+      if (!point_cov_factor(point_cov->data() + 4 * i, L))
+        throw InvalidInput(
+            "point_cov must be finite, symmetric and positive definite (eigenvalues in [1e-12, 1e12] px^2); bad at "
+            "point " +
+            std::to_string(i));
+    }
+    noise.cov = point_cov->data();
+  }
+  const bool weighted = sigmas.has_value() || point_cov.has_value();
   EstimateOptions opt;
   opt.max_iterations = max_iterations;
   opt.covariance_chart = attitude == 0 ? Attitude::euler_paper : Attitude::rotvec_camera;
@@ -89,8 +121,8 @@ std::vector<PyEstimate> estimate_pose_py(const Camera& cam, CArr<double, 2> pts,
   Status s;
   {
     nb::gil_scoped_release release;
-    s = estimate_pose(cam, pts.data(), xy.data(), w.empty() ? nullptr : w.data(), n, initial.has_value(), opt, best,
-                      both ? &second : nullptr, work.data());
+    s = estimate_pose(cam, pts.data(), xy.data(), noise, n, initial.has_value(), opt, best, both ? &second : nullptr,
+                      work.data());
   }
   if (s == Status::too_few_points)
     throw TooFewPoints(
@@ -105,8 +137,8 @@ std::vector<PyEstimate> estimate_pose_py(const Camera& cam, CArr<double, 2> pts,
         "correspondences (near-degenerate geometry or inconsistent matches)");
   check(s, "pose estimation");
   std::vector<PyEstimate> out;
-  out.push_back(to_py(best, sigma, sigmas.has_value(), n));
-  if (both && second.iterations >= 0 && second.converged) out.push_back(to_py(second, sigma, sigmas.has_value(), n));
+  out.push_back(to_py(best, sigma, weighted, n));
+  if (both && second.iterations >= 0 && second.converged) out.push_back(to_py(second, sigma, weighted, n));
   return out;
 }
 
@@ -115,8 +147,20 @@ void register_pose_estimate(nb::module_& m) {
                          "A pose estimated from 2-D/3-D correspondences (returned by :func:`hullnav.estimate_pose`).")
       .def_ro("pose", &PyEstimate::pose, "The estimated :class:`Pose`.")
       .def_prop_ro(
-          "covariance", [](const PyEstimate& e) { return e.covariance; },
-          "6x6 covariance of (t, attitude) at the solution: sigma^2 (H^T H)^-1 (or (H^T W H)^-1 for per-point sigma).")
+          "covariance", [](const PyEstimate& e) { return Mat6(e.covariance + e.covariance_calibration); },
+          "6x6 covariance of (t, attitude) at the solution: covariance_pixels + covariance_calibration.")
+      .def_prop_ro(
+          "covariance_pixels", [](const PyEstimate& e) { return e.covariance; },
+          "The pixel-noise part of the covariance: sigma^2 (H^T H)^-1, or (H^T W H)^-1 for per-point sigma "
+          "(W = diag(1/sigma_i^2)) or per-point covariances (W = blockdiag(C_i^-1)).")
+      .def_prop_rw(
+          "covariance_calibration", [](const PyEstimate& e) { return e.covariance_calibration; },
+          [](PyEstimate& e, const Mat6& C) { e.covariance_calibration = check_calibration_covariance(C); },
+          "The calibration part of the covariance (6x6, in covariance_attitude's chart): zeros unless set; "
+          "assign a symmetric positive semi-definite 6x6 array (e.g. from hullnav.core.calibration).")
+      .def("__copy__", [](const PyEstimate& e) { return PyEstimate(e); })
+      .def(
+          "__deepcopy__", [](const PyEstimate& e, nb::handle) { return PyEstimate(e); }, nb::arg("memo"))
       .def_ro("reprojection_rms", &PyEstimate::rms, "RMS reprojection residual over all coordinates, px.")
       .def_ro("cost", &PyEstimate::cost,
               "Sum of squared reprojection residuals at the solution, px^2 (weighted by 1/sigma_i^2 for "
@@ -159,7 +203,8 @@ void register_estimate(nb::module_& m) {
   register_pose_estimate(m);
   m.def("estimate_pose", &estimate_pose_py, nb::arg("camera"), nb::arg("points"), nb::arg("image_xy"),
         nb::arg("initial") = nb::none(), nb::arg("sigma") = 1.0, nb::arg("sigmas") = nb::none(),
-        nb::arg("attitude") = 0, nb::arg("both") = false, nb::arg("max_iterations") = 50);
+        nb::arg("attitude") = 0, nb::arg("both") = false, nb::arg("max_iterations") = 50,
+        nb::arg("point_cov") = nb::none());
 }
 
 }  // namespace hullnav::py

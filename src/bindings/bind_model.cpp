@@ -183,6 +183,24 @@ numpy.ndarray, shape (n, 2)
     The coordinates (x_c / z_c, y_c / z_c); NaN where the distortion model cannot be inverted.
 )";
 
+constexpr const char* undistortion_jacobian = R"(The Jacobian of undistort_points: d(normalised) / d(centred pixels).
+
+The inverse of the projection's 2x2 Jacobian d(centred pixels) / d(normalised) (skew and distortion)
+at each point's undistorted position; a covariance C of a distorted image point maps to J C J^T in
+normalised coordinates.
+
+Parameters
+----------
+xy : numpy.ndarray, shape (n, 2)
+    Image points in pixels from the principal point (C-contiguous float64).
+
+Returns
+-------
+numpy.ndarray, shape (n, 2, 2)
+    J per point (row-major: d x_n / d x, d x_n / d y; d y_n / d x, d y_n / d y); NaN where the
+    point lies outside the distortion model's invertible domain.
+)";
+
 constexpr const char* distort_points = R"(Normalised coordinates to centred pixels, through skew and distortion.
 
 Parameters
@@ -446,6 +464,30 @@ NpF64 camera_distort(const Camera& c, CArr<double, 2> xn) {
   return a;
 }
 
+// d(normalised undistorted)/d(centred pixels) at each image point: the inverse of to_pixels' Jacobian
+// at the undistorted point (NaN where the point is outside the invertible domain).
+NpF64 camera_undistort_jacobian(const Camera& c, CArr<double, 2> xy) {
+  if (xy.shape(1) != 2) throw InvalidInput("undistortion_jacobian: xy must have shape (n, 2)");
+  const size_t n = xy.shape(0);
+  double* o;
+  auto a = new_array<double>({n, 2, 2}, o);
+  for (size_t i = 0; i < n; ++i) {
+    double xn, yn, x, y, D[4];
+    double* J = o + 4 * i;
+    if (!c.undistort(xy.data()[2 * i], xy.data()[2 * i + 1], xn, yn)) {
+      for (int j = 0; j < 4; ++j) J[j] = NAN;
+      continue;
+    }
+    c.to_pixels(xn, yn, x, y, D);
+    const double det = D[0] * D[3] - D[1] * D[2];
+    J[0] = D[3] / det;
+    J[1] = -D[1] / det;
+    J[2] = -D[2] / det;
+    J[3] = D[0] / det;
+  }
+  return a;
+}
+
 std::string camera_repr(const Camera& c) {
   std::string r = "Camera(fx=" + fmt(c.fx) + ", fy=" + fmt(c.fy) + ", cx=" + fmt(c.cx) + ", cy=" + fmt(c.cy) +
                   ", width=" + fmt(c.width) + ", height=" + fmt(c.height);
@@ -579,32 +621,44 @@ nb::tuple linearise_py(const Camera& cam, const PoseEx& pose, CArr<double, 2> pt
 
 // ------------------------------------------------------------------------------------- DOP
 
-// The checks dop and dop_batch share: points (m, 3) and one sigma or one per point.
-std::int64_t check_dop_inputs(const CArr<double, 2>& pts, double sigma, const std::optional<CArr<double, 1>>& sigmas) {
+using OptCov = std::optional<CArr<double, 3>>;  // per-point covariances, (m, 2, 2)
+
+// The checks dop and dop_batch share: points (m, 3) and one sigma or one per point, or covariances.
+std::int64_t check_dop_inputs(const CArr<double, 2>& pts, double sigma, const std::optional<CArr<double, 1>>& sigmas,
+                              const OptCov& cov) {
   const std::int64_t m = static_cast<std::int64_t>(pts.shape(0));
   if (pts.shape(1) != 3) throw InvalidInput("points must have shape (m, 3)");
   if (sigmas && static_cast<std::int64_t>(sigmas->shape(0)) != m)
     throw InvalidInput("sigma_px: need one value per point (" + std::to_string(m) + ")");
   if (!sigmas && !(sigma > 0 && std::isfinite(sigma))) throw InvalidInput("sigma_px must be finite and > 0");
+  if (cov && (static_cast<std::int64_t>(cov->shape(0)) != m || cov->shape(1) != 2 || cov->shape(2) != 2))
+    throw InvalidInput("point_cov must have shape (" + std::to_string(m) + ", 2, 2)");
+  if (cov && sigmas) throw InvalidInput("give sigma_px or point_cov, not both");
   return m;
+}
+
+// The used points' DOP: weighted by sigma (sel.w) or whitened by their covariances (sel.cov).
+Status dop_of_selected(const Selected& sel, const std::int64_t* idx, std::int64_t k, std::int64_t n, Dop& d, Mat6& G) {
+  if (!sel.cov.empty()) return dop_of_subset_cov(sel.H.data(), sel.cov.data(), idx, k, n, d, G);
+  return dop_of_subset(sel.H.data(), sel.w.empty() ? nullptr : sel.w.data(), idx, k, n, d, G);
 }
 
 DopResult dop_py(const Camera& cam, const PoseEx& pose, CArr<double, 2> pts,
                  std::optional<CArr<std::int64_t, 1>> subset, double sigma, std::optional<CArr<double, 1>> sigmas,
-                 int attitude, bool only_visible) {
+                 int attitude, bool only_visible, OptCov cov) {
   Linearizer lin;
   make_linearizer(cam, pose, attitude, lin);
-  const std::int64_t m = check_dop_inputs(pts, sigma, sigmas);
+  const std::int64_t m = check_dop_inputs(pts, sigma, sigmas, cov);
   DopResult r;
   r.n_points = m;
   r.sigma = sigma;
-  r.weighted = sigmas.has_value();
+  r.weighted = sigmas.has_value() || cov.has_value();
   Selected sel;
   gather(lin, pts, subset ? subset->data() : nullptr, subset ? static_cast<std::int64_t>(subset->shape(0)) : -1,
-         only_visible, sigmas ? sigmas->data() : nullptr, sel);
+         only_visible, sigmas ? sigmas->data() : nullptr, sel, true, cov ? cov->data() : nullptr);
   r.used = std::move(sel.used);
   const std::int64_t k = static_cast<std::int64_t>(r.used.size());
-  Status s = dop_of_subset(sel.H.data(), sel.w.empty() ? nullptr : sel.w.data(), nullptr, k, k, r.dop, r.G);
+  Status s = dop_of_selected(sel, nullptr, k, k, r.dop, r.G);
   if (s == Status::too_few_points)
     throw TooFewPoints("need at least 4 usable points for a pose, got " + std::to_string(k));
   check(s, "DOP");
@@ -636,19 +690,19 @@ Status batch_row_indices(const Selected& all, const std::int64_t* row, std::int6
 }
 
 DopBatch dop_batch_py(const Camera& cam, const PoseEx& pose, CArr<double, 2> pts, CArr<std::int64_t, 2> subsets,
-                      double sigma, std::optional<CArr<double, 1>> sigmas, int attitude, bool mask_errors) {
+                      double sigma, std::optional<CArr<double, 1>> sigmas, int attitude, bool mask_errors, OptCov cov) {
   Linearizer lin;
   make_linearizer(cam, pose, attitude, lin);
-  const std::int64_t m = check_dop_inputs(pts, sigma, sigmas);
+  const std::int64_t m = check_dop_inputs(pts, sigma, sigmas, cov);
   Selected all;
   gather(lin, pts, nullptr, -1, /*only_visible=*/true, sigmas ? sigmas->data() : nullptr, all,
-         /*require_all=*/false);
+         /*require_all=*/false, cov ? cov->data() : nullptr);
   // all.slot[i]: position of point i in all.H, or -1 when point i is not usable.
   DopBatch b;
   b.B = static_cast<std::int64_t>(subsets.shape(0));
   b.k = static_cast<std::int64_t>(subsets.shape(1));
   b.sigma = sigma;
-  b.weighted = sigmas.has_value();
+  b.weighted = sigmas.has_value() || cov.has_value();
   b.pdop.assign(b.B, NAN);
   b.adop.assign(b.B, NAN);
   b.gdop.assign(b.B, NAN);
@@ -664,7 +718,7 @@ DopBatch dop_batch_py(const Camera& cam, const PoseEx& pose, CArr<double, 2> pts
     Dop d;
     Mat6 G;
     if (s == Status::ok) {
-      s = dop_of_subset(all.H.data(), all.w.empty() ? nullptr : all.w.data(), idx.data(), b.k, nused, d, G);
+      s = dop_of_selected(all, idx.data(), b.k, nused, d, G);
       if (s != Status::ok) why = "";
     }
     if (s != Status::ok) {
@@ -721,6 +775,7 @@ void register_camera(nb::module_& m) {
       .def("to_opencv", &camera_to_opencv, doc::to_opencv)
       .def("undistort_points", &camera_undistort, nb::arg("xy"), doc::undistort_points)
       .def("distort_points", &camera_distort, nb::arg("xn"), doc::distort_points)
+      .def("undistortion_jacobian", &camera_undistort_jacobian, nb::arg("xy"), doc::undistortion_jacobian)
       .def("__repr__", &camera_repr);
 }
 
@@ -812,7 +867,7 @@ void register_dop(nb::module_& m) {
       });
   m.def("dop", &dop_py, nb::arg("camera"), nb::arg("pose"), nb::arg("points"), nb::arg("subset") = nb::none(),
         nb::arg("sigma") = 1.0, nb::arg("sigmas") = nb::none(), nb::arg("attitude") = 0,
-        nb::arg("only_visible") = false);
+        nb::arg("only_visible") = false, nb::arg("point_cov") = nb::none());
 }
 
 void register_dop_batch(nb::module_& m) {
@@ -848,8 +903,8 @@ void register_dop_batch(nb::module_& m) {
       .def("__repr__",
            [](const DopBatch& b) { return "DopBatch(B=" + std::to_string(b.B) + ", k=" + std::to_string(b.k) + ")"; });
   m.def("dop_batch", &dop_batch_py, nb::arg("camera"), nb::arg("pose"), nb::arg("points"), nb::arg("subsets"),
-        nb::arg("sigma") = 1.0, nb::arg("sigmas") = nb::none(), nb::arg("attitude") = 0,
-        nb::arg("mask_errors") = false);
+        nb::arg("sigma") = 1.0, nb::arg("sigmas") = nb::none(), nb::arg("attitude") = 0, nb::arg("mask_errors") = false,
+        nb::arg("point_cov") = nb::none());
 }
 
 }  // namespace

@@ -364,6 +364,8 @@ void register_selection(nb::module_& m) {
     case SelectReason::bad_sigma:
       throw InvalidInput(std::string(reason_message(o.reason)) + " (bad at row " + row + ")");
     case SelectReason::bad_candidate: throw InvalidInput(std::string(reason_message(o.reason)) + " at position " + row);
+    case SelectReason::bad_point_cov:
+      throw InvalidInput(std::string(reason_message(o.reason)) + " (bad at row " + row + ")");
     case SelectReason::gimbal_lock: throw Degenerate(std::string(reason_message(o.reason)) + " (attitude='rotvec')");
     case SelectReason::too_few_candidates:
       throw TooFewPoints("need at least " + std::to_string(o.need) + " " + what + ", got " +
@@ -389,8 +391,12 @@ void register_selection(nb::module_& m) {
 // The problem's arrays as a SelectInput (shapes checked here; values by the engine).
 SelectInput make_input(const Camera& cam, const PoseEx& pose, const CArr<double, 2>& pts,
                        const std::optional<CArr<double, 1>>& sigma, const std::optional<CArr<double, 2>>& image_xy,
-                       const std::optional<CArr<std::int64_t, 1>>& candidates) {
+                       const std::optional<CArr<std::int64_t, 1>>& candidates,
+                       const std::optional<CArr<double, 3>>& point_cov) {
   const std::int64_t m = static_cast<std::int64_t>(pts.shape(0));
+  if (point_cov &&
+      (static_cast<std::int64_t>(point_cov->shape(0)) != m || point_cov->shape(1) != 2 || point_cov->shape(2) != 2))
+    throw InvalidInput("point_cov must have shape (" + std::to_string(m) + ", 2, 2)");
   if (pts.shape(1) != 3) throw InvalidInput("points must have shape (m, 3)");
   if (sigma && static_cast<std::int64_t>(sigma->shape(0)) != m)
     throw InvalidInput("sigma_px: expected one value per point, shape (" + std::to_string(m) + ",)");
@@ -403,6 +409,7 @@ SelectInput make_input(const Camera& cam, const PoseEx& pose, const CArr<double,
   in.points = pts.data();
   in.m = m;
   in.sigma_px = sigma ? sigma->data() : nullptr;
+  in.point_cov = point_cov ? point_cov->data() : nullptr;
   in.image_xy = image_xy ? image_xy->data() : nullptr;
   if (candidates) {
     in.candidates = candidates->data();
@@ -525,15 +532,16 @@ void register_select_call(nb::module_& m) {
       "select",
       [](const Camera& cam, const PoseEx& pose, CArr<double, 2> pts, const SelectSettings& settings,
          std::optional<CArr<double, 1>> sigma, std::optional<CArr<double, 2>> image_xy,
-         std::optional<CArr<std::int64_t, 1>> candidates) {
+         std::optional<CArr<std::int64_t, 1>> candidates, std::optional<CArr<double, 3>> point_cov) {
         const auto t_entry = std::chrono::steady_clock::now();  // time_limit counts from here
         check_settings(settings);
-        const SelectInput in = make_input(cam, pose, pts, sigma, image_xy, candidates);
+        const SelectInput in = make_input(cam, pose, pts, sigma, image_xy, candidates, point_cov);
         check_max_area_memory(settings, in.m);
         return run_engine(in, settings, t_entry);
       },
       nb::arg("camera"), nb::arg("pose"), nb::arg("points"), nb::arg("settings"), nb::arg("sigma").none() = nb::none(),
       nb::arg("image_xy").none() = nb::none(), nb::arg("candidates").none() = nb::none(),
+      nb::arg("point_cov").none() = nb::none(),
       "The selection engine (hullnav::select) with these settings: use hullnav.select / hullnav.select_from_image.");
 }
 

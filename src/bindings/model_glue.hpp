@@ -55,6 +55,7 @@ inline const char* visibility_name(std::uint8_t v) {
 struct Selected {
   std::vector<double> H;            // 12 per used point
   std::vector<double> w;            // per used point (empty: unit weights)
+  std::vector<double> cov;          // 4 per used point: its 2x2 covariance (empty: none)
   std::vector<std::int64_t> used;   // indices into the input of the used points
   std::vector<std::int64_t> slot;   // per input point: its row in H, or -1
   std::vector<std::uint8_t> vis;    // per input point
@@ -69,9 +70,11 @@ inline std::string index_list(const std::vector<std::int64_t>& v) {
 
 // Linearise the points a call may use. idx == nullptr (k < 0): every point; otherwise the subset.
 // only_visible: drop points outside the image instead of raising. require_all == false: never
-// raise for visibility, just leave such points out (slot -1).
+// raise for visibility, just leave such points out (slot -1).  covs (m x 4, optional): per-point 2x2
+// covariances, checked (point_cov_factor) and kept for the used points.
 inline void gather(const Linearizer& lin, const CArr<double, 2>& pts, const std::int64_t* idx, std::int64_t k,
-                   bool only_visible, const double* sigmas, Selected& out, bool require_all = true) {
+                   bool only_visible, const double* sigmas, Selected& out, bool require_all = true,
+                   const double* covs = nullptr) {
   const std::int64_t m = static_cast<std::int64_t>(pts.shape(0));
   const double* P = pts.data();
   out.slot.assign(m, -1);
@@ -89,7 +92,7 @@ inline void gather(const Linearizer& lin, const CArr<double, 2>& pts, const std:
     order.resize(m);
     for (std::int64_t i = 0; i < m; ++i) order[i] = i;
   }
-  std::vector<std::int64_t> bad_finite, bad_behind, bad_outside, bad_sigma;
+  std::vector<std::int64_t> bad_finite, bad_behind, bad_outside, bad_sigma, bad_cov;
   out.H.reserve(12 * order.size());
   for (std::int64_t i : order) {
     const Vec3 p(P[3 * i], P[3 * i + 1], P[3 * i + 2]);
@@ -120,6 +123,14 @@ inline void gather(const Linearizer& lin, const CArr<double, 2>& pts, const std:
       wi = 1.0 / (s * s);
       out.w.push_back(wi);
     }
+    if (covs) {
+      double L[3];
+      if (!point_cov_factor(covs + 4 * i, L)) {
+        bad_cov.push_back(i);
+        continue;
+      }
+      out.cov.insert(out.cov.end(), covs + 4 * i, covs + 4 * i + 4);
+    }
     out.slot[i] = static_cast<std::int64_t>(out.used.size());
     out.used.push_back(i);
     for (int r = 0; r < 2; ++r)
@@ -127,6 +138,11 @@ inline void gather(const Linearizer& lin, const CArr<double, 2>& pts, const std:
   }
   if (!bad_finite.empty()) throw InvalidInput("points are not finite (NaN or inf): " + index_list(bad_finite));
   if (!bad_sigma.empty()) throw InvalidInput("sigma_px must be finite and > 0; bad at points " + index_list(bad_sigma));
+  if (!bad_cov.empty())
+    throw InvalidInput(
+        "point_cov must be finite, symmetric and positive definite (eigenvalues in [1e-12, 1e12] px^2); "
+        "bad at points " +
+        index_list(bad_cov));
   if (!require_all) return;
   if (!bad_behind.empty()) throw VisibilityErr("points are behind the camera: " + index_list(bad_behind));
   if (!bad_outside.empty())

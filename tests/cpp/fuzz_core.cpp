@@ -401,7 +401,7 @@ void fuzz_select(Src& s) {
   CHECK(si <= static_cast<int>(Status::time_limit), "select: status out of range");
   ++g.select_status[si];
   const int ri = static_cast<int>(out.reason);
-  CHECK(ri >= 0 && ri <= static_cast<int>(SelectReason::no_subset_in_time), "select: reason out of range");
+  CHECK(ri >= 0 && ri < kSelectReasonCount, "select: reason out of range");
   ++g.select_reason[ri];
   const bool good = st == Status::ok || st == Status::time_limit;  // time_limit: a complete subset
   if (!good) {

@@ -8,7 +8,8 @@
 //           fx fy cx cy width height
 //           R00 .. R22 (9)  tx ty tz  has_euler phi theta psi
 //           m method k criterion attitude certify seed start both_below direction has_sigma has_image hull_tol_px
-//           m lines: x y z [sigma] [u v]
+//           has_cov
+//           m lines: x y z [sigma] [u v] [c00 c01 c10 c11]   (the point's 2x2 image covariance, px^2)
 // stdout: per call one line
 //           status reason k value pdop adop gdop has_bound lower_bound gap allocations idx...
 #include <cinttypes>
@@ -21,7 +22,7 @@
 using namespace hullnav;
 
 constexpr std::int64_t kMax = 256;
-static double g_pts[3 * kMax], g_sig[kMax], g_img[2 * kMax];
+static double g_pts[3 * kMax], g_sig[kMax], g_img[2 * kMax], g_cov[4 * kMax];
 static std::int64_t g_idx[kMax];
 // one static buffer for every call (max-area at m = kMax needs about 1.1 MB of it)
 static StaticSelectWorkspace<std::size_t(4) << 20> g_ws;
@@ -45,23 +46,27 @@ int main() {
     }
     if (has_euler) in.euler = e;
     long m, k;
-    int method, crit, att, certify, start, direction, has_sigma, has_image;
+    int method, crit, att, certify, start, direction, has_sigma, has_image, has_cov;
     unsigned long long seed;
     long both_below;
     double hull_tol;
-    if (std::scanf("%ld %d %ld %d %d %d %llu %d %ld %d %d %d %lf", &m, &method, &k, &crit, &att, &certify, &seed,
-                   &start, &both_below, &direction, &has_sigma, &has_image, &hull_tol) != 13 ||
+    if (std::scanf("%ld %d %ld %d %d %d %llu %d %ld %d %d %d %lf %d", &m, &method, &k, &crit, &att, &certify, &seed,
+                   &start, &both_below, &direction, &has_sigma, &has_image, &hull_tol, &has_cov) != 14 ||
         m < 0 || m > kMax)
       return 3;
     for (long i = 0; i < m; ++i) {
       if (std::scanf("%lf %lf %lf", &g_pts[3 * i], &g_pts[3 * i + 1], &g_pts[3 * i + 2]) != 3) return 3;
       if (has_sigma && std::scanf("%lf", &g_sig[i]) != 1) return 3;
       if (has_image && std::scanf("%lf %lf", &g_img[2 * i], &g_img[2 * i + 1]) != 2) return 3;
+      if (has_cov &&
+          std::scanf("%lf %lf %lf %lf", &g_cov[4 * i], &g_cov[4 * i + 1], &g_cov[4 * i + 2], &g_cov[4 * i + 3]) != 4)
+        return 3;
     }
     in.points = g_pts;
     in.m = m;
     in.sigma_px = has_sigma ? g_sig : nullptr;
     in.image_xy = has_image ? g_img : nullptr;
+    in.point_cov = has_cov ? g_cov : nullptr;
     SelectSettings s;
     s.method = static_cast<Method>(method);
     s.k = k;

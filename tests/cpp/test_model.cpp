@@ -27,10 +27,22 @@ int main() {
   for (long i = 0; i < 3 * m; ++i)
     if (std::scanf("%lf", &pts[i]) != 1) return 3;
 
-  Dop d;
+  // per-point covariances (px^2): cov_i = [a_i b_i; b_i d_i], a_i = 0.5 + 0.1 (i mod 7), d_i = 0.3 + 0.2 (i mod 5),
+  // b_i = 0.2 sqrt(a_i d_i) (-1)^i; and sigma^2 I with sigma = 0.7 against the weights 1 / sigma^2
+  static double cov[4 * 4096], iso[4 * 4096], w[4096];
+  for (long i = 0; i < m; ++i) {
+    const double a = 0.5 + 0.1 * (i % 7), dd = 0.3 + 0.2 * (i % 5), b = 0.2 * std::sqrt(a * dd) * (i % 2 ? -1 : 1);
+    cov[4 * i] = a;
+    cov[4 * i + 1] = cov[4 * i + 2] = b;
+    cov[4 * i + 3] = dd;
+    iso[4 * i] = iso[4 * i + 3] = 0.49;
+    iso[4 * i + 1] = iso[4 * i + 2] = 0.0;
+    w[i] = 1.0 / 0.49;
+  }
+  Dop d, dc, di, dw;
   Mat6 G;
-  Status s1, s2, s3, s4;
-  Estimate est;
+  Status s1, s2, s3, s4, s5, s6, s7;
+  Estimate est, estc;
   long allocs;
   {
     NoAllocScope guard;
@@ -48,6 +60,12 @@ int main() {
     EstimateOptions opt;
     Estimate second;
     s4 = estimate_pose(cam, pts, xy, nullptr, m, false, opt, est, &second, work);
+    // the same with per-point covariances: DOP (anisotropic; sigma^2 I vs weights) and the estimate
+    Mat6 Gc;
+    s5 = dop_of_subset_cov(H, cov, nullptr, m, m, dc, Gc);
+    s6 = dop_of_subset_cov(H, iso, nullptr, m, m, di, Gc);
+    dop_of_subset(H, w, nullptr, m, m, dw, Gc);
+    s7 = estimate_pose(cam, pts, xy, PointNoise{nullptr, cov}, m, false, opt, estc, nullptr, work);
     Eigen::internal::set_is_malloc_allowed(true);
     allocs = guard.allocations();
   }
@@ -56,6 +74,25 @@ int main() {
   std::printf("estimate %d %.17g %.17g %.17g %.17g\n", static_cast<int>(s4), est.pose.t(0), est.pose.t(1),
               est.pose.t(2), est.rms);
   std::printf("dop %.17g %.17g %.17g\n", d.pdop, d.adop, d.gdop);
+  std::printf("dopcov %d %.17g %.17g %.17g\n", static_cast<int>(s5), dc.pdop, dc.adop, dc.gdop);
+  std::printf("dopiso %d %.17g %.17g %.17g %.17g %.17g %.17g\n", static_cast<int>(s6), di.pdop, di.adop, di.gdop,
+              dw.pdop, dw.adop, dw.gdop);
+  std::printf("estcov %d %.17g %.17g %.17g %.17g\n", static_cast<int>(s7), estc.pose.t(0), estc.pose.t(1),
+              estc.pose.t(2), estc.rms);
+  {  // refusals: a non-symmetric, an indefinite covariance; weights and covariances together
+    static double bad[4 * 4096], work2[4 * 4096];
+    for (long i = 0; i < 4 * m; ++i) bad[i] = cov[i];
+    bad[1] += 0.1;
+    Dop db;
+    Mat6 Gb;
+    const int r1 = static_cast<int>(dop_of_subset_cov(H, bad, nullptr, m, m, db, Gb));
+    bad[1] = bad[2] = 10.0;
+    const int r2 = static_cast<int>(dop_of_subset_cov(H, bad, nullptr, m, m, db, Gb));
+    Estimate eb;
+    const int r3 = static_cast<int>(
+        estimate_pose(cam, pts, xy, PointNoise{w, cov}, m, false, EstimateOptions{}, eb, nullptr, work2));
+    std::printf("covrefused %d %d %d\n", r1, r2, r3);
+  }
   for (long i = 0; i < m; ++i) {
     std::printf("point %d %.17g %.17g", static_cast<int>(vis[i]), xy[2 * i], xy[2 * i + 1]);
     for (int j = 0; j < 12; ++j) std::printf(" %.17g", H[12 * i + j]);

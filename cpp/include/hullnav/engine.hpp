@@ -45,6 +45,10 @@ struct SelectInput {
   const double* points = nullptr;       // m x 3, row-major
   std::int64_t m = 0;
   const double* sigma_px = nullptr;     // m per-point image noise (px), or nullptr: unit weights
+  // Per-point image covariances (m x 4: row-major 2x2 per point, px^2, centred pixels), or nullptr.
+  // Each candidate's two Jacobian rows are whitened by the Cholesky factor (U_i = L_i^{-1} J_i,
+  // C_i = L_i L_i^T, dop.hpp), so every method runs as it does on weighted rows.  Not with sigma_px.
+  const double* point_cov = nullptr;
   // Measured image coordinates (m x 2, px from the principal point), or nullptr.  When given, the
   // hull-based methods use them instead of the projections, and every point in front of the camera
   // is a candidate (the measurement exists even where the pose puts the point off the image).
@@ -202,8 +206,9 @@ inline Status make_linearizer(const SelectInput& in, const SelectSettings& set, 
   return Status::ok;
 }
 
-// Every input row finite (points, sigma, image coordinates); out.need from planarity.
+// Every input row finite (points, sigma, covariance, image coordinates); out.need from planarity.
 inline Status check_rows(const SelectInput& in, SelectOutput& out) {
+  if (in.sigma_px && in.point_cov) return fail(out, Status::invalid_input, SelectReason::sigma_and_point_cov);
   bool planar = true;
   for (std::int64_t r = 0; r < in.m; ++r) {
     const double* p = in.points + 3 * r;
@@ -211,6 +216,9 @@ inline Status check_rows(const SelectInput& in, SelectOutput& out) {
       return fail(out, Status::invalid_input, SelectReason::points_not_finite, r);
     if (p[2] != 0.0) planar = false;
     if (in.sigma_px && !finite_pos(in.sigma_px[r])) return fail(out, Status::invalid_input, SelectReason::bad_sigma, r);
+    double L[3];
+    if (in.point_cov && !point_cov_factor(in.point_cov + 4 * r, L))
+      return fail(out, Status::invalid_input, SelectReason::bad_point_cov, r);
     if (in.image_xy && !(std::isfinite(in.image_xy[2 * r]) && std::isfinite(in.image_xy[2 * r + 1])))
       return fail(out, Status::invalid_input, SelectReason::image_not_finite, r);
   }
@@ -231,6 +239,15 @@ inline Status candidate_flags(const SelectInput& in, std::int64_t* flag, SelectO
     for (std::int64_t r = 0; r < in.m; ++r) flag[r] = 1;
   }
   return Status::ok;
+}
+
+// A candidate's rows whitened by its covariance (checked by check_rows): U = L^{-1} J.
+inline void write_whitened_rows(const double* cov, const Mat26& J, double* Ui) {
+  double L[3], Hi[12];
+  point_cov_factor(cov, L);
+  for (int a = 0; a < 2; ++a)
+    for (int c = 0; c < 6; ++c) Hi[6 * a + c] = J(a, c);
+  whiten_rows(L, Hi, Ui);
 }
 
 // Classify: project and linearise every point, record its visibility, and compact the candidates'
@@ -254,10 +271,14 @@ inline Status classify(const SelectInput& in, const SelectSettings& set, Buffers
       v = lin.cam.in_image(q(0), q(1)) ? visible : outside_image;
       const bool cand = B.flag[r] && (v == visible || (in.image_xy && v == outside_image));
       if (cand) {
-        const double sc = in.sigma_px ? 1.0 / in.sigma_px[r] : 1.0;
         double* Ui = B.U + 12 * n;
-        for (int a = 0; a < 2; ++a)
-          for (int c = 0; c < 6; ++c) Ui[6 * a + c] = sc * J(a, c);
+        if (in.point_cov) {
+          write_whitened_rows(in.point_cov + 4 * r, J, Ui);
+        } else {
+          const double sc = in.sigma_px ? 1.0 / in.sigma_px[r] : 1.0;
+          for (int a = 0; a < 2; ++a)
+            for (int c = 0; c < 6; ++c) Ui[6 * a + c] = sc * J(a, c);
+        }
         B.xy[2 * n] = in.image_xy ? in.image_xy[2 * r] : q(0);
         B.xy[2 * n + 1] = in.image_xy ? in.image_xy[2 * r + 1] : q(1);
         B.map[n++] = r;

@@ -189,9 +189,45 @@ inline Status init_dlt(const double* P, const double* uv, std::int64_t m, Mat3& 
   return R.allFinite() && t.allFinite() ? Status::ok : Status::singular;
 }
 
+// The image noise of a fit: unit weights (both nullptr), weights w_i = 1/sigma_i^2 (m), or per-point
+// 2x2 covariances (m x 4, row-major, px^2), whitened by their Cholesky factors (dop.hpp): the
+// residual r_i and the Jacobian J_i become L_i^{-1} r_i and L_i^{-1} J_i, so the cost is
+// sum r_i^T C_i^{-1} r_i and the covariance (H^T W H)^{-1} with W = blockdiag(C_i^{-1}).
+struct PointNoise {
+  const double* w = nullptr;
+  const double* cov = nullptr;
+};
+
+// One point's weighted squared residual (the covariance was checked by estimate_pose).
+inline double noise_cost(const PointNoise& nz, std::int64_t i, double ex, double ey) {
+  if (!nz.cov) return (nz.w ? nz.w[i] : 1.0) * (ex * ex + ey * ey);
+  double L[3], y0, y1;
+  point_cov_factor(nz.cov + 4 * i, L);
+  whiten2(L, ex, ey, y0, y1);
+  return y0 * y0 + y1 * y1;
+}
+
+// A += J^T W_i J and (g != nullptr) g += J^T W_i r for one point.
+inline void noise_accumulate(const PointNoise& nz, std::int64_t i, const Mat26& J, const Vec2& r, Mat6& A, Vec6* g) {
+  if (!nz.cov) {
+    const double wi = nz.w ? nz.w[i] : 1.0;
+    A.noalias() += wi * J.transpose() * J;
+    if (g) g->noalias() += wi * J.transpose() * r;
+    return;
+  }
+  double L[3];
+  point_cov_factor(nz.cov + 4 * i, L);
+  Mat26 Jw;
+  Vec2 rw;
+  for (int c = 0; c < 6; ++c) whiten2(L, J(0, c), J(1, c), Jw(0, c), Jw(1, c));
+  whiten2(L, r(0), r(1), rw(0), rw(1));
+  A.noalias() += Jw.transpose() * Jw;
+  if (g) g->noalias() += Jw.transpose() * rw;
+}
+
 // Weighted reprojection cost at (R, t). Returns behind_camera if a point has z_c <= 0.
 inline Status reprojection_cost(const Camera& cam, const Mat3& R, const Vec3& t, const double* P, const double* xy,
-                                const double* w, std::int64_t m, double& cost) {
+                                const PointNoise& nz, std::int64_t m, double& cost) {
   cost = 0.0;
   for (std::int64_t i = 0; i < m; ++i) {
     const Vec3 s = R * Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]) + t;
@@ -204,13 +240,18 @@ inline Status reprojection_cost(const Camera& cam, const Mat3& R, const Vec3& t,
       cam.to_pixels(s(0) / s(2), s(1) / s(2), px, py);
     }
     const double ex = xy[2 * i] - px, ey = xy[2 * i + 1] - py;
-    cost += (w ? w[i] : 1.0) * (ex * ex + ey * ey);
+    cost += noise_cost(nz, i, ex, ey);
   }
   return Status::ok;
 }
 
+inline Status reprojection_cost(const Camera& cam, const Mat3& R, const Vec3& t, const double* P, const double* xy,
+                                const double* w, std::int64_t m, double& cost) {
+  return reprojection_cost(cam, R, t, P, xy, PointNoise{w, nullptr}, m, cost);
+}
+
 // (H^T W H)^{-1} at (R, t) in the chart `att`.
-inline Status covariance_at(const Camera& cam, const Mat3& R, const Vec3& t, const double* P, const double* w,
+inline Status covariance_at(const Camera& cam, const Mat3& R, const Vec3& t, const double* P, const PointNoise& nz,
                             std::int64_t m, Attitude att, Mat6& G) {
   Pose pose;
   pose.R = R;
@@ -223,9 +264,14 @@ inline Status covariance_at(const Camera& cam, const Mat3& R, const Vec3& t, con
     Mat26 J;
     Vec2 q;
     if (lin.jacobian(Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]), J, q) != Status::ok) return Status::behind_camera;
-    A.noalias() += (w ? w[i] : 1.0) * J.transpose() * J;
+    noise_accumulate(nz, i, J, q, A, nullptr);
   }
   return invert_information(A, G);
+}
+
+inline Status covariance_at(const Camera& cam, const Mat3& R, const Vec3& t, const double* P, const double* w,
+                            std::int64_t m, Attitude att, Mat6& G) {
+  return covariance_at(cam, R, t, P, PointNoise{w, nullptr}, m, att, G);
 }
 
 // Chirality repair of a start: when (R, t) puts a point on or behind the camera plane, move the
@@ -246,7 +292,7 @@ inline void push_in_front(const double* P, std::int64_t m, const Vec3& centroid,
 }
 
 // Levenberg–Marquardt refinement from (R, t) in `out.pose`.
-inline Status refine_pose(const Camera& cam, const double* P, const double* xy, const double* w, std::int64_t m,
+inline Status refine_pose(const Camera& cam, const double* P, const double* xy, const PointNoise& w, std::int64_t m,
                           const EstimateOptions& opt, Estimate& out) {
   Mat3 R = out.pose.R;
   Vec3 t = out.pose.t;
@@ -269,10 +315,8 @@ inline Status refine_pose(const Camera& cam, const double* P, const double* xy, 
       Mat26 J;
       Vec2 q;
       if (lin.jacobian(Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]), J, q) != Status::ok) return Status::behind_camera;
-      const double wi = w ? w[i] : 1.0;
       const Vec2 r(xy[2 * i] - q(0), xy[2 * i + 1] - q(1));
-      A.noalias() += wi * J.transpose() * J;
-      g.noalias() += wi * J.transpose() * r;
+      noise_accumulate(w, i, J, r, A, &g);
     }
     bool improved = false;
     for (int tries = 0; tries < 12 && !improved; ++tries) {
@@ -326,6 +370,11 @@ inline Status refine_pose(const Camera& cam, const double* P, const double* xy, 
   return out.converged ? Status::ok : Status::not_converged;
 }
 
+inline Status refine_pose(const Camera& cam, const double* P, const double* xy, const double* w, std::int64_t m,
+                          const EstimateOptions& opt, Estimate& out) {
+  return refine_pose(cam, P, xy, PointNoise{w, nullptr}, m, opt, out);
+}
+
 // Second candidate of the planar two-fold ambiguity: mirror the plane normal about the line of
 // sight to the plane's centroid and rotate the pose about that centroid accordingly.
 inline void planar_flip(const Pose& p, const Vec3& centroid, const Vec3& normal_t, Pose& q) {
@@ -343,7 +392,7 @@ inline void planar_flip(const Pose& p, const Vec3& centroid, const Vec3& normal_
 
 // Refine one start and keep it when it beats `best` (lower cost; a converged result beats one
 // that is not).  Returns the refinement's status.
-inline Status try_candidate(const Camera& cam, const double* P, const double* xy, const double* w, std::int64_t m,
+inline Status try_candidate(const Camera& cam, const double* P, const double* xy, const PointNoise& w, std::int64_t m,
                             const EstimateOptions& opt, const Pose& start, int id, Estimate& best, bool& have,
                             Estimate* runner_up, Pose* refined = nullptr) {
   Estimate e;
@@ -389,30 +438,35 @@ inline bool finite_estimate(const Estimate& e) {
          e.G.allFinite();
 }
 
-// Full estimate: initialise (unless `use_initial`), refine; the best of several starts.
-// P: target points (m x 3), xy: image points in centred pixels (camera.hpp), w: per-point weights
-// 1/sigma^2 or nullptr (unit); any non-finite value, or a weight <= 0, is Status::invalid_input, and
-// so is a result that is not finite (huge finite coordinates can overflow the projection or the cost).
-//   * planar target: the homography start and its mirror (the two-fold ambiguity);
-//   * general target: the DLT start; and, when the DLT fails or the points are nearly coplanar
-//     (smallest spread below 5 % of the largest), also the homography of the best-fit plane and
-//     its mirror;
-//   * every start is pushed in front of the camera first (push_in_front), so a start that puts a
-//     point behind the camera is repaired, not refused.
-// With `use_initial`, the caller's pose is refined alone (>= 3 points: refinement only).
-// `second` (optional) receives the runner-up of the planar ambiguity (iterations = -1: none).
-inline Status estimate_pose(const Camera& cam, const double* P, const double* xy, const double* w, std::int64_t m,
-                            bool use_initial, const EstimateOptions& opt, Estimate& best, Estimate* second,
-                            double* work /* 4*m doubles */) {
-  if (m < (use_initial ? 3 : 4)) return Status::too_few_points;
+// The inputs of estimate_pose: finite points and image points, weights finite > 0, covariances that
+// point_cov_factor accepts, not both weights and covariances, a valid camera.
+inline Status check_estimate_inputs(const Camera& cam, const double* P, const double* xy, const PointNoise& nz,
+                                    std::int64_t m) {
   for (std::int64_t i = 0; i < 3 * m; ++i)
     if (!std::isfinite(P[i])) return Status::invalid_input;
   for (std::int64_t i = 0; i < 2 * m; ++i)
     if (!std::isfinite(xy[i])) return Status::invalid_input;
-  if (w)
+  if (nz.w && nz.cov) return Status::invalid_input;
+  if (nz.w)
     for (std::int64_t i = 0; i < m; ++i)
-      if (!(w[i] > 0.0) || !std::isfinite(w[i])) return Status::invalid_input;  // weights: finite > 0
+      if (!(nz.w[i] > 0.0) || !std::isfinite(nz.w[i])) return Status::invalid_input;  // weights: finite > 0
+  if (nz.cov)
+    for (std::int64_t i = 0; i < m; ++i) {
+      double L[3];
+      if (!point_cov_factor(nz.cov + 4 * i, L)) return Status::invalid_input;
+    }
   if (!cam.valid()) return Status::invalid_input;
+  return Status::ok;
+}
+
+// Full estimate (documented at the overload with weights below), with the image noise as a PointNoise:
+// weights or per-point covariances (m x 4, px^2, of the centred pixels xy).
+inline Status estimate_pose(const Camera& cam, const double* P, const double* xy, const PointNoise& w, std::int64_t m,
+                            bool use_initial, const EstimateOptions& opt, Estimate& best, Estimate* second,
+                            double* work /* 4*m doubles */) {
+  if (m < (use_initial ? 3 : 4)) return Status::too_few_points;
+  const Status chk = check_estimate_inputs(cam, P, xy, w, m);
+  if (chk != Status::ok) return chk;
   Vec3 c;
   Mat3 B;
   bool planar;
@@ -510,6 +564,25 @@ inline Status estimate_pose(const Camera& cam, const double* P, const double* xy
   if (!finite_estimate(best)) return Status::invalid_input;
   if (second && planar) *second = runner;
   return best.converged ? Status::ok : Status::not_converged;
+}
+
+// Full estimate: initialise (unless `use_initial`), refine; the best of several starts.
+// P: target points (m x 3), xy: image points in centred pixels (camera.hpp), w: per-point weights
+// 1/sigma^2 or nullptr (unit); any non-finite value, or a weight <= 0, is Status::invalid_input, and
+// so is a result that is not finite (huge finite coordinates can overflow the projection or the cost).
+// (The PointNoise overload above takes per-point 2x2 covariances instead of weights: PointNoise::cov.)
+//   * planar target: the homography start and its mirror (the two-fold ambiguity);
+//   * general target: the DLT start; and, when the DLT fails or the points are nearly coplanar
+//     (smallest spread below 5 % of the largest), also the homography of the best-fit plane and
+//     its mirror;
+//   * every start is pushed in front of the camera first (push_in_front), so a start that puts a
+//     point behind the camera is repaired, not refused.
+// With `use_initial`, the caller's pose is refined alone (>= 3 points: refinement only).
+// `second` (optional) receives the runner-up of the planar ambiguity (iterations = -1: none).
+inline Status estimate_pose(const Camera& cam, const double* P, const double* xy, const double* w, std::int64_t m,
+                            bool use_initial, const EstimateOptions& opt, Estimate& best, Estimate* second,
+                            double* work /* 4*m doubles */) {
+  return estimate_pose(cam, P, xy, PointNoise{w, nullptr}, m, use_initial, opt, best, second, work);
 }
 
 }  // namespace hullnav

@@ -110,8 +110,10 @@ enum class SelectReason : int {
   method_failed,       // the method itself failed (status says how)
   no_subset_in_time,   // brute force: the time limit ran out before any non-singular k-subset was found
                        // (status singular: every subset examined was)
+  bad_point_cov,       // a point covariance not finite, symmetric, positive definite, in range (reason_index)
+  sigma_and_point_cov, // both sigma_px and point_cov given (one noise model per call)
 };
-constexpr int kSelectReasonCount = static_cast<int>(SelectReason::no_subset_in_time) + 1;
+constexpr int kSelectReasonCount = static_cast<int>(SelectReason::sigma_and_point_cov) + 1;
 
 constexpr int kMaxThreadsSetting = 1024;
 constexpr int kMaxRestarts = 1000;
@@ -217,6 +219,10 @@ inline const char* reason_message(SelectReason r) {
     case SelectReason::method_failed: return "the selection method failed (see the status)";
     case SelectReason::no_subset_in_time:
       return "the time limit ran out before any k-subset that gives a pose was found";
+    case SelectReason::bad_point_cov:
+      return "point_cov must be a finite, symmetric, positive definite 2x2 covariance (px^2) for every point, with "
+             "eigenvalues in [1e-12, 1e12]";
+    case SelectReason::sigma_and_point_cov: return "give sigma_px or point_cov, not both";
   }
   return "unknown reason";
 }

@@ -14,7 +14,7 @@ import numpy as np
 
 from .. import _core
 from .errors import InvalidInputError
-from .model import Camera, Pose, _attitude, _sigma, as_points, real_array, to_centered
+from .model import Camera, Pose, _attitude, _sigma, as_points, point_cov_rows, real_array, to_centered
 
 
 class PoorFitWarning(UserWarning):
@@ -57,6 +57,7 @@ def estimate_pose(
     max_iterations: int = 50,
     pixels: str = "centered",
     warn: bool = True,
+    point_cov=None,
 ):
     """Estimate the pose from target points and their image points (Levenberg-Marquardt).
 
@@ -90,18 +91,28 @@ def estimate_pose(
         camera's distortion is in the model, so do not undistort them by hand).
     warn : bool, optional
         Emit a :class:`PoorFitWarning` when the fit is poor.
+    point_cov : array_like, shape (m, 2, 2) or (2, 2), optional
+        Per-point image covariances, px^2, instead of a per-point `sigma_px` (which must stay at
+        its default): the fit minimises sum r_i^T C_i^-1 r_i and the covariance is
+        (H^T W H)^-1 with W = blockdiag(C_i^-1).  Of the image points as given: with
+        ``pixels="opencv"`` the covariance of the raw (distorted) detections, which is also the
+        covariance in centred pixels (a translation), and the fit's residuals are in that same
+        distorted image, so no mapping applies (docs/model.md, "Per-point image covariances").
 
     Returns
     -------
     PoseEstimate or list of PoseEstimate
-        ``.pose``, ``.covariance`` (in ``.covariance_attitude``'s chart), ``.reprojection_rms``,
+        ``.pose``, ``.covariance`` (in ``.covariance_attitude``'s chart; the sum of
+        ``.covariance_pixels``, the pixel-noise part, and ``.covariance_calibration``, zeros unless
+        assigned), ``.reprojection_rms``,
         ``.rms_ratio``, ``.fit_ok`` (False when the RMS is above 3 sigma), ``.ok``,
         ``.iterations``, ``.converged``; a list with ``both=True``.
 
     Raises
     ------
     InvalidInputError
-        Bad shapes, values that are not finite, a bad `initial`, `sigma_px` or `max_iterations`.
+        Bad shapes, values that are not finite, a bad `initial`, `sigma_px`, `point_cov` or
+        `max_iterations`.
     TooFewPointsError
         Fewer than 4 correspondences (3 with `initial`), or fewer than 6 for a non-coplanar
         target without `initial`.
@@ -125,7 +136,8 @@ def estimate_pose(
     ):
         raise InvalidInputError(f"max_iterations must be an integer in 1..{MAX_ITERATIONS}, got {max_iterations!r}")
     s, sa = _sigma(sigma_px, len(pts))
-    res = _core.estimate_pose(camera, pts, xy, initial, s, sa, _attitude(attitude), both, int(max_iterations))
+    cov = point_cov_rows(point_cov, len(pts), sigma_px)
+    res = _core.estimate_pose(camera, pts, xy, initial, s, sa, _attitude(attitude), both, int(max_iterations), cov)
     if warn and not res[0].fit_ok:
         warnings.warn(PoorFitWarning(res[0].warning), stacklevel=2)
     return res if both else res[0]

@@ -146,6 +146,78 @@ def _sigma(sigma_px, m: int):
     return 1.0, a
 
 
+#: Accepted per-point covariances: both eigenvalues in [SIGMA_MIN^2, SIGMA_MAX^2] px^2, and the two
+#: off-diagonal entries equal to this tolerance relative to sqrt(c00 c11) (the C++ point_cov_factor).
+POINT_COV_SYM_TOL = 1e-9
+
+
+def _sigma_is_default(sigma_px) -> bool:
+    """True for the default scalar sigma_px (1 px): the only value point_cov may come with."""
+    if isinstance(sigma_px, (bool, np.bool_)):
+        return False
+    return isinstance(sigma_px, (int, float, np.integer, np.floating)) and float(sigma_px) == 1.0
+
+
+def point_cov_rows(point_cov, m: int, sigma_px=1.0):
+    """Per-point 2x2 image covariances for the core: None, or a C-contiguous float64 (m, 2, 2) array.
+
+    ``point_cov`` is (m, 2, 2) (or one (2, 2) for every point), px^2, in the image-point convention of
+    the call (centred or OpenCV pixels differ by a translation only, so the same matrix serves
+    both).  Every matrix must be finite, symmetric (to :data:`POINT_COV_SYM_TOL` relative), positive
+    definite, with both eigenvalues in [SIGMA_MIN^2, SIGMA_MAX^2]; ``sigma_px`` must then be left
+    at its default (one noise model per call).  Anything else raises an InvalidInputError naming
+    ``point_cov`` and the first bad point."""
+    if point_cov is None:
+        return None
+    if not _sigma_is_default(sigma_px):
+        raise InvalidInputError("point_cov: give sigma_px or point_cov, not both (leave sigma_px at its default 1.0)")
+    c = real_array(point_cov, "point_cov")
+    if c.shape == (2, 2):
+        c = np.ascontiguousarray(np.broadcast_to(c, (m, 2, 2)))
+    if c.shape != (m, 2, 2):
+        raise InvalidInputError(f"point_cov: expected shape ({m}, 2, 2) or (2, 2), got {c.shape}")
+    a, b, b2, d = c[:, 0, 0], c[:, 0, 1], c[:, 1, 0], c[:, 1, 1]
+    with np.errstate(all="ignore"):
+        finite = np.isfinite(c).all(axis=(1, 2))
+        diag = finite & (a > 0) & (d > 0)
+        sym = diag & (
+            np.abs(b - b2) <= POINT_COV_SYM_TOL * np.sqrt(np.where(diag, a, 0)) * np.sqrt(np.where(diag, d, 0))
+        )
+        bs = 0.5 * (b + b2)
+        det = a * d - bs * bs
+        pd = sym & (det > 0) & np.isfinite(det)
+        lmax = 0.5 * (a + d) + np.sqrt(0.25 * (a - d) ** 2 + bs * bs)
+        lmin = det / lmax
+        ok = pd & (lmin >= SIGMA_MIN**2) & (lmax <= SIGMA_MAX**2)
+    if not ok.all():
+        i = int(np.flatnonzero(~ok)[0])
+        why = (
+            "not finite"
+            if not finite[i]
+            else "not symmetric"
+            if diag[i] and not sym[i]
+            else "not positive definite"
+            if not pd[i]
+            else f"an eigenvalue outside [{SIGMA_MIN**2:g}, {SIGMA_MAX**2:g}] px^2"
+        )
+        raise InvalidInputError(f"point_cov: the covariance of point {i} is {why}: {c[i].tolist()}")
+    return c
+
+
+def covariance_to_undistorted(camera, xy: np.ndarray, point_cov: np.ndarray) -> np.ndarray:
+    """Covariances of distorted image points (centred px) as covariances of the undistorted pinhole
+    pixels (f_x x_n, f_y y_n): C' = J C J^T with J = diag(f_x, f_y) d(x_n, y_n)/d(x, y) at each
+    point (:meth:`Camera.undistortion_jacobian`, analytic).  The identity for a pinhole camera.
+    Used where a computation runs on undistorted coordinates (the MSAC score of
+    :func:`hullnav.reject_outliers`); the core's own residuals are in the distorted image and take
+    the covariances as they are."""
+    if camera.is_pinhole:
+        return point_cov
+    J = camera.undistortion_jacobian(np.ascontiguousarray(xy, dtype=np.float64))
+    J = J * np.array([camera.fx, camera.fy])[None, :, None]
+    return np.einsum("nij,njk,nlk->nil", J, point_cov, J)
+
+
 @dataclass(frozen=True)
 class Projection:
     """Image coordinates of target points and their visibility (returned by :func:`project`).
@@ -279,6 +351,7 @@ def dop(
     attitude: str = "euler",
     only_visible: bool = False,
     errors: str = "raise",
+    point_cov=None,
 ):
     """Dilution of precision of a point set, or of a batch of subsets.
 
@@ -303,6 +376,11 @@ def dop(
     errors : {"raise", "mask"}, optional
         For a batch: raise for a row whose geometry cannot give a pose, or mark it invalid
         (``.valid``) and leave it NaN.
+    point_cov : array_like, shape (m, 2, 2) or (2, 2), optional
+        Per-point image covariances, px^2 (instead of a per-point `sigma_px`, which must then stay
+        at its default): the weighted DOP with W = blockdiag(C_i^-1), G = (H^T W H)^-1 = the
+        covariance; ``point_cov = sigma^2 I`` gives the DOP of ``sigma_px = sigma`` per point
+        (docs/model.md, "Per-point image covariances").
 
     Returns
     -------
@@ -320,14 +398,15 @@ def dop(
     DegenerateGeometryError
         Geometry that cannot give a pose (singular information matrix).
     InvalidInputError
-        Bad shapes, indices, `sigma_px`, `attitude` or `errors`.
+        Bad shapes, indices, `sigma_px`, `point_cov`, `attitude` or `errors`.
     """
     _check(camera, pose)
     pts = as_points(points)
     sigma, sigmas = _sigma(sigma_px, pts.shape[0])
+    cov = point_cov_rows(point_cov, pts.shape[0], sigma_px)
     att = _attitude(attitude)
     if subset is None:
-        return _core.dop(camera, pose, pts, None, sigma, sigmas, att, only_visible)
+        return _core.dop(camera, pose, pts, None, sigma, sigmas, att, only_visible, cov)
     try:
         sub = np.asarray(subset)
         if sub.size == 0:
@@ -338,9 +417,9 @@ def dop(
     except (TypeError, ValueError):
         raise InvalidInputError("subset must be an integer array of shape (k,) or (B, k)") from None
     if sub.ndim == 1:
-        return _core.dop(camera, pose, pts, sub, sigma, sigmas, att, only_visible)
+        return _core.dop(camera, pose, pts, sub, sigma, sigmas, att, only_visible, cov)
     if sub.ndim == 2:
         if errors not in ("raise", "mask"):
             raise InvalidInputError(f"errors must be 'raise' or 'mask', got {errors!r}")
-        return _core.dop_batch(camera, pose, pts, sub, sigma, sigmas, att, errors == "mask")
+        return _core.dop_batch(camera, pose, pts, sub, sigma, sigmas, att, errors == "mask", cov)
     raise InvalidInputError(f"subset must have shape (k,) or (B, k), got {sub.shape}")

@@ -20,7 +20,7 @@ import numpy as np
 
 from .. import _core
 from .errors import InvalidInputError
-from .model import SIGMA_MAX, SIGMA_MIN, Camera, Pose, _check, _sigma, as_points
+from .model import SIGMA_MAX, SIGMA_MIN, Camera, Pose, _check, _sigma, as_points, point_cov_rows
 
 Selection = _core.Selection
 Method = _core.Method
@@ -288,6 +288,7 @@ def select(
     criterion="pdop",
     *,
     sigma_px=1.0,
+    point_cov=None,
     **options,
 ) -> Selection:
     """Select k of the visible feature points with ``method`` (one call into the C++ engine).
@@ -309,6 +310,11 @@ def select(
         pdop, adop, gdop or logdet, weighted by ``sigma_px`` when it is per point.
     sigma_px : float or (m,) array_like
         Image noise (px); per point it weights the rows.
+    point_cov : (m, 2, 2) or (2, 2) array_like, optional
+        Per-point image covariances (px^2, centred pixels) instead of a per-point ``sigma_px``
+        (which must stay at its default): each point's two Jacobian rows are whitened by the
+        Cholesky factor of its covariance (U_i = L_i^-1 J_i), so every method, the criterion and
+        the certificate use W = blockdiag(C_i^-1) (docs/model.md, "Per-point image covariances").
     **options
         The fields of :class:`SelectSettings` by name (docs/selection.md has the table;
         :func:`methods` says which a method reads): ``certify`` (add a proven lower bound,
@@ -343,4 +349,7 @@ def select(
             pass
     if s is None:
         s = _settings(method, k, criterion, options, "select")
-    return _core.select(camera, pose, pts, s, sigma_rows(sigma_px, pts.shape[0]))
+    if point_cov is None:
+        return _core.select(camera, pose, pts, s, sigma_rows(sigma_px, pts.shape[0]))
+    cov = point_cov_rows(point_cov, pts.shape[0], sigma_px)
+    return _core.select(camera, pose, pts, s, None, point_cov=cov)

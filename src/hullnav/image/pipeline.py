@@ -23,7 +23,7 @@ import numpy as np
 from .. import _core
 from ..core.errors import InvalidInputError, TooFewPointsError
 from ..core.estimate import PoseEstimate, estimate_pose
-from ..core.model import Camera, Pose
+from ..core.model import Camera, Pose, point_cov_rows
 from ..core.select import Selection, _set, _settings, min_points, sigma_rows
 from .robust import Consensus, _check_inputs, reject_outliers
 
@@ -80,6 +80,7 @@ def select_from_image(
     pixels: str = "centered",
     clamp_k: bool = True,
     hull_tol_px: float | None = MEASURED_HULL_TOL_PX,
+    point_cov=None,
     **options,
 ) -> Selection:
     """Select k of the measured correspondences with ``method`` (one call into the C++ engine).
@@ -114,6 +115,10 @@ def select_from_image(
         a straight edge do not all become hull vertices (docs/cameras.md); 0 gives the strict exact
         hull, None the 1 px default.  With a distorted camera the hull is taken in the undistorted
         image (straight edges stay straight); the DOP is the distorted image's.
+    point_cov : (m, 2, 2) or (2, 2) array_like, optional
+        Per-point covariances of ``image_xy`` as given, px^2 (the raw detections' for
+        ``pixels="opencv"``; the core's residuals are in the distorted image, so they apply as
+        they are), instead of a per-point ``sigma_px``: as :func:`hullnav.select`'s ``point_cov``.
     **options
         :func:`hullnav.select`'s options (the fields of :class:`hullnav.SelectSettings`).
 
@@ -132,13 +137,19 @@ def select_from_image(
     _set(s, "clamp_k", clamp_k)
     _set(s, "hull_tol_px", MEASURED_HULL_TOL_PX if hull_tol_px is None else hull_tol_px)
     s.check()
-    sig = sigma_rows(sigma_px, m)
+    cov = point_cov_rows(point_cov, m, sigma_px)
+    sig = sigma_rows(sigma_px, m) if cov is None else None
     need = min_points(bool(np.all(pts[:, 2] == 0.0)))
     if len(cand) < need:
         raise TooFewPointsError(f"need at least {need} candidate correspondences, got {len(cand)} of {m}")
     if pose is None:
-        pose = estimate_pose(camera, pts[cand], xy[cand], sigma_px=1.0, warn=False).pose
-    sel = _core.select(camera, pose, pts, s, sig, image_xy=_hull_coordinates(camera, xy), candidates=cand)
+        pc = None if cov is None else cov[cand]
+        pose = estimate_pose(camera, pts[cand], xy[cand], sigma_px=1.0, warn=False, point_cov=pc).pose
+    hxy = _hull_coordinates(camera, xy)
+    if cov is None:
+        sel = _core.select(camera, pose, pts, s, sig, image_xy=hxy, candidates=cand)
+    else:
+        sel = _core.select(camera, pose, pts, s, None, image_xy=hxy, candidates=cand, point_cov=cov)
     sel.extra["n_candidates"] = int(len(cand))
     return sel
 
@@ -176,6 +187,7 @@ def pose_from_image(
     seed: int = 0,
     ransac: dict | None = None,
     pixels: str = "centered",
+    point_cov=None,
     **options,
 ) -> ImagePose:
     """The whole chain from measured correspondences to a pose.
@@ -214,6 +226,10 @@ def pose_from_image(
         Outlier rejection: its inlier threshold, seed and further keyword arguments.
     pixels : {"centered", "opencv"}
         The convention of ``image_xy``.
+    point_cov : (m, 2, 2) or (2, 2) array_like, optional
+        Per-point image covariances, px^2, of ``image_xy`` as given, instead of a per-point
+        ``sigma_px``: the outlier test becomes r^T C^-1 r < ``threshold_px``^2
+        (:func:`reject_outliers`), and the selection and the estimate use W = blockdiag(C_i^-1).
     **options
         Selection options, as in :func:`select_from_image`.
 
@@ -224,21 +240,26 @@ def pose_from_image(
     """
     t0 = time.perf_counter()
     pts, xy = _check_inputs(camera, points, image_xy, pixels)
+    cov = point_cov_rows(point_cov, len(pts), sigma_px)
+    extra = {} if cov is None else {"point_cov": cov}
     cons = None
     if robust:
-        cons = reject_outliers(camera, pts, xy, threshold_px=threshold_px, seed=seed, **(ransac or {}))
+        cons = reject_outliers(camera, pts, xy, threshold_px=threshold_px, seed=seed, **extra, **(ransac or {}))
     t1 = time.perf_counter()
     lin = initial if initial is not None else (cons.pose if cons is not None else None)
     if lin is None:
-        lin = estimate_pose(
-            camera, pts if cons is None else pts[cons.mask], xy if cons is None else xy[cons.mask], warn=False
-        ).pose
-    sel = select_from_image(camera, pts, xy, method, k, criterion, pose=lin, inliers=cons, sigma_px=sigma_px, **options)
+        mk = slice(None) if cons is None else cons.mask
+        lin_kw = {} if cov is None else {"point_cov": cov[mk]}
+        lin = estimate_pose(camera, pts[mk], xy[mk], warn=False, **lin_kw).pose
+    sel = select_from_image(
+        camera, pts, xy, method, k, criterion, pose=lin, inliers=cons, sigma_px=sigma_px, **extra, **options
+    )
     t2 = time.perf_counter()
     idx = sel.indices
     sig = sigma_px if np.ndim(sigma_px) == 0 else np.asarray(sigma_px)[idx]
     start = initial if initial is not None else (cons.pose if cons is not None else None)
-    est = estimate_pose(camera, pts[idx], xy[idx], initial=start, sigma_px=sig)
+    est_kw = {} if cov is None else {"point_cov": cov[idx]}
+    est = estimate_pose(camera, pts[idx], xy[idx], initial=start, sigma_px=sig, **est_kw)
     if not est.fit_ok:
         import warnings
 

@@ -14,7 +14,11 @@ agree with one pose before anything is selected:
    camera (a homography or projection that puts some sample point behind the camera), are skipped.
    Hypotheses are generated and scored in vectorised batches.
 2. **Scoring**: MSAC, the truncated quadratic cost sum(min(r^2, T^2)) over all correspondences, with
-   r the reprojection residual in pixels and T = ``threshold_px``.  The number of iterations adapts
+   r the reprojection residual in pixels and T = ``threshold_px``.  With per-point covariances
+   (``point_cov``) r^2 is the Mahalanobis residual r^T C^-1 r (so T is in standard deviations: an
+   inlier lies inside the ellipse r^T C^-1 r < T^2; T = 3 keeps 98.9 % of Gaussian inliers, the
+   chi^2_2 quantile); the hypotheses' residuals are in undistorted pixels, where C is mapped through
+   the undistortion's Jacobian (C' = J C J^T, :func:`hullnav.core.model.covariance_to_undistorted`).  The number of iterations adapts
    to the inlier ratio (``confidence``), between ``min_iterations`` and ``max_iterations``.
 3. **Local optimisation**: the pose is estimated by the core's estimator (``estimate_pose``: DLT
    initialisation + Levenberg-Marquardt on the real projection model) from the best hypothesis'
@@ -36,7 +40,7 @@ import numpy as np
 
 from ..core.errors import DegenerateGeometryError, HullnavError, InvalidInputError, TooFewPointsError
 from ..core.estimate import check_correspondences, estimate_pose
-from ..core.model import Camera, Pose, project
+from ..core.model import Camera, Pose, covariance_to_undistorted, point_cov_rows, project
 
 # Limits (docs/pipeline.md): hypotheses drawn, refinement rounds, and one batch's sample matrix.
 MAX_HYPOTHESES = 10_000_000
@@ -127,6 +131,11 @@ def _projections(X, u):
     return vt[:, -1, :].reshape(B, 3, 4), ok
 
 
+def _mahalanobis(ex, ey, cinv):
+    """r^T C^-1 r for residual components ex, ey (..., m) and inverse covariances cinv (m, 2, 2)."""
+    return ex * ex * cinv[:, 0, 0] + ex * ey * (cinv[:, 0, 1] + cinv[:, 1, 0]) + ey * ey * cinv[:, 1, 1]
+
+
 def reject_outliers(
     camera: Camera,
     points,
@@ -142,6 +151,7 @@ def reject_outliers(
     seed: int = 0,
     batch: int = 128,
     pixels: str = "centered",
+    point_cov=None,
 ) -> Consensus:
     """Find the correspondences consistent with one pose (RANSAC/MSAC; see the module docstring).
 
@@ -178,6 +188,11 @@ def reject_outliers(
         Hypotheses scored per NumPy batch.
     pixels : {"centered", "opencv"}
         The convention of ``image_xy``.
+    point_cov : (m, 2, 2) or (2, 2) array_like, optional
+        Per-point image covariances, px^2, of ``image_xy`` as given (for ``pixels="opencv"`` the
+        distorted detections').  The inlier test becomes the Mahalanobis residual
+        r^T C^-1 r < ``threshold_px``^2 (``threshold_px`` is then in standard deviations), the
+        consensus pose is the covariance-weighted fit, and ``rms_px`` stays the plain pixel RMS.
 
     Returns
     -------
@@ -187,6 +202,7 @@ def reject_outliers(
     t_start = time.perf_counter()
     pts, xy = _check_inputs(camera, points, image_xy, pixels)
     m = len(pts)
+    cov = point_cov_rows(point_cov, m)
     planar_pts = bool(np.all(pts[:, 2] == 0.0))
     if model == "auto":
         model = "homography" if planar_pts else "dlt"
@@ -240,6 +256,10 @@ def reject_outliers(
         if not np.isfinite(u).all():
             raise InvalidInputError("image_xy: some points lie outside the camera's invertible distortion domain")
     T2 = threshold_px**2
+    # Mahalanobis weights: the inverse covariances of the hypotheses' residuals (undistorted pixels)
+    # and of the refined poses' residuals (the distorted image), (m, 2, 2) each.
+    cinv_u = None if cov is None else np.linalg.inv(covariance_to_undistorted(camera, xy, cov))
+    cinv = None if cov is None else np.linalg.inv(cov)
 
     # Scale for the degeneracy tests: a sample triangle must have at least this fraction of the
     # bounding-box area (about 1e-4 of it).
@@ -282,12 +302,15 @@ def reject_outliers(
         w = proj[..., 2]
         front = w > 0
         wsafe = np.where(front, w, 1.0)
-        r2 = ((proj[..., 0] / wsafe - u[:, 0]) * fx) ** 2 + ((proj[..., 1] / wsafe - u[:, 1]) * fy) ** 2
+        ex = (proj[..., 0] / wsafe - u[:, 0]) * fx
+        ey = (proj[..., 1] / wsafe - u[:, 1]) * fy
+        r2px = ex**2 + ey**2
+        r2 = r2px if cinv_u is None else _mahalanobis(ex, ey, cinv_u)
         r2 = np.where(front, r2, np.inf)
         cost = np.minimum(r2, T2).sum(axis=1)
         j = int(np.argmin(cost))
         if cost[j] < best_cost:
-            best_cost, best_mask, best_r2 = float(cost[j]), r2[j] < T2, r2[j]
+            best_cost, best_mask, best_r2 = float(cost[j]), r2[j] < T2, np.where(front[j], r2px[j], np.inf)
             w_in = best_mask.mean()
             if w_in >= 1.0:
                 needed = 0
@@ -306,11 +329,14 @@ def reject_outliers(
         if mask.sum() < need:
             break
         try:
-            est = estimate_pose(camera, pts[mask], xy[mask], initial=pose, warn=False)
+            est = estimate_pose(
+                camera, pts[mask], xy[mask], initial=pose, warn=False, point_cov=None if cov is None else cov[mask]
+            )
         except HullnavError:
             break
         pr = project(camera, est.pose, pts)
-        r2 = np.sum((pr.xy - xy) ** 2, axis=1)
+        d = pr.xy - xy
+        r2 = np.sum(d**2, axis=1) if cinv is None else _mahalanobis(d[:, 0], d[:, 1], cinv)
         new = np.isfinite(r2) & (r2 < T2)
         pose, rms = est.pose, float(est.reprojection_rms)
         if np.array_equal(new, mask) or new.sum() < need:
