@@ -573,6 +573,7 @@ NUMBER_CASES = [
     # select's own options
     ("select", ["select", "{pts}", "--k", "2147483647"], "--k"),
     ("select", ["select", "{pts}", "--k", "0"], "--k"),
+    ("select", ["select", "{pts}", "--k", "9"], "--k"),  # 8 visible points: the engine's message named no option
     ("select", ["select", "{pts}", "--method", "exchange", "--time-limit", "1e300"], "--time-limit"),
     ("select", ["select", "{pts}", "--method", "exchange", "--time-limit", "1e-300"], "--time-limit"),
     ("select", ["select", "{pts}", "--method", "exchange", "--time-limit", "nan"], "--time-limit"),
@@ -585,6 +586,8 @@ NUMBER_CASES = [
     # validate
     ("validate", ["validate", *V, "--out", "{out}", "--position", "0,0,-10"], "--position"),  # behind the camera
     ("validate", ["validate", *V, "--out", "{out}", "--position", "0,0,0"], "--position"),
+    ("validate", ["validate", *V, "--out", "{out}", "--position", "0,0,1e-300"], "--position"),  # ran, all failed
+    ("validate", ["validate", *V, "--out", "{out}", "--position", "0,0,0.8"], "--position"),  # inside the target
     ("validate", ["validate", *V, "--out", "{out}", "--position", "0,0,1e300"], "--position"),
     ("validate", ["validate", *V, "--out", "{out}", "--attitude-deg", "1e300,0,0"], "--attitude-deg"),
     ("validate", ["validate", *V, "--out", "{out}", "--points", "2147483647"], "--points"),

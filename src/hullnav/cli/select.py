@@ -130,6 +130,8 @@ def run(args) -> int:
     cam, pose = camera_pose(args)
     proj = visible_points(cam, pose, pts)
     vis = proj.visible_indices
+    if args.k is not None and args.k > vis.size:
+        raise CliError(f"--k: {args.k} exceeds the number of visible points ({vis.size} of {len(pts)})")
     sel = select(
         cam,
         pose,

@@ -74,13 +74,19 @@ def add_parser(sub) -> None:
 
 def run(args) -> int:
     from ..campaign.errors import ConfigError
-    from ..studies.validate import Scenario, campaign_config, validate
+    from ..studies.validate import DEFAULT_DEPTHS, Scenario, campaign_config, validate
 
     if args.scenario is not None and args.position is not None and args.attitude_deg is not None:
         raise CliError("--scenario: --position and --attitude-deg replace its whole pose, so it would do nothing")
     pos, att = SCENARIOS[args.scenario or "paper"]
-    if args.position is not None and not args.position[2] > 0:
-        raise CliError(f"--position: the target must be in front of the camera (Z > 0), got Z = {args.position[2]:g}")
+    if args.position is not None:  # every point of the target (and of the depth sweep's targets) in front
+        size = Scenario.target_size
+        radius = ((size / 2) ** 2 * 2 + (max(DEFAULT_DEPTHS) / 2) ** 2) ** 0.5
+        if not args.position[2] > radius:
+            raise CliError(
+                f"--position: Z = {args.position[2]:g} m puts the target (radius {radius:.3g} m, the depth sweep's "
+                f"included) partly behind the camera; Z must exceed {radius:.3g} m"
+            )
     sc = Scenario(
         position=tuple(args.position or pos),
         attitude_deg=tuple(args.attitude_deg or att),
