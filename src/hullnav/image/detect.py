@@ -42,9 +42,13 @@ from ..core.errors import InvalidInputError
 from ..core.model import Camera, Pose, project
 from .covariance import _cv2, corner_covariance, estimate_noise
 
-#: sigma_0 of a generic feature at pyramid level 0 (px), per detector: the RMS per axis of the
-#: matched features' reprojection error with the true pose on rendered frames (docs/detect.md).
-GENERIC_SIGMA0 = {"orb": 0.9, "akaze": 0.8, "sift": 0.7}
+#: A generic feature's image standard deviation per axis is sigma_0 s^gamma (px), s its pyramid scale:
+#: fitted to the matched features' reprojection error with the true pose on 30 rendered SPEED+ frames
+#: (ORB: 757 matches, 0.92 px at s = 1 to 1.47 px at s = 3.58; docs/detect.md).  AKAZE and SIFT: see there.
+GENERIC_SIGMA0 = {"orb": (0.95, 0.35), "akaze": (0.95, 0.35), "sift": (0.95, 0.35)}
+#: The landmarks' model error (px per axis), added to the image-noise covariance: what the corner
+#: refinement and the keyframe's correction leave on rendered frames (0.20 px measured, docs/detect.md).
+MODEL_SIGMA_PX = 0.2
 FEATURES = tuple(GENERIC_SIGMA0)
 
 
@@ -164,6 +168,36 @@ def _shi_tomasi(cv2, img: np.ndarray) -> np.ndarray:
     b = cv2.GaussianBlur(gx * gy, (5, 5), 1.0)
     c = cv2.GaussianBlur(gy * gy, (5, 5), 1.0)
     return 0.5 * (a + c) - np.sqrt(0.25 * (a - c) ** 2 + b * b)
+
+
+def _bbox(mask: np.ndarray, grow: int):
+    """The bounding box (x0, y0, x1, y1), end exclusive, of a mask grown by ``grow`` px, clipped to the image."""
+    h, w = mask.shape
+    ys, xs = np.nonzero(mask)
+    if not len(xs):
+        return 0, 0, 0, 0
+    return max(0, xs.min() - grow), max(0, ys.min() - grow), min(w, xs.max() + grow + 1), min(h, ys.max() + grow + 1)
+
+
+def _roi_candidates(cv2, img, pts, thresh, border, grow):
+    """Shi-Tomasi candidates in the box around ``pts`` grown by ``grow`` px (the response is computed
+    there only; candidates within 8 px of the box's cut edges or ``border`` of the image are dropped)."""
+    h, w = img.shape
+    pts = pts[np.all(np.isfinite(pts), axis=1)]
+    pts = pts[(pts[:, 0] > -grow) & (pts[:, 0] < w + grow) & (pts[:, 1] > -grow) & (pts[:, 1] < h + grow)]
+    if not len(pts):
+        return np.zeros((0, 2)), np.zeros(0)
+    pad = grow + 8
+    x0, y0 = max(0, int(pts[:, 0].min()) - pad), max(0, int(pts[:, 1].min()) - pad)
+    x1, y1 = min(w, int(pts[:, 0].max()) + pad + 1), min(h, int(pts[:, 1].max()) + pad + 1)
+    if x1 - x0 < 8 or y1 - y0 < 8:
+        return np.zeros((0, 2)), np.zeros(0)
+    cand, resp = _candidates(cv2, _shi_tomasi(cv2, img[y0:y1, x0:x1]), thresh, 1)
+    cand = cand + [x0, y0]
+    lo = np.array([x0 + 8 if x0 > 0 else border, y0 + 8 if y0 > 0 else border])
+    hi = np.array([x1 - 9 if x1 < w else w - 1 - border, y1 - 9 if y1 < h else h - 1 - border])
+    keep = np.all((cand >= lo) & (cand <= hi), axis=1)
+    return cand[keep], resp[keep]
 
 
 def _candidates(cv2, R: np.ndarray, thresh: float, border: int):
@@ -358,8 +392,11 @@ def _generic(cv2, img, camera, target, prior, sun, features, max_features, ratio
         return (*empty[:4], keyframe)
     det = _detector(cv2, features, max_features)
     grow = int(max(3, round(search_px)))
-    near = cv2.distanceTransform((~kmask).astype(np.uint8), cv2.DIST_L2, 3) <= grow
-    k1, d1 = det.detectAndCompute(img, near.astype(np.uint8) * 255)
+    (x0, y0, x1, y1) = _bbox(kmask, grow + 2)
+    near = np.zeros(kmask.shape, np.uint8)
+    dt = cv2.distanceTransform((~kmask[y0:y1, x0:x1]).astype(np.uint8), cv2.DIST_L2, 3)
+    near[y0:y1, x0:x1] = (dt <= grow).astype(np.uint8) * 255
+    k1, d1 = det.detectAndCompute(img, near)
     k2, d2 = det.detectAndCompute(kf_img, kmask.astype(np.uint8) * 255)
     if d1 is None or d2 is None or len(k1) < 2 or len(k2) < 2:
         notes.append("generic features: too few features")
@@ -461,6 +498,9 @@ def detect(
     ratio: float = 0.8,
     threshold_px: float = 3.0,
     correct_bias: bool = True,
+    model_sigma_px: float = MODEL_SIGMA_PX,
+    bias_share: float = 0.25,
+    max_bias_px: float = 3.0,
     keyframe=None,
     seed: int = 0,
 ) -> Detections:
@@ -510,6 +550,14 @@ def detect(
         the keyframe between the corner it finds and the exact keypoint (a thin panel's other corner,
         an antenna's tip too thin to see, the blur's bias); a landmark without a stable counterpart in
         the keyframe is dropped.
+    model_sigma_px : float
+        The landmarks' model error, px per axis, added to their image-noise covariance
+        (``MODEL_SIGMA_PX``, measured).
+    bias_share : float
+        A landmark's correction ``bias`` adds (bias_share |bias|)^2 per axis to its covariance.
+    max_bias_px : float
+        Landmarks whose correction is larger are dropped (measured: a correction of 8.9 px had
+        landed on another corner; those of 1.7-2.6 px left 1.2-1.7 px errors).
     keyframe : hullnav.scene.Frame, optional
         A keyframe already rendered at ``prior_pose`` (with the same camera and Sun), to reuse.
     seed : int
@@ -546,6 +594,9 @@ def detect(
         raise InvalidInputError(f"min_ncc must be a number in [-1, 1], got {min_ncc!r}")
     ratio = _pos(ratio, "ratio", 0.0, 1.0)
     threshold_px = _pos(threshold_px, "threshold_px", 0.0, 1e4)
+    model_sigma_px = _pos(model_sigma_px, "model_sigma_px", 0.0, 1e3, allow_zero=True)
+    bias_share = _pos(bias_share, "bias_share", 0.0, 10.0, allow_zero=True)
+    max_bias_px = _pos(max_bias_px, "max_bias_px", 0.0, 1e5)
     seed = _int(seed, "seed", 0, 2**63 - 1)
     vis = visibility(camera, prior_pose, target, sun)
     notes: list[str] = []
@@ -577,10 +628,10 @@ def detect(
     # (a) landmarks: a first search around the (refined) prior's predictions, a consensus pose of
     # everything found, then a second, tight search around that pose's predictions
     kp = np.asarray(target.keypoints, dtype=float)
-    R = _shi_tomasi(cv2, img)
-    cand, cresp = _candidates(cv2, R, min_snr * sigma_n**2, window + 3)
     kf_img = None if keyframe is None or min_ncc <= -1.0 else np.asarray(keyframe.image)
     kf_px = np.asarray(project(camera, prior_pose, kp, pixels="opencv").xy, dtype=float)  # the keyframe's keypoints
+    roi = kf_px if refined is None else np.vstack([kf_px, project(camera, refined, kp, pixels="opencv").xy])
+    cand, cresp = _roi_candidates(cv2, img, roi, min_snr * sigma_n**2, window + 3, int(math.ceil(search_px)) + window)
     args = (cv2, img, cand, cresp, window, ambiguity_px, min_ncc, kf_img, kf_px)
     guide = refined if refined is not None else prior_pose
     vis = visibility(camera, guide, target, sun) if refined is not None else vis
@@ -615,11 +666,14 @@ def detect(
     l_bias = np.zeros((len(l_uv), 2))
     if correct_bias and keyframe is not None and len(l_uv):
         l_bias, ok = _model_offsets(cv2, np.asarray(keyframe.image), l_uv, l_pred, kf_px[l_idx], l_win)
+        ok &= np.hypot(*l_bias.T) <= max_bias_px  # a large correction is as likely another corner's
     for w in np.unique(l_win):  # the covariance with the window each corner was refined with
         sel = l_win == w
         cc = corner_covariance(img, l_uv[sel], window=int(w), noise_sigma=sigma_n, full=True)
         l_cov[sel], ok[sel] = cc.cov, ok[sel] & cc.ok
     l_uv = l_uv - l_bias  # the detector's offset from the keypoint, as seen on the model (0 without)
+    # the model error: a floor, and a share of the correction (the keyframe is at the prior, not the truth)
+    l_cov = l_cov + (model_sigma_px**2 + (bias_share * np.hypot(*l_bias.T)) ** 2)[:, None, None] * np.eye(2)
     l_idx, l_uv, l_pred, l_resp, l_win, l_cov, l_bias = (
         l_idx[ok],
         l_uv[ok],
@@ -630,8 +684,8 @@ def detect(
         l_bias[ok],
     )
     # the generic covariance: (scale sigma_0)^2 I
-    s0 = GENERIC_SIGMA0[features]
-    g_cov = (g_scale * s0)[:, None, None] ** 2 * np.eye(2)
+    s0, gamma = GENERIC_SIGMA0[features]
+    g_cov = (s0 * g_scale**gamma)[:, None, None] ** 2 * np.eye(2)
     g_pred = (
         np.asarray(project(camera, refined, g_pts, pixels="opencv").xy, dtype=float).reshape(-1, 2)
         if refined is not None and len(g_pts)
