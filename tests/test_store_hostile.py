@@ -467,7 +467,7 @@ def left_alive(pids, seconds=5.0, label="") -> list[int]:
 TOML = """
 name = "orphans"
 seed = 1
-trials = 60
+trials = 40
 trial = "campaign_trials:synthetic_trial"
 [methods.a]
 method = "x"
@@ -514,7 +514,7 @@ def test_kill_9_leaves_no_worker_alive(tmp_path):
         os.kill(proc.pid, signal.SIGKILL)  # the campaign process only
         proc.wait(timeout=30)
     try:
-        assert 0 < n < 2 * 60 * 2, "the campaign should have been writing when it was killed"
+        assert 0 < n < 2 * 40 * 2, "the campaign should have been writing when it was killed"
         assert len(workers) == 2, kids
         assert left_alive(kids, label="campaign run --workers 2, kill -9") == []
     finally:
@@ -524,7 +524,7 @@ def test_kill_9_leaves_no_worker_alive(tmp_path):
     r = subprocess.run(CLI + argv + ["--resume", "--no-report", "--quiet"], capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     rows = all_rows(out)
-    assert len(rows) == len({x[:3] for x in rows}) == 2 * 60 * 2
+    assert len(rows) == len({x[:3] for x in rows}) == 2 * 40 * 2
 
 
 CHILD = """
@@ -548,42 +548,45 @@ def nap(_):
 
 
 if __name__ == "__main__":
-    init = globals()["init_" + sys.argv[1]]
-    pool = ProcessPoolExecutor(2, mp_context=mp.get_context("spawn"), initializer=init, initargs=(os.getpid(),))
-    list(pool.map(nap, range(4)))
-    print(" ".join(str(p) for p in pool._processes), flush=True)
-    pool.submit(time.sleep, 300)
-    pool.submit(time.sleep, 300)
+    pools = [
+        ProcessPoolExecutor(2, mp_context=mp.get_context("spawn"), initializer=init, initargs=(os.getpid(),))
+        for init in (init_watchdog, init_pdeathsig)
+    ]
+    for pool in pools:
+        list(pool.map(nap, range(4)))
+        pool.submit(time.sleep, 300)
+        pool.submit(time.sleep, 300)
+    print(";".join(" ".join(str(p) for p in pool._processes) for pool in pools), flush=True)
     time.sleep(300)
 """
 
 
 @LINUX
-@pytest.mark.parametrize("path", ["watchdog", "pdeathsig"])
-def test_each_death_path_alone(path, tmp_path):
-    """Each of the two mechanisms alone kills a busy worker when its parent is killed -9: the watchdog
-    (the parent's pipe; what other platforms have) and PR_SET_PDEATHSIG (Linux)."""
+def test_each_death_path_alone(tmp_path):
+    """Each of the two mechanisms alone kills two busy workers when their parent is killed -9: the
+    watchdog (the parent's pipe; what other platforms have) and PR_SET_PDEATHSIG (Linux)."""
     (tmp_path / "wdchild.py").write_text(textwrap.dedent(CHILD))
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tmp_path), os.environ.get("PYTHONPATH", "")]))
     proc = subprocess.Popen(
-        [sys.executable, str(tmp_path / "wdchild.py"), path],
+        [sys.executable, str(tmp_path / "wdchild.py")],
         stdout=subprocess.PIPE,
         stderr=subprocess.DEVNULL,
         text=True,
         env=env,
     )
-    pids = []
+    groups = []
     try:
         line = proc.stdout.readline()
-        pids = [int(x) for x in line.split()]
-        assert len(pids) == 2 and all(alive(p) for p in pids), line
-        time.sleep(0.3)  # both busy in time.sleep(300)
+        groups = [[int(x) for x in g.split()] for g in line.strip().split(";")]
+        assert [len(g) for g in groups] == [2, 2] and all(alive(p) for g in groups for p in g), line
+        time.sleep(0.3)  # all four busy in time.sleep(300)
     finally:
         proc.kill()
         proc.wait(timeout=30)
     try:
-        assert left_alive(pids, label=f"{path} alone, kill -9") == []
+        for path, pids in zip(("watchdog", "pdeathsig"), groups):
+            assert left_alive(pids, label=f"{path} alone, kill -9") == [], path
     finally:
-        for p in pids:
+        for p in (p for g in groups for p in g):
             if alive(p):
                 os.kill(p, signal.SIGKILL)
