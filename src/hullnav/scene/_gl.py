@@ -134,6 +134,8 @@ void main() {
 EARTH_FRAG = """
 #version 330
 uniform vec4 intr;          // fx, fy, cx + 0.5, cy + 0.5 (GL window pixels)
+uniform int use_rays;       // 1: the pixel's normalised ray from the rays texture (a distorted camera)
+uniform sampler2D rays;
 uniform vec3 centre;        // Earth centre, camera frame (m)
 uniform float radius;       // Earth radius (m)
 uniform vec3 sun;
@@ -165,7 +167,12 @@ float fbm(vec3 p) {
 }
 void main() {
     vec2 uv = gl_FragCoord.xy;
-    vec3 d = normalize(vec3((uv.x - intr.z) / intr.x, (uv.y - intr.w) / intr.y, 1.0));
+    vec3 d;
+    if (use_rays == 1) {
+        d = normalize(vec3(texelFetch(rays, ivec2(uv), 0).rg, 1.0));
+    } else {
+        d = normalize(vec3((uv.x - intr.z) / intr.x, (uv.y - intr.w) / intr.y, 1.0));
+    }
     float b = dot(d, centre);
     float c = dot(centre, centre) - radius * radius;
     float disc = b * b - c;
@@ -286,6 +293,17 @@ class _Renderer:
         if hit is None:
             hit = (self.ctx.framebuffer(color_attachments=[self.ctx.renderbuffer((w, h), 1, dtype="f4")]),)
             self._fbos[key] = hit
+        return hit[0]
+
+    def rays_texture(self, key, rays: np.ndarray):
+        """An RG32F texture of per-pixel normalised rays (cached by camera key)."""
+        hit = self._fbos.get(("rays", key))
+        if hit is None:
+            h, w = rays.shape[:2]
+            tex = self.ctx.texture((w, h), 2, np.ascontiguousarray(rays, dtype=np.float32).tobytes(), dtype="f4")
+            tex.filter = (self.mgl.NEAREST, self.mgl.NEAREST)
+            hit = (tex,)
+            self._fbos[("rays", key)] = hit
         return hit[0]
 
     def shadow_map(self, size: int):

@@ -105,6 +105,26 @@ class Frame:
         return self.visible & self.lit
 
 
+@functools.cache
+def _normal_table() -> np.ndarray:
+    """Standard normal quantiles of the 65 536 midpoints (k + 1/2) / 65536 (float32)."""
+    from statistics import NormalDist
+
+    inv = NormalDist().inv_cdf
+    return np.array([inv((k + 0.5) / 65536.0) for k in range(65536)], dtype=np.float32)
+
+
+def _gaussian(rng: np.random.Generator, shape) -> np.ndarray:
+    """Standard normal float32 samples: 16-bit uniform draws through the normal quantile table.
+
+    Twice as fast as ``rng.standard_normal`` for an image; the standard deviation is 1 to 1e-5,
+    the tails end at 4.3 sigma (a sensor noise model, not a statistics library).
+    """
+    n = int(np.prod(shape))
+    idx = np.frombuffer(rng.bytes(2 * n), dtype="<u2")
+    return _normal_table()[idx].reshape(shape)
+
+
 def _camera_key(camera: Camera) -> tuple:
     return (
         float(camera.fx),
@@ -250,6 +270,9 @@ def render(
         earth = None
     elif not isinstance(earth, Earth):
         raise InvalidInputError(f"earth must be a bool or a hullnav.scene.Earth, got {type(earth).__name__}")
+    if earth is not None:
+        _check_float(earth.albedo, "earth.albedo", 0.0, 10.0)
+        _earth_centre(earth, camera)  # checks the direction and altitude
     if not np.isfinite(t).all() or not np.isfinite(R).all():
         raise InvalidInputError("pose: not finite")
     w, h = int(round(camera.width)), int(round(camera.height))
@@ -267,28 +290,22 @@ def render(
         rw, rh, pcx, pcy = w, h, float(camera.cx), float(camera.cy)
     else:
         rw, rh, pcx, pcy = pm[:4]
-    bg, box, trad, tz, tcov = _draw(
-        target, R, t, s, earth, camera, rw, rh, pcx, pcy, ambient, exposure, samples, shadow_map, seed
-    )
+    box, trad, tz, tcov = _draw(target, R, t, s, camera, rw, rh, pcx, pcy, ambient, exposure, samples, shadow_map)
 
     import cv2
 
     border = {"borderMode": cv2.BORDER_CONSTANT, "borderValue": 0}
+    if earth is not None:
+        img = _draw_earth(context(), earth, camera, s, 255.0 * exposure, seed, key, pm is not None)
+    else:
+        img = np.zeros((h, w), np.float32)
     depth = np.full((h, w), np.nan, np.float32)
     mask = np.zeros((h, w), bool)
     obox = None
     if box is not None:
         x0, y0, x1, y1 = box
-        if bg is not None:  # the target over the Earth (trad is premultiplied by its coverage)
-            bg[y0:y1, x0:x1] = trad + (1.0 - np.clip(tcov, 0.0, 1.0)) * bg[y0:y1, x0:x1]
         if pm is None:
-            obox = box
-            cov, z = tcov, tz
-            if bg is None:
-                img = np.zeros((h, w), np.float32)
-                img[y0:y1, x0:x1] = trad
-            else:
-                img = bg
+            obox, rad, cov, z = box, trad, tcov, tz
         else:
             obox = _output_box(camera, box, pcx, pcy, w, h)
         if pm is not None and obox is not None:
@@ -297,6 +314,7 @@ def render(
             m1 = pm[6][sl] - np.array([x0, y0], np.int16)  # fixed-point maps into the box crop
             m2 = pm[7][sl]
             mx, my = pm[4][sl] - np.float32(x0), pm[5][sl] - np.float32(y0)
+            rad = cv2.remap(trad, m1, m2, cv2.INTER_LINEAR, **border)
             cov = cv2.remap(tcov, m1, m2, cv2.INTER_LINEAR, **border)
             near = cv2.remap(tz, mx, my, cv2.INTER_NEAREST, **border)
             zsum = cv2.remap(tz * tcov, m1, m2, cv2.INTER_LINEAR, **border)
@@ -304,33 +322,23 @@ def render(
             # linear interpolation on a surface (exact for a plane to second order), the nearest
             # sample across a depth step (where interpolating would invent a surface between two)
             z = np.where(np.abs(lin - near) <= 0.01 * near, lin, near)
-            if bg is None:
-                img = np.zeros((h, w), np.float32)
-                img[sl] = cv2.remap(trad, m1, m2, cv2.INTER_LINEAR, **border)
         if obox is not None:
             ox0, oy0, ox1, oy1 = obox
+            sl = (slice(oy0, oy1), slice(ox0, ox1))
+            # the target over the background (its radiance is premultiplied by its coverage)
+            img[sl] = rad + (1.0 - np.clip(cov, 0.0, 1.0)) * img[sl]
             m = (cov >= 0.5) & (z > 0)
-            mask[oy0:oy1, ox0:ox1] = m
-            depth[oy0:oy1, ox0:ox1] = np.where(m, z, np.nan)
-    if bg is not None and pm is not None:
-        img = cv2.remap(bg, pm[6], pm[7], cv2.INTER_LINEAR, **border)
-    elif bg is not None:
-        img = bg
-    elif obox is None:
-        img = np.zeros((h, w), np.float32)
-    if blur_sigma > 0:
-        if bg is not None:
-            img = cv2.GaussianBlur(img, (0, 0), blur_sigma, borderType=cv2.BORDER_REPLICATE)
-        elif obox is not None:  # black elsewhere: blur the target's box and a 4-sigma margin
-            r = int(np.ceil(4 * blur_sigma)) + 1
-            ox0, oy0, ox1, oy1 = obox
-            ex = (slice(max(oy0 - r, 0), min(oy1 + r, h)), slice(max(ox0 - r, 0), min(ox1 + r, w)))
-            img[ex] = cv2.GaussianBlur(img[ex], (0, 0), blur_sigma, borderType=cv2.BORDER_REPLICATE)
+            mask[sl] = m
+            depth[sl] = np.where(m, z, np.nan)
+    if blur_sigma > 0 and obox is not None:
+        # the target's box and a 4-sigma margin (the background is black, or the Earth: smooth at the
+        # pixel scale, rendered at half resolution)
+        r = int(np.ceil(4 * blur_sigma)) + 1
+        ox0, oy0, ox1, oy1 = obox
+        ex = (slice(max(oy0 - r, 0), min(oy1 + r, h)), slice(max(ox0 - r, 0), min(ox1 + r, w)))
+        img[ex] = cv2.GaussianBlur(img[ex], (0, 0), blur_sigma, borderType=cv2.BORDER_REPLICATE)
     if noise_sigma > 0:
-        noise = np.random.default_rng(seed).standard_normal((h, w), dtype=np.float32)
-        noise *= np.float32(noise_sigma)
-        noise += img
-        img = noise
+        img += np.float32(noise_sigma) * _gaussian(np.random.default_rng(seed), (h, w))
     np.clip(img, 0.0, 255.0, out=img)
     img += np.float32(0.5)  # round half up (img >= 0)
     image = img.astype(np.uint8)
@@ -423,18 +431,43 @@ def _rotation_from_seed(rng) -> np.ndarray:
     )
 
 
-def _draw_earth(r, earth, camera, s, gain, rw, rh, pcx, pcy, seed) -> np.ndarray:
-    """The Earth at half resolution, upsampled to the render's size (float32 DN)."""
+@functools.lru_cache(maxsize=4)
+def _half_rays(key: tuple) -> np.ndarray:
+    """Normalised rays (hh, hw, 2) of the half-resolution output grid's pixel centres (a distorted camera)."""
+    fx, fy, cx, cy, skew, dist, w, h = key
+    cam = Camera(fx, fy, cx, cy, w, h, skew, list(dist))
+    hw, hh = (w + 1) // 2, (h + 1) // 2
+    # half-res pixel j is centred on full-res x = (j + 0.5) w / hw - 0.5 (cv2.resize's convention)
+    x = (np.arange(hw) + 0.5) * (w / hw) - 0.5
+    y = (np.arange(hh) + 0.5) * (h / hh) - 0.5
+    u, v = np.meshgrid(x, y)
+    xy = np.ascontiguousarray(np.stack([u.ravel() - cx, v.ravel() - cy], axis=1))
+    xn = np.asarray(cam.undistort_points(xy)).reshape(hh, hw, 2)
+    return np.where(np.isfinite(xn), xn, 1e6).astype(np.float32)  # no inverse: a ray that misses
+
+
+def _draw_earth(r, earth, camera, s, gain, seed, key, distorted) -> np.ndarray:
+    """The Earth in the output (distorted) image, rendered at half resolution and upsampled (float32 DN)."""
     import cv2
 
-    hw, hh = (rw + 1) // 2, (rh + 1) // 2
+    w, h = int(round(camera.width)), int(round(camera.height))
+    hw, hh = (w + 1) // 2, (h + 1) // 2
     fbo = r.earth_fbo(hw, hh)
     fbo.use()
     fbo.clear(0.0, 0.0, 0.0, 0.0)
-    sx, sy = hw / rw, hh / rh
+    sx, sy = hw / w, hh / h
     rng = np.random.default_rng([int(seed), 0xEA27])
     ep = r.earth_prog
-    ep["intr"].value = (float(camera.fx) * sx, float(camera.fy) * sy, (pcx + 0.5) * sx, (pcy + 0.5) * sy)
+    ep["intr"].value = (
+        float(camera.fx) * sx,
+        float(camera.fy) * sy,
+        (float(camera.cx) + 0.5) * sx,
+        (float(camera.cy) + 0.5) * sy,
+    )
+    ep["use_rays"].value = int(distorted)
+    if distorted:
+        r.rays_texture(key, _half_rays(key)).use(location=2)
+        ep["rays"].value = 2
     ep["centre"].value = tuple(float(x) for x in _earth_centre(earth, camera))
     ep["radius"].value = EARTH_RADIUS_M
     ep["sun"].value = tuple(float(x) for x in (s if s is not None else np.zeros(3)))
@@ -446,20 +479,19 @@ def _draw_earth(r, earth, camera, s, gain, rw, rh, pcx, pcy, seed) -> np.ndarray
     r.ctx.disable(r.mgl.DEPTH_TEST)
     r.earth_vao.render(r.mgl.TRIANGLES, vertices=3)
     half = np.frombuffer(fbo.read(components=1, dtype="f4"), dtype=np.float32).reshape(hh, hw)
-    return cv2.resize(half, (rw, rh), interpolation=cv2.INTER_LINEAR)
+    return cv2.resize(half, (w, h), interpolation=cv2.INTER_LINEAR)
 
 
-def _draw(target, R, t, s, earth, camera, rw, rh, pcx, pcy, ambient, exposure, samples, shadow_size, seed):
-    """The pinhole render: Earth background (rh, rw) or None, the target's box (x0, y0, x1, y1) or None,
-    and in that box the target's radiance (premultiplied by coverage), camera z and coverage."""
+def _draw(target, R, t, s, camera, rw, rh, pcx, pcy, ambient, exposure, samples, shadow_size):
+    """The target's box (x0, y0, x1, y1) in the pinhole render or None, and in that box its radiance
+    (premultiplied by coverage), camera z and coverage."""
     r = context()
     ctx = r.ctx
     gain = 255.0 * exposure
     fx, fy = float(camera.fx), float(camera.fy)
-    bg = _draw_earth(r, earth, camera, s, gain, rw, rh, pcx, pcy, seed) if earth is not None else None
     box = _target_box(target, R, t, fx, fy, pcx, pcy, rw, rh)
     if box is None:
-        return bg, None, None, None, None
+        return None, None, None, None
     x0, y0, x1, y1 = box
     bw, bh = x1 - x0, y1 - y0
     # framebuffers come in sizes rounded up to 128 px (reused across frames); draw into the corner
@@ -517,4 +549,4 @@ def _draw(target, R, t, s, earth, camera, rw, rh, pcx, pcy, ambient, exposure, s
     )
     cov = np.ascontiguousarray(tzc[..., 1])
     z = np.where(cov > 0, tzc[..., 0] / np.where(cov > 0, cov, 1.0), 0.0).astype(np.float32)
-    return bg, box, trad.copy(), z, cov
+    return box, trad.copy(), z, cov
