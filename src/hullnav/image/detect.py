@@ -1,31 +1,28 @@
 """A keypoint front-end for rendered or real images of a known target: 2-D–3-D matches with covariances.
 
 :func:`detect` takes an image, the camera, the :class:`hullnav.scene.Target` and a prior pose and
-returns :class:`Detections` (docs/detect.md):
+returns :class:`Detections` (docs/detect.md has the details and the measured accuracy):
 
-1. **Generic features** (``generic=True``, needs the ``[render]`` extra): a model keyframe is
-   rendered at the prior pose with depth (:func:`hullnav.scene.render`, no noise, no Earth); ORB
-   features are detected in both images (the image's search masked to the keyframe's silhouette
-   grown by ``search_px``), matched by Hamming distance with Lowe's ratio test and a cross-check, and
-   each matched keyframe pixel is back-projected through its depth (z along the optical axis) to a
-   target-frame point.  Features whose 3 x 3 depth neighbourhood leaves the target or spans more
-   than 1 % of the depth (a silhouette or a depth step) are dropped.  The matches are then cleaned
-   by :func:`hullnav.reject_outliers` (MSAC + refinement), whose pose — the *refined prior* — also
-   predicts the landmarks.  Covariance: (s sigma_0)^2 I with s = 1.2^octave, the feature's pyramid
-   scale, and sigma_0 measured on rendered frames (docs/detect.md).
-2. **Landmarks** (the target's keypoints): the keypoints the prior says are visible (and lit, with
-   ``sun``) (:func:`hullnav.scene.visibility`) are projected with the refined prior (or the prior,
-   ``pixels="opencv"``); around each prediction, Shi–Tomasi corners (the structure tensor's smaller
-   eigenvalue, Sobel / 8 gradients, a 5 x 5 Gaussian window, local maxima above ``min_snr`` sigma_n^2)
-   are candidates.  Without a refined prior a global image shift is first found by voting (the
-   displacement most candidates of different keypoints agree on).  A keypoint is associated with
-   its nearest candidate when no second candidate is about as near (``ambiguity_px``) and the
-   candidate is not nearer to another keypoint's prediction; the corner is refined by
-   ``cv2.cornerSubPix`` (window ``window``, shrunk to stay off neighbouring keypoints); a
-   refinement that wanders more than 2 px, a corner whose :func:`hullnav.corner_covariance` falls
-   back, and (with a keyframe) a patch whose normalised cross-correlation with the keyframe's patch
-   is below ``min_ncc`` are rejected.  Covariance: :func:`hullnav.corner_covariance` (cornerSubPix
-   linearised, the image's noise).
+1. **Keyframe**: the target rendered at the prior pose with depth (:func:`hullnav.scene.render`, no
+   noise, no Earth), when generic features, the bias correction or the patch test need it (the
+   ``[render]`` extra; without it a note and the landmark-only path).
+2. **Generic features** (``generic=True``): ORB in the image (masked to the keyframe's silhouette
+   grown by ``search_px``) and in the keyframe, Hamming matches with Lowe's ratio test and a
+   cross-check, each keyframe pixel back-projected through its depth to a target-frame point (no
+   silhouette or depth-step features), cleaned by a PnP consensus whose pose is the *refined
+   prior*.  Covariance (sigma_0 s^gamma)^2 I, s the feature's pyramid scale (fitted, docs/detect.md).
+3. **Landmarks** (the target's keypoints the prior says are visible and lit,
+   :func:`hullnav.scene.visibility`): Shi–Tomasi corners near the (refined) prior's predictions
+   (``pixels="opencv"``), or, without a refined prior, near the prior's predictions shifted by the
+   image displacement most keypoints vote for; nearest candidate unless ambiguous, refined by
+   ``cv2.cornerSubPix`` (the window shrunk near other keypoints, retried smaller where nearby edges
+   pull it), checked against the keyframe's patch, one corner per keypoint; a consensus of all
+   matches then gives a pose whose predictions are searched again, tightly.
+4. **Model-offset correction** (``correct_bias``): the same refinement on the keyframe says where
+   the detector puts each keypoint relative to its exact projection (a thin panel's other corner,
+   an antenna tip too thin to see, blur); that offset is subtracted.
+5. **Landmark covariance**: :func:`hullnav.corner_covariance` (cornerSubPix linearised, the image's
+   noise) + the measured model error ``MODEL_SIGMA_PX`` + a share of the correction.
 
 Everything is in OpenCV pixels (integer at a pixel centre), as :func:`hullnav.project` with
 ``pixels="opencv"`` and ``cv2`` use.
@@ -45,7 +42,7 @@ from .covariance import _cv2, corner_covariance, estimate_noise
 #: A generic feature's image standard deviation per axis is sigma_0 s^gamma (px), s its pyramid scale:
 #: fitted to the matched features' reprojection error with the true pose on 30 rendered SPEED+ frames
 #: (ORB: 757 matches, 0.92 px at s = 1 to 1.47 px at s = 3.58; docs/detect.md).  AKAZE and SIFT: see there.
-GENERIC_SIGMA0 = {"orb": (0.95, 0.35), "akaze": (0.95, 0.35), "sift": (0.95, 0.35)}
+GENERIC_SIGMA0 = {"orb": (0.95, 0.35), "akaze": (0.95, 0.35), "sift": (0.95, 0.35)}  # AKAZE, SIFT: not fitted
 #: The landmarks' model error (px per axis), added to the image-noise covariance: what the corner
 #: refinement and the keyframe's correction leave on rendered frames (0.20 px measured, docs/detect.md).
 MODEL_SIGMA_PX = 0.2
@@ -341,6 +338,10 @@ def _detector(cv2, features, max_features):
             nfeatures=max_features, scaleFactor=1.2, nlevels=8, edgeThreshold=15, patchSize=15, fastThreshold=10
         )
     if features == "akaze":
+        if not hasattr(cv2, "AKAZE_create"):
+            raise InvalidInputError(
+                "features='akaze': this OpenCV build has no AKAZE (OpenCV 5 moved it to opencv-contrib)"
+            )
         return cv2.AKAZE_create(threshold=5e-4)
     return cv2.SIFT_create(nfeatures=max_features)
 
