@@ -235,3 +235,31 @@ def test_hostile_render_arguments():
         render(CAM, pose, None, SUN)
     with pytest.raises(InvalidInputError, match="altitude"):
         render(CAM, pose, t, SUN, earth=Earth(altitude_m=-5.0))
+
+
+def test_threads_render_the_same_images():
+    from concurrent.futures import ThreadPoolExecutor
+
+    t = tango()
+    serial = [render(CAM, p, t, SUN, seed=i, earth=True).image for i, p in enumerate(POSES)]
+    with ThreadPoolExecutor(3) as ex:
+        threaded = list(ex.map(lambda ip: render(CAM, ip[1], t, SUN, seed=ip[0], earth=True).image, enumerate(POSES)))
+    for a, b in zip(serial, threaded):
+        np.testing.assert_array_equal(a, b)
+
+
+def _render_in_child(_):
+    try:
+        render(CAM, POSES[0], tango(), SUN)
+    except RenderUnavailableError as exc:
+        return str(exc)
+    return "rendered"
+
+
+def test_a_process_forked_after_rendering_refuses_instead_of_hanging():
+    import multiprocessing as mp
+
+    render(CAM, POSES[0], tango(), SUN)  # this process has a context now
+    with mp.get_context("fork").Pool(1) as pool:
+        msg = pool.apply_async(_render_in_child, (0,)).get(timeout=60)
+    assert "forked" in msg and "spawn" in msg

@@ -14,6 +14,15 @@ import weakref
 import numpy as np
 
 _LOCAL = threading.local()
+_STATE = {"made": False, "forked_after": False}
+
+
+def _after_fork_in_child() -> None:
+    if _STATE["made"]:
+        _STATE["forked_after"] = True
+
+
+os.register_at_fork(after_in_child=_after_fork_in_child)
 
 
 class RenderUnavailableError(RuntimeError):
@@ -37,9 +46,19 @@ def _moderngl():
 def context():
     """The calling thread's :class:`_Renderer` (made on first use)."""
     r = getattr(_LOCAL, "renderer", None)
-    if r is None or r.pid != os.getpid():
-        r = _Renderer()
-        _LOCAL.renderer = r
+    if r is not None and r.pid == os.getpid():
+        return r
+    if _STATE["forked_after"]:
+        # Mesa's rendering threads (llvmpipe) and a GPU driver's state do not survive fork(): a
+        # context made in the child would hang on its first draw
+        raise RenderUnavailableError(
+            "this process was forked from one that had rendered: OpenGL cannot be used after fork(). "
+            "Start worker processes with the 'spawn' or 'forkserver' method "
+            "(multiprocessing.get_context('spawn')), or render only in the workers"
+        )
+    r = _Renderer()
+    _STATE["made"] = True
+    _LOCAL.renderer = r
     return r
 
 
