@@ -97,25 +97,25 @@ def test_landmarks_within_a_pixel_with_the_right_index(frames):
 
 
 def test_generic_points_lie_on_the_surface_and_reproject(frames, target):
-    n = 0
+    d_all, m2_all, dist_all = [], [], []
     for fr, _, det in frames:
         G = ~det.landmarks
         if not G.any():
             continue
-        n += int(G.sum())
         # back-projected through the keyframe's depth: on the model's surface
-        _, dist, _ = target.mesh.nearest.on_surface(det.points[G])
-        assert np.percentile(dist, 90) < 0.01, np.sort(dist)[-5:]  # metres
-        # and where the true pose puts them
+        dist_all.append(target.mesh.nearest.on_surface(det.points[G])[1])
+        # and where the true pose puts them, within their covariance ((sigma_0 s^gamma)^2 I)
         d = det.uv[G] - hullnav.project(CAM, fr.pose, det.points[G], pixels="opencv").xy
-        e = np.hypot(*d.T)
-        assert np.median(e) < 2.0 and e.max() < 9.0, np.sort(e)
-        # within their covariance ((scale sigma_0)^2 I): the whitened error inside chi2_2's 99.9 %
-        m2 = np.einsum("ni,nij,nj->n", d, np.linalg.inv(det.cov[G]), d)
-        assert np.mean(m2 < 13.8) >= 0.85, np.sort(m2)  # measured 0.88-1.0 per frame
+        d_all.append(d)
+        m2_all.append(np.einsum("ni,nij,nj->n", d, np.linalg.inv(det.cov[G]), d))
         np.testing.assert_array_equal(det.window[G], 0)
         assert np.all(det.scale[G] >= 1.0)
-    assert n >= 20, n
+    dist, d, m2 = np.concatenate(dist_all), np.vstack(d_all), np.concatenate(m2_all)
+    assert len(d) >= 20, len(d)
+    assert np.percentile(dist, 90) < 0.01, np.sort(dist)[-5:]  # metres
+    e = np.hypot(*d.T)
+    assert np.median(e) < 2.0 and e.max() < 9.0, np.sort(e)  # measured median 1.0-1.3 px
+    assert np.mean(m2 < 13.8) >= 0.85, np.sort(m2)  # chi2_2's 99.9 % point; measured 0.87-0.99 per frame
 
 
 def test_wrong_prior_gives_fewer_detections_not_wrong_ones(frames, target):

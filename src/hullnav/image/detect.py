@@ -236,7 +236,7 @@ def _ncc(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def _patch(cv2, img, uv, r):
-    return cv2.getRectSubPix(img.astype(np.float32), (2 * r + 1, 2 * r + 1), (float(uv[0]), float(uv[1])))
+    return cv2.getRectSubPix(img, (2 * r + 1, 2 * r + 1), (float(uv[0]), float(uv[1])), patchType=cv2.CV_32F)
 
 
 def _landmarks(cv2, img, cand, cresp, window, ambiguity_px, min_ncc, kf_img, kf_px, pred, searched, radius):
@@ -393,12 +393,12 @@ def _generic(cv2, img, camera, target, prior, sun, features, max_features, ratio
         return (*empty[:4], keyframe)
     det = _detector(cv2, features, max_features)
     grow = int(max(3, round(search_px)))
-    (x0, y0, x1, y1) = _bbox(kmask, grow + 2)
-    near = np.zeros(kmask.shape, np.uint8)
-    dt = cv2.distanceTransform((~kmask[y0:y1, x0:x1]).astype(np.uint8), cv2.DIST_L2, 3)
-    near[y0:y1, x0:x1] = (dt <= grow).astype(np.uint8) * 255
-    k1, d1 = det.detectAndCompute(img, near)
-    k2, d2 = det.detectAndCompute(kf_img, kmask.astype(np.uint8) * 255)
+    # both images cropped to the keyframe's silhouette grown by search_px (+ ORB's border): same features, less work
+    (x0, y0, x1, y1) = _bbox(kmask, grow + 24)
+    crop_m = kmask[y0:y1, x0:x1]
+    near = (cv2.distanceTransform((~crop_m).astype(np.uint8), cv2.DIST_L2, 3) <= grow).astype(np.uint8) * 255
+    k1, d1 = det.detectAndCompute(np.ascontiguousarray(img[y0:y1, x0:x1]), near)
+    k2, d2 = det.detectAndCompute(np.ascontiguousarray(kf_img[y0:y1, x0:x1]), crop_m.astype(np.uint8) * 255)
     if d1 is None or d2 is None or len(k1) < 2 or len(k2) < 2:
         notes.append("generic features: too few features")
         return (*empty[:4], keyframe)
@@ -407,8 +407,8 @@ def _generic(cv2, img, camera, target, prior, sun, features, max_features, ratio
         return (*empty[:4], keyframe)
     i1 = np.array([p[0] for p in pairs])
     i2 = np.array([p[1] for p in pairs])
-    uv = np.array([k1[i].pt for i in i1], float)
-    kuv = np.array([k2[i].pt for i in i2], float)
+    uv = np.array([k1[i].pt for i in i1], float) + [x0, y0]
+    kuv = np.array([k2[i].pt for i in i2], float) + [x0, y0]
     # a match that moves much more than the prior allows is wrong
     disp = uv - kuv
     keep = np.hypot(*(disp - np.median(disp, axis=0)).T) <= search_px
@@ -500,7 +500,7 @@ def detect(
     threshold_px: float = 3.0,
     correct_bias: bool = True,
     model_sigma_px: float = MODEL_SIGMA_PX,
-    bias_share: float = 0.25,
+    bias_share: float = 0.5,
     max_bias_px: float = 3.0,
     keyframe=None,
     seed: int = 0,
@@ -692,6 +692,11 @@ def detect(
         if refined is not None and len(g_pts)
         else np.full((len(g_pts), 2), np.nan)
     )
+    if refined is not None and len(g_pts):
+        # the final pose's residuals, whitened: a generic match beyond 3 sigma is most likely a wrong one
+        r = np.hypot(*(g_uv - g_pred).T) / (s0 * g_scale**gamma)
+        keep = r <= 3.0
+        g_pts, g_uv, g_scale, g_resp, g_cov, g_pred = (a[keep] for a in (g_pts, g_uv, g_scale, g_resp, g_cov, g_pred))
     n_l = len(l_idx)
     return Detections(
         points=np.vstack([kp[np.asarray(l_idx, int)] if n_l else np.zeros((0, 3)), g_pts]),
