@@ -159,7 +159,6 @@ HOSTILE = [
     ("tab indentation", yaml().replace("   rows: 3", "\trows: 3", 1), "tab"),
     ("bad indentation", yaml().replace("image_height: 480", "  image_height: 480"), "unexpected indentation"),
     ("unquoted colon", yaml(extra="note: a: b\n"), "unquoted ':'"),
-    ("hash inside value", yaml(extra="note: a#b\n"), "'#' inside a value"),
     ("text after a list", yaml(k=KDATA + " ] junk ["), "unexpected text after the value"),
     ("not key: value", yaml(extra="just some words\n"), "expected 'key: value'"),
     ("a list at the top", "[ 1, 2, 3 ]\n", "a list"),
@@ -401,7 +400,11 @@ def test_yaml_variants(tmp_path):
         GOOD_YAML + "# trailing comment\n\n",
         HEAD.replace("image_width: 640\nimage_height: 480\n", "image_size: [ 640, 480 ]\n")
         + GOOD_YAML.split("480\n", 1)[1],
-        GOOD_YAML.replace("image_width: 640", 'image_width: 640 # px\nname: "left camera: #1"\nnote: a plain text'),
+        GOOD_YAML.replace(
+            "image_width: 640",
+            'image_width: 640 # px\nname: "left camera: #1"\nnote: a plain text\ntag: a#b  # a comment',
+        ),
+        GOOD_YAML + "map: { a:1.5, b:x y, c: \"#1\" }\nseq: [ a#b, c d # comment\n   , 'it''s' ]\n",
     ):
         p.write_text(text, newline="")
         _same(read_camera(p))

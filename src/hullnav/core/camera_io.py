@@ -109,8 +109,9 @@ _DQ = re.compile(r"\"(?:[^\"\\\n]|\\.)*+\"")
 _SQ = re.compile(r"'(?:[^'\n]|'')*+'")
 _TAG = re.compile(r"!!?[A-Za-z0-9_.\-]++")
 _LINE_REST = re.compile(r"[ \t]*+(?:#[^\n]*+)?+(?:\n|\Z)")
-_BLOCK_PLAIN = re.compile(r"[^\n#]*+")
-_FLOW_PLAIN = re.compile(r"[^\s,\[\]{}#\"'][^,\[\]{}\n#]*+")
+# plain scalars: a '#' after a space starts a comment, elsewhere it is text (YAML 1.2)
+_BLOCK_PLAIN = re.compile(r"\S(?:\S|[ \t]++(?=[^\s#]))*+")
+_FLOW_PLAIN = re.compile(r"[^\s,\[\]{}#\"'](?:[^\s,\[\]{}]|[ \t]++(?=[^\s,\[\]{}#]))*+")
 _JSON_PLAIN = re.compile(r"[A-Za-z0-9.+\-]++")
 _WS_YAML = re.compile(r"(?:\s++|#[^\n]*+)*+")
 _WS_JSON = re.compile(r"(?:\s++|//[^\n]*+)*+")
@@ -321,11 +322,6 @@ class _Parser:
             p = self.pos
             m = _BLOCK_PLAIN.match(t, p)
             text = m.group()
-            if text.endswith((" ", "\t")) or m.end() == len(t) or t[m.end()] == "\n":
-                pass
-            else:  # a '#' without a space before it is part of the text in YAML; refuse it instead
-                self.fail("a '#' inside a value: quote the value")
-            text = text.rstrip(" \t")
             if ": " in text or text.endswith(":"):
                 self.fail("an unquoted ':' inside a value (a mapping on one line is not supported)")
             self.pos = m.end()
@@ -457,9 +453,7 @@ class _Parser:
         if not m:
             self.fail(f"expected a value, got {c!r}")
         self.pos = m.end()
-        if t.startswith("#", self.pos) and not m.group()[-1].isspace():
-            self.fail("a '#' inside a value: quote the value")
-        return _Scalar(m.group().rstrip(), False, m.start())
+        return _Scalar(m.group(), False, m.start())
 
     def quoted(self, pattern) -> _Scalar:
         p = self.pos
