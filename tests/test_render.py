@@ -248,18 +248,29 @@ def test_threads_render_the_same_images():
         np.testing.assert_array_equal(a, b)
 
 
-def _render_in_child(_):
-    try:
-        render(CAM, POSES[0], tango(), SUN)
-    except RenderUnavailableError as exc:
-        return str(exc)
-    return "rendered"
-
-
 def test_a_process_forked_after_rendering_refuses_instead_of_hanging():
-    import multiprocessing as mp
+    import os
+    import select
+    import signal
 
     render(CAM, POSES[0], tango(), SUN)  # this process has a context now
-    with mp.get_context("fork").Pool(1) as pool:
-        msg = pool.apply_async(_render_in_child, (0,)).get(timeout=60)
-    assert "forked" in msg and "spawn" in msg
+    r, w = os.pipe()
+    pid = os.fork()
+    if pid == 0:  # the child: report what render does, then leave at once
+        try:
+            render(CAM, POSES[0], tango(), SUN)
+            msg = "rendered"
+        except RenderUnavailableError as exc:
+            msg = str(exc)
+        except BaseException as exc:  # noqa: BLE001 - anything else is reported to the parent
+            msg = f"{type(exc).__name__}: {exc}"
+        os.write(w, msg.encode()[:4000])
+        os._exit(0)
+    os.close(w)
+    ready, _, _ = select.select([r], [], [], 60.0)
+    if not ready:
+        os.kill(pid, signal.SIGKILL)
+    msg = os.read(r, 4096).decode() if ready else "the child hung"
+    os.close(r)
+    os.waitpid(pid, 0)
+    assert "forked" in msg and "spawn" in msg, msg

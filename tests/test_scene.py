@@ -58,6 +58,7 @@ def random_poses(n, seed, rmin, rmax, camera=CAM):
 
 def trimesh_occluded(target, pose):
     """The independent check: trimesh's ray intersector (ray_triangle, no embree)."""
+    pytest.importorskip("rtree", reason="trimesh's ray intersector needs rtree (in the test extra)")
     R, t = pose.rotation, pose.position
     c = -R.T @ t
     kp = target.keypoints
@@ -74,6 +75,7 @@ def trimesh_occluded(target, pose):
 
 
 def trimesh_shadowed(target, pose, sun_cam):
+    pytest.importorskip("rtree", reason="trimesh's ray intersector needs rtree (in the test extra)")
     s_t = pose.rotation.T @ (np.asarray(sun_cam) / np.linalg.norm(sun_cam))
     kp = target.keypoints
     inter = trimesh.ray.ray_triangle.RayMeshIntersector(target.mesh)
