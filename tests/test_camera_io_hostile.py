@@ -505,3 +505,46 @@ def test_file_at_the_cap_is_read(tmp_path, kind):
 
 def test_public_names():
     assert hullnav.read_camera is read_camera and hullnav.write_camera is write_camera
+
+
+@pytest.mark.skipif(not os.path.exists("/proc/self/clear_refs"), reason="peak RSS reset needs Linux /proc")
+def test_memory_bounded(tmp_path):
+    """Peak resident memory of the biggest cases, in one child process: far below 64 MiB each."""
+    import subprocess
+    import sys
+
+    files = {
+        "cap numbers": _big_valid_file("numbers"),
+        "cap lines": _big_valid_file("lines"),
+        "300 000 unclosed": "camera_matrix: !!opencv-matrix\n" + "   data: [\n" * 300_000,
+        "mixed list": "a: [" + "1, x, " * 400_000 + "]\n",
+    }
+    paths = []
+    for i, text in enumerate(files.values()):
+        p = tmp_path / f"c{i}.yml"
+        p.write_text(text)
+        paths.append(str(p))
+    big = tmp_path / "big.yml"
+    with open(big, "wb") as fh:
+        fh.truncate(200_000_000)
+    paths += [str(big), "/dev/zero"]
+    child = (
+        "import sys\n"
+        "from hullnav.core.camera_io import read_camera\n"
+        "from hullnav import HullnavError\n"
+        "def kib(f):\n"
+        "    return next(int(l.split()[1]) for l in open('/proc/self/status') if l.startswith(f))\n"
+        "for p in sys.argv[1:]:\n"
+        "    open('/proc/self/clear_refs', 'w').write('5')\n"
+        "    base = kib('VmRSS')\n"
+        "    try:\n"
+        "        read_camera(p)\n"
+        "    except HullnavError:\n"
+        "        pass\n"
+        "    print(kib('VmHWM') - base)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", child, *paths], capture_output=True, text=True, timeout=300)
+    assert out.returncode == 0, out.stderr
+    peaks = [int(v) / 1024 for v in out.stdout.split()]
+    assert len(peaks) == len(paths)
+    assert max(peaks) < 64, dict(zip(paths, peaks))  # measured <= 8 MiB (docs/hostile.md)
