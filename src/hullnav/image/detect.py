@@ -44,8 +44,8 @@ from .covariance import _cv2, corner_covariance, estimate_noise
 #: (ORB: 757 matches, 0.92 px at s = 1 to 1.47 px at s = 3.58; docs/detect.md).  AKAZE and SIFT: see there.
 GENERIC_SIGMA0 = {"orb": (0.95, 0.35), "akaze": (0.95, 0.35), "sift": (0.95, 0.35)}  # AKAZE, SIFT: not fitted
 #: The landmarks' model error (px per axis), added to the image-noise covariance: what the corner
-#: refinement and the keyframe's correction leave on rendered frames (0.20 px measured, docs/detect.md).
-MODEL_SIGMA_PX = 0.2
+#: refinement and the keyframe's correction leave on rendered frames (with bias_share 0.35: 0.15 px, docs/detect.md).
+MODEL_SIGMA_PX = 0.15
 FEATURES = tuple(GENERIC_SIGMA0)
 
 
@@ -157,14 +157,15 @@ def _pos(v, name, lo=0.0, hi=math.inf, *, allow_zero=False):
 
 
 def _shi_tomasi(cv2, img: np.ndarray) -> np.ndarray:
-    """The structure tensor's smaller eigenvalue, (grey levels / px)^2: Sobel / 8, Gaussian window 5 x 5."""
+    """The structure tensor's eigenvalues (smaller, larger), (grey levels / px)^2: Sobel / 8, Gaussian window 5 x 5."""
     f = img.astype(np.float32)
     gx = cv2.Sobel(f, cv2.CV_32F, 1, 0, ksize=3) / 8.0
     gy = cv2.Sobel(f, cv2.CV_32F, 0, 1, ksize=3) / 8.0
     a = cv2.GaussianBlur(gx * gx, (5, 5), 1.0)
     b = cv2.GaussianBlur(gx * gy, (5, 5), 1.0)
     c = cv2.GaussianBlur(gy * gy, (5, 5), 1.0)
-    return 0.5 * (a + c) - np.sqrt(0.25 * (a - c) ** 2 + b * b)
+    m, d = 0.5 * (a + c), np.sqrt(0.25 * (a - c) ** 2 + b * b)
+    return m - d, m + d
 
 
 def _bbox(mask: np.ndarray, grow: int):
@@ -197,9 +198,18 @@ def _roi_candidates(cv2, img, pts, thresh, border, grow):
     return cand[keep], resp[keep]
 
 
-def _candidates(cv2, R: np.ndarray, thresh: float, border: int):
-    """Local maxima (3 x 3) of a response map above ``thresh``, away from the image border: (k, 2) px, (k,) values."""
-    peak = (R >= cv2.dilate(R, np.ones((3, 3), np.uint8))) & (R > thresh)
+#: A corner candidate's eigenvalue ratio lambda_min / lambda_max at least this: a point on a strong
+#: straight edge has a noise-driven lambda_min above the threshold but a tiny ratio (measured on 30
+#: rendered frames: such a point, 19 px from the corner, ratio 0.006, was once taken for it; the
+#: correct landmarks' ratios were 0.027 and up).
+MIN_EIGEN_RATIO = 0.015
+
+
+def _candidates(cv2, R, thresh: float, border: int):
+    """Local maxima (3 x 3) of the smaller eigenvalue above ``thresh`` with lambda_min / lambda_max >=
+    MIN_EIGEN_RATIO, away from the image border: (k, 2) px, (k,) values.  ``R``: (lambda_min, lambda_max)."""
+    R, Rmax = R
+    peak = (R >= cv2.dilate(R, np.ones((3, 3), np.uint8))) & (R > thresh) & (R >= MIN_EIGEN_RATIO * Rmax)
     peak[:border, :] = False
     peak[-border:, :] = False
     peak[:, :border] = False
@@ -500,7 +510,7 @@ def detect(
     threshold_px: float = 3.0,
     correct_bias: bool = True,
     model_sigma_px: float = MODEL_SIGMA_PX,
-    bias_share: float = 0.5,
+    bias_share: float = 0.35,
     max_bias_px: float = 3.0,
     keyframe=None,
     seed: int = 0,
