@@ -104,8 +104,13 @@ def test_mask_depth_and_keypoints_match_the_geometry(camera, k):
     # pixels of sub-pixel antenna tips that 2 of 4 samples cover and no pixel centre hits) ...
     away = ~boundary(hit)
     assert (f.mask[away] != hit[away]).sum() <= 4
-    # ... and it differs on few boundary pixels (antialiased coverage decides there)
-    assert (f.mask != hit).sum() <= 0.25 * boundary(hit).sum()
+    # ... and it differs on few boundary pixels (antialiased coverage decides there; measured 3-8 %)
+    assert (f.mask != hit).sum() <= 0.15 * boundary(hit).sum()
+    # no sub-pixel shift: the centroids agree within 0.15 px (measured <= 0.10 px; a camera shifted
+    # by 0.25 px moves them 0.19-0.29 px, a half-pixel convention error would move them 0.5 px)
+    vr, ur = np.nonzero(f.mask)
+    vh, uh = np.nonzero(hit)
+    assert abs(ur.mean() - uh.mean()) < 0.15 and abs(vr.mean() - vh.mean()) < 0.15
     # depth: = the ray-cast camera z inside the target (float32 rasterisation: sub-mm)
     inner = hit & f.mask & away & ~boundary(np.isfinite(z) & (np.abs(np.gradient(np.nan_to_num(z))[0]) > 0.01), 1)
     err = np.abs(f.depth[inner] - z[inner])
