@@ -104,3 +104,46 @@ def test_config_rejects_bad_methods_and_bands():
     raw["grid"] = [dict(raw["grid"][0], position=[0.0, 0.0, 10.0])]
     with pytest.raises(ConfigError, match=r"position\[2\] must be a range"):
         normalise(raw)
+
+
+def test_speedplus_command_end_to_end(tmp_path):
+    """A few frames through the whole command: summary.json with every method's score and NEES per
+    band, the figures, and a resume that computes nothing and gives the same numbers."""
+    pytest.importorskip("moderngl", reason="the render extra (moderngl) is not installed")
+    from hullnav.cli import main
+
+    out = tmp_path / "sp"
+    args = ["speedplus", "--frames", "3", "--workers", "1", "--quiet", "--examples", "1", "--out", str(out)]
+    assert main(args) == 0
+    res = json.loads((out / "summary.json").read_text())
+    assert res["methods"] == ["all", "hull", "exchange", "optimal", "random"]
+    assert len(res["bands"]) == 3 and res["frames_per_band"] == 1
+    for m in res["methods"]:
+        s = res["summary"][m]
+        assert s["frames"] == 3 and s["ok"] + s["failures"] == 3
+        for key in ("score", "score_position", "score_orientation", "nees_mean", "nees_share"):
+            assert key in s
+        assert set(res["per_band"][m]) == set(res["bands"])
+    assert {"speedplus_score.png", "speedplus_coverage.png"} <= set(res["figures"])
+    for f in res["figures"]:
+        assert (out / f).stat().st_size > 1000
+    assert res["kelvins_thresholds"]["orientation_deg"] == pytest.approx(0.169)
+    assert main([*args, "--resume"]) == 0
+    again = json.loads((out / "summary.json").read_text())
+    assert again["timing"]["campaign"]["trials_run"] == 0
+    assert again["summary"] == res["summary"] and again["per_band"] == res["per_band"]
+
+
+def test_speedplus_command_refuses_bad_input(tmp_path, capsys):
+    from hullnav.cli import main
+
+    for args, msg in [
+        (["--target", "nosuch"], "--target: unknown target"),
+        (["--k", "3"], "--k must be at least 4"),
+        (["--methods", ","], "--methods: no method given"),
+        (["--methods", "bogus"], "bogus"),
+    ]:
+        rc = main(["speedplus", "--frames", "3", "--out", str(tmp_path / "x"), *args])
+        err = capsys.readouterr().err.strip().splitlines()
+        assert rc == 2 and len(err) == 1 and msg in err[0], (args, err)
+        assert not (tmp_path / "x" / "results.sqlite").exists()

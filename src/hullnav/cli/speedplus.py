@@ -34,6 +34,9 @@ def add_parser(sub) -> None:
     )
     p.add_argument("--k", type=positive_int, default=8, help="points a selection keeps (8)")
     p.add_argument("--no-generic", action="store_true", help="landmarks only (no ORB features)")
+    p.add_argument(
+        "--examples", type=int, default=3, choices=range(0, 11), metavar="N", help="example frames drawn (3)"
+    )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--out", default="out/speedplus", help="output folder (out/speedplus)")
     add_exec_options(p)
@@ -84,7 +87,7 @@ def run(args) -> int:
     from ..report.speedplus import figures
 
     out.mkdir(parents=True, exist_ok=True)
-    res["figures"] = figures(res, out, scene=res["scene"], seed=args.seed)
+    res["figures"] = figures(res, out, scene=res["scene"], seed=args.seed, examples=args.examples)
     (out / "summary.json").write_text(json.dumps(res, indent=1))
     if not args.quiet:
         print(f"{'method':12s} {'ok':>5s} {'score':>8s} {'pos':>8s} {'ori':>8s} {'NEES':>7s} {'in 95%':>7s}")

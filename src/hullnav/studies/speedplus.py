@@ -14,7 +14,7 @@ summarises the store (:func:`summarise`).  One trial (:func:`speedplus_trial`) i
 3. ``hullnav.image.detect.detect`` finds the target's landmarks and generic features around a
    prior pose (the truth perturbed by ``prior_position`` of the range and ``prior_attitude_deg``,
    as a tracking filter's prediction would be), each with its image covariance;
-4. ``hullnav.reject_outliers`` (with those covariances) keeps the consensus;
+4. ``hullnav.reject_outliers`` (its pixel threshold ``threshold_px``) keeps the consensus;
 5. per method: the selection of ``k`` of the inliers (``all`` keeps every inlier), then
    ``hullnav.estimate_pose`` from the consensus pose with the detections' covariances.
 
@@ -306,8 +306,9 @@ def run_frame(cfg: dict, exp: dict, rng: np.random.Generator) -> dict:
         return fail_all(f"too few detections ({len(pts)})")
     t0 = time.perf_counter()
     try:
+        # the pixel threshold (not the covariances' Mahalanobis test): a match is wrong by pixels
         cons = reject_outliers(
-            camera, pts, uv, threshold_px=scene["threshold_px"], seed=fr["method_seed"], pixels="opencv", point_cov=cov
+            camera, pts, uv, threshold_px=scene["threshold_px"], seed=fr["method_seed"], pixels="opencv"
         )
     except HullnavError as exc:
         return fail_all(f"reject_outliers: {type(exc).__name__}: {exc}")
@@ -319,9 +320,18 @@ def run_frame(cfg: dict, exp: dict, rng: np.random.Generator) -> dict:
     resid = np.linalg.norm(project(camera, pose, pts[inl], pixels="opencv").xy - uv[inl], axis=1)
     wrong = ~(resid < 9.0)
     base["n_wrong_inliers"] = int(np.count_nonzero(wrong))
-    if cons.pose is None or len(inl) < 6:
+    if len(inl) < 6:
         return fail_all(f"too few inliers ({len(inl)})")
     P, U, C = pts[inl], uv[inl], cov[inl]
+    start = cons.pose
+    if start is None:  # the cold start failed (a small, far target): start from the prior instead
+        from ..core.estimate import estimate_pose
+
+        try:
+            start = estimate_pose(camera, P, U, initial=fr["prior"], point_cov=C, pixels="opencv", warn=False).pose
+        except HullnavError as exc:
+            return fail_all(f"no start pose ({len(inl)} inliers): {type(exc).__name__}: {exc}")
+    base["start"] = "consensus" if cons.pose is not None else "prior"
     for lab in exp["methods"]:
         m = cfg["methods"][lab]
         row = {"method": lab, **posed}
@@ -329,7 +339,7 @@ def run_frame(cfg: dict, exp: dict, rng: np.random.Generator) -> dict:
             t0 = time.perf_counter()
             k = None if m["method"] == "all" else min(int(m["k"] or scene["k"]), len(inl))
             tl = m["time_limit"] or scene["time_limit"]
-            idx, est = _estimate_one(camera, P, U, C, m["options"]["spec"], k, fr["method_seed"], cons.pose, tl)
+            idx, est = _estimate_one(camera, P, U, C, m["options"]["spec"], k, fr["method_seed"], start, tl)
             dt = time.perf_counter() - t0
             err = pose_error(est.pose, pose)
             cov6 = np.asarray(est.covariance)
