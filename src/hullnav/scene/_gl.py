@@ -193,20 +193,31 @@ void main() {
         d = normalize(vec3((uv.x - intr.z) / intr.x, (uv.y - intr.w) / intr.y, 1.0));
     }
     float b = dot(d, centre);
+    float cc = length(centre);
     float c = dot(centre, centre) - radius * radius;
     float disc = b * b - c;
     float rad = 0.0;
     float s_on = (has_sun == 1) ? 1.0 : 0.0;
-    if (disc >= 0.0 && b > 0.0) {
-        float tt = b - sqrt(disc);
-        vec3 nrm = (tt * d - centre) / radius;
+    // coverage of the pixel by the Earth's disc: the ray's angle inside the limb, in pixels (an
+    // antialiased limb at any resolution, not a staircase)
+    float theta = acos(clamp(b / cc, -1.0, 1.0));
+    float rho = asin(clamp(radius / cc, 0.0, 1.0));
+    float cover = clamp(0.5 + (rho - theta) * intr.x, 0.0, 1.0);
+    if (cover > 0.0 && b > 0.0) {
+        vec3 nrm;
+        if (disc > 0.0) {
+            float tt = b - sqrt(disc);
+            nrm = normalize(tt * d - centre);
+        } else {
+            nrm = normalize(b * d - centre);  // just off the limb: the tangent point
+        }
         vec3 q = spin * nrm;
         float land = smoothstep(0.50, 0.56, fbm(q * 6.0 + shift));
         float cloud = smoothstep(0.42, 0.68, fbm(q * 16.0 + shift.zxy + 11.0));
         float a = mix(mix(0.08, 0.25, land), 0.9, cloud) * albedo / 0.3;
         float mu = max(dot(nrm, sun), 0.0) * s_on;
         float mu0 = max(dot(nrm, -d), 0.0);
-        rad = gain * a * mu * (0.6 + 0.4 * mu0);
+        rad = cover * gain * a * mu * (0.6 + 0.4 * mu0);
     }
     // a thin blue-grey limb glow (closest approach of the ray within ~80 km of the surface)
     float h = sqrt(max(dot(centre, centre) - b * b, 0.0)) - radius;

@@ -53,11 +53,16 @@ class Earth:
         The camera's altitude above the surface (m), 700 km by default.
     albedo : float, optional
         Mean albedo scale (0.3 ≈ Earth's Bond albedo).
+    resolution : float, optional
+        The Earth is rendered at this fraction of the image's resolution and upsampled (0.25 by
+        default: the finest texture cells still span ~10 of its pixels at 700 km; the limb is
+        antialiased analytically at any resolution).
     """
 
     direction: tuple | None = None
     altitude_m: float = 700e3
     albedo: float = 0.3
+    resolution: float = 0.25
 
 
 @dataclass(frozen=True, eq=False)
@@ -272,6 +277,7 @@ def render(
         raise InvalidInputError(f"earth must be a bool or a hullnav.scene.Earth, got {type(earth).__name__}")
     if earth is not None:
         _check_float(earth.albedo, "earth.albedo", 0.0, 10.0)
+        _check_float(earth.resolution, "earth.resolution", 0.05, 1.0)
         _earth_centre(earth, camera)  # checks the direction and altitude
     if not np.isfinite(t).all() or not np.isfinite(R).all():
         raise InvalidInputError("pose: not finite")
@@ -431,13 +437,17 @@ def _rotation_from_seed(rng) -> np.ndarray:
     )
 
 
+def _earth_size(w: int, h: int, resolution: float) -> tuple[int, int]:
+    return max(1, int(np.ceil(w * resolution))), max(1, int(np.ceil(h * resolution)))
+
+
 @functools.lru_cache(maxsize=4)
-def _half_rays(key: tuple) -> np.ndarray:
-    """Normalised rays (hh, hw, 2) of the half-resolution output grid's pixel centres (a distorted camera)."""
+def _half_rays(key: tuple, resolution: float) -> np.ndarray:
+    """Normalised rays (hh, hw, 2) of the reduced output grid's pixel centres (a distorted camera)."""
     fx, fy, cx, cy, skew, dist, w, h = key
     cam = Camera(fx, fy, cx, cy, w, h, skew, list(dist))
-    hw, hh = (w + 1) // 2, (h + 1) // 2
-    # half-res pixel j is centred on full-res x = (j + 0.5) w / hw - 0.5 (cv2.resize's convention)
+    hw, hh = _earth_size(w, h, resolution)
+    # reduced pixel j is centred on full-res x = (j + 0.5) w / hw - 0.5 (cv2.resize's convention)
     x = (np.arange(hw) + 0.5) * (w / hw) - 0.5
     y = (np.arange(hh) + 0.5) * (h / hh) - 0.5
     u, v = np.meshgrid(x, y)
@@ -447,11 +457,11 @@ def _half_rays(key: tuple) -> np.ndarray:
 
 
 def _draw_earth(r, earth, camera, s, gain, seed, key, distorted) -> np.ndarray:
-    """The Earth in the output (distorted) image, rendered at half resolution and upsampled (float32 DN)."""
+    """The Earth in the output (distorted) image, rendered at ``earth.resolution`` and upsampled (float32 DN)."""
     import cv2
 
     w, h = int(round(camera.width)), int(round(camera.height))
-    hw, hh = (w + 1) // 2, (h + 1) // 2
+    hw, hh = _earth_size(w, h, float(earth.resolution))
     fbo = r.earth_fbo(hw, hh)
     fbo.use()
     fbo.clear(0.0, 0.0, 0.0, 0.0)
@@ -466,7 +476,7 @@ def _draw_earth(r, earth, camera, s, gain, seed, key, distorted) -> np.ndarray:
     )
     ep["use_rays"].value = int(distorted)
     if distorted:
-        r.rays_texture(key, _half_rays(key)).use(location=2)
+        r.rays_texture((key, float(earth.resolution)), _half_rays(key, float(earth.resolution))).use(location=2)
         ep["rays"].value = 2
     ep["centre"].value = tuple(float(x) for x in _earth_centre(earth, camera))
     ep["radius"].value = EARTH_RADIUS_M
