@@ -617,6 +617,8 @@ NUMBER_CASES = [
     ("demo", ["demo", "--out", "{out}", "--threshold-px", "nan"], "--threshold-px"),
     ("demo", ["demo", "--out", "{out}", "--position", "0,0,1e300"], "--position"),
     ("demo", ["demo", "--out", "{out}", "--position", "0,0,-1"], "--position"),
+    ("demo", ["demo", "--out", "{out}", "--position", "0,0,1e-300"], "--position"),  # named no option before
+    ("demo", ["demo", "--out", "{out}", "--position", "0,0,0.5"], "--position"),  # the 1 m plate's corners behind
     ("demo", ["demo", "--out", "{out}", "--attitude-deg", "1e300,0,0"], "--attitude-deg"),
     # approach, kinematic engine
     ("approach", ["approach", "--out", "{out}", *S, "--seed", "-1"], "--seed"),
@@ -646,6 +648,9 @@ NUMBER_CASES = [
     # approach, Basilisk engine (refused at parse time or before Basilisk is imported)
     ("approach", ["approach", *B, "--out", "{out}", "--frame-hz", "1e6"], "--frame-hz"),
     ("approach", ["approach", *B, "--out", "{out}", "--frame-hz", "1e-300"], "--frame-hz"),
+    ("approach", ["approach", *B, "--out", "{out}", "--frame-hz", "99"], "--frame-hz"),  # 25 740 frames a run
+    ("approach", ["approach", *B, "--out", "{out}", "--frame-hz", "0.001"], "--frame-hz"),  # 0.26 frames a run
+    ("approach", ["approach", *B, "--out", "{out}", "--start", "2"], "--start"),  # not beyond --end
     ("approach", ["approach", *B, "--out", "{out}", "--hold-s", "inf"], "--hold-s"),
     ("approach", ["approach", *B, "--out", "{out}", "--hold-s", "nan"], "--hold-s"),
     ("approach", ["approach", *B, "--out", "{out}", "--hold-s", "-1"], "--hold-s"),
@@ -893,9 +898,12 @@ def test_figures_on_degenerate_data(value, tmp_path):
     assert all(p.stat().st_size > 1000 for p in (tmp_path / "v").iterdir())
 
 
-def test_frame_hz_bound_is_the_frame_budget():
+def test_basilisk_constants_agree_with_the_scenario():
+    """The CLI checks --frame-hz before importing Basilisk, with copies of ScenarioConfig's figures."""
     pytest.importorskip("Basilisk")
     from hullnav.basilisk.scenario import ScenarioConfig
-    from hullnav.cli.approach import FRAME_HZ_MAX
+    from hullnav.cli.approach import BASILISK_DEFAULTS, FRAME_HZ_MAX
 
     assert FRAME_HZ_MAX == pytest.approx(1.0 / ScenarioConfig.frame_budget_s)
+    c = ScenarioConfig()
+    assert {k: getattr(c, k) for k in BASILISK_DEFAULTS} == BASILISK_DEFAULTS

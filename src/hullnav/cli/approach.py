@@ -215,7 +215,35 @@ def _check_ranges(start: float, end: float, radius: float, size: float, focal_px
         )
 
 
+#: ScenarioConfig's defaults of the options checked before Basilisk is imported (seconds on a loaded
+#: machine): a refused --frame-hz is refused at once.  A test checks they agree with ScenarioConfig.
+BASILISK_DEFAULTS = {"start_m": 50.0, "end_m": 2.0, "frame_hz": 1.0, "approach_s": 240.0, "hold_s": 20.0}
+
+
+def _check_basilisk_frames(args) -> None:
+    d = BASILISK_DEFAULTS
+    start = d["start_m"] if args.start is None else args.start
+    end = d["end_m"] if args.end is None else args.end
+    if not start > end:
+        raise CliError(f"--start ({start:g} m) must be beyond --end ({end:g} m)")
+    hz = d["frame_hz"] if args.frame_hz is None else args.frame_hz
+    duration = (d["approach_s"] if args.approach_s is None else args.approach_s) + (
+        d["hold_s"] if args.hold_s is None else args.hold_s
+    )
+    frames = hz * duration
+    if frames > MAX_BASILISK_FRAMES:
+        raise CliError(
+            f"--frame-hz: {hz:g} Hz over {duration:g} s (--approach-s + --hold-s) is {frames:.4g} frames a run, "
+            f"more than the limit of {MAX_BASILISK_FRAMES}"
+        )
+    if frames < 2:
+        raise CliError(
+            f"--frame-hz: {hz:g} Hz over {duration:g} s (--approach-s + --hold-s) is less than 2 frames a run"
+        )
+
+
 def run_basilisk(args) -> int:
+    _check_basilisk_frames(args)
     from ..basilisk import available
 
     if not available():
@@ -250,17 +278,6 @@ def run_basilisk(args) -> int:
 
     radius = float(np.linalg.norm(np.asarray(scen.features().points), axis=1).max())
     _check_ranges(scen.start_m, scen.end_m, radius, 2 * radius, float(scen.focal_px))
-    frames = scen.frame_hz * scen.duration_s
-    if frames > MAX_BASILISK_FRAMES:
-        raise CliError(
-            f"--frame-hz: {scen.frame_hz:g} Hz over {scen.duration_s:g} s (--approach-s + --hold-s) is {frames:.4g} "
-            f"frames a run, more than the limit of {MAX_BASILISK_FRAMES}"
-        )
-    if frames < 2:
-        raise CliError(
-            f"--frame-hz: {scen.frame_hz:g} Hz over {scen.duration_s:g} s (--approach-s + --hold-s) is less than "
-            "2 frames a run"
-        )
     workers = None if args.scheduler else cap_workers(1 if args.workers is None else args.workers, runs)
     try:
         res = run_campaign(

@@ -71,8 +71,12 @@ def run(args) -> int:
 
     if args.method not in methods():
         raise CliError(f"--method: unknown method {args.method!r}; choose from {', '.join(sorted(methods()))}")
-    if args.position[2] <= 0:
-        raise CliError("--position: the plate must be in front of the camera (z > 0)")
+    radius = args.plate_m / 2 * 2**0.5  # the plate's corners
+    if not args.position[2] > radius:
+        raise CliError(
+            f"--position: at Z = {args.position[2]:g} m the {args.plate_m:g} m plate (radius {radius:.3g} m) reaches "
+            f"behind the camera; Z must exceed {radius:.3g} m"
+        )
     cfg = DemoConfig(
         position=tuple(args.position),
         attitude_deg=tuple(args.attitude_deg),
