@@ -338,7 +338,7 @@ def render(
             depth[sl] = np.where(m, z, np.nan)
     if blur_sigma > 0 and obox is not None:
         # the target's box and a 4-sigma margin (the background is black, or the Earth: smooth at the
-        # pixel scale, rendered at half resolution)
+        # pixel scale, rendered at reduced resolution)
         r = int(np.ceil(4 * blur_sigma)) + 1
         ox0, oy0, ox1, oy1 = obox
         ex = (slice(max(oy0 - r, 0), min(oy1 + r, h)), slice(max(ox0 - r, 0), min(ox1 + r, w)))
