@@ -529,7 +529,8 @@ def detect(
         The prior pose of the target in the camera frame (as everywhere in hullnav).
     sun : array_like, shape (3,), optional
         Towards the Sun in the camera frame: keypoints the prior puts in shadow are not searched,
-        and the keyframe is lit by it.
+        and the keyframe is lit by it.  Without it every keypoint in view is searched and the
+        keyframe has ambient light only, so it matches a sunlit image poorly (a note says so).
     generic : bool
         Also match generic features against the keyframe.  The keyframe (rendered at the prior
         without noise, needs the ``[render]`` extra; skipped with a note without it) is rendered
@@ -616,6 +617,8 @@ def detect(
     # (b) generic features first: their consensus pose refines the prior for the landmarks
     g_pts, g_uv, g_scale, g_resp = np.zeros((0, 3)), np.zeros((0, 2)), np.zeros(0), np.zeros(0)
     refined = None
+    if sun is None and (generic or correct_bias):
+        notes.append("no sun: the keyframe is lit by ambient light only")
     if keyframe is None and (generic or correct_bias or min_ncc > -1.0):
         from ..scene import RenderUnavailableError, render
 
