@@ -148,6 +148,7 @@ HOSTILE = [
         "duplicate key 'K'",
     ),
     ("duplicate key in a flow map", yaml(extra="x: { a: 1, a: 2 }\n"), "duplicate key 'a'"),
+    ("a duplicate 1 MB key", ("k" * 1_000_000 + ": 1\n") * 2, "duplicate key 'kkkk"),
     # YAML features that are not FileStorage's
     ("billion laughs", LAUGHS, "anchors and aliases"),
     ("an alias", yaml(extra="x: *a\n"), "anchors and aliases"),

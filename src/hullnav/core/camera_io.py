@@ -251,7 +251,7 @@ class _Parser:
             key = self.decode_dq(m.group(1), p) if m.group(1) is not None else m.group(2)
             self.count()
             if key in items:
-                self.fail(f"duplicate key {key!r}", p)
+                self.fail(f"duplicate key {_short(key)}", p)
             self.pos = m.end()
             path.append(key)
             items[key] = self.block_value(indent, depth + 1)
@@ -403,7 +403,7 @@ class _Parser:
                 key = m.group(3)
             self.count()
             if key in items:
-                self.fail(f"duplicate key {key!r}", p)
+                self.fail(f"duplicate key {_short(key)}", p)
             self.pos = m.end()
             self.path.append(key)
             items[key] = self.flow_value(depth + 1)
@@ -675,7 +675,9 @@ class _Reader:
 
 
 def _path_text(path: list[str]) -> str:
-    parts = path if len(path) <= 8 else [*path[:3], "...", *path[-3:]]
+    parts = [
+        p if len(p) <= 40 else p[:37] + "..." for p in (path if len(path) <= 8 else [*path[:3], "...", *path[-3:]])
+    ]
     return "".join(p if p.startswith("[") else "." + p for p in parts).lstrip(".")
 
 
