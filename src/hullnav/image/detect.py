@@ -30,6 +30,7 @@ Everything is in OpenCV pixels (integer at a pixel centre), as :func:`hullnav.pr
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass, field
 
@@ -512,6 +513,7 @@ def detect(
     model_sigma_px: float = MODEL_SIGMA_PX,
     bias_share: float = 0.35,
     max_bias_px: float = 3.0,
+    passes: int = 2,
     keyframe=None,
     seed: int = 0,
 ) -> Detections:
@@ -570,6 +572,12 @@ def detect(
     max_bias_px : float
         Landmarks whose correction is larger are dropped (measured: a correction of 8.9 px had
         landed on another corner; those of 1.7-2.6 px left 1.2-1.7 px errors).
+    passes : int
+        1: one pass with a keyframe at the prior.  2 (default): a second pass whose keyframe is
+        rendered at the first pass's refined prior (when there is one) — the generic features' 3-D
+        points and the landmarks' corrections then come from a view within about a pixel of the
+        image's, which is what makes the pose's covariance hold (measured: position NEES mean 9.8
+        with one pass, 3.0 with two, docs/detect.md).  Each pass renders one keyframe.
     keyframe : hullnav.scene.Frame, optional
         A keyframe already rendered at ``prior_pose`` (with the same camera and Sun), to reuse.
     seed : int
@@ -584,6 +592,61 @@ def detect(
     InvalidInputError
         A non-uint8, non-2-D or wrongly sized image, a bad camera, pose, target or option.
     """
+    passes = _int(passes, "passes", 1, 5)
+    opts = dict(
+        sun=sun,
+        generic=generic,
+        search_px=search_px,
+        max_features=max_features,
+        features=features,
+        window=window,
+        min_snr=min_snr,
+        ambiguity_px=ambiguity_px,
+        min_ncc=min_ncc,
+        ratio=ratio,
+        threshold_px=threshold_px,
+        correct_bias=correct_bias,
+        model_sigma_px=model_sigma_px,
+        bias_share=bias_share,
+        max_bias_px=max_bias_px,
+        seed=seed,
+    )
+    det = _detect_pass(image, camera, target, prior_pose, keyframe=keyframe, **opts)
+    for _ in range(passes - 1):
+        if det.refined_prior is None or det.keyframe is None:
+            break
+        again = _detect_pass(image, camera, target, det.refined_prior, keyframe=None, **opts)
+        if again.refined_prior is None:
+            break  # the second view found no consensus: keep the first pass
+        det = again
+    return dataclasses.replace(det, prior=prior_pose)
+
+
+def _detect_pass(
+    image,
+    camera,
+    target,
+    prior_pose,
+    *,
+    sun,
+    generic,
+    search_px,
+    max_features,
+    features,
+    window,
+    min_snr,
+    ambiguity_px,
+    min_ncc,
+    ratio,
+    threshold_px,
+    correct_bias,
+    model_sigma_px,
+    bias_share,
+    max_bias_px,
+    keyframe,
+    seed,
+) -> Detections:
+    """One pass of :func:`detect` with a keyframe at ``prior_pose`` (rendered unless given)."""
     cv2 = _cv2()
     from ..scene import visibility
 
