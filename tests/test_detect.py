@@ -155,6 +155,17 @@ def test_landmarks_with_and_without_a_keyframe(frames, target):
     assert len(bare) >= len(det)
 
 
+def test_second_pass_renders_its_keyframe_at_the_refined_prior(frames, target):
+    fr, prior, det = frames[0]
+    assert det.prior is prior and det.refined_prior is not None
+    one = detect(fr.image, CAM, target, prior, sun=SUN, seed=0, passes=1)
+    np.testing.assert_array_equal(one.keyframe.pose.position, prior.position)
+    # the default's keyframe is the first pass's refined prior, nearer the truth than the prior
+    kf = np.asarray(det.keyframe.pose.position)
+    np.testing.assert_array_equal(kf, one.refined_prior.position)
+    assert np.linalg.norm(kf - fr.pose.position) < np.linalg.norm(np.asarray(prior.position) - fr.pose.position)
+
+
 def test_deterministic(frames, target):
     fr, prior, det = frames[2]
     again = detect(fr.image, CAM, target, prior, sun=SUN, seed=2)
@@ -179,6 +190,7 @@ def test_deterministic(frames, target):
         (np.zeros((300, 480), np.uint8), {"min_ncc": 2.0}, "min_ncc"),
         (np.zeros((300, 480), np.uint8), {"ratio": 1.5}, "ratio"),
         (np.zeros((300, 480), np.uint8), {"seed": -1}, "seed"),
+        (np.zeros((300, 480), np.uint8), {"passes": 0}, "passes"),
         (np.zeros((300, 480), np.uint8), {"sun": [0.0, 0.0, 0.0]}, "[Ss]un"),
     ],
 )
