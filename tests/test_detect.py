@@ -191,6 +191,8 @@ def test_deterministic(frames, target):
         (np.zeros((300, 480), np.uint8), {"ratio": 1.5}, "ratio"),
         (np.zeros((300, 480), np.uint8), {"seed": -1}, "seed"),
         (np.zeros((300, 480), np.uint8), {"passes": 0}, "passes"),
+        (np.zeros((300, 480), np.uint8), {"generic_sigma": 1.0}, "generic_sigma"),
+        (np.zeros((300, 480), np.uint8), {"generic_sigma": (-1.0, 0.3)}, "generic_sigma"),
         (np.zeros((300, 480), np.uint8), {"sun": [0.0, 0.0, 0.0]}, "[Ss]un"),
     ],
 )

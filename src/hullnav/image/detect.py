@@ -40,14 +40,16 @@ from ..core.errors import InvalidInputError
 from ..core.model import Camera, Pose, project
 from .covariance import _cv2, corner_covariance, estimate_noise
 
-#: A generic feature's image standard deviation per axis is sigma_0 s^gamma (px), s its pyramid scale:
-#: fitted to the matched features' reprojection error with the true pose on 30 rendered SPEED+ frames
-#: (ORB: 757 matches, 0.92 px at s = 1 to 1.47 px at s = 3.58; docs/detect.md).  AKAZE and SIFT: see there.
-GENERIC_SIGMA0 = {"orb": (0.95, 0.35), "akaze": (0.95, 0.35), "sift": (0.95, 0.35)}  # AKAZE, SIFT: not fitted
+#: A generic feature's image standard deviation per axis is sigma_0 s^gamma (px), s its pyramid scale,
+#: fitted per pyramid level to the matched features' reprojection error with the true pose on 30
+#: rendered SPEED+ frames with the default two passes (ORB: 1 057 matches, 0.63 px at s = 1 to 0.88 px
+#: at s = 3.58; docs/detect.md).  Calibrated per point; the errors are correlated between points
+#: (docs/detect.md: a pose from them is over-confident), which this does not model.  AKAZE, SIFT: not fitted.
+GENERIC_SIGMA = {"orb": (0.65, 0.27), "akaze": (0.65, 0.27), "sift": (0.65, 0.27)}
 #: The landmarks' model error (px per axis), added to the image-noise covariance: what the corner
 #: refinement and the keyframe's correction leave on rendered frames (with bias_share 0.35: 0.15 px, docs/detect.md).
 MODEL_SIGMA_PX = 0.15
-FEATURES = tuple(GENERIC_SIGMA0)
+FEATURES = tuple(GENERIC_SIGMA)
 
 
 @dataclass(frozen=True, eq=False)
@@ -513,6 +515,7 @@ def detect(
     model_sigma_px: float = MODEL_SIGMA_PX,
     bias_share: float = 0.35,
     max_bias_px: float = 3.0,
+    generic_sigma=None,
     passes: int = 2,
     keyframe=None,
     seed: int = 0,
@@ -572,6 +575,10 @@ def detect(
     max_bias_px : float
         Landmarks whose correction is larger are dropped (measured: a correction of 8.9 px had
         landed on another corner; those of 1.7-2.6 px left 1.2-1.7 px errors).
+    generic_sigma : (float, float), optional
+        (sigma_0, gamma) of the generic features' covariance (sigma_0 s^gamma)^2 I, px; default the
+        fitted ``GENERIC_SIGMA[features]``.  A larger sigma_0 is one way to absorb the errors'
+        correlation between points (docs/detect.md: x 1.46 brought the pose's NEES near 3).
     passes : int
         1: one pass with a keyframe at the prior.  2 (default): a second pass whose keyframe is
         rendered at the first pass's refined prior (when there is one) — the generic features' 3-D
@@ -609,6 +616,7 @@ def detect(
         model_sigma_px=model_sigma_px,
         bias_share=bias_share,
         max_bias_px=max_bias_px,
+        generic_sigma=generic_sigma,
         seed=seed,
     )
     det = _detect_pass(image, camera, target, prior_pose, keyframe=keyframe, **opts)
@@ -643,6 +651,7 @@ def _detect_pass(
     model_sigma_px,
     bias_share,
     max_bias_px,
+    generic_sigma,
     keyframe,
     seed,
 ) -> Detections:
@@ -672,6 +681,12 @@ def _detect_pass(
     model_sigma_px = _pos(model_sigma_px, "model_sigma_px", 0.0, 1e3, allow_zero=True)
     bias_share = _pos(bias_share, "bias_share", 0.0, 10.0, allow_zero=True)
     max_bias_px = _pos(max_bias_px, "max_bias_px", 0.0, 1e5)
+    if generic_sigma is not None:
+        try:
+            g0, g1 = generic_sigma
+        except (TypeError, ValueError):
+            raise InvalidInputError(f"generic_sigma must be a pair (sigma_0, gamma), got {generic_sigma!r}") from None
+        generic_sigma = (_pos(g0, "generic_sigma[0]", 0.0, 1e3), _pos(g1, "generic_sigma[1]", -5.0, 5.0))
     seed = _int(seed, "seed", 0, 2**63 - 1)
     vis = visibility(camera, prior_pose, target, sun)
     notes: list[str] = []
@@ -761,7 +776,7 @@ def _detect_pass(
         l_bias[ok],
     )
     # the generic covariance: (scale sigma_0)^2 I
-    s0, gamma = GENERIC_SIGMA0[features]
+    s0, gamma = GENERIC_SIGMA[features] if generic_sigma is None else generic_sigma
     g_cov = (s0 * g_scale**gamma)[:, None, None] ** 2 * np.eye(2)
     g_pred = (
         np.asarray(project(camera, refined, g_pts, pixels="opencv").xy, dtype=float).reshape(-1, 2)
