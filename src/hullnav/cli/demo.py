@@ -74,8 +74,8 @@ def run(args) -> int:
     radius = args.plate_m / 2 * 2**0.5  # the plate's corners
     if not args.position[2] > radius:
         raise CliError(
-            f"--position: at Z = {args.position[2]:g} m the {args.plate_m:g} m plate (radius {radius:.3g} m) reaches "
-            f"behind the camera; Z must exceed {radius:.3g} m"
+            f"--position: the plate must be in front of the camera: at Z = {args.position[2]:g} m the "
+            f"{args.plate_m:g} m plate (radius {radius:.3g} m) reaches behind it; Z must exceed {radius:.3g} m"
         )
     cfg = DemoConfig(
         position=tuple(args.position),
