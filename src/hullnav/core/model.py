@@ -159,14 +159,32 @@ def _sigma_is_default(sigma_px) -> bool:
 
 
 def point_cov_rows(point_cov, m: int, sigma_px=1.0):
-    """Per-point 2x2 image covariances for the core: None, or a C-contiguous float64 (m, 2, 2) array.
+    """Per-point 2x2 image covariances for the core, checked.
 
-    ``point_cov`` is (m, 2, 2) (or one (2, 2) for every point), px^2, in the image-point convention of
-    the call (centred or OpenCV pixels differ by a translation only, so the same matrix serves
-    both).  Every matrix must be finite, symmetric (to :data:`POINT_COV_SYM_TOL` relative), positive
-    definite, with both eigenvalues in [SIGMA_MIN^2, SIGMA_MAX^2]; ``sigma_px`` must then be left
-    at its default (one noise model per call).  Anything else raises an InvalidInputError naming
-    ``point_cov`` and the first bad point."""
+    Parameters
+    ----------
+    point_cov : array_like, shape (m, 2, 2) or (2, 2), or None
+        px^2, in the image-point convention of the call (centred and OpenCV pixels differ by a
+        translation only, so the same matrix serves both); one (2, 2) applies to every point.
+    m : int
+        The number of points.
+    sigma_px : float or array_like, optional
+        The call's ``sigma_px``: it must be the default 1.0 when ``point_cov`` is given (one noise
+        model per call).
+
+    Returns
+    -------
+    numpy.ndarray or None
+        None for no covariances, else a C-contiguous float64 (m, 2, 2) array.
+
+    Raises
+    ------
+    InvalidInputError
+        Naming ``point_cov`` and the first bad point: a wrong shape or dtype (complex, bool,
+        object, strings), values that are not finite, not symmetric (to :data:`POINT_COV_SYM_TOL`
+        relative), not positive definite, an eigenvalue outside [SIGMA_MIN^2, SIGMA_MAX^2], or a
+        non-default ``sigma_px`` beside it.
+    """
     if point_cov is None:
         return None
     if not _sigma_is_default(sigma_px):
@@ -205,12 +223,29 @@ def point_cov_rows(point_cov, m: int, sigma_px=1.0):
 
 
 def covariance_to_undistorted(camera, xy: np.ndarray, point_cov: np.ndarray) -> np.ndarray:
-    """Covariances of distorted image points (centred px) as covariances of the undistorted pinhole
-    pixels (f_x x_n, f_y y_n): C' = J C J^T with J = diag(f_x, f_y) d(x_n, y_n)/d(x, y) at each
-    point (:meth:`Camera.undistortion_jacobian`, analytic).  The identity for a pinhole camera.
-    Used where a computation runs on undistorted coordinates (the MSAC score of
+    """Covariances of distorted image points as covariances of the undistorted pinhole pixels.
+
+    C' = J C J^T with J = diag(f_x, f_y) d(x_n, y_n)/d(x, y) at each point
+    (:meth:`Camera.undistortion_jacobian`, analytic): the covariance of (f_x x_n, f_y y_n).  Used
+    where a computation runs on undistorted coordinates (the MSAC score of
     :func:`hullnav.reject_outliers`); the core's own residuals are in the distorted image and take
-    the covariances as they are."""
+    the covariances as they are (docs/model.md).
+
+    Parameters
+    ----------
+    camera : Camera
+        The camera.
+    xy : numpy.ndarray, shape (m, 2)
+        The image points, centred pixels.
+    point_cov : numpy.ndarray, shape (m, 2, 2)
+        Their covariances, px^2.
+
+    Returns
+    -------
+    numpy.ndarray, shape (m, 2, 2)
+        The mapped covariances (``point_cov`` itself for a pinhole camera); NaN for a point outside
+        the distortion model's invertible domain.
+    """
     if camera.is_pinhole:
         return point_cov
     J = camera.undistortion_jacobian(np.ascontiguousarray(xy, dtype=np.float64))
