@@ -139,11 +139,17 @@ def test_speedplus_command_refuses_bad_input(tmp_path, capsys):
 
     for args, msg in [
         (["--target", "nosuch"], "--target: unknown target"),
-        (["--k", "3"], "--k must be at least 4"),
+        (["--k", "3"], "--k"),
+        (["--k", "2147483647"], "--k"),
+        (["--frames", "2147483647"], "--frames"),
+        (["--seed", "-1"], "--seed"),
         (["--methods", ","], "--methods: no method given"),
         (["--methods", "bogus"], "bogus"),
     ]:
-        rc = main(["speedplus", "--frames", "3", "--out", str(tmp_path / "x"), *args])
+        try:
+            rc = main(["speedplus", "--frames", "3", "--out", str(tmp_path / "x"), *args])
+        except SystemExit as exc:  # a parse-time refusal
+            rc = exc.code
         err = capsys.readouterr().err.strip().splitlines()
         assert rc == 2 and len(err) == 1 and msg in err[0], (args, err)
         assert not (tmp_path / "x" / "results.sqlite").exists()

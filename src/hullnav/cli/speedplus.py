@@ -8,7 +8,7 @@ import time
 from pathlib import Path
 
 from ._campaign_opts import add_exec_options, progress_mode
-from .common import CliError, positive_int
+from .common import CliError, cap_workers, points_int, seed_int, trials_int
 
 QUICK_FRAMES = 99
 
@@ -25,19 +25,19 @@ def add_parser(sub) -> None:
         "the render extra: pip install 'hullnav[render]'.",
     )
     p.add_argument("--quick", action="store_true", help=f"{QUICK_FRAMES} frames (about 3 minutes on 2 cores)")
-    p.add_argument("--frames", type=positive_int, default=300, help="frames over all range bands (300)")
+    p.add_argument("--frames", type=trials_int(), default=300, help="frames over all range bands (300)")
     p.add_argument("--target", default="tango", help="the target model (tango, or another shipped target)")
     p.add_argument(
         "--methods",
         default="all,hull,exchange,optimal,random",
         help="comma-separated selection methods, each optionally METHOD:CRITERION (default all,hull,exchange,optimal,random)",
     )
-    p.add_argument("--k", type=positive_int, default=8, help="points a selection keeps (8)")
+    p.add_argument("--k", type=points_int(4), default=8, help="points a selection keeps (8; at least 4)")
     p.add_argument("--no-generic", action="store_true", help="landmarks only (no ORB features)")
     p.add_argument(
         "--examples", type=int, default=3, choices=range(0, 11), metavar="N", help="example frames drawn (3)"
     )
-    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--seed", type=seed_int, default=0, help="root seed (0; 0..2**63-1)")
     p.add_argument("--out", default="out/speedplus", help="output folder (out/speedplus)")
     add_exec_options(p)
     p.set_defaults(func=run)
@@ -46,10 +46,6 @@ def add_parser(sub) -> None:
 def run(args) -> int:
     from ..studies.speedplus import speedplus
 
-    if args.seed < 0:
-        raise CliError("--seed must be >= 0")
-    if args.k < 4:
-        raise CliError("--k must be at least 4")
     try:
         from ..scene import targets
     except ImportError as exc:
@@ -71,7 +67,7 @@ def run(args) -> int:
             scene=scene,
             out=out,
             resume=args.resume,
-            workers=args.workers,
+            workers=None if args.scheduler else cap_workers(args.workers, frames),
             scheduler=args.scheduler,
             progress=progress_mode(args),
             commit_seconds=args.commit_seconds,
