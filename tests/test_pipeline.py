@@ -153,7 +153,7 @@ def test_render_matches_the_camera_model():
 def test_demo_cli(run_cli, tmp_path):
     pytest.importorskip("cv2")
     pytest.importorskip("skimage")
-    code, out, err = run_cli("demo", "--out", tmp_path)
+    code, out, err = run_cli("demo", "--scene", "plate", "--out", tmp_path)
     assert code == 0, err
     d = json.loads((tmp_path / "demo.json").read_text())
     assert (tmp_path / "demo.png").stat().st_size > 20000
@@ -170,6 +170,28 @@ def test_demo_cli(run_cli, tmp_path):
     np.testing.assert_allclose(d["predicted_position_sigma_m"], d["sigma_px"] * d["dop"]["pdop"])
     assert d["predicted_position_sigma_all_inliers_m"] < d["predicted_position_sigma_m"]
     assert 0.05 < d["position_error_m"] / d["predicted_position_sigma_m"] < 5
+
+
+def test_demo_spacecraft_cli(run_cli, tmp_path):
+    """The default demo: a rendered Tango frame with exact truth through detect, outlier rejection,
+    selection and the estimate with per-point covariances."""
+    pytest.importorskip("moderngl", reason="the render extra (moderngl) is not installed")
+    code, out, err = run_cli("demo", "--out", tmp_path)
+    assert code == 0, err
+    d = json.loads((tmp_path / "demo.json").read_text())
+    assert d["scene"] == "spacecraft" and d["config"]["target"] == "tango"
+    assert (tmp_path / "demo.png").stat().st_size > 20000
+    assert d["n_detections"] >= d["n_inliers"] >= 8 and d["n_landmarks"] >= 3
+    sel, al = d["selected"], d["all_inliers"]
+    assert len(sel["indices"]) == 8 and len(al["indices"]) == d["n_inliers"]
+    for r in (sel, al):  # a pose from the rendered image: within 2 cm and 0.5 degrees at 8 m
+        assert r["position_error_m"] < 0.02 and r["attitude_error_deg"] < 0.5
+        assert r["predicted_position_sigma_m"] > 0 and np.isfinite(r["nees"])
+    np.testing.assert_allclose(d["true"]["position"], [0.3, -0.2, 8.0])
+    assert "NEES" in out and "predicted" in out
+    for args, msg in ((("--plate-m", "1"), "--plate-m"), (("--target", "nosuch"), "--target")):
+        code, out, err = run_cli("demo", "--out", tmp_path / "x", *args)
+        assert code == 2 and msg in err and len(err.strip().splitlines()) == 1
 
 
 def test_approach_runs_and_is_deterministic():

@@ -189,3 +189,40 @@ def approach_figures(res: dict, out: Path) -> list[str]:
     axs[0].legend(fontsize=7, ncol=2)
     names.append(_save(fig, out / "approach_time.png"))
     return names
+
+
+def spacecraft_demo_figure(arrays: dict, summary: dict, path: Path) -> str:
+    """The rendered frame with the true keypoints, the inlier detections and the selected ones."""
+    fr = arrays["frame"]
+    fig, ax = plt.subplots(figsize=(9, 5.8))
+    ax.imshow(fr.image, cmap="gray", vmin=0, vmax=255)
+    kp, vis = np.asarray(fr.keypoints_px), np.asarray(fr.visible)
+    ax.plot(kp[vis, 0], kp[vis, 1], "+", color="yellow", ms=9, label="true keypoints (visible)")
+    uv = np.asarray(arrays["uv"])
+    ax.plot(uv[arrays["inliers"], 0], uv[arrays["inliers"], 1], ".", color="cyan", ms=4, label="inlier detections")
+    s = uv[arrays["selected"]]
+    ax.plot(s[:, 0], s[:, 1], "o", mfc="none", mec="red", ms=11, label=f"selected ({summary['method']})")
+    m = mask_box(fr.mask)
+    if m is not None:
+        ax.set_xlim(m[0], m[1])
+        ax.set_ylim(m[3], m[2])
+    sel, al = summary["selected"], summary["all_inliers"]
+    ax.set_title(
+        f"{summary['method']} k={len(sel['indices'])}: {1000 * sel['position_error_m']:.1f} mm, "
+        f"{sel['attitude_error_deg']:.3f}° (predicted {1000 * sel['predicted_position_sigma_m']:.1f} mm, "
+        f"{sel['predicted_attitude_sigma_deg']:.3f}°); all {len(al['indices'])} inliers: "
+        f"{1000 * al['position_error_m']:.1f} mm, {al['attitude_error_deg']:.3f}°",
+        fontsize=9,
+    )
+    ax.legend(fontsize=8, loc="lower right")
+    ax.set_axis_off()
+    return _save(fig, path)
+
+
+def mask_box(mask, margin: int = 60):
+    """(x0, x1, y0, y1) around the target's pixels, or None."""
+    ys, xs = np.nonzero(np.asarray(mask))
+    if len(xs) == 0:
+        return None
+    h, w = np.asarray(mask).shape
+    return max(0, xs.min() - margin), min(w, xs.max() + margin), max(0, ys.min() - margin), min(h, ys.max() + margin)

@@ -155,3 +155,100 @@ def run_demo(cfg: DemoConfig = DemoConfig()) -> tuple[dict, dict]:
         "tex_shape": tex.shape,
     }
     return summary, arrays
+
+
+# --------------------------------------------------------------------------------------------
+# the rendered spacecraft (the default demo): one SPEED+-style frame with exact truth
+
+
+@dataclass(frozen=True)
+class SpacecraftDemoConfig:
+    """One rendered frame of a shipped target through the benchmark's pipeline
+    (:func:`hullnav.studies.speedplus.run_frame`'s steps at a chosen pose)."""
+
+    target: str = "tango"
+    position: tuple = (0.3, -0.2, 8.0)  # m, target origin in the camera frame (SPEED+ camera)
+    attitude_deg: tuple = (30.0, 20.0, 40.0)  # the paper's Euler angles
+    sun: tuple = (0.4, -0.6, -0.7)  # towards the Sun, camera frame (normalised here)
+    earth: bool = False
+    method: str = "exchange"
+    k: int = 8
+    threshold_px: float = 3.0
+    prior_position_m: tuple = (0.05, -0.04, 0.08)  # the prior's error (a tracking filter's prediction)
+    prior_attitude_deg: tuple = (1.0, -1.5, 1.0)
+    seed: int = 0
+
+    def pose(self) -> Pose:
+        return Pose.from_euler(list(self.position), list(self.attitude_deg), degrees=True)
+
+
+def run_spacecraft_demo(cfg: SpacecraftDemoConfig = SpacecraftDemoConfig()) -> tuple[dict, dict]:
+    """Render the target, detect its landmarks and generic features around the prior, reject
+    outliers, select ``k`` with ``method`` and estimate with the detections' covariances; the same
+    from every inlier for comparison.  Returns (summary for demo.json, arrays for the figure)."""
+    from ..core.errors import HullnavError
+    from ..image.detect import detect
+    from ..image.robust import reject_outliers
+    from ..scene import render, speedplus_camera, targets
+    from .speedplus import _estimate_one, expm_so3, kelvins_score, nees, pose_error
+
+    cam, truth = speedplus_camera(), cfg.pose()
+    target = targets.get(cfg.target)
+    sun = np.asarray(cfg.sun, float)
+    if not (np.all(np.isfinite(sun)) and np.linalg.norm(sun) > 0):
+        raise InvalidInputError(f"sun: a finite non-zero direction, got {cfg.sun}")
+    sun = sun / np.linalg.norm(sun)
+    prior = Pose.from_matrix(
+        np.asarray(truth.position) + cfg.prior_position_m,
+        expm_so3(np.radians(cfg.prior_attitude_deg)) @ np.asarray(truth.rotation),
+    )
+    t0 = time.perf_counter()
+    frame = render(cam, truth, target, sun, earth=cfg.earth, seed=cfg.seed)
+    t1 = time.perf_counter()
+    det = detect(frame.image, cam, target, prior, sun=sun, seed=cfg.seed)
+    t2 = time.perf_counter()
+    pts, uv, cov = np.asarray(det.points), np.asarray(det.uv), np.asarray(det.cov)
+    if len(pts) < 6:
+        raise InvalidInputError(f"only {len(pts)} detections: choose another pose or Sun direction")
+    cons = reject_outliers(cam, pts, uv, threshold_px=cfg.threshold_px, seed=cfg.seed, pixels="opencv")
+    inl = cons.inliers
+    start = cons.pose if cons.pose is not None else prior
+    t3 = time.perf_counter()
+    out = {}
+    for name, spec, k in (("selected", cfg.method, cfg.k), ("all_inliers", "all", None)):
+        try:
+            idx, est = _estimate_one(
+                cam, pts[inl], uv[inl], cov[inl], spec, None if k is None else min(k, len(inl)), cfg.seed, start, 0.5
+            )
+        except HullnavError as exc:
+            raise InvalidInputError(f"{spec}: {exc}") from None
+        err = pose_error(est.pose, truth)
+        P = np.asarray(est.covariance)
+        out[name] = {
+            "indices": [int(i) for i in inl[idx]],
+            "estimated": pose_dict(est.pose),
+            "position_error_m": float(np.linalg.norm(err[:3])),
+            "attitude_error_deg": float(np.degrees(np.linalg.norm(err[3:]))),
+            "predicted_position_sigma_m": float(np.sqrt(np.trace(P[:3, :3]))),
+            "predicted_attitude_sigma_deg": float(np.degrees(np.sqrt(np.trace(P[3:, 3:])))),
+            "nees": nees(err, P),
+            **kelvins_score(est.pose.position, est.pose.rotation, truth.position, truth.rotation),
+        }
+    t4 = time.perf_counter()
+    summary = {
+        "scene": "spacecraft",
+        "config": {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(cfg).items()},
+        "camera": {"fx": cam.fx, "fy": cam.fy, "cx": cam.cx, "cy": cam.cy, "width": cam.width, "height": cam.height},
+        "true": pose_dict(truth),
+        "prior": pose_dict(prior),
+        "n_detections": int(len(pts)),
+        "n_landmarks": int(np.count_nonzero(np.asarray(det.index) >= 0)),
+        "n_inliers": int(len(inl)),
+        "method": cfg.method,
+        **out,
+        "predicted": "the root trace of the estimate's covariance blocks (m, deg): sigma*DOP with the "
+        "detections' per-point image covariances; NEES in the rotation-vector chart (6 is consistent)",
+        "seconds": {"render": t1 - t0, "detect": t2 - t1, "reject": t3 - t2, "select_estimate": t4 - t3},
+    }
+    arrays = {"frame": frame, "uv": uv, "inliers": inl, "selected": np.asarray(out["selected"]["indices"])}
+    return summary, arrays
