@@ -571,7 +571,7 @@ def detect(
         The landmarks' model error, px per axis, added to their image-noise covariance
         (``MODEL_SIGMA_PX``, measured).
     bias_share : float
-        A landmark's correction ``bias`` adds (bias_share |bias|)^2 per axis to its covariance.
+        A landmark's correction ``bias`` adds ``(bias_share * abs(bias))**2`` per axis to its covariance.
     max_bias_px : float
         Landmarks whose correction is larger are dropped (measured: a correction of 8.9 px had
         landed on another corner; those of 1.7-2.6 px left 1.2-1.7 px errors).

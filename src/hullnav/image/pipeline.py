@@ -228,7 +228,7 @@ def pose_from_image(
         The convention of ``image_xy``.
     point_cov : (m, 2, 2) or (2, 2) array_like, optional
         Per-point image covariances, px^2, of ``image_xy`` as given, instead of a per-point
-        ``sigma_px``: the outlier test becomes r^T C^-1 r < ``threshold_px``^2
+        ``sigma_px``: the outlier test becomes ``r^T C^-1 r < threshold_px**2``
         (:func:`reject_outliers`), and the selection and the estimate use W = blockdiag(C_i^-1).
     **options
         Selection options, as in :func:`select_from_image`.

@@ -60,7 +60,7 @@ def _trimesh():
 class Target:
     """A target: mesh (metres, target frame), keypoints and per-face materials.
 
-    Build one with :meth:`from_mesh` (or :func:`hullnav.scene.targets.tango`); the attributes are
+    Build one with :meth:`from_mesh` (or :func:`hullnav.scene.tango`); the attributes are
     read-only arrays.
 
     Attributes
@@ -135,12 +135,12 @@ class Target:
         Parameters
         ----------
         mesh : str, os.PathLike or trimesh.Trimesh
-            A file trimesh reads (extensions :data:`EXTENSIONS`; a multi-mesh scene is
+            A file trimesh reads (extensions ``EXTENSIONS``: a multi-mesh scene is
             concatenated) or a mesh; metres, target frame.
         keypoints : array_like, shape (m, 3), optional
             Keypoints in the mesh frame (metres). Give these or ``corners=True``.
         corners : bool, optional
-            Derive the keypoints from the mesh's sharp convex corners (:func:`sharp_corners`).
+            Derive the keypoints from the mesh's sharp convex corners (:func:`hullnav.scene.sharp_corners`).
         name : str, optional
             A label (default: the file's stem, or "mesh").
         albedo, specular, shininess : float or array_like, shape (F,), optional
