@@ -222,3 +222,78 @@ def test_blank_image_gives_no_detections(target):
     except RenderUnavailableError as exc:
         pytest.skip(f"no headless OpenGL context: {exc}")
     assert len(det) <= 2  # pure noise: no corner survives the tests (a chance ORB match at most)
+
+
+# ---- the pose's noise model beyond the per-point covariances (docs/detect.md, "Coverage") ----
+
+
+def _synthetic_set(n=30, seed=4, r=8.0):
+    from hullnav.image.detect import frame_variance_factor  # noqa: F401 - the import is the test's first check
+
+    rng = np.random.default_rng(seed)
+    cam = speedplus_camera()
+    pose = hullnav.Pose.from_matrix([0.1, -0.05, r], rotvec([0.3, -0.2, 0.5]))
+    pts = rng.uniform(-0.8, 0.8, (n, 3))
+    uv = np.asarray(hullnav.project(cam, pose, pts, pixels="opencv").xy, float)
+    cov = np.array([np.diag(rng.uniform(0.2, 0.8, 2) ** 2) for _ in range(n)])
+    return cam, pose, pts, uv, cov, rng
+
+
+def test_common_mode_covariance_is_the_estimate_response_to_a_common_shift():
+    from hullnav.image.detect import common_mode_covariance
+    from hullnav.studies.speedplus import pose_error
+
+    cam, pose, pts, uv, cov, rng = _synthetic_set()
+    common = np.arange(len(pts)) % 3 != 0
+    base = hullnav.estimate_pose(cam, pts, uv, initial=pose, point_cov=cov, pixels="opencv", attitude="rotvec")
+    G = []
+    for axis in range(2):  # the estimate's response to every common point moved by h along one axis
+        h = 1e-3
+        moved = uv.copy()
+        moved[common, axis] += h
+        e = hullnav.estimate_pose(cam, pts, moved, initial=pose, point_cov=cov, pixels="opencv", attitude="rotvec")
+        G.append(pose_error(e.pose, base.pose) / h)
+    G = np.array(G).T
+    got = common_mode_covariance(cam, base.pose, pts, cov, common, sigma_px=0.3)
+    want = 0.09 * G @ G.T
+    assert np.allclose(got, want, rtol=2e-3, atol=1e-6 * np.abs(want).max())
+    assert np.allclose(common_mode_covariance(cam, base.pose, pts, cov, common, sigma_px=0.6), 4 * got, rtol=1e-9)
+    assert np.array_equal(common_mode_covariance(cam, base.pose, pts, cov, np.zeros(len(pts), bool)), np.zeros((6, 6)))
+    assert np.linalg.matrix_rank(got, tol=1e-9 * np.abs(got).max()) == 2  # two shift modes
+
+
+def test_frame_variance_factor_measures_the_scatter():
+    from hullnav.image.detect import frame_variance_factor
+
+    cam, pose, pts, uv, cov, rng = _synthetic_set(n=200)
+    noise = np.array([rng.multivariate_normal(np.zeros(2), 9.0 * c) for c in cov])  # 3 sigma
+    e = hullnav.estimate_pose(cam, pts, uv + noise, initial=pose, point_cov=cov, pixels="opencv", warn=False)
+    f = frame_variance_factor(cam, pts, uv + noise, cov, e.pose)
+    assert 7.5 < f < 10.5
+    assert frame_variance_factor(cam, pts, uv, cov, pose) == 1.0  # never below 1
+    with pytest.raises(InvalidInputError):
+        frame_variance_factor(cam, pts, uv[:-1], cov, pose)
+    with pytest.raises(InvalidInputError):
+        frame_variance_factor(cam, pts, uv, -cov, pose)
+
+
+def test_common_mode_covariance_hostile_input():
+    from hullnav.image.detect import common_mode_covariance
+
+    cam, pose, pts, uv, cov, _ = _synthetic_set(n=8)
+    common = np.ones(8, bool)
+    for bad in (
+        dict(common=np.ones(7, bool)),
+        dict(common=np.ones(8)),
+        dict(sigma_px=-1.0),
+        dict(sigma_px=float("nan")),
+        dict(points=pts[:2], point_cov=cov[:2], common=common[:2]),
+        dict(point_cov=np.full((8, 2, 2), np.nan)),
+        dict(pose="pose"),
+    ):
+        kw = dict(camera=cam, pose=pose, points=pts, point_cov=cov, common=common) | bad
+        sigma = kw.pop("sigma_px", 0.2)
+        with pytest.raises(InvalidInputError):
+            common_mode_covariance(
+                kw["camera"], kw["pose"], kw["points"], kw["point_cov"], kw["common"], sigma_px=sigma
+            )

@@ -806,3 +806,159 @@ def _detect_pass(
         searched=searched,
         notes=tuple(notes),
     )
+
+
+# ------------------------------------------------------------------------------------------
+# The pose's noise model beyond the per-point covariances (docs/detect.md, "Coverage on the
+# rendered benchmark"): a frame's variance factor and the generic features' common mode.
+
+#: The common-mode error of the generic features (px per image axis): a shift of every generic
+#: match of a frame by the same amount (the keyframe is rendered at an estimate, so shading and
+#: perspective move its features alike), fitted on the rendered calibration set (seed 1000).
+COMMON_MODE_SIGMA_PX = 0.2
+#: A frame whose variance factor (:func:`frame_variance_factor`) exceeds this has matches that fit no
+#: pose (chi^2 / (2n - 6) > 10 has p < 1e-12 at any n >= 6): the benchmark counts it as a failure.
+MAX_VARIANCE_FACTOR = 10.0
+
+
+def _checked_set(camera, pose, points, uv, point_cov):
+    if not isinstance(camera, Camera):
+        raise InvalidInputError(f"camera must be a hullnav.Camera, got {type(camera).__name__}")
+    if not isinstance(pose, Pose):
+        raise InvalidInputError(f"pose must be a hullnav.Pose, got {type(pose).__name__}")
+    try:
+        P = np.asarray(points, dtype=float)
+        C = np.asarray(point_cov, dtype=float)
+        U = None if uv is None else np.asarray(uv, dtype=float)
+    except (TypeError, ValueError):
+        raise InvalidInputError("points, uv and point_cov must be numeric arrays") from None
+    n = len(P)
+    if P.ndim != 2 or P.shape[1] != 3 or C.shape != (n, 2, 2) or (U is not None and U.shape != (n, 2)):
+        raise InvalidInputError(
+            f"points must be (n, 3), uv (n, 2) and point_cov (n, 2, 2); got {P.shape}, "
+            f"{None if U is None else U.shape}, {C.shape}"
+        )
+    if not (np.isfinite(P).all() and np.isfinite(C).all() and (U is None or np.isfinite(U).all())):
+        raise InvalidInputError("points, uv and point_cov must be finite")
+    if n and (np.linalg.eigvalsh(0.5 * (C + C.transpose(0, 2, 1))).min() <= 0):
+        raise InvalidInputError("point_cov must be positive definite")
+    return P, U, C
+
+
+def frame_variance_factor(camera: Camera, points, uv, point_cov, pose: Pose) -> float:
+    """The frame's a-posteriori variance factor, at least 1: ``max(1, chi^2 / (2n - 6))``.
+
+    chi^2 is the sum of the whitened reprojection residuals of all the frame's matches at
+    ``pose`` (their own estimate).  A frame whose matches scatter more than their covariances say
+    (a keyframe far from the view, a few wrong but consistent matches) gets every covariance
+    scaled by it; a frame that scatters less keeps them (the common mode, which no residual
+    shows, is not in it).  Multiplying every point's covariance by one factor leaves every
+    selection unchanged and scales the pose covariance by it.
+
+    Parameters
+    ----------
+    camera : Camera
+        The camera.
+    points : array_like, shape (n, 3)
+        Target-frame points.
+    uv : array_like, shape (n, 2)
+        Their detections, OpenCV pixels.
+    point_cov : array_like, shape (n, 2, 2)
+        Their covariances, px^2.
+    pose : Pose
+        The pose the residuals are taken at (the estimate from all of them).
+
+    Returns
+    -------
+    float
+        The factor (1 when n <= 3).
+
+    Raises
+    ------
+    InvalidInputError
+        Bad camera, pose or arrays (shapes, non-finite values, a covariance not positive definite).
+    """
+    P, U, C = _checked_set(camera, pose, points, uv, point_cov)
+    n = len(P)
+    if n <= 3:
+        return 1.0
+    r = U - np.asarray(project(camera, pose, P, pixels="opencv").xy, dtype=float)
+    chi2 = float(np.einsum("ni,nij,nj->", r, np.linalg.inv(C), r))
+    return max(1.0, chi2 / (2 * n - 6))
+
+
+def _pose_jacobian(camera: Camera, pose: Pose, P: np.ndarray) -> np.ndarray:
+    """d(uv, OpenCV px)/d(pose) in the chart of ``attitude="rotvec"``: position (camera frame, m) and
+    a rotation vector applied on the left (R -> exp(w) R); central differences, (2n, 6)."""
+    R, t = np.asarray(pose.rotation, dtype=float), np.asarray(pose.position, dtype=float)
+    J = np.zeros((2 * len(P), 6))
+    for j in range(6):
+        h = 1e-6 * max(1.0, float(np.linalg.norm(t))) if j < 3 else 1e-6
+        cols = []
+        for s in (1.0, -1.0):
+            dt, w = np.zeros(3), np.zeros(3)
+            (dt if j < 3 else w)[j % 3] = s * h
+            th = np.linalg.norm(w)
+            K = np.array([[0, -w[2], w[1]], [w[2], 0, -w[0]], [-w[1], w[0], 0]])
+            Rw = np.eye(3) + K + (0.5 if th == 0 else (1 - math.cos(th)) / th**2) * K @ K
+            cols.append(np.asarray(project(camera, Pose.from_matrix(t + dt, Rw @ R), P, pixels="opencv").xy, float))
+        J[:, j] = ((cols[0] - cols[1]) / (2 * h)).ravel()
+    return J
+
+
+def common_mode_covariance(
+    camera: Camera, pose: Pose, points, point_cov, common, *, sigma_px: float = COMMON_MODE_SIGMA_PX
+) -> np.ndarray:
+    """The pose covariance (6 x 6, the ``attitude="rotvec"`` chart) of a common-mode image error.
+
+    Every point flagged ``common`` is moved by the same shift (sigma_px per image axis); the
+    weighted least-squares estimate with ``point_cov`` maps it to the pose as
+    ``G B B^T G^T sigma_px^2``, G = (J^T W J)^-1 J^T W (J the projection's Jacobian at ``pose``,
+    W the inverse covariances), B the two shift modes.  Add it to the estimate's covariance: the
+    generic features' errors share this part (docs/detect.md), which no per-point covariance can
+    carry and which does not shrink with the number of points.
+
+    Parameters
+    ----------
+    camera : Camera
+        The camera.
+    pose : Pose
+        The estimate.
+    points : array_like, shape (n, 3)
+        The target-frame points the estimate used.
+    point_cov : array_like, shape (n, 2, 2)
+        Their covariances (px^2), as given to the estimate.
+    common : array_like of bool, shape (n,)
+        The points that share the common mode (the generic features: ``Detections.index < 0``).
+    sigma_px : float
+        The common shift's standard deviation per axis, px (``COMMON_MODE_SIGMA_PX``, fitted).
+
+    Returns
+    -------
+    numpy.ndarray, shape (6, 6)
+
+    Raises
+    ------
+    InvalidInputError
+        Bad camera, pose, arrays or sigma_px; fewer than 3 points; a singular geometry.
+    """
+    P, _, C = _checked_set(camera, pose, points, None, point_cov)
+    m = np.asarray(common)
+    if m.shape != (len(P),) or m.dtype != bool:
+        raise InvalidInputError(f"common must be a bool array of shape ({len(P)},), got {m.dtype} {m.shape}")
+    sigma_px = _pos(sigma_px, "sigma_px", 0.0, 1e3, allow_zero=True)
+    if len(P) < 3:
+        raise InvalidInputError(f"common_mode_covariance needs at least 3 points, got {len(P)}")
+    if sigma_px == 0.0 or not m.any():
+        return np.zeros((6, 6))
+    J = _pose_jacobian(camera, pose, P)
+    Wi = np.linalg.inv(C)
+    JW = np.einsum("nki,nkl->nil", J.reshape(len(P), 2, 6), Wi).reshape(len(P), 6, 2)  # J_n^T W_n
+    H = np.einsum("nil,nlj->ij", JW, J.reshape(len(P), 2, 6))
+    try:
+        Hi = np.linalg.inv(H)
+    except np.linalg.LinAlgError:
+        raise InvalidInputError("common_mode_covariance: the geometry does not determine the pose") from None
+    S = JW[m].sum(axis=0)  # sum over the common points of J_n^T W_n: the response to a common shift
+    G = Hi @ S  # (6, 2)
+    return sigma_px**2 * (G @ G.T)

@@ -332,6 +332,23 @@ def run_frame(cfg: dict, exp: dict, rng: np.random.Generator) -> dict:
         except HullnavError as exc:
             return fail_all(f"no start pose ({len(inl)} inliers): {type(exc).__name__}: {exc}")
     base["start"] = "consensus" if cons.pose is not None else "prior"
+    # the noise model beyond the per-point covariances (docs/detect.md, "Coverage on the rendered
+    # benchmark"): the frame's variance factor (>= 1) scales every covariance (selection unchanged),
+    # and the generic features' common mode is added to each estimate's covariance
+    from ..image.detect import MAX_VARIANCE_FACTOR, common_mode_covariance, frame_variance_factor
+
+    common = np.asarray(det.index)[inl] < 0
+    try:
+        from ..core.estimate import estimate_pose as _est
+
+        fit_all = _est(camera, P, U, initial=start, point_cov=C, pixels="opencv", warn=False)
+        vf = frame_variance_factor(camera, P, U, C, fit_all.pose)
+    except HullnavError:
+        vf = 1.0
+    base["variance_factor"] = vf
+    if vf > MAX_VARIANCE_FACTOR:  # the matches fit no pose: a failure, not an estimate
+        return fail_all(f"poor fit (variance factor {vf:.3g} > {MAX_VARIANCE_FACTOR:g})")
+    C = C * vf
     for lab in exp["methods"]:
         m = cfg["methods"][lab]
         row = {"method": lab, **posed}
@@ -342,7 +359,7 @@ def run_frame(cfg: dict, exp: dict, rng: np.random.Generator) -> dict:
             idx, est = _estimate_one(camera, P, U, C, m["options"]["spec"], k, fr["method_seed"], start, tl)
             dt = time.perf_counter() - t0
             err = pose_error(est.pose, pose)
-            cov6 = np.asarray(est.covariance)
+            cov6 = np.asarray(est.covariance) + common_mode_covariance(camera, est.pose, P[idx], C[idx], common[idx])
             row.update(
                 status="ok",
                 k=int(len(idx)),
