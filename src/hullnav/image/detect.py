@@ -50,6 +50,9 @@ GENERIC_SIGMA = {"orb": (0.65, 0.27), "akaze": (0.65, 0.27), "sift": (0.65, 0.27
 #: refinement and the keyframe's correction leave on rendered frames (with bias_share 0.35: 0.15 px, docs/detect.md).
 MODEL_SIGMA_PX = 0.15
 FEATURES = tuple(GENERIC_SIGMA)
+#: The fewest generic matches whose consensus may refine the prior (8 -> 6 recovered 4 of 20 failing rendered frames
+#: without a wrong match, docs/detect.md).
+MIN_GENERIC = 6
 
 
 @dataclass(frozen=True, eq=False)
@@ -517,6 +520,8 @@ def detect(
     max_bias_px: float = 3.0,
     generic_sigma=None,
     passes: int = 2,
+    max_passes: int = 4,
+    converge_px: float = 0.5,
     keyframe=None,
     seed: int = 0,
 ) -> Detections:
@@ -585,6 +590,14 @@ def detect(
         points and the landmarks' corrections then come from a view within about a pixel of the
         image's, which is what makes the pose's covariance hold (measured: position NEES mean 9.8
         with one pass, 3.0 with two, docs/detect.md).  Each pass renders one keyframe.
+    max_passes : int
+        More passes, up to this many (default 4), while the last pass's refined prior moved the
+        matches by more than ``converge_px`` from where its keyframe put them: the estimate keeps a
+        share of the keyframe pose's error (measured on rendered frames, docs/detect.md), so a
+        keyframe still far from the view is rendered again at the new estimate.
+    converge_px : float
+        The convergence test of the extra passes: the RMS displacement (px) of the matches' 3-D
+        points between the keyframe's pose and the pass's refined prior.
     keyframe : hullnav.scene.Frame, optional
         A keyframe already rendered at ``prior_pose`` (with the same camera and Sun), to reuse.
     seed : int
@@ -600,6 +613,8 @@ def detect(
         A non-uint8, non-2-D or wrongly sized image, a bad camera, pose, target or option.
     """
     passes = _int(passes, "passes", 1, 5)
+    max_passes = max(passes, _int(max_passes, "max_passes", 1, 8))
+    converge_px = _pos(converge_px, "converge_px", 0.0, 1e4, allow_zero=True)
     opts = dict(
         sun=sun,
         generic=generic,
@@ -620,14 +635,27 @@ def detect(
         seed=seed,
     )
     det = _detect_pass(image, camera, target, prior_pose, keyframe=keyframe, **opts)
-    for _ in range(passes - 1):
+    kf_pose, done = prior_pose, 1
+    while done < max_passes:
         if det.refined_prior is None or det.keyframe is None:
             break
+        if done >= passes and _moved_px(camera, kf_pose, det.refined_prior, det.points) <= converge_px:
+            break  # the keyframe was already at the estimate
         again = _detect_pass(image, camera, target, det.refined_prior, keyframe=None, **opts)
+        done += 1
         if again.refined_prior is None:
-            break  # the second view found no consensus: keep the first pass
-        det = again
-    return dataclasses.replace(det, prior=prior_pose)
+            break  # this view found no consensus: keep the previous pass
+        kf_pose, det = det.refined_prior, again
+    return dataclasses.replace(det, prior=prior_pose, notes=det.notes + (f"passes: {done}",))
+
+
+def _moved_px(camera: Camera, a: Pose, b: Pose, points: np.ndarray) -> float:
+    """RMS displacement (OpenCV px) of ``points`` projected by pose ``a`` and by pose ``b`` (inf without points)."""
+    if len(points) == 0:
+        return math.inf
+    ua = np.asarray(project(camera, a, points, pixels="opencv").xy, dtype=float)
+    ub = np.asarray(project(camera, b, points, pixels="opencv").xy, dtype=float)
+    return float(np.sqrt(np.mean(np.sum((ua - ub) ** 2, axis=1))))
 
 
 def _detect_pass(
@@ -708,13 +736,13 @@ def _detect_pass(
         g_pts, g_uv, g_scale, g_resp, keyframe = _generic(
             cv2, img, camera, target, prior_pose, sun, features, max_features, ratio, search_px, keyframe, notes
         )
-        if len(g_pts) >= 8:
+        if len(g_pts) >= MIN_GENERIC:
             refined, inl = _consensus(cv2, camera, g_pts, g_uv, threshold_px, seed)
             if refined is None:
                 notes.append("generic matches: no consensus")
             g_pts, g_uv, g_scale, g_resp = g_pts[inl], g_uv[inl], g_scale[inl], g_resp[inl]
         else:
-            notes.append(f"generic matches: {len(g_pts)} (< 8), no refined prior")
+            notes.append(f"generic matches: {len(g_pts)} (< {MIN_GENERIC}), no refined prior")
             g_pts, g_uv, g_scale, g_resp = g_pts[:0], g_uv[:0], g_scale[:0], g_resp[:0]
 
     # (a) landmarks: a first search around the (refined) prior's predictions, a consensus pose of
