@@ -229,3 +229,23 @@ def test_chessboard_headline():
     res = r["residuals"]
     assert res["corner4_rms_normalised"] > 1.2 > res["interior_rms_normalised"]
     assert res["neighbour_correlation"]["1"] > 0.25
+
+
+def test_estimate_pose_reports_the_calibration_part():
+    """estimate_pose(calibration_std=) fills .covariance_calibration with calibration_covariance at
+    the estimate, in the estimate's chart, and .covariance is the sum; without it the part is 0."""
+    cam = hullnav.Camera.from_opencv([[800, 0, 320], [0, 810, 240], [0, 0, 1]], [-0.1, 0.01, 0, 0, 0], (640, 480))
+    pose = hullnav.Pose.from_euler([0.1, 0.2, 5], [10, 20, 30], degrees=True)
+    pts = np.random.default_rng(0).uniform(-0.5, 0.5, (12, 3))
+    xy = hullnav.project(cam, pose, pts, pixels="opencv").xy
+    std = [2.0, 2.0, 1.0, 1.0, 0.01, 0.001, 0, 0, 0]
+    plain = hullnav.estimate_pose(cam, pts, xy, initial=pose, pixels="opencv")
+    assert np.all(plain.covariance_calibration == 0) and np.array_equal(plain.covariance, plain.covariance_pixels)
+    for chart in ("euler", "rotvec"):
+        e = hullnav.estimate_pose(cam, pts, xy, initial=pose, pixels="opencv", calibration_std=std, attitude=chart)
+        want = hullnav.calibration_covariance(cam, e.pose, pts, std, attitude=chart)
+        np.testing.assert_allclose(e.covariance_calibration, want, rtol=1e-12, atol=0)
+        np.testing.assert_allclose(e.covariance, e.covariance_pixels + want, rtol=1e-12)
+        assert np.trace(want[:3, :3]) > 0.1 * np.trace(e.covariance_pixels[:3, :3])  # not negligible here
+    with pytest.raises(hullnav.InvalidInputError):
+        hullnav.estimate_pose(cam, pts, xy, initial=pose, pixels="opencv", calibration_std=[np.nan] * 4)

@@ -18,6 +18,7 @@ from .core.errors import (
     TooFewPointsError,
     VisibilityError,
 )
+from .core.calibration import calibration_covariance
 from .core.estimate import PoorFitWarning, PoseEstimate, estimate_pose
 from .core.hull import convex_hull
 from .core.model import Camera, Dop, DopBatch, Pose, Projection, dop, jacobian, project
@@ -44,6 +45,7 @@ __all__ = [
     "convex_hull",
     "select",
     "estimate_pose",
+    "calibration_covariance",
     "PoseEstimate",
     "PoorFitWarning",
     "read_camera",

@@ -58,6 +58,7 @@ def estimate_pose(
     pixels: str = "centered",
     warn: bool = True,
     point_cov=None,
+    calibration_std=None,
 ):
     """Estimate the pose from target points and their image points (Levenberg-Marquardt).
 
@@ -98,6 +99,13 @@ def estimate_pose(
         ``pixels="opencv"`` the covariance of the raw (distorted) detections, which is also the
         covariance in centred pixels (a translation), and the fit's residuals are in that same
         distorted image, so no mapping applies (docs/model.md, "Per-point image covariances").
+    calibration_std : array_like, optional
+        The intrinsics' uncertainty: OpenCV's ``stdDeviationsIntrinsics`` (18 values, as
+        ``cv2.calibrateCameraExtended`` returns them), a shorter vector (fx, fy, cx, cy, k1, ...)
+        or a full covariance of those parameters. Its effect on the pose
+        (:func:`hullnav.core.calibration.calibration_covariance`, common to every point, so it does
+        not shrink with more points) is ``.covariance_calibration``, and ``.covariance`` is the
+        sum of the two parts (docs/uncertainty.md).
 
     Returns
     -------
@@ -138,6 +146,19 @@ def estimate_pose(
     s, sa = _sigma(sigma_px, len(pts))
     cov = point_cov_rows(point_cov, len(pts), sigma_px)
     res = _core.estimate_pose(camera, pts, xy, initial, s, sa, _attitude(attitude), both, int(max_iterations), cov)
+    if calibration_std is not None:
+        from .calibration import calibration_covariance
+
+        for est in res:
+            est.covariance_calibration = calibration_covariance(
+                camera,
+                est.pose,
+                pts,
+                calibration_std,
+                sigma_px=sigma_px,
+                point_cov=point_cov,
+                attitude=est.covariance_attitude,
+            )
     if warn and not res[0].fit_ok:
         warnings.warn(PoorFitWarning(res[0].warning), stacklevel=2)
     return res if both else res[0]
