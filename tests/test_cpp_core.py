@@ -58,6 +58,15 @@ def _check(exe_path):
     assert res["estimate"][0] == 0
     np.testing.assert_allclose(res["estimate"][1:4], pos, atol=1e-8)
     assert res["estimate"][4] < 1e-6
+    # per-point covariances (issue #23): the program's cov_i (test_model.cpp) against the extension
+    i = np.arange(len(pts))
+    a, dd = 0.5 + 0.1 * (i % 7), 0.3 + 0.2 * (i % 5)
+    b = 0.2 * np.sqrt(a * dd) * np.where(i % 2, -1.0, 1.0)
+    dc = hullnav.dop(cam, pose, pts, point_cov=np.stack([np.c_[a, b], np.c_[b, dd]], axis=1))
+    np.testing.assert_allclose(res["dopcov"], [0, dc.pdop, dc.adop, dc.gdop], rtol=1e-12)
+    np.testing.assert_allclose(res["dopiso"][1:4], res["dopiso"][4:], rtol=1e-12)  # 0.49 I vs weights 1/0.49
+    assert res["dopiso"][0] == 0 and res["estcov"][0] == 0 and res["covrefused"] == [1, 1, 1]
+    np.testing.assert_allclose(res["estcov"][1:4], pos, atol=1e-8)
     assert res["collinear"] == [4]  # Status::singular
     assert res["three"] == [3]  # Status::too_few_points
 
