@@ -286,34 +286,30 @@ def rotvec_error(R_est, R_true):
     return w if s < 1e-15 else w / s * ang
 
 
-def nees_trials(cam, pose, pts, cov, n, seed, pixels="centered", point_cov=True):
+def nees_trials(cam, pose, pts, cov, n, seed, pixels="centered"):
     L = np.linalg.cholesky(cov)
     proj = hullnav.project(cam, pose, pts, pixels=pixels).xy
     rng = np.random.default_rng(seed)
     out = []
     for _ in range(n):
         xy = proj + np.einsum("nij,nj->ni", L, rng.standard_normal(proj.shape))
-        kw = (
-            dict(point_cov=cov)
-            if point_cov
-            else dict(sigma_px=float(np.sqrt(np.mean(np.trace(cov, axis1=1, axis2=2)) / 2)))
+        e = hullnav.estimate_pose(
+            cam, pts, xy, initial=pose, attitude="rotvec", pixels=pixels, warn=False, point_cov=cov
         )
-        e = hullnav.estimate_pose(cam, pts, xy, initial=pose, attitude="rotvec", pixels=pixels, warn=False, **kw)
         err = np.r_[e.pose.position - pose.position, rotvec_error(e.pose.rotation, pose.rotation)]
         out.append(float(err @ np.linalg.solve(e.covariance, err)))
     return np.array(out)
 
 
-def chi2_mean_band(dof, n, level=0.95):
-    """Two-sided band of the mean of n chi^2_dof values (sum ~ chi^2_{n dof})."""
-    from scipy import stats
-
-    lo, hi = stats.chi2.ppf([(1 - level) / 2, (1 + level) / 2], n * dof)
-    return lo / n, hi / n
+def chi2_mean_band(dof, n):
+    """Two-sided 95 % band of the mean of n chi^2_dof values (the sum is chi^2_{n dof}; Wilson-Hilferty's
+    quantiles, relative error below 1e-4 at n dof = 1800)."""
+    N, z = n * dof, 1.959963984540054
+    q = [N * (1 - 2 / (9 * N) + s * z * np.sqrt(2 / (9 * N))) ** 3 for s in (-1, 1)]
+    return q[0] / n, q[1] / n
 
 
 def test_monte_carlo_nees_with_anisotropic_correlated_noise():
-    pytest.importorskip("scipy")
     rng = np.random.default_rng([23, 10])
     pts = general_points(rng, 14)
     cov = random_spd(rng, 14, 0.2, 3.0)  # up to 15:1 axis ratios, random orientations
@@ -322,20 +318,12 @@ def test_monte_carlo_nees_with_anisotropic_correlated_noise():
     lo, hi = chi2_mean_band(6, 300)
     print(f"MC NEES (300 trials, point_cov): mean {nees.mean():.3f}, 95% band [{lo:.3f}, {hi:.3f}]")
     assert lo <= nees.mean() <= hi, (nees.mean(), lo, hi)
-    # for comparison only (not asserted): the same noise under one scalar sigma (the root of the mean
-    # variance), whose total variance is right, so its mean NEES need not leave the band
-    iso = nees_trials(CAM, pose, pts, cov, 300, [23, 11], point_cov=False)
-    print(
-        f"MC NEES (300 trials, scalar sigma of the same noise): mean {iso.mean():.3f}, variance {iso.var():.2f} "
-        f"(point_cov: {nees.var():.2f}; chi^2_6: 12)"
-    )
 
 
 def test_monte_carlo_nees_distorted_camera_opencv_pixels():
     """pixels="opencv" with a distorted camera: the covariance of the raw detections is used as it
     is (the fit's residuals are in the distorted image, a translation away from OpenCV pixels), and
     the NEES is consistent."""
-    pytest.importorskip("scipy")
     K = np.array([[800.0, 0.0, 640.0], [0.0, 790.0, 360.0], [0.0, 0.0, 1.0]])
     cam = hullnav.Camera.from_opencv(K, [-0.3, 0.12, 0.001, -0.002, -0.02], (1280, 720))
     rng = np.random.default_rng([23, 12])
