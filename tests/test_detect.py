@@ -160,10 +160,16 @@ def test_second_pass_renders_its_keyframe_at_the_refined_prior(frames, target):
     assert det.prior is prior and det.refined_prior is not None
     one = detect(fr.image, CAM, target, prior, sun=SUN, seed=0, passes=1)
     np.testing.assert_array_equal(one.keyframe.pose.position, prior.position)
-    # the default's keyframe is the first pass's refined prior, nearer the truth than the prior
-    kf = np.asarray(det.keyframe.pose.position)
+    # two passes: the keyframe is the first pass's refined prior, nearer the truth than the prior
+    two = detect(fr.image, CAM, target, prior, sun=SUN, seed=0, passes=2, max_passes=2)
+    kf = np.asarray(two.keyframe.pose.position)
     np.testing.assert_array_equal(kf, one.refined_prior.position)
     assert np.linalg.norm(kf - fr.pose.position) < np.linalg.norm(np.asarray(prior.position) - fr.pose.position)
+    assert "passes: 2" in two.notes
+    # the default runs more passes only while a pass moved the matches: a huge converge_px stops at two
+    np.testing.assert_array_equal(detect(fr.image, CAM, target, prior, sun=SUN, seed=0, converge_px=1e4).uv, two.uv)
+    done = [int(n.split()[-1]) for n in det.notes if n.startswith("passes: ")]
+    assert len(done) == 1 and 2 <= done[0] <= 4
 
 
 def test_deterministic(frames, target):
@@ -191,6 +197,8 @@ def test_deterministic(frames, target):
         (np.zeros((300, 480), np.uint8), {"ratio": 1.5}, "ratio"),
         (np.zeros((300, 480), np.uint8), {"seed": -1}, "seed"),
         (np.zeros((300, 480), np.uint8), {"passes": 0}, "passes"),
+        (np.zeros((300, 480), np.uint8), {"max_passes": 0}, "max_passes"),
+        (np.zeros((300, 480), np.uint8), {"converge_px": -1.0}, "converge_px"),
         (np.zeros((300, 480), np.uint8), {"generic_sigma": 1.0}, "generic_sigma"),
         (np.zeros((300, 480), np.uint8), {"generic_sigma": (-1.0, 0.3)}, "generic_sigma"),
         (np.zeros((300, 480), np.uint8), {"sun": [0.0, 0.0, 0.0]}, "[Ss]un"),

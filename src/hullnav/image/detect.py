@@ -520,7 +520,7 @@ def detect(
     max_bias_px: float = 3.0,
     generic_sigma=None,
     passes: int = 2,
-    max_passes: int = 4,
+    max_passes: int | None = None,
     converge_px: float = 0.5,
     keyframe=None,
     seed: int = 0,
@@ -590,8 +590,8 @@ def detect(
         points and the landmarks' corrections then come from a view within about a pixel of the
         image's, which is what makes the pose's covariance hold (measured: position NEES mean 9.8
         with one pass, 3.0 with two, docs/detect.md).  Each pass renders one keyframe.
-    max_passes : int
-        More passes, up to this many (default 4), while the last pass's refined prior moved the
+    max_passes : int, optional
+        More passes, up to this many (default 4 with ``passes >= 2``, else 1), while the last pass's refined prior moved the
         matches by more than ``converge_px`` from where its keyframe put them: the estimate keeps a
         share of the keyframe pose's error (measured on rendered frames, docs/detect.md), so a
         keyframe still far from the view is rendered again at the new estimate.
@@ -613,6 +613,8 @@ def detect(
         A non-uint8, non-2-D or wrongly sized image, a bad camera, pose, target or option.
     """
     passes = _int(passes, "passes", 1, 5)
+    if max_passes is None:
+        max_passes = 4 if passes >= 2 else 1
     max_passes = max(passes, _int(max_passes, "max_passes", 1, 8))
     converge_px = _pos(converge_px, "converge_px", 0.0, 1e4, allow_zero=True)
     opts = dict(
