@@ -25,7 +25,11 @@ from ..core.errors import InvalidInputError, TooFewPointsError
 from ..core.estimate import PoseEstimate, estimate_pose
 from ..core.model import Camera, Pose, point_cov_rows
 from ..core.select import Selection, _set, _settings, min_points, sigma_rows
-from .robust import Consensus, _check_inputs, reject_outliers
+from .robust import Consensus, _check_inputs, _domain_mask, _domain_note, reject_outliers
+
+#: The keys ``pose_from_image(ransac=...)`` passes on to :func:`hullnav.reject_outliers`
+#: (``threshold_px``, ``seed``, ``pixels`` and ``point_cov`` are pose_from_image's own arguments).
+RANSAC_KEYS = ("model", "confidence", "min_iterations", "max_iterations", "refine", "min_inliers", "batch")
 
 #: Default hull tolerance on *measured* image points (px): see docs/cameras.md.  Sub-pixel corner
 #: detectors have sigma ~0.05-0.3 px, and lens distortion bows a straight target edge by pixels;
@@ -45,6 +49,32 @@ def _hull_coordinates(camera: Camera, xy: np.ndarray) -> np.ndarray:
     if not np.isfinite(n).all():
         raise InvalidInputError("image_xy: some points lie outside the camera's invertible distortion domain")
     return np.ascontiguousarray(np.c_[camera.fx * n[:, 0] + camera.skew * n[:, 1], camera.fy * n[:, 1]])
+
+
+def _hull_coordinates_valid(camera: Camera, xy: np.ndarray, u: np.ndarray, valid: np.ndarray) -> np.ndarray:
+    """:func:`_hull_coordinates` from precomputed normalised coordinates ``u``; rows of points
+    outside the distortion domain (never candidates) are set to 0."""
+    if camera.is_pinhole:
+        return xy
+    n = np.where(valid[:, None], u, 0.0)
+    return np.ascontiguousarray(np.c_[camera.fx * n[:, 0] + camera.skew * n[:, 1], camera.fy * n[:, 1]])
+
+
+def _check_ransac(ransac) -> dict:
+    """``pose_from_image``'s ``ransac=``: None or a dict of :data:`RANSAC_KEYS` (values are checked
+    by :func:`reject_outliers`)."""
+    if ransac is None:
+        return {}
+    if not isinstance(ransac, dict):
+        raise InvalidInputError(
+            f"ransac must be a dict of reject_outliers options or None, got {type(ransac).__name__}"
+        )
+    for key in ransac:
+        if key in ("threshold_px", "seed", "pixels", "point_cov"):
+            raise InvalidInputError(f"ransac: give {key!r} as pose_from_image's own argument, not in ransac")
+        if key not in RANSAC_KEYS:
+            raise InvalidInputError(f"ransac: unknown option {key!r} (known: {', '.join(RANSAC_KEYS)})")
+    return dict(ransac)
 
 
 def _candidates(inliers, m: int) -> np.ndarray:
@@ -122,11 +152,22 @@ def select_from_image(
     **options
         :func:`hullnav.select`'s options (the fields of :class:`hullnav.SelectSettings`).
 
+    Candidates outside the camera's invertible distortion domain (pixels ``undistort_points``
+    cannot invert) are dropped as outliers; only too few remaining candidates refuse the call.
+
     Returns
     -------
     Selection
         ``indices`` index the input rows, the DOP is evaluated at the linearisation pose, and
-        ``extra["n_candidates"]`` counts the candidates.
+        ``extra["n_candidates"]`` counts the candidates (``extra["n_outside_domain"]`` the
+        candidates dropped as outside the distortion domain, when any were).
+
+    Raises
+    ------
+    InvalidInputError
+        A bad argument (named).
+    TooFewPointsError
+        Fewer candidates (inside the distortion domain) than a pose needs.
     """
     if pose is not None and not isinstance(pose, Pose):
         raise InvalidInputError(f"pose must be a hullnav.Pose or None, got {type(pose).__name__}")
@@ -140,17 +181,26 @@ def select_from_image(
     cov = point_cov_rows(point_cov, m, sigma_px)
     sig = sigma_rows(sigma_px, m) if cov is None else None
     need = min_points(bool(np.all(pts[:, 2] == 0.0)))
+    # Candidates outside the camera's invertible distortion domain are outliers, not errors.
+    valid, u = _domain_mask(camera, xy, cov)
+    n_out = int(np.count_nonzero(~valid[cand]))
+    if n_out:
+        cand = cand[valid[cand]]
     if len(cand) < need:
-        raise TooFewPointsError(f"need at least {need} candidate correspondences, got {len(cand)} of {m}")
+        raise TooFewPointsError(
+            f"need at least {need} candidate correspondences, got {len(cand)} of {m}{_domain_note(n_out)}"
+        )
     if pose is None:
         pc = None if cov is None else cov[cand]
         pose = estimate_pose(camera, pts[cand], xy[cand], sigma_px=1.0, warn=False, point_cov=pc).pose
-    hxy = _hull_coordinates(camera, xy)
+    hxy = _hull_coordinates_valid(camera, xy, u, valid)
     if cov is None:
         sel = _core.select(camera, pose, pts, s, sig, image_xy=hxy, candidates=cand)
     else:
         sel = _core.select(camera, pose, pts, s, None, image_xy=hxy, candidates=cand, point_cov=cov)
     sel.extra["n_candidates"] = int(len(cand))
+    if n_out:
+        sel.extra["n_outside_domain"] = n_out
     return sel
 
 
@@ -223,7 +273,9 @@ def pose_from_image(
     sigma_px : float or (m,) array_like
         Image noise, pixels.
     threshold_px, seed, ransac
-        Outlier rejection: its inlier threshold, seed and further keyword arguments.
+        Outlier rejection: its inlier threshold, seed and further keyword arguments (a dict with
+        keys among :data:`RANSAC_KEYS`; an unknown key, or one of this function's own arguments,
+        raises :class:`InvalidInputError` naming it, even with ``robust=False``).
     pixels : {"centered", "opencv"}
         The convention of ``image_xy``.
     point_cov : (m, 2, 2) or (2, 2) array_like, optional
@@ -233,22 +285,42 @@ def pose_from_image(
     **options
         Selection options, as in :func:`select_from_image`.
 
+    Points outside the camera's invertible distortion domain are outliers, not errors: False in
+    the consensus mask, never candidates, never in the estimate; only too few remaining points
+    refuse the call (:class:`TooFewPointsError`, saying how many were outside).
+
     Returns
     -------
     ImagePose
         The consensus, the selection, the estimate and the time each step took.
+
+    Raises
+    ------
+    InvalidInputError
+        A bad argument (named), including an unknown ``ransac`` option.
+    TooFewPointsError
+        Too few correspondences, or too few inside the distortion domain.
     """
     t0 = time.perf_counter()
     pts, xy = _check_inputs(camera, points, image_xy, pixels)
     cov = point_cov_rows(point_cov, len(pts), sigma_px)
+    ransac = _check_ransac(ransac)
     extra = {} if cov is None else {"point_cov": cov}
     cons = None
     if robust:
-        cons = reject_outliers(camera, pts, xy, threshold_px=threshold_px, seed=seed, **extra, **(ransac or {}))
+        cons = reject_outliers(camera, pts, xy, threshold_px=threshold_px, seed=seed, **extra, **ransac)
     t1 = time.perf_counter()
     lin = initial if initial is not None else (cons.pose if cons is not None else None)
     if lin is None:
-        mk = slice(None) if cons is None else cons.mask
+        # Only points inside the distortion domain (the consensus mask already excludes the rest).
+        mk = _domain_mask(camera, xy, cov)[0] if cons is None else cons.mask
+        need = min_points(bool(np.all(pts[:, 2] == 0.0)))
+        n_out = int(len(mk) - np.count_nonzero(mk)) if cons is None else 0
+        if n_out and np.count_nonzero(mk) < need:
+            raise TooFewPointsError(
+                f"need at least {need} correspondences, got {int(np.count_nonzero(mk))} of {len(pts)}"
+                f"{_domain_note(n_out)}"
+            )
         lin_kw = {} if cov is None else {"point_cov": cov[mk]}
         lin = estimate_pose(camera, pts[mk], xy[mk], warn=False, **lin_kw).pose
     sel = select_from_image(

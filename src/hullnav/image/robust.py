@@ -98,6 +98,34 @@ class Consensus:
 _check_inputs = check_correspondences
 
 
+def _domain_mask(camera: Camera, xy: np.ndarray, cov: np.ndarray | None = None) -> tuple[np.ndarray, np.ndarray]:
+    """Which measured points lie inside the camera's invertible distortion domain.
+
+    Returns ``(valid, u)``: ``valid`` (m,) bool, False for a pixel that ``camera.undistort_points``
+    cannot invert (NaN/inf: beyond the fold of the radial map, or past the rational model's pole)
+    and, with covariances, for one whose covariance does not map to a finite, invertible covariance
+    of the undistorted pixels; ``u`` (m, 2) the normalised (undistorted) coordinates, rows of
+    invalid points NaN.  A pinhole camera has no such points.  The image functions treat invalid
+    points as outliers (docs/pipeline.md); :func:`hullnav.estimate_pose` still refuses them.
+    """
+    if camera.is_pinhole:
+        return np.ones(len(xy), bool), xy / np.array([camera.fx, camera.fy])
+    with np.errstate(all="ignore"):
+        u = np.asarray(camera.undistort_points(xy), dtype=np.float64)
+        valid = np.isfinite(u).all(axis=1)
+        if cov is not None and valid.any():
+            cu = np.full((len(xy), 2, 2), np.nan)
+            cu[valid] = covariance_to_undistorted(camera, xy[valid], cov[valid])
+            det = cu[:, 0, 0] * cu[:, 1, 1] - cu[:, 0, 1] * cu[:, 1, 0]
+            valid &= np.isfinite(cu).all(axis=(1, 2)) & np.isfinite(det) & (det > 0)
+    u = np.where(valid[:, None], u, np.nan)
+    return valid, u
+
+
+def _domain_note(n_out: int) -> str:
+    return "" if n_out == 0 else f"; {n_out} outside the camera's invertible distortion domain (dropped as outliers)"
+
+
 def _tri_area(a, b, c):
     return np.abs((b[..., 0] - a[..., 0]) * (c[..., 1] - a[..., 1]) - (b[..., 1] - a[..., 1]) * (c[..., 0] - a[..., 0]))
 
@@ -163,6 +191,13 @@ def reject_outliers(
     ``min_inliers`` (default: the minimal sample + 2, i.e. 6 for a homography, 8 for the DLT) is the
     least support a consensus must have: a minimal sample always fits itself.
 
+    A measured point outside the camera's invertible distortion domain (a pixel
+    ``camera.undistort_points`` cannot invert: beyond the fold of the radial map or past the
+    rational model's pole; with ``point_cov`` also one whose covariance does not map to a finite one)
+    is an outlier: False in the mask, never part of a hypothesis or of the consensus pose.  Only when
+    fewer than a minimal sample remain is the call refused (:class:`TooFewPointsError`, saying how
+    many points were outside the domain).
+
     Parameters
     ----------
     camera : Camera
@@ -198,10 +233,21 @@ def reject_outliers(
     -------
     Consensus
         The inlier mask, the consensus pose and the iterations run.
+
+    Raises
+    ------
+    InvalidInputError
+        A bad argument (named).
+    TooFewPointsError
+        Fewer correspondences (inside the distortion domain) than a minimal sample, or no
+        consensus with ``min_inliers`` support.
+    DegenerateGeometryError
+        ``model="dlt"`` on coplanar target points.
     """
     t_start = time.perf_counter()
     pts, xy = _check_inputs(camera, points, image_xy, pixels)
     m = len(pts)
+    m_all = m
     cov = point_cov_rows(point_cov, m)
     planar_pts = bool(np.all(pts[:, 2] == 0.0))
     if model == "auto":
@@ -237,6 +283,18 @@ def reject_outliers(
     s_min = 4 if model == "homography" else 6
     if m < s_min:
         raise TooFewPointsError(f"need at least {s_min} correspondences for model {model!r}, got {m}")
+    # Points outside the invertible distortion domain cannot be measured by this camera: they are
+    # outliers (False in the mask), not errors; only too few remaining points refuse the call.
+    valid, u = _domain_mask(camera, xy, cov)
+    n_out = int(m - np.count_nonzero(valid))
+    if n_out:
+        pts, xy, u = pts[valid], xy[valid], u[valid]
+        cov = None if cov is None else cov[valid]
+        m = len(pts)
+        if m < s_min:
+            raise TooFewPointsError(
+                f"need at least {s_min} correspondences for model {model!r}, got {m} of {m_all}{_domain_note(n_out)}"
+            )
     if model == "dlt":
         sv = np.linalg.svd(pts - pts.mean(0), compute_uv=False)
         if sv[2] <= 1e-9 * sv[0]:
@@ -248,13 +306,7 @@ def reject_outliers(
     if need_in < s_min:
         raise InvalidInputError(f"min_inliers must be at least {s_min} for model {model!r}, got {need_in}")
 
-    fx, fy = camera.fx, camera.fy
-    if camera.is_pinhole:
-        u = xy / np.array([fx, fy])  # normalised image coordinates
-    else:
-        u = camera.undistort_points(xy)  # through skew and distortion
-        if not np.isfinite(u).all():
-            raise InvalidInputError("image_xy: some points lie outside the camera's invertible distortion domain")
+    fx, fy = camera.fx, camera.fy  # u: normalised image coordinates (through skew and distortion)
     T2 = threshold_px**2
     # Mahalanobis weights: the inverse covariances of the hypotheses' residuals (undistorted pixels)
     # and of the refined poses' residuals (the distorted image), (m, 2, 2) each.
@@ -320,7 +372,7 @@ def reject_outliers(
     if best_mask is None or best_mask.sum() < need_in:
         raise TooFewPointsError(
             f"no {s_min} correspondences agree on a pose within {threshold_px:g} px "
-            f"({drawn} hypotheses drawn, {m} correspondences)"
+            f"({drawn} hypotheses drawn, {m} correspondences{_domain_note(n_out)})"
         )
 
     mask, pose, rms = best_mask, None, float("nan")
@@ -347,8 +399,13 @@ def reject_outliers(
         rms = float(np.sqrt(np.mean(r2) / 2))
     else:  # refine=0 (or no refinement succeeded): the residuals under the consensus hypothesis
         rms = float(np.sqrt(np.mean(best_r2[mask]) / 2))
+    mask = np.asarray(mask, bool)
+    if n_out:
+        full = np.zeros(m_all, bool)
+        full[np.flatnonzero(valid)] = mask
+        mask = full
     return Consensus(
-        mask=np.asarray(mask, bool),
+        mask=mask,
         pose=pose,
         model=model,
         iterations=int(drawn),
