@@ -61,7 +61,7 @@ def _hull_coordinates_valid(camera: Camera, xy: np.ndarray, u: np.ndarray, valid
 
 
 def _check_ransac(ransac) -> dict:
-    """``pose_from_image``'s ``ransac=``: None or a dict of :data:`RANSAC_KEYS` (values are checked
+    """``pose_from_image``'s ``ransac=``: None or a dict of ``RANSAC_KEYS`` (values are checked
     by :func:`reject_outliers`)."""
     if ransac is None:
         return {}
@@ -274,7 +274,7 @@ def pose_from_image(
         Image noise, pixels.
     threshold_px, seed, ransac
         Outlier rejection: its inlier threshold, seed and further keyword arguments (a dict with
-        keys among :data:`RANSAC_KEYS`; an unknown key, or one of this function's own arguments,
+        keys among ``hullnav.image.pipeline.RANSAC_KEYS``; an unknown key, or one of this function's own arguments,
         raises :class:`InvalidInputError` naming it, even with ``robust=False``).
     pixels : {"centered", "opencv"}
         The convention of ``image_xy``.
