@@ -95,7 +95,21 @@ def pytest_terminal_summary(terminalreporter):
             f"({len({k for k, _, _ in cpp_build.compiled})} distinct), "
             f"{cpu:.0f} s of compiler CPU time ({wall:.0f} s of compiler wall time)"
         )
+        for key, w, c in cpp_build.compiled:
+            name = Path(key[0]).name + (" (sanitizers)" if key[1] else "")
+            terminalreporter.write_line(f"  {name}: {c:.0f} s compiler CPU, {w:.0f} s wall")
     _timing.report(terminalreporter)
+    import resource
+
+    # CPU time of this process and of its reaped children (the compilers, the C++ test programs, CLI
+    # subprocesses, process pools): load-independent, unlike the wall times
+    me, kids = resource.getrusage(resource.RUSAGE_SELF), resource.getrusage(resource.RUSAGE_CHILDREN)
+    total = me.ru_utime + me.ru_stime + kids.ru_utime + kids.ru_stime
+    compiler = sum(c for _, _, c in cpp_build.compiled)
+    terminalreporter.write_line(
+        f"CPU time: {total:.0f} s in all, {compiler:.0f} s compiler, {total - compiler:.0f} s the tests "
+        "(Python, the test programs, subprocesses)"
+    )
 
 
 @pytest.fixture

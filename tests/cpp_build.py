@@ -16,8 +16,15 @@ collected modules need is compiled into **one bundle** per flag set (plain, sani
 translation unit that includes each program inside its own namespace and dispatches on the name it
 is run as (busybox-style symlinks ``test_engine`` -> ``unit_bundle``).  Every program includes the
 same core headers, so one bundle costs about as much compiler time as the biggest program alone
-(measured: 57 s against 52 + 46 + 17 + ... s for the programs one by one).  A program that cannot be
-bundled (an ``#include`` after its first declaration, no ``main``) is compiled on its own.
+(measured: 57 s against 52 + 46 + 17 + ... s for the programs one by one): most of a build is the
+front end's template instantiation for the core headers (about 60 s of CPU per translation unit with
+GCC 12, whatever the program uses of it), which every separate translation unit pays again.
+A :func:`prebuild` with extra flags that its flag set already has is the same build (the fuzz
+driver's ``-fsanitize=float-cast-overflow`` is in :data:`SANITIZE`, so the driver is in the sanitizer
+bundle).  A program's prologue (the preprocessor lines before its first declaration, ``#if`` blocks
+included) goes to the bundle's file scope; an ``#include`` further down is allowed when the bundle
+already includes that header at file scope (it is then a no-op).  A program that cannot be bundled
+(any other ``#include`` after its first declaration, no ``main``, extra flags) is compiled on its own.
 ``HULLNAV_TEST_NO_BUNDLE=1`` compiles every program separately (to find which one breaks a bundle).
 """
 
@@ -39,7 +46,18 @@ INCLUDE = ROOT / "cpp" / "include"
 CXX = os.environ.get("CXX", "g++")
 
 FLAGS = ["-std=c++17", "-O2", "-Wall", "-Wextra", "-Werror", "-fno-exceptions", "-pedantic"]
-SANITIZE = ["-fsanitize=address,undefined", "-fno-sanitize-recover=all", "-fno-omit-frame-pointer", "-O1", "-g"]
+# -fsanitize=float-cast-overflow: float -> integer casts out of range are UB that GCC's
+# -fsanitize=undefined does not check by default (the fuzz driver's flag, now every sanitized
+# program's, so the driver goes into the sanitizer bundle).  -g1: line tables and function names,
+# what a sanitizer report needs; the full -g (variables, var-tracking) cost compiler time and no check.
+SANITIZE = [
+    "-fsanitize=address,undefined",
+    "-fsanitize=float-cast-overflow",
+    "-fno-sanitize-recover=all",
+    "-fno-omit-frame-pointer",
+    "-O1",
+    "-g1",
+]
 
 
 def _is_gcc() -> bool:
@@ -90,8 +108,15 @@ _programs: set[str] = set()  # file names of the program_fixture programs (bundl
 compiled: list[tuple[tuple, float, float]] = []
 
 
+def _extra(sanitize: bool, extra) -> tuple:
+    """``extra`` less the flags its flag set already has (so that e.g. the fuzz driver's
+    ``-fsanitize=float-cast-overflow`` build is the sanitizer bundle's)."""
+    base = set(FLAGS) | (set(SANITIZE) if sanitize else set())
+    return tuple(f for f in (extra or ()) if f not in base)
+
+
 def _key(source: Path, sanitize: bool, extra) -> tuple:
-    return (str(Path(source).resolve()), bool(sanitize), tuple(extra or ()), CXX)
+    return (str(Path(source).resolve()), bool(sanitize), _extra(sanitize, extra), CXX)
 
 
 def _cache_dir() -> Path:
@@ -151,6 +176,7 @@ def _exe_name(source: Path, sanitize: bool, extra) -> str:
 
 
 def _submit(source: Path, sanitize: bool, extra, out_dir: Path | None, background: bool) -> Future:
+    extra = list(_extra(sanitize, extra))
     key = _key(source, sanitize, extra)
     with _lock:
         fut = _builds.get(key)
@@ -202,9 +228,10 @@ def prebuild(source: Path, sanitize: bool = False, extra: list[str] | None = Non
     """Declare (at import) a build that this test module will ask for: compiled in the background
     once collection ends, if any of the module's tests were collected."""
     caller = sys._getframe(1).f_globals.get("__file__", "")
+    extra = _extra(sanitize, extra)
     if not extra:
         _programs.add(Path(source).name)  # goes into the bundle of its flag set
-    _registered.setdefault((str(Path(source).resolve()), bool(sanitize), tuple(extra or ())), str(caller))
+    _registered.setdefault((str(Path(source).resolve()), bool(sanitize), extra), str(caller))
 
 
 def modules_with_builds() -> set[str]:
@@ -212,38 +239,102 @@ def modules_with_builds() -> set[str]:
     return {str(Path(m).resolve()) for m in _registered.values()}
 
 
-_PRE = re.compile(r"\s*(#\s*(include|define|pragma)\b.*)?$")
+_DIRECTIVE = re.compile(r"\s*#\s*(\w+)")
+#: the directives a program's prologue (what goes to the bundle's file scope) may hold
+_PROLOGUE_DIRECTIVES = {"include", "define", "undef", "pragma", "if", "ifdef", "ifndef", "elif", "else", "endif"}
+#: what every bundle includes at file scope before the programs' own prologues
+_BUNDLE_BASE = ["#include <cstdio>", "#include <cstring>", "#include <type_traits>"]
 
 
-def _prologue(source: Path) -> list[str] | None:
-    """The preprocessor lines before a program's first declaration, or None when the program cannot
-    go into a bundle (an #include further down, or no ``main``)."""
+def _scan(source: Path) -> tuple[list[tuple[int, str]], list[str]] | None:
+    """A program's prologue, the preprocessor lines before its first declaration, each with its
+    conditional depth (``#if`` nesting), and the ``#include`` lines further down; None when it cannot
+    go into a bundle (no ``main``, a prologue that ends inside an ``#if``, a continued directive)."""
     text = Path(source).read_text()
     body = re.sub(r"/\*.*?\*/", "", text, flags=re.S)
     lines = [ln.split("//", 1)[0].rstrip() for ln in body.splitlines()]
-    head = 0
-    while head < len(lines) and _PRE.fullmatch(lines[head]):
+    head, depth, pro = 0, 0, []
+    while head < len(lines):
+        ln = lines[head].strip()
+        if ln:
+            m = _DIRECTIVE.match(ln)
+            if not m or m.group(1) not in _PROLOGUE_DIRECTIVES:
+                break
+            if ln.endswith("\\"):
+                return None
+            d = m.group(1)
+            if d == "endif" or d in ("elif", "else"):
+                depth -= 1
+            if depth < 0:
+                return None
+            pro.append((depth, ln))
+            if d in ("if", "ifdef", "ifndef", "elif", "else"):
+                depth += 1
         head += 1
-    if any(re.match(r"\s*#\s*include\b", ln) for ln in lines[head:]):
+    if depth != 0 or not re.search(r"\bint\s+main\s*\(", body):
         return None
-    if not re.search(r"\bint\s+main\s*\(", body):
+    later = [ln.strip() for ln in lines[head:] if re.match(r"\s*#\s*include\b", ln)]
+    return pro, later
+
+
+def _prologue(source: Path) -> list[str] | None:
+    """The preprocessor lines before a program's first declaration (``#pragma`` dropped), or None
+    when the program cannot go into a bundle at all (see :func:`_scan`; an ``#include`` further
+    down is judged by :func:`bundle_group`)."""
+    scan = _scan(source)
+    if scan is None:
         return None
-    return [ln.strip() for ln in lines[:head] if ln.strip() and not ln.strip().startswith("#pragma")]
+    return [ln for _, ln in scan[0] if not _DIRECTIVE.match(ln).group(1) == "pragma"]
+
+
+def _norm_include(line: str) -> str:
+    return re.sub(r"^#\s*include\s*", "#include ", line.strip())
+
+
+def bundle_group(sources) -> list[Path]:
+    """The programs of ``sources`` that go into one bundle: those with a prologue whose every
+    ``#include`` after the first declaration is one the bundle already includes at file scope (so it
+    is a no-op there, as a second inclusion of a guarded header is; e.g. the README program's
+    ``<cstdio>`` after its code)."""
+    group = [Path(s) for s in sources if _scan(Path(s)) is not None]
+    while True:
+        scope = {_norm_include(ln) for ln in _BUNDLE_BASE}
+        for s in group:
+            scope |= {
+                _norm_include(ln) for d, ln in _scan(s)[0] if d == 0 and _DIRECTIVE.match(ln).group(1) == "include"
+            }
+        keep = [s for s in group if all(_norm_include(ln) in scope for ln in _scan(s)[1])]
+        if keep == group:
+            return group
+        group = keep
 
 
 def bundle_source(sources: list[Path], path: Path) -> Path:
     """Write the bundle translation unit of ``sources`` (see the module docstring)."""
-    pre: list[str] = []
-    for src in sources:
-        for ln in _prologue(src) or []:
-            if ln not in pre:
-                pre.append(ln)
-    # macros first (they configure the headers, e.g. EIGEN_RUNTIME_NO_MALLOC), then every header once
-    # at file scope so the programs' own includes inside their namespaces are no-ops
+    scans = [_scan(Path(src)) for src in sources]
+    # the unconditional macros first (they configure the headers, e.g. EIGEN_RUNTIME_NO_MALLOC), then
+    # the base headers, then each program's prologue in order (conditional blocks kept as written,
+    # each unconditional #include once), all at file scope: the programs' own includes inside their
+    # namespaces are then no-ops
     out = ["// generated by tests/cpp_build.py: the C++ test programs as one translation unit"]
-    out += [ln for ln in pre if ln.startswith("#define")]
-    out += ["#include <cstdio>", "#include <cstring>", "#include <type_traits>"]
-    out += [ln for ln in pre if not ln.startswith("#define")]
+    defines: list[str] = []
+    for pro, _ in scans:
+        for d, ln in pro:
+            if d == 0 and _DIRECTIVE.match(ln).group(1) == "define" and ln not in defines:
+                defines.append(ln)
+    out += defines
+    out += _BUNDLE_BASE
+    seen = {_norm_include(ln) for ln in _BUNDLE_BASE}
+    for pro, _ in scans:
+        for d, ln in pro:
+            kind = _DIRECTIVE.match(ln).group(1)
+            if kind == "pragma" or (d == 0 and kind == "define"):
+                continue
+            if d == 0 and kind == "include":
+                if _norm_include(ln) in seen:
+                    continue
+                seen.add(_norm_include(ln))
+            out.append(ln)
     names = []
     for i, src in enumerate(sources):
         names.append(Path(src).stem)
@@ -316,9 +407,7 @@ def start_prebuilds(module_files) -> int:
     n = 0
     if os.environ.get("HULLNAV_TEST_NO_BUNDLE") != "1":
         for san in (True, False):  # the sanitizer bundle first: the slowest build
-            group = sorted(
-                {s for s, sn, ex in todo if sn == san and not ex and s.name in _programs and _prologue(s) is not None}
-            )
+            group = bundle_group(sorted({s for s, sn, ex in todo if sn == san and not ex and s.name in _programs}))
             if len(group) > 1:
                 _start_bundle(group, san)
                 n += 1
