@@ -115,13 +115,33 @@ def test_index_sorts_every_page():
 
 
 def test_api_reference_documents_all_public_names():
+    """Under ``.. currentmodule:: hullnav`` the reference documents exactly ``hullnav.__all__``;
+    under another module's heading (hullnav.scene, hullnav.image.detect) only names that module
+    exports."""
+    import importlib
+
     rst = (API / "index.rst").read_text()
-    documented = re.findall(r"^\.\. auto(?:class|function|exception|data):: (\w+)$", rst, re.M)
+    by_module: dict[str, list[str]] = {}
+    module = "hullnav"
+    for line in rst.splitlines():
+        m = re.match(r"^\.\. currentmodule:: ([\w.]+)$", line)
+        if m:
+            module = m.group(1)
+            continue
+        m = re.match(r"^\.\. auto(?:class|function|exception|data):: (\w+)$", line)
+        if m:
+            by_module.setdefault(module, []).append(m.group(1))
+    documented = by_module.pop("hullnav")
     assert len(documented) == len(set(documented)), "a name documented twice"
     assert set(documented) == set(hullnav.__all__), (
         f"docs/api/index.rst and hullnav.__all__ differ: missing {sorted(set(hullnav.__all__) - set(documented))}, "
         f"not public {sorted(set(documented) - set(hullnav.__all__))}"
     )
+    for module, names in by_module.items():
+        mod = importlib.import_module(module)
+        public = set(getattr(mod, "__all__", [n for n in dir(mod) if not n.startswith("_")]))
+        assert len(names) == len(set(names)), f"{module}: a name documented twice"
+        assert set(names) <= public, f"{module}: not public {sorted(set(names) - public)}"
 
 
 DOC_TOOLS = ("sphinx", "numpydoc", "pydata_sphinx_theme")

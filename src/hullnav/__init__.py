@@ -9,6 +9,7 @@ thin layer over it.
 import sys as _sys
 
 from .core import errors
+from .core.calibration import calibration_covariance
 from .core.camera_io import read_camera, write_camera
 from .core.errors import (
     DegenerateGeometryError,
@@ -18,7 +19,6 @@ from .core.errors import (
     TooFewPointsError,
     VisibilityError,
 )
-from .core.calibration import calibration_covariance
 from .core.estimate import PoorFitWarning, PoseEstimate, estimate_pose
 from .core.hull import convex_hull
 from .core.model import Camera, Dop, DopBatch, Pose, Projection, dop, jacobian, project

@@ -245,7 +245,7 @@ def calibration_covariance(
         The intrinsics' standard deviations in OpenCV's order (fx fy cx cy k1 k2 p1 p2 k3 k4 k5 k6
         s1 s2 s3 s4 tau_x tau_y; e.g. the (18, 1) ``stdDeviationsIntrinsics`` of
         ``cv2.calibrateCameraExtended``, or a shorter vector), or their full p x p covariance
-        (see :func:`intrinsics_covariance`).  Units: pixels for fx fy cx cy, none for the distortion.
+        (see ``hullnav.core.calibration.intrinsics_covariance``).  Units: pixels for fx fy cx cy, none for the distortion.
     sigma_px : float or array_like, optional
         The estimate's pixel noise: a number, or one value per point (m,).  Only the relative
         weights matter.

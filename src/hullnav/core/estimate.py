@@ -103,7 +103,7 @@ def estimate_pose(
         The intrinsics' uncertainty: OpenCV's ``stdDeviationsIntrinsics`` (18 values, as
         ``cv2.calibrateCameraExtended`` returns them), a shorter vector (fx, fy, cx, cy, k1, ...)
         or a full covariance of those parameters. Its effect on the pose
-        (:func:`hullnav.core.calibration.calibration_covariance`, common to every point, so it does
+        (:func:`hullnav.calibration_covariance`, common to every point, so it does
         not shrink with more points) is ``.covariance_calibration``, and ``.covariance`` is the
         sum of the two parts (docs/uncertainty.md).
 
