@@ -569,6 +569,9 @@ void register_polygon_tools(nb::module_& m) {
     unrank_revolving_door(n, k, r, d);
     return out;
   });
+  m.def(
+      "deadline_seconds_left", [](double seconds) { return Deadline(seconds).left(); }, nb::arg("seconds"),
+      "Seconds left on a fresh core Deadline(seconds) (inf: no deadline; tests that a huge finite limit is finite).");
 }
 
 }  // namespace

@@ -444,9 +444,10 @@ inline Status run_exchange_optimal(const SelectSettings& set, const SelectProble
 // brute-force: every k-subset (refused above max_subsets without a time limit).
 inline Status run_brute_force(const SelectSettings& set, const SelectProblem& P, Buffers& B, std::int64_t k,
                               const SelectOptions& o, SelectOutput& out, MethodRun& run) {
+  // C(n, k) saturates at 2^62 (then > any finite max_subsets).  With a time limit, or max_subsets = inf,
+  // brute force runs whatever the size: never refused for size when the caller bounded it in time.
   const std::int64_t total = binom_sat(P.n, k);
-  if (total >= (std::int64_t(1) << 62) ||
-      (static_cast<double>(total) > set.max_subsets && set.time_limit_s == kNoTimeLimit))
+  if (static_cast<double>(total) > set.max_subsets && set.time_limit_s == kNoTimeLimit)
     return fail(out, Status::invalid_input, SelectReason::too_many_subsets);
   run.s = select_brute_force(P, k, o, B.A, run.R);
   if (method_status(run.s, out) != Status::ok) return out.status;

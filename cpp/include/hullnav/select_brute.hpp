@@ -221,12 +221,16 @@ inline Status select_brute_force(const SelectProblem& P, std::int64_t k, const S
   Status s = check_problem(P, k, R, &opt);
   if (s != Status::ok) return R.status = s;
   R.proven = false;
-  const std::int64_t total = binom_sat(P.n, k);
-  if (total >= (std::int64_t(1) << 62)) return R.status = Status::capacity;
+  std::int64_t total = binom_sat(P.n, k);
+  // C(n, k) >= 2^62 (saturated): no rank fits an int64, so the ranges cannot be split.  One thread
+  // walks from rank 0 (the door's step test ends it at the last subset); at ~1e8 subsets/s, 2^62
+  // steps is ~1 500 years, so in practice the deadline (or the caller's patience) ends it.
+  const bool saturated = total >= (std::int64_t(1) << 62);
+  if (saturated) total = std::numeric_limits<std::int64_t>::max();
   int T = opt.threads > 0 ? opt.threads : hardware_threads();
   if (T < 1) T = 1;
   if (T > kMaxBruteThreads) T = kMaxBruteThreads;
-  if (total < 20000) T = 1;
+  if (total < 20000 || saturated) T = 1;
 #ifdef HULLNAV_NO_THREADS
   T = 1;
 #endif

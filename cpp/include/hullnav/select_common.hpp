@@ -107,19 +107,25 @@ struct Arena {
   }
 };
 
-// Deadline helper (steady clock; no allocation).  +infinity (or anything not > 0) = none.  Limits
-// beyond 1e7 s (~116 days) are treated as none: no overflow of the clock's integer representation
-// (a double -> int64 nanosecond cast overflows near 9.2e9 s).
+// Deadline helper (steady clock; no allocation).  +infinity (or anything not > 0) = none.  Every
+// finite positive limit is a real limit: a limit past what the clock can represent (a double ->
+// int64 nanosecond cast overflows near 9.2e9 s) is clamped to half the clock's remaining range
+// (about 146 years from boot), which is still a finite deadline, never "none".
 struct Deadline {
   std::chrono::steady_clock::time_point end{};
   bool active = false;
   Deadline() = default;
   explicit Deadline(double seconds) {
-    if (seconds > 0 && seconds < 1e7) {
+    if (seconds > 0 && seconds <= std::numeric_limits<double>::max()) {
       active = true;
-      const auto ns = static_cast<std::int64_t>(seconds * 1e9);
-      end = std::chrono::steady_clock::now() +
-            std::chrono::duration_cast<std::chrono::steady_clock::duration>(std::chrono::nanoseconds(ns));
+      using clk = std::chrono::steady_clock;
+      const clk::time_point now = clk::now();
+      const clk::duration room = (clk::time_point::max() - now) / 2;  // > 0: now is far from the maximum
+      if (seconds >= std::chrono::duration<double>(room).count()) {
+        end = now + room;
+      } else {
+        end = now + std::chrono::duration_cast<clk::duration>(std::chrono::duration<double>(seconds));
+      }
     }
   }
   bool passed() const { return active && std::chrono::steady_clock::now() >= end; }
