@@ -121,5 +121,7 @@ def test_bug3_brute_force_with_a_time_limit_never_refuses_for_size():
         assert math.isfinite(s.value) and s.value > 0
         assert s.lower_bound is None or s.lower_bound <= s.value
         assert wall < 2.0, wall  # 0.01 s of search plus the call's setup on a loaded machine
+    c = hullnav.select(CAM, POSE, pts, "brute-force", 8, time_limit=0.01, max_subsets=math.inf, certify=True)
+    assert c.status == "time_limit" and 0 < c.lower_bound <= c.value and math.isfinite(c.gap)  # a certificate
     with pytest.raises(hullnav.InvalidInputError, match="max_subsets"):  # no limit at all: refused, named
         hullnav.select(CAM, POSE, pts, "brute-force", 8)
