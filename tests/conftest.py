@@ -19,7 +19,9 @@ import cpp_build  # noqa: E402
 #: The integration checks: whole-system runs that take minutes (cross-compiled flight targets under
 #: emulation, real Basilisk simulations, an outside CMake project against the installed package).
 #: They carry the ``integration`` marker, run after every unit test, and are timed on their own:
-#: ``pytest -m "not integration"`` runs the unit tests alone.
+#: ``pytest -m "not integration"`` runs the unit tests alone.  A single test of a unit module can
+#: carry the marker itself (tests/test_calibration.py: the chessboard study's headline, a whole study
+#: on the real photographs).
 INTEGRATION = {"test_flight.py", "test_basilisk.py", "test_cmake_package.py"}
 
 

@@ -182,8 +182,15 @@ def _in_warns_block(tree) -> set[int]:
     return lines
 
 
+#: Every deprecated spelling contains one of these: a source without any needs no parse (the scan
+#: parses only those that do; parsing all of the project's files took 11-60 s).
+_MENTIONS = re.compile(r"from_euler|\bPose\s*\(|euler_deg|selectOn|select_on")
+
+
 def deprecated_uses(source: str) -> list[tuple[int, str]]:
     """(line, what) for every use of a deprecated spelling in Python source."""
+    if not _MENTIONS.search(source):
+        return []
     tree = ast.parse(source)
     skip = _in_warns_block(tree)
     out = []

@@ -208,6 +208,7 @@ def test_study_linear_difference_matches_refinement():
     np.testing.assert_allclose(np.sqrt(np.diag(cal["cov_intrinsics"])), cal["std_intrinsics"][:9], rtol=1e-5)
 
 
+@pytest.mark.integration  # the whole chessboard study on the 13 real photographs (40-85 s of CPU)
 def test_chessboard_headline():
     """Measured (docs/uncertainty.md): with the flat board, sigma.DOP's DOP-optimal 4-subsets have
     a mean position NEES of 6.9 (band of a mean of 13 chi2(3): 1.82-4.47) and random 4-subsets 3.3;
