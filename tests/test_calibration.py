@@ -6,6 +6,8 @@ board's geometry estimated from the other views)."""
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -188,6 +190,8 @@ def test_hostile_camera_pose_geometry():
 # ---------------------------------------------------------------------------------------------
 # the chessboard study on the real photographs
 
+CHESS = Path(__file__).resolve().parents[1] / "examples" / "data" / "opencv-chessboard"
+
 
 def test_study_linear_difference_matches_refinement():
     """The study's first-order d = (A_S - A_all) r matches re-estimating the subset pose (measured: within
@@ -195,7 +199,7 @@ def test_study_linear_difference_matches_refinement():
     pytest.importorskip("cv2")
     from hullnav.studies import chessboard as cb
 
-    names, grays, dets = cb.load_views()
+    names, grays, dets = cb.load_views(CHESS)
     board = cb.board_points()
     cal = cb.calibrate(board, dets, (640, 480), range(1, len(dets)))
     f = cb.view_fit(cal["camera"], board, dets[0])
@@ -218,7 +222,7 @@ def test_chessboard_headline():
     pytest.importorskip("cv2")
     from hullnav.studies import chessboard as cb
 
-    r = cb.run(ks=(4,), draws=10, models=("scalar", "board"), board_folds=2, detection=False)
+    r = cb.run(data=CHESS, ks=(4,), draws=10, models=("scalar", "board"), board_folds=2, detection=False)
     lo, hi = r["band_position_mean_of_n"]
     assert r["n_views"] == 13 and 1.7 < lo < 1.9 and 4.3 < hi < 4.6
     flat, board = r["nees"]["scalar"], r["nees"]["board"]

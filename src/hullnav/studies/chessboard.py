@@ -61,8 +61,20 @@ N_INTR = 9  # the intrinsics calibrateCamera fits by default: fx fy cx cy k1 k2 
 
 
 def default_data() -> Path:
-    """The shipped photographs (in the source tree, not the wheel)."""
-    return Path(__file__).resolve().parents[3] / "examples" / "data" / "opencv-chessboard"
+    """The shipped photographs: they live in the source tree (examples/data/opencv-chessboard), not in
+    the wheel.  Looked for in $HULLNAV_CHESSBOARD_DATA, then beside an editable install's source, then
+    under the current directory (a checkout's root); the first that holds left*.jpg wins."""
+    import os
+
+    sub = Path("examples") / "data" / "opencv-chessboard"
+    cands = []
+    if os.environ.get("HULLNAV_CHESSBOARD_DATA"):
+        cands.append(Path(os.environ["HULLNAV_CHESSBOARD_DATA"]))
+    cands += [Path(__file__).resolve().parents[3] / sub, Path.cwd() / sub]
+    for c in cands:
+        if any(c.glob("left[0-9]*.jpg")):
+            return c
+    return cands[0]
 
 
 def _cv2():
