@@ -469,6 +469,56 @@ def tables(rows: list[dict]) -> str:
     return "\n".join(out)
 
 
+def summary(rows: list[dict], max_out: int = 50) -> dict:
+    """Issue #24's targets on the rows up to ``max_out`` % outliers: hullnav's median time against
+    PoseLib's at equal settings (``poselib_m``) and its success rates against PoseLib's and OpenCV's."""
+    rows = [r for r in rows if r["cell"]["out"] <= max_out]
+    res: dict = {"rows": len(rows), "max_out": max_out}
+    if not rows or "poselib_m" not in rows[0]["peers"]:
+        return res
+    ratio = {r["id"]: r["peers"]["hullnav"]["ms_median"] / r["peers"]["poselib_m"]["ms_median"] for r in rows}
+    res["time_ratio_poselib_m"] = {
+        "min": min(ratio.values()),
+        "median": float(np.median(list(ratio.values()))),
+        "max": max(ratio.values()),
+    }
+    res["time_not_met"] = [k for k, v in ratio.items() if v > 1.0]
+    for key in ("success", "success_3sigma"):
+        res[f"{key}_not_met"] = [
+            r["id"]
+            for r in rows
+            if r["peers"]["hullnav"][key]
+            < max(r["peers"][p][key] for p in ("poselib", "poselib_m", "opencv") if p in r["peers"]) - 1e-12
+        ]
+    return res
+
+
+def summary_text(s: dict) -> str:
+    if "time_ratio_poselib_m" not in s:
+        return ""
+    q = s["time_ratio_poselib_m"]
+    lines = [
+        f"Targets on the {s['rows']} rows up to {s['max_out']} % outliers: hullnav reject_outliers' median time "
+        f"<= PoseLib's at equal settings (min_it 50): met on {s['rows'] - len(s['time_not_met'])} rows "
+        f"(ratio {q['min']:.2f}-{q['max']:.2f}, median {q['median']:.2f});"
+    ]
+    for key, name in (("success", "1%/1°"), ("success_3sigma", "3σ")):
+        bad = s[f"{key}_not_met"]
+        lines.append(f"success ({name}) >= PoseLib's and OpenCV's: met on {s['rows'] - len(bad)} rows{_not_met(bad)};")
+    return "\n".join(lines)
+
+
+def _not_met(ids: list[str]) -> str:
+    """The rows a target misses, grouped by n (ids listed where a group has at most 2)."""
+    if not ids:
+        return ""
+    groups: dict[int, list[str]] = {}
+    for i in ids:
+        groups.setdefault(int(i.split("n=")[1].split()[0]), []).append(i)
+    parts = [f"n={n}: {', '.join(g)}" if len(g) <= 2 else f"n={n}: {len(g)} rows" for n, g in sorted(groups.items())]
+    return f" (not met: {'; '.join(parts)})"
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(
         description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
@@ -520,18 +570,24 @@ def main(argv: list[str] | None = None) -> int:
             "python": platform.python_version(),
         },
         "reject_outliers": getattr(hullnav.reject_outliers, "__module__", "?"),
+        # True once the C++ core's RANSAC (issue #24) is built into the installed extension
+        "core_reject_outliers": hasattr(getattr(hullnav, "_core", None), "reject_outliers"),
         "machine": f"{platform.machine()}, {os.cpu_count()} CPUs",
         "loadavg_end": load,
         "wall_s": wall,
     }
+    summ = summary(rows)
     print(tables(rows))
+    if summ.get("time_ratio_poselib_m"):
+        print("\n" + summary_text(summ))
     print(
         f"\n{len(rows)} cells x {cases} cases in {wall:.0f} s; load average at the end "
-        f"{'/'.join(f'{x:.2f}' for x in load) if load else '?'}; {setup['machine']}"
+        f"{'/'.join(f'{x:.2f}' for x in load) if load else '?'}; {setup['machine']}; reject_outliers from "
+        f"{setup['reject_outliers']} (C++ core RANSAC in the extension: {setup['core_reject_outliers']})"
     )
     if a.json:
         with open(a.json, "w") as fh:
-            json.dump({"setup": setup, "cells": rows}, fh, indent=1)
+            json.dump({"setup": setup, "summary": summ, "cells": rows}, fh, indent=1)
     return 0
 
 

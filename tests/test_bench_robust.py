@@ -55,6 +55,10 @@ def test_quick_tiny_runs_and_reports_every_peer(tmp_path):
     # 30 % of +-300 px outliers on a 30-point target: PoseLib and OpenCV find the pose in these cases.
     box30 = next(c for c in cells if c["cell"]["n"] == 30 and c["cell"]["target"] == "box")
     assert box30["peers"]["poselib"]["success"] == 1.0
+    # The targets, checked on the rows up to 50 % outliers.
+    summ = data["summary"]
+    assert summ["rows"] == 3 and summ["time_ratio_poselib_m"]["min"] > 0
+    assert {"time_not_met", "success_not_met", "success_3sigma_not_met"} <= set(summ)
     # The markdown tables: one row per cell in each, with the ratio columns.
     assert "hullnav/PoseLib" in res.stdout and "hullnav/OpenCV" in res.stdout
     assert res.stdout.count("| box n=11 out=30% σ=1 pm300 pinhole |") == 2
