@@ -10,9 +10,10 @@ On the same generated cases, side by side (issue #24 item 5):
 * ``poselib``: ``poselib.estimate_absolute_pose`` (camera PINHOLE, or FULL_OPENCV with the same 8
   distortion terms; ``max_reproj_error`` = T, ``success_prob`` = c, every other option PoseLib's default:
   ``min_iterations`` 1000, ``max_iterations`` 100 000, ``dyn_num_trials_mult`` 3, Cauchy bundle adjustment);
-* ``poselib_m``: the same with ``min_iterations`` / ``max_iterations`` matched to hullnav's defaults (50 / 5000);
+* ``poselib_m``: the same with ``min_iterations`` / ``max_iterations`` matched to hullnav's defaults (read from
+  ``reject_outliers``' signature: 50 / 5000 in the NumPy implementation);
 * ``opencv``: ``cv2.solvePnPRansac(flags=SOLVEPNP_AP3P, reprojectionError=T, confidence=c,
-  iterationsCount=5000)`` (its final fit on the inliers is EPnP) followed by ``cv2.solvePnPRefineLM`` on
+  iterationsCount=hullnav's max_iterations)`` (its final fit on the inliers is EPnP) followed by ``cv2.solvePnPRefineLM`` on
   its inliers; both calls are timed.
 
 T = 3 sigma (98.9 % of Gaussian inliers lie inside), c = 0.999 (hullnav's default), for every peer.
@@ -45,6 +46,7 @@ target (box, planar), n, out (outlier %), sigma (px), gross (pm300, uniform), ca
 from __future__ import annotations
 
 import argparse
+import inspect
 import json
 import math
 import os
@@ -73,7 +75,21 @@ except ImportError:  # pragma: no cover
 
 CONFIDENCE = 0.999  # hullnav's default; PoseLib's is 0.9999, OpenCV's 0.99
 THRESHOLD_SIGMAS = 3.0
-HULLNAV_MIN_IT, HULLNAV_MAX_IT = 50, 5000  # hullnav.reject_outliers' defaults
+
+
+def _hullnav_default(name: str, fallback: int) -> int:
+    """hullnav.reject_outliers' default for ``name`` (read from the installed signature)."""
+    try:
+        v = inspect.signature(hullnav.reject_outliers).parameters[name].default
+    except (KeyError, TypeError, ValueError):  # pragma: no cover
+        return fallback
+    return int(v) if isinstance(v, int) and not isinstance(v, bool) else fallback
+
+
+# hullnav.reject_outliers' iteration bounds (50 / 5000 in the NumPy implementation), given to the
+# "equal settings" PoseLib peer and, as the maximum, to OpenCV.
+HULLNAV_MIN_IT = _hullnav_default("min_iterations", 50)
+HULLNAV_MAX_IT = _hullnav_default("max_iterations", 5000)
 DEFAULT_CASES = 12  # the full grid stays under 10 min on 2 cores with the NumPy reject_outliers
 CHI2_6_3SIGMA = 20.062  # chi^2 quantile, 6 dof, 0.9973
 PEERS = ("hullnav", "pose_from_image", "poselib", "poselib_m", "opencv")
@@ -81,7 +97,7 @@ LABELS = {
     "hullnav": "hullnav reject_outliers",
     "pose_from_image": "hullnav pose_from_image",
     "poselib": "PoseLib (default min_it 1000)",
-    "poselib_m": "PoseLib (min_it 50)",
+    "poselib_m": f"PoseLib (min_it {HULLNAV_MIN_IT})",
     "opencv": "OpenCV AP3P+LM",
 }
 TARGETS = {"box": 0, "planar": 1}
@@ -428,7 +444,8 @@ def tables(rows: list[dict]) -> str:
     hdr = "| cell | " + " | ".join(LABELS[p] for p in have)
     ratios = [p for p in ("poselib", "poselib_m", "opencv") if p in have]
     hdr += "".join(
-        f" | hullnav/{ {'poselib': 'PoseLib', 'poselib_m': 'PoseLib(50)', 'opencv': 'OpenCV'}[p] }" for p in ratios
+        f" | hullnav/{ {'poselib': 'PoseLib', 'poselib_m': f'PoseLib({HULLNAV_MIN_IT})', 'opencv': 'OpenCV'}[p] }"
+        for p in ratios
     )
     out += [hdr + " |", "|---|" + "---:|" * (len(have) + len(ratios))]
     for r in rows:
@@ -499,7 +516,7 @@ def summary_text(s: dict) -> str:
     q = s["time_ratio_poselib_m"]
     lines = [
         f"Targets on the {s['rows']} rows up to {s['max_out']} % outliers: hullnav reject_outliers' median time "
-        f"<= PoseLib's at equal settings (min_it 50): met on {s['rows'] - len(s['time_not_met'])} rows "
+        f"<= PoseLib's at equal settings (min_it {HULLNAV_MIN_IT}): met on {s['rows'] - len(s['time_not_met'])} rows "
         f"(ratio {q['min']:.2f}-{q['max']:.2f}, median {q['median']:.2f});"
     ]
     for key, name in (("success", "1%/1°"), ("success_3sigma", "3σ")):
@@ -558,6 +575,7 @@ def main(argv: list[str] | None = None) -> int:
         load = None
     setup = {
         "confidence": CONFIDENCE,
+        "hullnav_iterations": [HULLNAV_MIN_IT, HULLNAV_MAX_IT],
         "threshold": f"{THRESHOLD_SIGMAS:g} sigma px",
         "cases_per_cell": cases,
         "seed": a.seed,
