@@ -286,7 +286,10 @@ def make_peers(cam, cell: Cell) -> dict:
 
     def h_reject(c: Case):
         r = hullnav.reject_outliers(cam, c.pts, c.xy, threshold_px=T, confidence=CONFIDENCE, pixels="opencv")
+        h_reject.models.add(str(getattr(r, "model", "?")))  # which implementation answered ("dlt", "p3p", ...)
         return r.mask, r.pose
+
+    h_reject.models = set()
 
     def h_pose(c: Case):
         with warnings.catch_warnings():
@@ -398,7 +401,10 @@ def run_cell(cam, cell: Cell, cases: int, seed: int, warm: bool = True) -> dict:
                 mask, pose = peers[p](c)
             except Exception as e:  # noqa: BLE001 -- a failed call is a failure of that peer
                 mask, pose = None, None
-                errors[p][type(e).__name__] = errors[p].get(type(e).__name__, 0) + 1
+                name = type(e).__name__
+                if p in ("hullnav", "pose_from_image") and not isinstance(e, hullnav.HullnavError):
+                    name = f"unexpected {name}: {str(e)[:120]}"  # not a documented refusal: a bug or a broken build
+                errors[p][name] = errors[p].get(name, 0) + 1
             rec[p]["t"].append(time.perf_counter() - t0)
             rec[p]["s"].append(score(c, mask, pose))
     res = {}
@@ -420,6 +426,8 @@ def run_cell(cam, cell: Cell, cases: int, seed: int, warm: bool = True) -> dict:
             "poses": len(pos),
             "errors": errors[p],
         }
+        if hasattr(peers[p], "models"):
+            res[p]["models"] = sorted(peers[p].models)
     return {
         "id": cell.id,
         "cell": asdict(cell),
@@ -595,6 +603,14 @@ def main(argv: list[str] | None = None) -> int:
         "wall_s": wall,
     }
     summ = summary(rows)
+    unexpected: dict[str, int] = {}
+    for r in rows:
+        for p, v in r["peers"].items():
+            for k, cnt in v["errors"].items():
+                if k.startswith("unexpected"):
+                    unexpected[f"{p}: {k}"] = unexpected.get(f"{p}: {k}", 0) + cnt
+    for k, cnt in unexpected.items():
+        print(f"WARNING: {k} ({cnt} calls, counted as failures)", file=sys.stderr)
     print(tables(rows))
     if summ.get("time_ratio_poselib_m"):
         print("\n" + summary_text(summ))

@@ -50,6 +50,8 @@ def test_quick_tiny_runs_and_reports_every_peer(tmp_path):
             for key in ("success", "success_3sigma", "recall"):
                 assert 0.0 <= r[key] <= 1.0, (p, key, r)
             assert r["precision"] is None or 0.0 <= r["precision"] <= 1.0
+            # hullnav may refuse (a HullnavError, counted as a failure), never fail otherwise
+            assert not [k for k in r["errors"] if k.startswith("unexpected")], (p, r["errors"])
             if r["poses"]:
                 assert r["pos_err_pct_median"] >= 0 and 0 <= r["rot_err_deg_median"] <= 180
     # 30 % of +-300 px outliers on a 30-point target: PoseLib and OpenCV find the pose in these cases.
