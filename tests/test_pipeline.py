@@ -68,7 +68,7 @@ def test_mismatches_break_the_plain_hull_and_not_the_robust_one(frac):
 def test_reject_outliers_general_target_and_determinism():
     pts, xy, bad = scene(1, 0.3, n=50, depth=0.6)
     c = reject_outliers(CAM, pts, xy, seed=3)
-    assert c.model == "dlt"
+    assert c.model == "p3p"
     assert np.sum(c.mask & bad) == 0 and np.sum(~c.mask & ~bad) <= 2
     assert errors(c.pose)[0] < 0.05
     c2 = reject_outliers(CAM, pts, xy, seed=3)

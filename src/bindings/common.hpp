@@ -76,5 +76,6 @@ void register_model(nb::module_& m);
 void register_select(nb::module_& m);
 void register_estimate(nb::module_& m);
 void register_hull(nb::module_& m);
+void register_robust(nb::module_& m);
 
 }  // namespace hullnav::py

@@ -14,4 +14,5 @@ NB_MODULE(_core, m) {
   register_select(m);
   register_estimate(m);
   register_hull(m);
+  register_robust(m);
 }

@@ -29,7 +29,17 @@ from .robust import Consensus, _check_inputs, _domain_mask, _domain_note, reject
 
 #: The keys ``pose_from_image(ransac=...)`` passes on to :func:`hullnav.reject_outliers`
 #: (``threshold_px``, ``seed``, ``pixels`` and ``point_cov`` are pose_from_image's own arguments).
-RANSAC_KEYS = ("model", "confidence", "min_iterations", "max_iterations", "refine", "min_inliers", "batch")
+RANSAC_KEYS = (
+    "model",
+    "confidence",
+    "min_iterations",
+    "max_iterations",
+    "refine",
+    "min_inliers",
+    "batch",
+    "lo_iterations",
+    "time_limit",
+)
 
 #: Default hull tolerance on *measured* image points (px): see docs/cameras.md.  Sub-pixel corner
 #: detectors have sigma ~0.05-0.3 px, and lens distortion bows a straight target edge by pixels;

@@ -1,33 +1,32 @@
-"""Outlier rejection for feature correspondences (RANSAC/MSAC with a deterministic sampler).
+"""Outlier rejection for feature correspondences: the core's P3P LO-MSAC (``cpp/include/hullnav/ransac.hpp``).
 
 Feature matchers produce mismatches, and the convex hull picks the extreme image points first, which
 is exactly where mismatches tend to sit.  :func:`reject_outliers` finds the correspondences that
-agree with one pose before anything is selected:
+agree with one pose before anything is selected.  The work is one call of the C++ core
+(``hullnav::reject_outliers``, the same function flight code calls; docs/pipeline.md):
 
-1. **Hypotheses** from minimal samples, drawn from ``numpy.random.default_rng([seed, 0x52414E53])``
-   (so the same input and seed give the same answer):
-
-   * planar targets (every z = 0): a 4-point homography (DLT) target plane -> normalised image;
-   * general targets: a 6-point DLT of the 3x4 projection matrix.
-
-   Samples with (nearly) collinear target or image triples, or with points on both sides of the
-   camera (a homography or projection that puts some sample point behind the camera), are skipped.
-   Hypotheses are generated and scored in vectorised batches.
+1. **Hypotheses** from minimal samples of three points drawn by the core's own generator
+   (splitmix64 from ``seed``, Lemire's unbiased integers: the same samples on every platform), each
+   solved by P3P (Lambda Twist, ``cpp/include/hullnav/p3p.hpp``; planar and general targets alike).
 2. **Scoring**: MSAC, the truncated quadratic cost sum(min(r^2, T^2)) over all correspondences, with
-   r the reprojection residual in pixels and T = ``threshold_px``.  With per-point covariances
-   (``point_cov``) r^2 is the Mahalanobis residual r^T C^-1 r (so T is in standard deviations: an
-   inlier lies inside the ellipse r^T C^-1 r < T^2; T = 3 keeps 98.9 % of Gaussian inliers, the
-   chi^2_2 quantile); the hypotheses' residuals are in undistorted pixels, where C is mapped through
-   the undistortion's Jacobian (C' = J C J^T, :func:`hullnav.core.model.covariance_to_undistorted`).  The number of iterations adapts
-   to the inlier ratio (``confidence``), between ``min_iterations`` and ``max_iterations``.
-3. **Local optimisation**: the pose is estimated by the core's estimator (``estimate_pose``: DLT
-   initialisation + Levenberg-Marquardt on the real projection model) from the best hypothesis'
-   inliers, every correspondence is re-classified by its residual under that pose, and this repeats
-   until the inlier set stops changing (at most ``refine`` rounds).
+   r the reprojection residual in undistorted pixels and T = ``threshold_px``.  With per-point
+   covariances (``point_cov``) r^2 is the Mahalanobis residual r^T C'^-1 r (so T is in standard
+   deviations; T = 3 keeps 98.9 % of Gaussian inliers, the chi^2_2 quantile), C' = J C J^T the
+   covariance mapped to undistorted pixels (:func:`hullnav.core.model.covariance_to_undistorted`).
+   A partial sum above the best cost stops the scoring of a hypothesis (exact).
+3. **Local optimisation** (LO-MSAC): every new best hypothesis is refined by the core's
+   Levenberg-Marquardt on its inliers (``lo_iterations``) and kept when it scores better.  The
+   number of iterations adapts to the inlier ratio (``confidence``), between ``min_iterations`` and
+   ``max_iterations``; ``time_limit`` bounds the whole call.
+4. **Consensus**: the pose is refined on the inliers (the real, distorted projection model), every
+   correspondence is re-classified by its residual in the image, and this repeats until the inlier
+   set stops changing (at most ``refine`` rounds).
 
-The hypothesis models are small linear-algebra helpers for this search only; the pose comes from the
-core.  Degenerate input raises a :class:`HullnavError`; fewer consistent correspondences than a pose
-needs raises :class:`TooFewPointsError`.
+:func:`reject_outliers_reference` is the earlier NumPy implementation (a 4-point homography or a
+6-point DLT, vectorised MSAC): kept as a clearly named reference for tests and comparisons, reached
+from :func:`reject_outliers` only with ``model="homography"`` or ``model="dlt"``.  Degenerate input
+raises a :class:`HullnavError`; fewer consistent correspondences than a pose needs raises
+:class:`TooFewPointsError`.
 """
 
 from __future__ import annotations
@@ -38,6 +37,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .. import _core
 from ..core.errors import DegenerateGeometryError, HullnavError, InvalidInputError, TooFewPointsError
 from ..core.estimate import check_correspondences, estimate_pose
 from ..core.model import Camera, Pose, covariance_to_undistorted, point_cov_rows, project
@@ -64,12 +64,15 @@ class Consensus:
 
     mask: np.ndarray  # (m,) bool: True for inliers
     pose: Pose | None  # pose estimated from the inliers (None if refine=0)
-    model: str  # "homography" or "dlt"
+    model: str  # "p3p" (the core), or the reference's "homography" / "dlt"
     iterations: int  # hypotheses drawn
     threshold_px: float
     rms_px: float  # RMS reprojection residual of the inliers (per coordinate) under ``pose``, or
     # under the consensus hypothesis when no pose was refined (refine=0)
     seconds: float
+    lo_runs: int = 0  # local optimisations run (the core)
+    n_outside_domain: int = 0  # measured points outside the camera's invertible distortion domain
+    status: str = "ok"  # "ok", or "time_limit" (the time limit stopped the search; the result is valid)
 
     @property
     def inliers(self) -> np.ndarray:
@@ -92,6 +95,9 @@ class Consensus:
             "threshold_px": self.threshold_px,
             "rms_px": self.rms_px,
             "seconds": self.seconds,
+            "lo_runs": self.lo_runs,
+            "n_outside_domain": self.n_outside_domain,
+            "status": self.status,
         }
 
 
@@ -164,7 +170,31 @@ def _mahalanobis(ex, ey, cinv):
     return ex * ex * cinv[:, 0, 0] + ex * ey * (cinv[:, 0, 1] + cinv[:, 1, 0]) + ey * ey * cinv[:, 1, 1]
 
 
-def reject_outliers(
+def _check_settings(threshold_px, confidence, min_iterations, max_iterations, batch, refine, seed, min_inliers):
+    """The options shared by :func:`reject_outliers` and its reference; returns (threshold, confidence)."""
+    threshold_px = _real(threshold_px, "threshold_px")
+    if not (math.isfinite(threshold_px) and threshold_px > 0):
+        raise InvalidInputError(f"threshold_px must be finite and > 0, got {threshold_px}")
+    confidence = _real(confidence, "confidence")
+    if not (0.0 < confidence < 1.0):
+        raise InvalidInputError(f"confidence must be in (0, 1), got {confidence}")
+    for name, v, lo, hi in (
+        ("min_iterations", min_iterations, 1, MAX_HYPOTHESES),
+        ("max_iterations", max_iterations, 1, MAX_HYPOTHESES),
+        ("batch", batch, 1, MAX_BATCH),
+        ("refine", refine, 0, MAX_REFINE),
+        ("seed", seed, 0, 2**63 - 1),
+    ):
+        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
+            raise InvalidInputError(f"{name} must be an integer in {lo}..{hi}, got {v!r}")
+    if min_inliers is not None and (
+        isinstance(min_inliers, (bool, np.bool_)) or not isinstance(min_inliers, (int, np.integer))
+    ):
+        raise InvalidInputError(f"min_inliers must be None or an integer, got {min_inliers!r}")
+    return threshold_px, confidence
+
+
+def reject_outliers_reference(
     camera: Camera,
     points,
     image_xy,
@@ -181,7 +211,7 @@ def reject_outliers(
     pixels: str = "centered",
     point_cov=None,
 ) -> Consensus:
-    """Find the correspondences consistent with one pose (RANSAC/MSAC; see the module docstring).
+    """The NumPy reference of :func:`reject_outliers` (homography / DLT hypotheses; tests, comparisons).
 
     ``points`` (m, 3) target-frame metres (or (m, 2): z = 0), ``image_xy`` (m, 2) measured pixels
     from the principal point (``pixels="centered"``) or OpenCV pixels (``pixels="opencv"``).
@@ -256,25 +286,9 @@ def reject_outliers(
         raise InvalidInputError(f"model must be 'auto', 'homography' or 'dlt', got {model!r}")
     if model == "homography" and not planar_pts:
         raise InvalidInputError("model='homography' needs a planar target (every point with z = 0)")
-    threshold_px = _real(threshold_px, "threshold_px")
-    if not (math.isfinite(threshold_px) and threshold_px > 0):
-        raise InvalidInputError(f"threshold_px must be finite and > 0, got {threshold_px}")
-    confidence = _real(confidence, "confidence")
-    if not (0.0 < confidence < 1.0):
-        raise InvalidInputError(f"confidence must be in (0, 1), got {confidence}")
-    for name, v, lo, hi in (
-        ("min_iterations", min_iterations, 1, MAX_HYPOTHESES),
-        ("max_iterations", max_iterations, 1, MAX_HYPOTHESES),
-        ("batch", batch, 1, MAX_BATCH),
-        ("refine", refine, 0, MAX_REFINE),
-        ("seed", seed, 0, 2**63 - 1),
-    ):
-        if isinstance(v, (bool, np.bool_)) or not isinstance(v, (int, np.integer)) or not lo <= v <= hi:
-            raise InvalidInputError(f"{name} must be an integer in {lo}..{hi}, got {v!r}")
-    if min_inliers is not None and (
-        isinstance(min_inliers, (bool, np.bool_)) or not isinstance(min_inliers, (int, np.integer))
-    ):
-        raise InvalidInputError(f"min_inliers must be None or an integer, got {min_inliers!r}")
+    threshold_px, confidence = _check_settings(
+        threshold_px, confidence, min_iterations, max_iterations, batch, refine, seed, min_inliers
+    )
     if batch * m > MAX_SAMPLE_CELLS:
         raise InvalidInputError(
             f"batch x correspondences = {batch} x {m} exceeds {MAX_SAMPLE_CELLS} (the memory "
@@ -412,4 +426,157 @@ def reject_outliers(
         threshold_px=float(threshold_px),
         rms_px=rms,
         seconds=time.perf_counter() - t_start,
+    )
+
+
+def reject_outliers(
+    camera: Camera,
+    points,
+    image_xy,
+    *,
+    model: str = "auto",
+    threshold_px: float = 3.0,
+    confidence: float = 0.999,
+    min_iterations: int = 50,
+    max_iterations: int = 5000,
+    refine: int = 5,
+    min_inliers: int | None = None,
+    seed: int = 0,
+    batch: int = 128,
+    pixels: str = "centered",
+    point_cov=None,
+    lo_iterations: int = 10,
+    time_limit: float | None = None,
+) -> Consensus:
+    """Find the correspondences consistent with one pose (P3P LO-MSAC in the core; the module docstring).
+
+    ``points`` (m, 3) target-frame metres (or (m, 2): z = 0), ``image_xy`` (m, 2) measured pixels
+    from the principal point (``pixels="centered"``) or OpenCV pixels (``pixels="opencv"``).
+    Hypotheses are P3P poses from three correspondences, scored on undistorted coordinates (the
+    camera's distortion model); the consensus pose's residuals are in the real, distorted image.
+    ``min_inliers`` (default 6 for a planar target, every z = 0, else 8) is the least support a
+    consensus must have.
+
+    A measured point outside the camera's invertible distortion domain (a pixel
+    ``camera.undistort_points`` cannot invert: beyond the fold of the radial map or past the
+    rational model's pole; with ``point_cov`` also one whose covariance does not map to a finite one)
+    is an outlier: False in the mask, never part of a hypothesis or of the consensus pose.  Only when
+    fewer than three remain is the call refused (:class:`TooFewPointsError`, saying how many points
+    were outside the domain).
+
+    Parameters
+    ----------
+    camera : Camera
+        The camera the points were measured with.
+    points : (m, 3) or (m, 2) array_like
+        Target-frame points, metres ((m, 2): z = 0).
+    image_xy : (m, 2) array_like
+        Measured image points, in the convention ``pixels`` names.
+    model : {"auto", "p3p", "homography", "dlt"}
+        "auto" and "p3p": the core's P3P.  "homography" (planar targets) and "dlt" (non-coplanar
+        targets) run :func:`reject_outliers_reference`, the NumPy reference, instead.
+    threshold_px : float
+        Inlier threshold on the reprojection error, pixels (standard deviations with ``point_cov``).
+    confidence, min_iterations, max_iterations
+        Adaptive termination: stop once a sample of three inliers has been drawn with this
+        confidence, within these iteration bounds.
+    refine : int
+        Rounds of refinement and re-classification of the consensus (0: no pose).
+    min_inliers : int, optional
+        The least support a consensus must have (default above; at least 3).
+    seed : int
+        The sampler's seed (same seed, same inliers, on every platform).
+    batch : int
+        The reference's NumPy batch size (checked; the core draws one sample at a time).
+    pixels : {"centered", "opencv"}
+        The convention of ``image_xy``.
+    point_cov : (m, 2, 2) or (2, 2) array_like, optional
+        Per-point image covariances, px^2, of ``image_xy`` as given (for ``pixels="opencv"`` the
+        distorted detections').  The inlier test becomes the Mahalanobis residual
+        r^T C^-1 r < ``threshold_px``^2, the consensus pose is the covariance-weighted fit, and
+        ``rms_px`` stays the plain pixel RMS.
+    lo_iterations : int
+        Levenberg-Marquardt iterations of each local optimisation (0: plain MSAC), 0..1000.
+    time_limit : float, optional
+        Seconds the whole call may take (None: no limit).  When it stops the search the result is
+        the best consensus so far and ``status`` is "time_limit".
+
+    Returns
+    -------
+    Consensus
+        The inlier mask, the consensus pose and the iterations run.
+
+    Raises
+    ------
+    InvalidInputError
+        A bad argument (named).
+    TooFewPointsError
+        Fewer than three correspondences inside the distortion domain, or no consensus with
+        ``min_inliers`` support.
+    """
+    if model in ("homography", "dlt"):
+        return reject_outliers_reference(
+            camera,
+            points,
+            image_xy,
+            model=model,
+            threshold_px=threshold_px,
+            confidence=confidence,
+            min_iterations=min_iterations,
+            max_iterations=max_iterations,
+            refine=refine,
+            min_inliers=min_inliers,
+            seed=seed,
+            batch=batch,
+            pixels=pixels,
+            point_cov=point_cov,
+        )
+    if not isinstance(model, str) or model not in ("auto", "p3p"):
+        raise InvalidInputError(f"model must be 'auto', 'p3p', 'homography' or 'dlt', got {model!r}")
+    pts, xy = _check_inputs(camera, points, image_xy, pixels)
+    m = len(pts)
+    cov = point_cov_rows(point_cov, m)
+    threshold_px, confidence = _check_settings(
+        threshold_px, confidence, min_iterations, max_iterations, batch, refine, seed, min_inliers
+    )
+    if min_inliers is not None and int(min_inliers) < 3:
+        raise InvalidInputError(f"min_inliers must be at least 3 (a P3P sample), got {min_inliers}")
+    if isinstance(lo_iterations, (bool, np.bool_)) or not isinstance(lo_iterations, (int, np.integer)):
+        raise InvalidInputError(f"lo_iterations must be an integer in 0..1000, got {lo_iterations!r}")
+    if not 0 <= lo_iterations <= 1000:
+        raise InvalidInputError(f"lo_iterations must be an integer in 0..1000, got {lo_iterations!r}")
+    if time_limit is None:
+        limit = math.inf
+    else:
+        limit = _real(time_limit, "time_limit")
+        if not limit > 0:
+            raise InvalidInputError(f"time_limit must be > 0 seconds (or None), got {time_limit!r}")
+    if m < 3:
+        raise TooFewPointsError(f"need at least 3 correspondences for P3P, got {m}")
+    r = _core.reject_outliers(
+        camera,
+        pts,
+        xy,
+        None if cov is None else np.ascontiguousarray(cov, dtype=np.float64),
+        threshold=threshold_px,
+        confidence=confidence,
+        min_iterations=int(min_iterations),
+        max_iterations=int(max_iterations),
+        refine=int(refine),
+        lo_iterations=int(lo_iterations),
+        min_inliers=0 if min_inliers is None else int(min_inliers),
+        seed=int(seed),
+        time_limit=limit,
+    )
+    return Consensus(
+        mask=np.frombuffer(r.mask, dtype=np.uint8).astype(bool),
+        pose=r.pose,
+        model="p3p",
+        iterations=int(r.iterations),
+        threshold_px=float(threshold_px),
+        rms_px=float(r.rms_px),
+        seconds=float(r.seconds),
+        lo_runs=int(r.lo_runs),
+        n_outside_domain=int(r.n_outside_domain),
+        status=str(r.status),
     )
