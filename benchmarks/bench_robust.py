@@ -90,7 +90,7 @@ def _hullnav_default(name: str, fallback: int) -> int:
 # "equal settings" PoseLib peer and, as the maximum, to OpenCV.
 HULLNAV_MIN_IT = _hullnav_default("min_iterations", 50)
 HULLNAV_MAX_IT = _hullnav_default("max_iterations", 5000)
-DEFAULT_CASES = 12  # the full grid stays under 10 min on 2 cores with the NumPy reject_outliers
+DEFAULT_CASES = 30  # the full grid: ~3.5 min on 2 loaded cores with the C++ core (the NumPy reject_outliers took ~15)
 CHI2_6_3SIGMA = 20.062  # chi^2 quantile, 6 dof, 0.9973
 PEERS = ("hullnav", "pose_from_image", "poselib", "poselib_m", "opencv")
 LABELS = {
@@ -549,7 +549,7 @@ def main(argv: list[str] | None = None) -> int:
         description=__doc__.split("\n\n")[0], formatter_class=argparse.RawDescriptionHelpFormatter
     )
     ap.add_argument("--quick", action="store_true", help="a few cells, 10 cases each (< 1 min)")
-    ap.add_argument("--cases", type=int, default=None, help="cases per cell (default 12; --quick 10)")
+    ap.add_argument("--cases", type=int, default=None, help=f"cases per cell (default {DEFAULT_CASES}; --quick 10)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--cells", action="append", default=[], metavar="KEY=V1,V2", help="keep only these cells")
     ap.add_argument("--json", metavar="OUT", help="write the results as JSON")
