@@ -7,12 +7,17 @@
 // hullnav::select per method runs the whole selection policy — visibility, k = hull size, the
 // method, the DOP of the result — exactly as hullnav.select does in Python: the paper's convex hull,
 // the DOP-aware exchange, and the exact optimum by branch and bound with a time budget.  Every
-// buffer is static, sized at compile time for kMax points; every call returns a Status.  Prints the
-// points and each selection so that tests/test_examples.py can compare them with Python.
+// buffer is static, sized at compile time for kMax points; every call returns a Status.  Then one
+// robust frame (hullnav::robust_frame, frame.hpp): measured points with six mismatches in, the P3P
+// consensus, the DOP-aware selection among the inliers and the pose with its covariance out, in one
+// call -- what hullnav.pose_from_image does in Python.  Prints the points, each selection and the
+// frame so that tests/test_examples.py can compare them with Python.
+#include <cmath>
 #include <cstdint>
 #include <cstdio>
 
 #include "hullnav/core.hpp"
+#include "hullnav/frame.hpp"
 
 using namespace hullnav;
 
@@ -40,6 +45,61 @@ static int run(const char* name, Method method, const SelectInput& in) {
 
   std::printf("%s %.17g %.17g", name, out.pdop, out.adop);
   for (std::int64_t j = 0; j < out.k; ++j) std::printf(" %lld", static_cast<long long>(out.indices[j]));
+  std::printf("\n");
+  return 0;
+}
+
+// One robust frame: the measurements are the projections at the pose, 0.3 px of LCG noise, and six
+// mismatches moved by 150-250 px; one call gives the consensus, the selection and the pose.
+static int frame(const SelectInput& in, std::uint64_t& state) {
+  auto uniform = [&state]() {
+    state = state * 6364136223846793005ull + 1442695040888963407ull;
+    return static_cast<double>(state >> 11) * (1.0 / 9007199254740992.0) - 0.5;
+  };
+  static double xy[2 * kMax];
+  for (std::int64_t i = 0; i < in.m; ++i) {
+    const Vec3 X(in.points[3 * i], in.points[3 * i + 1], in.points[3 * i + 2]);
+    const Vec3 c = in.pose.R * X + in.pose.t;
+    in.camera.to_pixels(c(0) / c(2), c(1) / c(2), xy[2 * i], xy[2 * i + 1]);
+    xy[2 * i] += 0.6 * uniform();
+    xy[2 * i + 1] += 0.6 * uniform();
+  }
+  for (std::int64_t i = 3; i < in.m; i += 5) {  // rows 3, 8, 13, 18, 23, 28
+    xy[2 * i] += (uniform() < 0 ? -1 : 1) * (150 + 200 * (uniform() + 0.5) / 2);
+    xy[2 * i + 1] += (uniform() < 0 ? -1 : 1) * (150 + 200 * (uniform() + 0.5) / 2);
+  }
+  std::printf("measured");
+  for (std::int64_t i = 0; i < 2 * in.m; ++i) std::printf(" %.17g", xy[i]);
+  std::printf("\n");
+
+  FrameSettings set;                  // consensus: 3 px, confidence 0.999, seed 0; clamp_k, 1 px hull tolerance
+  set.select.method = Method::exchange;
+  static StaticFrameWorkspace<kMax, select_workspace_size(SelectSettings{}, kMax).bytes()> buffer;
+  static std::uint8_t mask[kMax];
+  static std::int64_t sel[kMax];
+  FrameWorkspace ws = buffer.workspace(set.select, in.m);
+  FrameInput fi;
+  fi.camera = in.camera;
+  fi.points = in.points;
+  fi.image_xy = xy;
+  fi.m = in.m;
+  FrameOutput out;
+  out.consensus.mask = mask;
+  out.selection.indices = sel;
+  const Status st = robust_frame(fi, set, ws, out);
+  if (!usable(st)) {
+    std::printf("frame error %s at stage %d\n", status_message(st), static_cast<int>(out.stage));
+    return 1;
+  }
+  std::printf("inliers");
+  for (std::int64_t i = 0; i < in.m; ++i) std::printf(" %d", mask[i]);
+  std::printf("\nframe %.17g %.17g", out.selection.pdop, out.selection.adop);
+  for (std::int64_t j = 0; j < out.selection.k; ++j) std::printf(" %lld", static_cast<long long>(sel[j]));
+  std::printf("\npose %.17g %.17g %.17g", out.estimate.pose.t(0), out.estimate.pose.t(1), out.estimate.pose.t(2));
+  for (int r = 0; r < 3; ++r)
+    for (int c = 0; c < 3; ++c) std::printf(" %.17g", out.estimate.pose.R(r, c));
+  std::printf("\nsigma");
+  for (int j = 0; j < 6; ++j) std::printf(" %.17g", std::sqrt(out.estimate.G(j, j)));
   std::printf("\n");
   return 0;
 }
@@ -76,5 +136,6 @@ int main() {
   bad |= run("hull", Method::hull, in);
   bad |= run("exchange", Method::exchange, in);
   bad |= run("optimal", Method::optimal, in);
+  bad |= frame(in, state);
   return bad;
 }

@@ -22,7 +22,7 @@ agree with one pose before anything is selected.  The work is one call of the C+
    correspondence is re-classified by its residual in the image, and this repeats until the inlier
    set stops changing (at most ``refine`` rounds).
 
-:func:`reject_outliers_reference` is the earlier NumPy implementation (a 4-point homography or a
+``hullnav.image.robust.reject_outliers_reference`` is the earlier NumPy implementation (a 4-point homography or a
 6-point DLT, vectorised MSAC): kept as a clearly named reference for tests and comparisons, reached
 from :func:`reject_outliers` only with ``model="homography"`` or ``model="dlt"``.  Degenerate input
 raises a :class:`HullnavError`; fewer consistent correspondences than a pose needs raises
@@ -474,7 +474,7 @@ def reject_outliers(
         Measured image points, in the convention ``pixels`` names.
     model : {"auto", "p3p", "homography", "dlt"}
         "auto" and "p3p": the core's P3P.  "homography" (planar targets) and "dlt" (non-coplanar
-        targets) run :func:`reject_outliers_reference`, the NumPy reference, instead.
+        targets) run ``hullnav.image.robust.reject_outliers_reference``, the NumPy reference, instead.
     threshold_px : float
         Inlier threshold on the reprojection error, pixels (standard deviations with ``point_cov``).
     confidence, min_iterations, max_iterations
