@@ -8,7 +8,10 @@
 //   3. select with the paper's hull, with exchange (the hull and greedy starts) and with optimal under
 //      a node and time budget -- all three through select_frame(), the one place that calls the
 //      selection engine (hullnav::select, engine.hpp: linearise, classify, hull, method, DOP), and
-//   4. estimate the pose from the selected points' (noisy) image measurements.
+//   4. estimate the pose from the selected points' (noisy) image measurements,
+//   5. one robust frame (hullnav::robust_frame, frame.hpp): every point measured with noise, one in
+//      seven a mismatch moved by 100-200 px; the P3P LO-MSAC consensus (the core's own sampler: the
+//      same samples on every target), exchange among the inliers, the pose and its covariance.
 // Everything lives in static buffers sized for kMax points: no heap, no exceptions, no RTTI. For each
 // selection the program also measures its stack use (stack painting below the caller's frame) and its
 // time in ticks of the platform's clock (under emulation: emulated time, not the time on a real core).
@@ -22,6 +25,7 @@
 #include "hullnav/core.hpp"
 #include "hullnav/engine.hpp"
 #include "hullnav/estimate.hpp"
+#include "hullnav/frame.hpp"
 #include "platform.hpp"
 
 using namespace hullnav;
@@ -174,6 +178,72 @@ constexpr SelectWorkspaceSize kWs =
                          select_workspace_size(method_settings(Method::optimal), kMax));
 StaticSelectWorkspace<kWs.bytes()> g_ws;
 double g_est_pts[3 * kMax], g_est_xy[2 * kMax], g_est_w[kMax], g_est_work[4 * kMax + 4];
+// The robust frame's buffers: its workspace (consensus, engine, estimate), the measurements, the mask.
+StaticFrameWorkspace<kMax, select_workspace_size(method_settings(Method::exchange), kMax).bytes()> g_frame_ws;
+double g_meas[2 * kMax];
+std::uint8_t g_mask[kMax];
+std::int64_t g_frame_sel[kMax];
+
+// One robust frame on measurements simulated from the predicted image points g_xy.
+int robust_section(const FrameSpec& F, const Camera& cam, std::uint64_t& t_sum) {
+  const std::int64_t m = F.m;
+  Lcg noise{F.seed * 77 + 5};
+  for (std::int64_t i = 0; i < m; ++i) {
+    g_meas[2 * i] = g_xy[2 * i] + (noise.uniform() - 0.5);
+    g_meas[2 * i + 1] = g_xy[2 * i + 1] + (noise.uniform() - 0.5);
+    if (i % 7 == 3) {  // a mismatch
+      g_meas[2 * i] += (noise.uniform() < 0.5 ? -1.0 : 1.0) * (100.0 + 100.0 * noise.uniform());
+      g_meas[2 * i + 1] += (noise.uniform() < 0.5 ? -1.0 : 1.0) * (100.0 + 100.0 * noise.uniform());
+    }
+  }
+  FrameSettings set;
+  set.robust.seed = F.seed;
+  set.select.method = Method::exchange;
+  set.select.criterion = F.crit;
+  set.select.threads = 1;
+  FrameWorkspace ws = g_frame_ws.workspace(set.select, m);
+  FrameInput fi;
+  fi.camera = cam;
+  fi.points = g_pts;
+  fi.image_xy = g_meas;
+  fi.m = m;
+  FrameOutput out;
+  out.consensus.mask = g_mask;
+  out.selection.indices = g_frame_sel;
+  stack_paint();
+  const std::uint64_t r0 = flight::ticks();
+  const Status s = robust_frame(fi, set, ws, out);
+  const std::uint64_t r1 = flight::ticks();
+  t_sum += r1 - r0;
+  const std::int64_t st = stack_used();
+  put("robust");
+  put_kv("status", static_cast<int>(s));
+  put_kv("stage", static_cast<int>(out.stage));
+  put_kv("n_inliers", out.consensus.n_inliers);
+  put_kv("iterations", out.consensus.iterations);
+  put_kv("lo_runs", out.consensus.lo_runs);
+  put_kv("ticks", static_cast<std::int64_t>(r1 - r0));
+  put_kv("stack", st);
+  put(" mask");
+  for (std::int64_t i = 0; i < m; ++i) put(g_mask[i] ? " 1" : " 0");
+  put(" idx");
+  for (std::int64_t j = 0; j < out.selection.k; ++j) {
+    put(" ");
+    put_i64(g_frame_sel[j]);
+  }
+  put(" xy");
+  for (std::int64_t j = 0; j < 2 * m; ++j) put_hex(g_meas[j]);
+  put(" R");
+  for (int a = 0; a < 3; ++a)
+    for (int b = 0; b < 3; ++b) put_hex(out.estimate.pose.R(a, b));
+  put(" t");
+  for (int a = 0; a < 3; ++a) put_hex(out.estimate.pose.t(a));
+  put_kx("rms", out.estimate.rms);
+  put_kx("pdop", std::sqrt(out.estimate.G(0, 0) + out.estimate.G(1, 1) + out.estimate.G(2, 2)));
+  put_kx("adop", std::sqrt(out.estimate.G(3, 3) + out.estimate.G(4, 4) + out.estimate.G(5, 5)));
+  endl();
+  return usable(s) ? 0 : 1;
+}
 
 // ---------------------------------------------------------------------------------------------
 // The selection: the only function that calls the core's selection entry point, hullnav::select
@@ -227,6 +297,7 @@ int run_frame(int f, const FrameSpec& F) {
   put_kv("planar", F.planar ? 1 : 0);
   put_kv("per_point_sigma", F.per_point_sigma ? 1 : 0);
   put_kv("max_nodes", F.max_nodes);
+  put_kv("seed", static_cast<std::int64_t>(F.seed));
   put_kx("time_limit", F.time_limit_s);
   endl();
   put("pose");
@@ -342,6 +413,7 @@ int run_frame(int f, const FrameSpec& F) {
     endl();
     if (se != Status::ok) bad = 1;
   }
+  bad |= robust_section(F, cam, t_sum);
   put("frame_end");
   put_kv("ticks", static_cast<std::int64_t>(t_sum));
   endl();

@@ -56,7 +56,7 @@ def _fields(tokens: list[str], keys: set[str]) -> dict:
             out[key] = []
         elif key is not None:
             out[key].append(h2d(tok) if key in HEX_KEYS else int(tok))
-    return {k: (v[0] if len(v) == 1 and k not in ("idx", "xy", "R", "t") else v) for k, v in out.items()}
+    return {k: (v[0] if len(v) == 1 and k not in ("idx", "xy", "R", "t", "mask") else v) for k, v in out.items()}
 
 
 SELECT_KEYS = {
@@ -77,6 +77,23 @@ SELECT_KEYS = {
     "idx",
 }
 ESTIMATE_KEYS = {"status", "iterations", "ticks", "stack", "xy", "R", "t", "rms", "pdop", "adop"}
+ROBUST_KEYS = {
+    "status",
+    "stage",
+    "n_inliers",
+    "iterations",
+    "lo_runs",
+    "ticks",
+    "stack",
+    "mask",
+    "idx",
+    "xy",
+    "R",
+    "t",
+    "rms",
+    "pdop",
+    "adop",
+}
 
 
 @dataclass
@@ -89,6 +106,7 @@ class Frame:
     visible: dict = field(default_factory=dict)
     select: dict = field(default_factory=dict)
     estimate: dict = field(default_factory=dict)
+    robust: dict = field(default_factory=dict)  # the robust frame (frame.hpp)
     ticks: int = 0
 
 
@@ -117,7 +135,9 @@ def parse(text: str) -> Run:
         elif kind == "workspace":
             run.workspace.append(_fields(rest, {"n", *METHODS}))
         elif kind == "frame":
-            fr = Frame(spec=_fields(rest[1:], {"m", "crit", "planar", "per_point_sigma", "max_nodes", "time_limit"}))
+            fr = Frame(
+                spec=_fields(rest[1:], {"m", "crit", "planar", "per_point_sigma", "max_nodes", "time_limit", "seed"})
+            )
             fr.spec["index"] = int(rest[0])
             run.frames.append(fr)
         elif kind == "pose":
@@ -133,6 +153,8 @@ def parse(text: str) -> Run:
             fr.select[rest[0]] = _fields(rest[1:], SELECT_KEYS)
         elif kind == "estimate":
             fr.estimate[rest[0]] = _fields(rest[1:], ESTIMATE_KEYS)
+        elif kind == "robust":
+            fr.robust = _fields(rest, ROBUST_KEYS)
         elif kind == "frame_end":
             fr.ticks = int(rest[1])
         elif kind == "stack_total":
@@ -226,6 +248,19 @@ def python_reference(fr: Frame) -> dict:
                 "iterations": int(e.iterations),
             }
         ref[method] = r
+    if fr.robust:  # the robust frame: hullnav.pose_from_image on the target's own measurements
+        xy = np.array(fr.robust["xy"]).reshape(-1, 2)
+        res = hullnav.pose_from_image(cam, pts, xy, "exchange", criterion=crit, seed=fr.spec["seed"])
+        G = np.asarray(res.estimate.covariance)
+        ref["robust"] = {
+            "mask": [int(b) for b in res.consensus.mask],
+            "idx": [int(i) for i in res.selection.indices],
+            "R": np.asarray(res.pose.rotation).ravel().tolist(),
+            "t": list(map(float, res.pose.position)),
+            "rms": float(res.estimate.reprojection_rms),
+            "pdop": math.sqrt(G[0, 0] + G[1, 1] + G[2, 2]),
+            "adop": math.sqrt(G[3, 3] + G[4, 4] + G[5, 5]),
+        }
     return ref
 
 
@@ -271,6 +306,23 @@ def compare_with_python(fr: Frame, ref: dict, target: str = "") -> list[str]:
         for q in ("rms", "pdop", "adop"):
             if not _close(e[q], re_[q], EST_REL, cat=(target, "estimate")):
                 bad.append(f"{where}: estimate {q} {e[q]!r} != Python {re_[q]!r}")
+    where = f"frame {fr.spec['index']} robust"
+    c, r = fr.robust, ref.get("robust")
+    if not c or r is None:
+        bad.append(f"{where}: missing")
+        return bad
+    if c["status"] != 0:
+        bad.append(f"{where}: status {c['status']} at stage {c['stage']}")
+    if c["mask"] != r["mask"]:
+        bad.append(f"{where}: inliers {c['mask']} != Python {r['mask']}")
+    if c["idx"] != r["idx"]:
+        bad.append(f"{where}: indices {c['idx']} != Python {r['idx']}")
+    for q in ("R", "t"):
+        if not _close_arr(c[q], r[q], EST_REL, cat=(target, "robust")):
+            bad.append(f"{where}: {q} {c[q]} != Python {r[q]}")
+    for q in ("rms", "pdop", "adop"):
+        if not _close(c[q], r[q], EST_REL, cat=(target, "robust")):
+            bad.append(f"{where}: {q} {c[q]!r} != Python {r[q]!r}")
     return bad
 
 
@@ -309,6 +361,17 @@ def compare_runs(a: Run, b: Run, target: str = "") -> list[str]:
             for q in ("rms", "pdop", "adop"):
                 if q in ea and q in eb and not _close(ea[q], eb[q], EST_REL, cat=(target, "estimate vs host")):
                     bad.append(f"{where} {m}: estimate {q} {ea[q]!r} != host {eb[q]!r}")
+        ra, rb = fa.robust, fb.robust
+        # the measurements are simulated from each target's own projections (equal to ~1e-15, FMA)
+        if "xy" in ra and "xy" in rb and not _close_arr(ra["xy"], rb["xy"], REL, cat=(target, "robust xy vs host")):
+            bad.append(f"{where} robust: measurements differ from the host's")
+        if ra.get("mask") != rb.get("mask") or ra.get("idx") != rb.get("idx"):
+            bad.append(f"{where} robust: inliers or indices differ from the host's")
+        if ra.get("iterations") != rb.get("iterations"):
+            bad.append(f"{where} robust: {ra.get('iterations')} hypotheses, host {rb.get('iterations')}")
+        for q in ("R", "t"):
+            if q in ra and q in rb and not _close_arr(ra[q], rb[q], EST_REL, cat=(target, "robust vs host")):
+                bad.append(f"{where} robust: {q} differs from the host's")
     return bad
 
 
@@ -430,9 +493,11 @@ def main(argv: list[str]) -> int:
             b = object_budget(t, out_dir / t / "frame.o")
             text, static = b["text"], b["data"] + b["bss"]
             text_note = "frame.o"
-        calls = [s["stack"] for fr in run.frames for s in fr.select.values()] + [
-            e["stack"] for fr in run.frames for e in fr.estimate.values()
-        ]
+        calls = (
+            [s["stack"] for fr in run.frames for s in fr.select.values()]
+            + [e["stack"] for fr in run.frames for e in fr.estimate.values()]
+            + [fr.robust["stack"] for fr in run.frames if fr.robust]
+        )
         max_stack = max(calls, default=-256) + 256  # + the unpainted gap below the caller's frame
         if max_stack > STACK_LIMIT:
             problems.append(f"{t}: a call used {max_stack} bytes of stack (> {STACK_LIMIT})")
@@ -476,6 +541,12 @@ def main(argv: list[str]) -> int:
                 parts.append(f"select {m} {f * sum(sel) / len(sel):.0f}")
             if est:
                 parts.append(f"estimate after {m} {f * sum(est) / len(est):.0f}")
+        rob = [fr.robust["ticks"] for fr in run.frames if fr.robust]
+        if rob:
+            parts.append(f"robust frame {f * sum(rob) / len(rob):.0f}")
+        rst = [fr.robust["stack"] for fr in run.frames if fr.robust]
+        if rst:
+            parts.append(f"robust frame stack {max(rst) + 256} B")
         print(f"{t} per call ({unit}, mean of {len(run.frames)} frames): " + ", ".join(parts))
     for t in runs:
         big, name = stack_usage_max(out_dir, t)
