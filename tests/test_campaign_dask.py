@@ -1,4 +1,8 @@
-"""The same campaign on a real dask.distributed LocalCluster gives the local run's results."""
+"""The same campaign on a real dask.distributed LocalCluster gives the local run's results.
+
+The unit tests use an in-process cluster (threads); the two checks that start clusters of worker
+processes and SIGKILL them (15 s of CPU together, and the one place the suite has hung) are
+integration checks, run after the unit tests."""
 
 from __future__ import annotations
 
@@ -55,6 +59,7 @@ def test_dask_inprocess_cluster_matches_local(tmp_path):
     assert rows(tmp_path / "dask") == rows(tmp_path / "local")
 
 
+@pytest.mark.integration  # a process cluster, a worker killed mid-task
 def test_dask_dead_worker_retried(tmp_path):
     """A worker process dies mid-task (os._exit): the nanny restarts it, nothing is lost."""
     flag = tmp_path / "crashed"
@@ -109,6 +114,7 @@ def _wait_for_rows(d, n, timeout=60.0) -> int:
     raise AssertionError(f"{d}: fewer than {n} rows after {timeout} s")
 
 
+@pytest.mark.integration  # a process cluster, a worker and then the driver SIGKILLed mid-campaign
 def test_dask_worker_and_driver_killed_then_resume(tmp_path):
     """SIGKILL a Dask worker process mid-campaign: the campaign completes by itself (Dask reruns the
     lost tasks on the restarted worker).  Then SIGKILL the campaign's own process mid-run and resume:

@@ -113,6 +113,12 @@ def test_reproduce_cli_refuses_changed_options(tmp_path, capsys, monkeypatch):
     out = str(tmp_path / "r")
     assert main(["reproduce", "--quick", "--out", out, "--workers", "1", "--quiet"]) == 0
     assert (tmp_path / "r" / "fig11.png").exists() and (tmp_path / "r" / "config.json").exists()
+    # the figures once are enough (half this test's CPU time each): the resumes below redraw none
+    import hullnav.report.paper as paper_rep
+
+    drawn = []
+    monkeypatch.setattr(paper_rep, "figures", lambda s, out: drawn.append(out))
     assert main(["reproduce", "--quick", "--out", out, "--workers", "1", "--quiet", "--resume", "--seed", "5"]) == 2
     assert "differs in: seed" in capsys.readouterr().err
     assert main(["reproduce", "--quick", "--out", out, "--workers", "1", "--quiet", "--resume"]) == 0
+    assert len(drawn) == 1  # the accepted resume wrote its report (figures stubbed), the refused one none

@@ -128,7 +128,11 @@ def test_speedplus_command_end_to_end(tmp_path):
     for f in res["figures"]:
         assert (out / f).stat().st_size > 1000
     assert res["kelvins_thresholds"]["orientation_deg"] == pytest.approx(0.169)
-    assert main([*args, "--resume"]) == 0
+    import hullnav.report.speedplus as rep  # the resume's figures would be the same: not redrawn
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(rep, "figures", lambda res_, out, **kw: list(res["figures"]))
+        assert main([*args, "--resume"]) == 0
     again = json.loads((out / "summary.json").read_text())
     assert again["timing"]["campaign"]["trials_run"] == 0
     assert again["summary"] == res["summary"] and again["per_band"] == res["per_band"]

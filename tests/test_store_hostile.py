@@ -307,7 +307,7 @@ def test_results_reader_checks_values_itself(paper_store, tmp_path, monkeypatch)
 
 
 @pytest.mark.parametrize("via", ["api", "cli"])
-def test_deleted_rows_refilled_exactly(via, paper_store, tmp_path, capsys):
+def test_deleted_rows_refilled_exactly(via, paper_store, tmp_path, capsys, monkeypatch):
     """1 of 5 rows deleted (every trial loses some): the report refuses the incomplete store with one
     line, --resume refills it to exactly the uninterrupted run (row by row, the selection times
     aside), and the report is then written."""
@@ -327,8 +327,12 @@ def test_deleted_rows_refilled_exactly(via, paper_store, tmp_path, capsys):
         info = campaign.run(paper_cfg(), d, resume=True, workers=1, progress="quiet")
         assert info["trials_run"] + info["already"] == info["trials_total"] and info["trials_run"] > 0
     else:
+        import hullnav.report.paper as paper_rep  # figures 5-11: drawn by test_campaign_paper, not again here
+
+        drawn = []
+        monkeypatch.setattr(paper_rep, "figures", lambda s, out: drawn.append(out))
         assert main(_resume_cli(d)) == 0, capsys.readouterr().err
-        assert (d / "report.md").exists() and (d / "summary.json").exists()
+        assert (d / "report.md").exists() and (d / "summary.json").exists() and len(drawn) == 1
     got = all_rows(d)
     assert len(got) == len(want)
     assert [r[:SECONDS] + r[SECONDS + 1 :] for r in got] == [r[:SECONDS] + r[SECONDS + 1 :] for r in want]

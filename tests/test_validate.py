@@ -108,7 +108,11 @@ def test_cli(run_cli, tmp_path):
         assert (tmp_path / f).stat().st_size > 1000
     code, _, err = run_cli(*args, "--out", tmp_path, "--quiet")  # a campaign is there: --resume needed
     assert code == 2 and "--resume" in err and len(err.strip().splitlines()) == 1
-    code, _, err = run_cli(*args, "--out", tmp_path, "--quiet", "--resume")
+    import hullnav.report.validation as rep  # the resume's figures would be the same: not redrawn
+
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(rep, "figures", lambda res_, out: list(res["figures"]))
+        code, _, err = run_cli(*args, "--out", tmp_path, "--quiet", "--resume")
     assert code == 0, err
     again = json.loads((tmp_path / "summary.json").read_text())
     assert again["timing"]["campaign"]["trials_run"] == 0
