@@ -25,6 +25,10 @@ bundle).  A program's prologue (the preprocessor lines before its first declarat
 included) goes to the bundle's file scope; an ``#include`` further down is allowed when the bundle
 already includes that header at file scope (it is then a no-op).  A program that cannot be bundled
 (any other ``#include`` after its first declaration, no ``main``, extra flags) is compiled on its own.
+A program declared with ``prebuild(..., own_includes=True)`` (the README's C++ call,
+tests/test_readme_snippet.py: a translation unit of its own cost 77-99 s of compiler CPU) comes
+first in its bundle, its prologue and code before the other programs' prologues, so its code still
+compiles against its own ``#include`` lines only.
 ``HULLNAV_TEST_NO_BUNDLE=1`` compiles every program separately (to find which one breaks a bundle).
 """
 
@@ -50,12 +54,17 @@ FLAGS = ["-std=c++17", "-O2", "-Wall", "-Wextra", "-Werror", "-fno-exceptions", 
 # -fsanitize=undefined does not check by default (the fuzz driver's flag, now every sanitized
 # program's, so the driver goes into the sanitizer bundle).  -g1: line tables and function names,
 # what a sanitizer report needs; the full -g (variables, var-tracking) cost compiler time and no check.
+# -Og, not -O1: the same instrumentation (every ASan/UBSan check is inserted whatever the level, and
+# fewer optimisations can only leave more of them in place) for 36 % less compiler time: the
+# sanitizer bundle took 149 s of CPU at -Og against 233 s at -O1 (GCC 12, the same bundle, one after
+# the other at load 4-7, 2026-12-18); its programs run 1.5-2x slower (about 1.3 s more in all).  The
+# plain bundle keeps the on-board -O2 (its warnings depend on the optimiser).
 SANITIZE = [
     "-fsanitize=address,undefined",
     "-fsanitize=float-cast-overflow",
     "-fno-sanitize-recover=all",
     "-fno-omit-frame-pointer",
-    "-O1",
+    "-Og",
     "-g1",
 ]
 
@@ -71,7 +80,7 @@ def _is_gcc() -> bool:
 
 
 if _is_gcc():
-    # GCC 12 at -O1 with the sanitizers reports a false positive inside Eigen's assignment evaluator
+    # GCC 12 at -O1/-Og with the sanitizers reports a false positive inside Eigen's assignment evaluator
     # (AssignEvaluator.h: 'srcEvaluator' may be used uninitialized) once enough of the core is
     # inlined into one translation unit (the sanitizer bundle, the fuzz driver); not a defect of
     # ours, and the plain build keeps -Wmaybe-uninitialized.
@@ -104,6 +113,7 @@ _dir: Path | None = None
 _registered: dict[tuple, str] = {}  # (source, sanitize, extra) -> file of the test module that needs it
 _running: set[subprocess.Popen] = set()
 _programs: set[str] = set()  # file names of the program_fixture programs (bundled)
+_first: set[str] = set()  # file names of the bundled programs that see only their own includes (own_includes)
 #: (key, wall seconds, CPU seconds) of every compile this run, in completion order (the suite's build log)
 compiled: list[tuple[tuple, float, float]] = []
 
@@ -130,6 +140,14 @@ def _cache_dir() -> Path:
 
             atexit.register(shutil.rmtree, _dir, True)
         return _dir
+
+
+def scratch_dir(name: str) -> Path:
+    """A folder of its own inside this run's build directory (removed at exit), for generated
+    program sources (a bundled program's folder goes on the bundle's include path)."""
+    d = _cache_dir() / name
+    d.mkdir(parents=True, exist_ok=True)
+    return d
 
 
 def _compile(source: Path, exe: Path, sanitize: bool, extra) -> Path:
@@ -224,13 +242,19 @@ def build(source: Path, out_dir: Path, sanitize: bool = False, extra: list[str] 
     return _submit(source, sanitize, extra, out_dir, background=False).result()
 
 
-def prebuild(source: Path, sanitize: bool = False, extra: list[str] | None = None) -> None:
+def prebuild(source: Path, sanitize: bool = False, extra: list[str] | None = None, own_includes: bool = False) -> None:
     """Declare (at import) a build that this test module will ask for: compiled in the background
-    once collection ends, if any of the module's tests were collected."""
+    once collection ends, if any of the module's tests were collected.  A build without extra flags
+    goes into the bundle of its flag set; ``own_includes=True`` puts it first there, its prologue and
+    its code before any other program's prologue, so that its code compiles against its own
+    ``#include`` lines only (and the bundle's base headers ``<cstdio>``, ``<cstring>``,
+    ``<type_traits>`` and the programs' ``#define`` lines), as it would on its own."""
     caller = sys._getframe(1).f_globals.get("__file__", "")
     extra = _extra(sanitize, extra)
     if not extra:
         _programs.add(Path(source).name)  # goes into the bundle of its flag set
+        if own_includes:
+            _first.add(Path(source).name)
     _registered.setdefault((str(Path(source).resolve()), bool(sanitize), extra), str(caller))
 
 
@@ -296,17 +320,30 @@ def bundle_group(sources) -> list[Path]:
     ``#include`` after the first declaration is one the bundle already includes at file scope (so it
     is a no-op there, as a second inclusion of a guarded header is; e.g. the README program's
     ``<cstdio>`` after its code)."""
-    group = [Path(s) for s in sources if _scan(Path(s)) is not None]
+    group = bundle_order(s for s in sources if _scan(Path(s)) is not None)
+
+    def includes(s):
+        return {_norm_include(ln) for d, ln in _scan(s)[0] if d == 0 and _DIRECTIVE.match(ln).group(1) == "include"}
+
     while True:
-        scope = {_norm_include(ln) for ln in _BUNDLE_BASE}
+        base = {_norm_include(ln) for ln in _BUNDLE_BASE}
+        scope, first = set(base), set(base)
         for s in group:
-            scope |= {
-                _norm_include(ln) for d, ln in _scan(s)[0] if d == 0 and _DIRECTIVE.match(ln).group(1) == "include"
-            }
-        keep = [s for s in group if all(_norm_include(ln) in scope for ln in _scan(s)[1])]
+            scope |= includes(s)
+        keep = []
+        for s in group:
+            if s.name in _first:  # at its code, the file scope holds its own and the earlier first ones'
+                first |= includes(s)
+            if all(_norm_include(ln) in (first if s.name in _first else scope) for ln in _scan(s)[1]):
+                keep.append(s)
         if keep == group:
             return group
         group = keep
+
+
+def bundle_order(sources) -> list[Path]:
+    """The programs in the order of their bundle: the ``own_includes`` ones first, then by path."""
+    return sorted((Path(s) for s in sources), key=lambda s: (s.name not in _first, str(s.resolve())))
 
 
 def bundle_source(sources: list[Path], path: Path) -> Path:
@@ -315,7 +352,8 @@ def bundle_source(sources: list[Path], path: Path) -> Path:
     # the unconditional macros first (they configure the headers, e.g. EIGEN_RUNTIME_NO_MALLOC), then
     # the base headers, then each program's prologue in order (conditional blocks kept as written,
     # each unconditional #include once), all at file scope: the programs' own includes inside their
-    # namespaces are then no-ops
+    # namespaces are then no-ops.  The own_includes programs (bundle_order puts them first) each have
+    # their prologue and then their namespace before the others' prologues.
     out = ["// generated by tests/cpp_build.py: the C++ test programs as one translation unit"]
     defines: list[str] = []
     for pro, _ in scans:
@@ -325,7 +363,16 @@ def bundle_source(sources: list[Path], path: Path) -> Path:
     out += defines
     out += _BUNDLE_BASE
     seen = {_norm_include(ln) for ln in _BUNDLE_BASE}
-    for pro, _ in scans:
+    names: list[str] = []
+
+    def program(i, src):
+        names.append(Path(src).stem)
+        out.append(f'namespace hullnav_bundle_{i} {{\n#include "{Path(src).resolve()}"\n}}')
+
+    n_first = 0
+    while n_first < len(sources) and Path(sources[n_first]).name in _first:
+        n_first += 1
+    for i, (pro, _) in enumerate(scans):
         for d, ln in pro:
             kind = _DIRECTIVE.match(ln).group(1)
             if kind == "pragma" or (d == 0 and kind == "define"):
@@ -335,10 +382,10 @@ def bundle_source(sources: list[Path], path: Path) -> Path:
                     continue
                 seen.add(_norm_include(ln))
             out.append(ln)
-    names = []
-    for i, src in enumerate(sources):
-        names.append(Path(src).stem)
-        out.append(f'namespace hullnav_bundle_{i} {{\n#include "{Path(src).resolve()}"\n}}')
+        if i < n_first:
+            program(i, sources[i])
+    for i in range(n_first, len(sources)):
+        program(i, sources[i])
     out.append("""
 template <class F> static int hullnav_bundle_call(F f, int argc, char** argv) {
   if constexpr (std::is_invocable_v<F, int, char**>) return f(argc, argv);

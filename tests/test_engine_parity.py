@@ -22,6 +22,8 @@ METHODS = ["hull", "chan", "max-area", "greedy", "exchange", "relaxation", "opti
 CRITERIA = ["pdop", "adop", "gdop", "logdet"]
 STARTS = ["auto", "hull", "forward", "backward"]
 N_CASES = 1200
+#: under the sanitizers a brute-force call enumerates at most this many subsets (see sanitizer_cases)
+SAN_MAX_SUBSETS = 20_000
 
 
 def instances():
@@ -76,6 +78,16 @@ def instances():
             )
         )
     return out
+
+
+def sanitizer_cases(cases):
+    """The calls of the sanitizer run: a quarter of them (about 10x slower there), every method still
+    covered, the first N_CASES // 4 calls except the brute-force ones that enumerate more than
+    SAN_MAX_SUBSETS subsets (C(n, k) up to 2 million: the same loop as 20 000 subsets, no other code
+    path, but 20 s of CPU apiece under the sanitizers, 3/4 of that run's time).  The plain run checks
+    all N_CASES calls, the big enumerations included."""
+    keep = [c for c in cases if c["method"] != "brute-force" or math.comb(len(c["pts"]), c["k"]) <= SAN_MAX_SUBSETS]
+    return keep[: N_CASES // 4]
 
 
 def point_cov(c: int, n: int):
@@ -173,8 +185,7 @@ exe = program_fixture(ROOT / "tests" / "cpp" / "test_engine.cpp")
 
 
 def test_cpp_engine_and_python_select_agree(exe):
-    # under the sanitizers (about 10x slower) a quarter of the calls, every method still covered
-    cases = instances()[: N_CASES // 4] if exe.name.endswith("_san") else instances()
+    cases = sanitizer_cases(instances()) if exe.name.endswith("_san") else instances()
     out = run(exe, input=text(cases)).splitlines()
     assert len(out) == len(cases)
     n_ok = n_err = n_tol = n_tol_changed = n_cov = 0

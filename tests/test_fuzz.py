@@ -26,7 +26,7 @@ pytestmark = pytest.mark.skipif(not have_compiler(), reason="no C++ compiler")
 
 SRC = ROOT / "tests" / "cpp" / "fuzz_core.cpp"
 # float -> integer casts out of range are UB that GCC's -fsanitize=undefined does not check by default.
-# -Wno-maybe-uninitialized: GCC 12 at -O1 + sanitizers reports a false positive inside Eigen's product
+# -Wno-maybe-uninitialized: GCC 12 at -O1/-Og + sanitizers reports a false positive inside Eigen's product
 # evaluator for this translation unit (which inlines select, hull, DOP and estimator together).
 EXTRA = ["-fsanitize=float-cast-overflow", "-Wno-maybe-uninitialized"]
 ITERATIONS = int(os.environ.get("HULLNAV_FUZZ_ITERATIONS", "400"))

@@ -1,19 +1,24 @@
 """The C++ call shown in README.md (and the same one in docs/engine.md) compiles exactly as written
-with the on-board flags and runs: the ```cpp block is taken verbatim as the start of a translation
-unit, and a main() appended after it calls the function it defines, once on a frame that fits its
-static workspace and once on one point more than the workspace holds (the empty workspace: the
-call fails with Status::capacity, never overruns)."""
+with the on-board flags and runs: the ```cpp block is taken verbatim as the start of a program, and
+a main() appended after it calls the function it defines, once on a frame that fits its static
+workspace and once on one point more than the workspace holds (the empty workspace: the call fails
+with Status::capacity, never overruns).
+
+The program goes into the plain bundle of the C++ test programs (tests/cpp_build.py; a translation
+unit of its own cost 77-99 s of compiler CPU, the bundle's front end already instantiates the same
+core headers), first there (``own_includes``): its code follows its own ``#include`` lines and the
+bundle's base headers only, not the other programs' includes, so a block that forgets an include it
+needs still fails here.  Run alone (``pytest tests/test_readme_snippet.py``) it is compiled on its
+own, exactly as a translation unit."""
 
 from __future__ import annotations
 
-import hashlib
 import re
-import tempfile
 from pathlib import Path
 
 import pytest
 
-from cpp_build import ROOT, build, have_compiler, prebuild, run
+from cpp_build import ROOT, build, have_compiler, prebuild, run, scratch_dir
 
 MAIN = r"""
 // ---- appended by tests/test_readme_snippet.py ----
@@ -53,22 +58,21 @@ def test_engine_page_shows_the_readme_call():
 
 
 def _snippet_source() -> Path:
-    """The README block + MAIN, written at import (content-addressed) so that it compiles in the
+    """The README block + MAIN, written at import (into this run's build directory, a folder of its
+    own: the bundle adds each program's folder to the include path) so that it compiles in the
     background with the other C++ test programs instead of inside the test."""
     try:
         text = cpp_call_block(ROOT / "README.md") + MAIN
     except AssertionError:  # no block: the tests below say so
         text = "int main() { return 1; }\n"
-    src = Path(tempfile.gettempdir()) / f"hullnav-readme-{hashlib.sha1(text.encode()).hexdigest()[:12]}.cpp"
-    if not src.exists() or src.read_text() != text:
-        src.write_text(text)
+    src = scratch_dir("readme") / "readme_snippet.cpp"
+    src.write_text(text)
     return src
 
 
 SNIPPET = _snippet_source()
-EXTRA = ["-DHULLNAV_README_SNIPPET"]  # its own build (the appended main includes <cstdio> after code)
 if have_compiler():
-    prebuild(SNIPPET, extra=EXTRA)
+    prebuild(SNIPPET, own_includes=True)  # the plain bundle (the appended <cstdio> is its base header)
 
 
 @pytest.mark.skipif(not have_compiler(), reason="no C++ compiler")
@@ -76,7 +80,7 @@ def test_readme_cpp_call_compiles_as_written_and_runs(tmp_path):
     block = cpp_call_block(ROOT / "README.md")
     assert len([ln for ln in block.splitlines() if ln.strip() and not ln.strip().startswith("//")]) <= 12
     assert SNIPPET.read_text() == block + MAIN
-    out = dict(line.split(maxsplit=1) for line in run(build(SNIPPET, tmp_path, extra=EXTRA)).splitlines())
+    out = dict(line.split(maxsplit=1) for line in run(build(SNIPPET, tmp_path)).splitlines())
     rows = [int(v) for v in out["fits"].split()]
     k, idx = rows[0], rows[1:]
     assert 4 <= k <= 30 and len(idx) == k
