@@ -60,7 +60,7 @@ def test_fuzz_core_under_sanitizers(fuzz_exe):
     assert res.returncode == 0, f"exit {res.returncode}\n{res.stdout[-3000:]}\n{res.stderr[-6000:]}"
     s = _summary(res.stdout)
     calls = s["calls"]
-    assert sum(calls) == ITERATIONS and min(calls) >= ITERATIONS // 4
+    assert sum(calls) == ITERATIONS and min(calls) >= ITERATIONS // len(calls)
     # the driver reaches the interesting paths, not only the argument checks
     status = s["select_status"]
     assert status[0] > 0 and status[1] > 0  # ok, invalid_input
@@ -71,6 +71,7 @@ def test_fuzz_core_under_sanitizers(fuzz_exe):
     hull_ok, polygons, capped, simplified, hull_capacity, hull_invalid = s["hull"]
     assert polygons > 0 and capped > 0 and simplified > 0
     assert min(s["dop"]) > 0 and s["estimate"][0] + s["estimate"][1] > 0
+    assert s["robust"][0] > 0 and s["robust"][1] > 0  # reject_outliers: consensus found, and refused
 
 
 def test_replay_one_input(fuzz_exe):

@@ -44,6 +44,7 @@
 #include "alloc_guard.hpp"
 #include "hullnav/engine.hpp"
 #include "hullnav/estimate.hpp"
+#include "hullnav/ransac.hpp"
 
 #if defined(__SANITIZE_ADDRESS__)
 #define HULLNAV_SANITIZED 1
@@ -165,7 +166,7 @@ SelectWorkspace separate_blocks(Buf<double>& d, Buf<std::int64_t>& i, Buf<HullPo
 // ---- statistics (printed by the driver, checked by tests/test_fuzz.py) ------------------------
 
 struct Stats {
-  long calls[4] = {0, 0, 0, 0};                 // select, hull, dop, estimate
+  long calls[5] = {0, 0, 0, 0, 0};              // select, hull, dop, estimate, reject_outliers
   long select_status[16] = {};                  // by Status
   long select_reason[32] = {};                  // by SelectReason
   long select_ok_method[kMethodCount] = {};     // successes per method
@@ -174,6 +175,7 @@ struct Stats {
   long hull_invalid = 0;
   long dop_ok = 0, dop_fail = 0;
   long est_ok = 0, est_fail = 0;
+  long robust_ok = 0, robust_fail = 0, robust_capacity = 0;
   double max_overrun_s = 0;                     // time-limited select: wall time - limit
 };
 Stats g;
@@ -795,15 +797,106 @@ void fuzz_estimate(Src& s) {
   if (sec && second.iterations >= 0) CHECK(second.pose.t.allFinite(), "estimate_pose: runner-up not finite");
 }
 
+
+// ---- outlier rejection ---------------------------------------------------------------------------
+
+void fuzz_robust(Src& s) {
+  ++g.calls[4];
+  const std::int64_t m = s.below(48);
+  Camera cam = make_camera(s);
+  double euler[3];
+  const Pose truth = make_pose(s, euler);
+  Buf<double> P(3 * m), xy(2 * m), cov(4 * m);
+  bool planar;
+  make_points(s, P.p, m, planar);
+  Linearizer lin;
+  const bool lin_ok = Linearizer::make_for_projection(cam, truth, lin) == Status::ok;
+  const double noise = s.one_in(3) ? 0.0 : 2.0 * s.unit();
+  for (std::int64_t i = 0; i < m; ++i) {
+    Vec2 q(0.0, 0.0);
+    if (!lin_ok || lin.project(Vec3(P.p[3 * i], P.p[3 * i + 1], P.p[3 * i + 2]), q) != Status::ok || s.one_in(4)) {
+      q = Vec2(400.0 * s.sym(), 400.0 * s.sym());  // a mismatch
+    }
+    xy.p[2 * i] = q(0) + noise * s.sym();
+    xy.p[2 * i + 1] = q(1) + noise * s.sym();
+  }
+  if (s.one_in(8) && m > 0) xy.p[s.u32() % (2 * m)] = s.dbl(500.0);
+  if (s.one_in(12) && m > 0) P.p[s.u32() % (3 * m)] = s.dbl(1.0);
+  const bool use_cov = s.one_in(3);
+  for (std::int64_t i = 0; i < m; ++i) {
+    const double a = 0.1 + s.unit(), c = 0.1 + s.unit(), b = 0.5 * std::sqrt(a * c) * s.sym();
+    cov.p[4 * i] = a;
+    cov.p[4 * i + 1] = cov.p[4 * i + 2] = b;
+    cov.p[4 * i + 3] = c;
+    if (s.one_in(20)) cov.p[4 * i + s.below(4)] = s.dbl(1.0);
+  }
+  RobustSettings set;
+  set.threshold = s.one_in(10) ? s.dbl(3.0) : 0.5 + 5.0 * s.unit();
+  set.confidence = s.one_in(10) ? s.dbl(1.0) : 0.5 + 0.4999 * s.unit();
+  set.min_iterations = s.one_in(10) ? static_cast<std::int64_t>(s.u32()) - 5 : 1 + s.below(60);
+  set.max_iterations = s.one_in(10) ? static_cast<std::int64_t>(s.u32()) - 5 : 1 + s.below(400);
+  set.refine = s.one_in(10) ? s.below(3000) - 1000 : s.below(6);
+  set.lo_iterations = s.one_in(10) ? s.below(3000) - 1000 : s.below(12);
+  set.min_inliers = s.one_in(10) ? s.below(100) - 10 : 0;
+  set.seed = s.u64();
+  if (s.one_in(6)) set.time_limit_s = s.one_in(2) ? s.dbl(0.001) : 1e-4 * s.unit();
+  const RobustWorkspaceSize need = robust_workspace_size(m);
+  const bool short_ws = s.one_in(12);
+  Buf<double> wd(short_ws && need.doubles ? need.doubles - 1 : need.doubles);
+  Buf<std::int64_t> wi(need.ints);
+  Buf<std::uint8_t> mask(m);
+  RobustWorkspace ws{wd.p, wd.n, wi.p, wi.n};
+  RobustInput in;
+  in.camera = cam;
+  in.points = P.p;
+  in.image_xy = xy.p;
+  in.point_cov = use_cov ? cov.p : nullptr;
+  in.m = m;
+  RobustOutput out;
+  out.mask = mask.p;
+  Status st;
+  {
+    NoAllocScope guard;
+    Eigen::internal::set_is_malloc_allowed(false);
+    st = reject_outliers(in, set, ws, out);
+    Eigen::internal::set_is_malloc_allowed(true);
+    CHECK(guard.allocations() == 0, "reject_outliers allocated on the heap");
+  }
+  std::snprintf(g_ctx, sizeof g_ctx, "reject_outliers m %lld cov %d min %lld max %lld -> status %d reason %d",
+                static_cast<long long>(m), use_cov ? 1 : 0, static_cast<long long>(set.min_iterations),
+                static_cast<long long>(set.max_iterations), static_cast<int>(st), static_cast<int>(out.reason));
+  CHECK(clamp_status(st) <= static_cast<int>(Status::time_limit), "reject_outliers: status out of range");
+  if (short_ws && need.doubles)
+    CHECK(st == Status::capacity || st == Status::invalid_input, "short workspace accepted");
+  if (st == Status::capacity) ++g.robust_capacity;
+  if (!usable(st)) {
+    ++g.robust_fail;
+    return;
+  }
+  ++g.robust_ok;
+  std::int64_t n = 0;
+  for (std::int64_t i = 0; i < m; ++i) {
+    CHECK(mask.p[i] <= 1, "reject_outliers: mask not 0/1");
+    n += mask.p[i];
+  }
+  CHECK(n == out.n_inliers, "reject_outliers: n_inliers != the mask's count");
+  CHECK(n >= out.need && out.need >= 3, "reject_outliers: a consensus below its support");
+  CHECK(out.pose.R.allFinite() && out.pose.t.allFinite(), "reject_outliers: pose not finite");
+  CHECK(std::isfinite(out.rms_px) && out.rms_px >= 0, "reject_outliers: rms not finite");
+  CHECK(out.iterations >= 1 &&
+            out.iterations <= (set.min_iterations > set.max_iterations ? set.min_iterations : set.max_iterations),
+        "reject_outliers: iterations out of bounds");
+}
 }  // namespace
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
   Src s{data, size};
-  switch (s.u8() % 4) {
+  switch (s.u8() % 5) {
     case 0: fuzz_select(s); break;
     case 1: fuzz_hull(s); break;
     case 2: fuzz_dop(s); break;
-    default: fuzz_estimate(s); break;
+    case 3: fuzz_estimate(s); break;
+    default: fuzz_robust(s); break;
   }
   return 0;
 }
@@ -830,7 +923,7 @@ void one(std::uint64_t it, std::uint64_t seed) {
   std::uint64_t st = seed * 0x100000001B3ull ^ it;
   const std::size_t len = 64 + mix(st) % (sizeof g_bytes - 64);
   for (std::size_t i = 0; i < len; ++i) g_bytes[i] = static_cast<std::uint8_t>(mix(st) >> 56);
-  g_bytes[0] = static_cast<std::uint8_t>(it % 4);  // the entry points in turn
+  g_bytes[0] = static_cast<std::uint8_t>(it % 5);  // the entry points in turn
   g_iter = it;
   g_seed = seed;
   LLVMFuzzerTestOneInput(g_bytes, len);
@@ -852,7 +945,7 @@ int main(int argc, char** argv) {
   const std::uint64_t iters = argc > 1 ? std::strtoull(argv[1], nullptr, 10) : 1000;
   const std::uint64_t seed = argc > 2 ? std::strtoull(argv[2], nullptr, 10) : 1;
   for (std::uint64_t it = 0; it < iters; ++it) one(it, seed);
-  std::printf("calls %ld %ld %ld %ld\n", g.calls[0], g.calls[1], g.calls[2], g.calls[3]);
+  std::printf("calls %ld %ld %ld %ld %ld\n", g.calls[0], g.calls[1], g.calls[2], g.calls[3], g.calls[4]);
   std::printf("select_status");
   for (long v : g.select_status) std::printf(" %ld", v);
   std::printf("\nselect_reason");
@@ -863,6 +956,7 @@ int main(int argc, char** argv) {
   std::printf("hull %ld %ld %ld %ld %ld %ld\n", g.hull_ok, g.hull_checked_polygons, g.hull_capped, g.hull_simplified,
               g.hull_capacity, g.hull_invalid);
   std::printf("dop %ld %ld\nestimate %ld %ld\n", g.dop_ok, g.dop_fail, g.est_ok, g.est_fail);
+  std::printf("robust %ld %ld %ld\n", g.robust_ok, g.robust_fail, g.robust_capacity);
   std::printf("max_overrun_s %.6f\n", g.max_overrun_s);
   return 0;
 }

@@ -31,6 +31,7 @@
 
 #include "hull.hpp"
 #include "model.hpp"
+#include "rng.hpp"
 #include "select.hpp"
 #include "settings.hpp"
 #include "workspace.hpp"
@@ -108,22 +109,7 @@ inline Status check_settings(const SelectSettings& s, SelectOutput& out) {
   return Status::ok;
 }
 
-// splitmix64: a small, well-mixed generator for the random baseline (deterministic per seed).
-inline std::uint64_t splitmix64(std::uint64_t& x) {
-  std::uint64_t z = (x += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-
-// Uniform integer in [0, n) without modulo bias (Lemire's rejection).
-inline std::uint64_t uniform_below(std::uint64_t& state, std::uint64_t n) {
-  const std::uint64_t lim = (~std::uint64_t{0} - n + 1) % n;  // 2^64 mod n
-  for (;;) {
-    const std::uint64_t r = splitmix64(state);
-    if (r >= lim) return r % n;
-  }
-}
+// The random baseline draws with rng.hpp's splitmix64 / uniform_below (deterministic per seed).
 
 inline double seconds_since(std::chrono::steady_clock::time_point t0) {
   return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();

@@ -44,6 +44,7 @@
 #include "estimate.hpp"
 #include "model.hpp"
 #include "p3p.hpp"
+#include "rng.hpp"
 #include "settings.hpp"
 #include "status.hpp"
 
@@ -148,21 +149,6 @@ inline Status fail(RobustOutput& out, Status s, RobustReason r, std::int64_t ind
   out.reason = r;
   out.reason_index = index;
   return s;
-}
-
-// The core's generator (the engine's splitmix64; its own copy keeps this header independent).
-inline std::uint64_t next(std::uint64_t& x) {
-  std::uint64_t z = (x += 0x9E3779B97F4A7C15ull);
-  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
-  z = (z ^ (z >> 27)) * 0x94D049BB133111EBull;
-  return z ^ (z >> 31);
-}
-inline std::uint64_t below(std::uint64_t& state, std::uint64_t n) {
-  const std::uint64_t lim = (~std::uint64_t{0} - n + 1) % n;  // 2^64 mod n
-  for (;;) {
-    const std::uint64_t r = next(state);
-    if (r >= lim) return r % n;
-  }
 }
 
 // The buffers of one call, carved from the workspace.
@@ -423,10 +409,10 @@ inline Status reject_outliers(const RobustInput& in, const RobustSettings& set, 
     }
     ++drawn;
     const std::uint64_t n = static_cast<std::uint64_t>(nv);
-    const std::int64_t k0 = static_cast<std::int64_t>(below(state, n));
-    std::int64_t k1 = static_cast<std::int64_t>(below(state, n - 1));
+    const std::int64_t k0 = static_cast<std::int64_t>(uniform_below(state, n));
+    std::int64_t k1 = static_cast<std::int64_t>(uniform_below(state, n - 1));
     if (k1 >= k0) ++k1;
-    std::int64_t k2 = static_cast<std::int64_t>(below(state, n - 2));
+    std::int64_t k2 = static_cast<std::int64_t>(uniform_below(state, n - 2));
     const std::int64_t lo = k0 < k1 ? k0 : k1, hi = k0 < k1 ? k1 : k0;
     if (k2 >= lo) ++k2;
     if (k2 >= hi) ++k2;

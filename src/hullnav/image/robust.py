@@ -213,66 +213,13 @@ def reject_outliers_reference(
 ) -> Consensus:
     """The NumPy reference of :func:`reject_outliers` (homography / DLT hypotheses; tests, comparisons).
 
-    ``points`` (m, 3) target-frame metres (or (m, 2): z = 0), ``image_xy`` (m, 2) measured pixels
-    from the principal point (``pixels="centered"``) or OpenCV pixels (``pixels="opencv"``).
-    Hypotheses are formed on undistorted normalised coordinates (the camera's distortion model);
-    the consensus pose's residuals are in the real, distorted image.  ``model``: "auto" (homography if every z = 0, else "dlt"),
-    "homography" (planar targets only) or "dlt" (needs points that are not coplanar).
-    ``min_inliers`` (default: the minimal sample + 2, i.e. 6 for a homography, 8 for the DLT) is the
-    least support a consensus must have: a minimal sample always fits itself.
-
-    A measured point outside the camera's invertible distortion domain (a pixel
-    ``camera.undistort_points`` cannot invert: beyond the fold of the radial map or past the
-    rational model's pole; with ``point_cov`` also one whose covariance does not map to a finite one)
-    is an outlier: False in the mask, never part of a hypothesis or of the consensus pose.  Only when
-    fewer than a minimal sample remain is the call refused (:class:`TooFewPointsError`, saying how
-    many points were outside the domain).
-
-    Parameters
-    ----------
-    camera : Camera
-        The camera the points were measured with.
-    points : (m, 3) or (m, 2) array_like
-        Target-frame points, metres ((m, 2): z = 0).
-    image_xy : (m, 2) array_like
-        Measured image points, in the convention ``pixels`` names.
-    model : {"auto", "homography", "dlt"}
-        The minimal-sample model (see above).
-    threshold_px : float
-        Inlier threshold on the reprojection error, pixels.
-    confidence, min_iterations, max_iterations
-        Adaptive termination: stop once a sample of inliers has been drawn with this confidence,
-        within these iteration bounds.
-    refine : int
-        Local refinements of the best hypothesis on its inliers.
-    min_inliers : int, optional
-        The least support a consensus must have (default above).
-    seed : int
-        The sampler's seed (same seed, same inliers).
-    batch : int
-        Hypotheses scored per NumPy batch.
-    pixels : {"centered", "opencv"}
-        The convention of ``image_xy``.
-    point_cov : (m, 2, 2) or (2, 2) array_like, optional
-        Per-point image covariances, px^2, of ``image_xy`` as given (for ``pixels="opencv"`` the
-        distorted detections').  The inlier test becomes the Mahalanobis residual
-        r^T C^-1 r < ``threshold_px``^2 (``threshold_px`` is then in standard deviations), the
-        consensus pose is the covariance-weighted fit, and ``rms_px`` stays the plain pixel RMS.
-
-    Returns
-    -------
-    Consensus
-        The inlier mask, the consensus pose and the iterations run.
-
-    Raises
-    ------
-    InvalidInputError
-        A bad argument (named).
-    TooFewPointsError
-        Fewer correspondences (inside the distortion domain) than a minimal sample, or no
-        consensus with ``min_inliers`` support.
-    DegenerateGeometryError
-        ``model="dlt"`` on coplanar target points.
+    The same arguments and result as :func:`reject_outliers` (without ``lo_iterations`` and
+    ``time_limit``), with these differences: ``model`` "auto" picks "homography" (a 4-point DLT
+    homography, planar targets: every z = 0) or "dlt" (a 6-point DLT of the projection matrix,
+    non-coplanar targets: :class:`DegenerateGeometryError` otherwise); hypotheses are scored in
+    vectorised NumPy batches of ``batch`` (``batch`` x correspondences <= 2^25); ``min_inliers``
+    defaults to the minimal sample + 2 (6 or 8); the sampler is ``numpy.random.default_rng([seed,
+    0x52414E53])``, so its inliers are not the core's draw for draw.
     """
     t_start = time.perf_counter()
     pts, xy = _check_inputs(camera, points, image_xy, pixels)
