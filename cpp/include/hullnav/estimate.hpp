@@ -1,6 +1,8 @@
 // hullnav — pose estimation from 2-D/3-D correspondences on the paper's model.
 //
-// Initialisation without a guess:
+// Initialisation without a guess: SQPnP (sqpnp.hpp; Terzakis & Lourakis, ECCV 2020), a globally
+// optimal solver of the depth-weighted algebraic error, planar or not (docs/cold_start.md).  The
+// linear starts remain as fallbacks when SQPnP gives no start that converges:
 //   * planar targets (all points on one plane, any plane): normalised DLT homography
 //     (Hartley normalisation, 9x9 normal equations) decomposed as H ~ [r1 r2 t];
 //   * general targets (>= 6 points): normalised DLT of the 3x4 projection [R | t] (12x12 normal
@@ -21,6 +23,7 @@
 
 #include "dop.hpp"
 #include "model.hpp"
+#include "sqpnp.hpp"
 
 namespace hullnav {
 
@@ -39,9 +42,10 @@ struct Estimate {
   bool converged = false;
   Attitude chart = Attitude::euler_paper;  // the chart G is in: covariance_chart, or rotvec when the
                                            // Euler chart is singular at the solution (gimbal lock)
-  int candidate = 0;  // which start won (estimate_pose: 0 the DLT/homography
-                      // start, 1 its planar mirror, 2 the plane-fit homography,
-                      // 3 its mirror, -1 the caller's initial pose)
+  int candidate = 0;  // which start won (estimate_pose: 4 the SQPnP start, 5 its mirror
+                      // (planar or nearly planar targets), 6 another SQPnP minimum; the fallbacks:
+                      // 0 the DLT/homography start, 1 its planar mirror, 2 the plane-fit
+                      // homography, 3 its mirror; -1 the caller's initial pose)
 };
 
 inline Mat3 rodrigues(const Vec3& w) {
@@ -291,33 +295,46 @@ inline void push_in_front(const double* P, std::int64_t m, const Vec3& centroid,
   t(2) += margin - zmin;
 }
 
-// Levenberg–Marquardt refinement from (R, t) in `out.pose`.
+// The normal equations A = J^T W J, g = J^T W r and the cost at (R, t) in one pass (rotvec chart);
+// behind_camera if a point has z_c <= 0.
+inline Status normal_equations(const Camera& cam, const Mat3& R, const Vec3& t, const double* P, const double* xy,
+                               const PointNoise& w, std::int64_t m, Mat6& A, Vec6& g, double& cost) {
+  Pose pose;
+  pose.R = R;
+  pose.t = t;
+  Linearizer lin;
+  const Status s = Linearizer::make(cam, pose, Attitude::rotvec_camera, nullptr, lin);
+  if (s != Status::ok) return s;
+  A.setZero();
+  g.setZero();
+  cost = 0.0;
+  for (std::int64_t i = 0; i < m; ++i) {
+    Mat26 J;
+    Vec2 q;
+    if (lin.jacobian(Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]), J, q) != Status::ok) return Status::behind_camera;
+    const Vec2 r(xy[2 * i] - q(0), xy[2 * i + 1] - q(1));
+    noise_accumulate(w, i, J, r, A, &g);
+    cost += noise_cost(w, i, r(0), r(1));
+  }
+  return Status::ok;
+}
+
+// Levenberg–Marquardt refinement from (R, t) in `out.pose`.  Each trial step is evaluated with its
+// normal equations in the same pass (normal_equations), so an accepted step costs one pass over
+// the points, not two.
 inline Status refine_pose(const Camera& cam, const double* P, const double* xy, const PointNoise& w, std::int64_t m,
                           const EstimateOptions& opt, Estimate& out) {
   Mat3 R = out.pose.R;
   Vec3 t = out.pose.t;
   double cost;
-  Status s = reprojection_cost(cam, R, t, P, xy, w, m, cost);
+  Mat6 A;
+  Vec6 g;
+  Status s = normal_equations(cam, R, t, P, xy, w, m, A, g, cost);
   if (s != Status::ok) return s;
   double lambda = 1e-3;
   out.converged = false;
   int it = 0;
   for (; it < opt.max_iterations; ++it) {
-    Pose pose;
-    pose.R = R;
-    pose.t = t;
-    Linearizer lin;
-    s = Linearizer::make(cam, pose, Attitude::rotvec_camera, nullptr, lin);
-    if (s != Status::ok) return s;
-    Mat6 A = Mat6::Zero();
-    Vec6 g = Vec6::Zero();
-    for (std::int64_t i = 0; i < m; ++i) {
-      Mat26 J;
-      Vec2 q;
-      if (lin.jacobian(Vec3(P[3 * i], P[3 * i + 1], P[3 * i + 2]), J, q) != Status::ok) return Status::behind_camera;
-      const Vec2 r(xy[2 * i] - q(0), xy[2 * i + 1] - q(1));
-      noise_accumulate(w, i, J, r, A, &g);
-    }
     bool improved = false;
     for (int tries = 0; tries < 12 && !improved; ++tries) {
       Mat6 Ad = A;
@@ -326,15 +343,19 @@ inline Status refine_pose(const Camera& cam, const double* P, const double* xy, 
       if (ldlt.info() != Eigen::Success) return Status::singular;
       const Vec6 dx = ldlt.solve(g);
       if (!dx.allFinite()) return Status::singular;
-      const Mat3 Rn = rodrigues(dx.tail<3>()) * R;
+      const Mat3 Rn = nearest_rotation(rodrigues(dx.tail<3>()) * R);
       const Vec3 tn = t + dx.head<3>();
       double cn;
-      if (reprojection_cost(cam, Rn, tn, P, xy, w, m, cn) == Status::ok && cn <= cost) {
+      Mat6 An;
+      Vec6 gn;
+      if (normal_equations(cam, Rn, tn, P, xy, w, m, An, gn, cn) == Status::ok && cn <= cost) {
         const double dcost = cost - cn;
         const double step = dx.head<3>().norm() / (1.0 + t.norm()) + dx.tail<3>().norm();
-        R = nearest_rotation(Rn);
+        R = Rn;
         t = tn;
         cost = cn;
+        A = An;
+        g = gn;
         lambda = lambda * 0.2 > 1e-12 ? lambda * 0.2 : 1e-12;
         improved = true;
         if (step < opt.tolerance * 1e3 || dcost <= opt.tolerance * (cost + 1e-300)) {
@@ -533,30 +554,62 @@ inline Status estimate_pose(const Camera& cam, const double* P, const double* xy
     const Status s2 = try_candidate(cam, P, xy, w, m, opt, q, id + 1, best, have, ru);
     if (s2 != Status::ok && s2 != Status::not_converged) last = s2;
   };
-  Mat3 R;
-  Vec3 t;
-  Status s0;
-  if (planar) {
-    s0 = init_planar(cam, P, uv, m, c, B, Q, R, t);
-    if (s0 == Status::ok) run(R, t, 0);
-    else last = s0;
-  } else {
-    s0 = init_dlt(P, uv, m, R, t);
-    if (s0 == Status::ok) {
-      Pose p0;
-      p0.R = R;
-      p0.t = t;
-      push_in_front(P, m, c, p0.R, p0.t);
-      const Status s = try_candidate(cam, P, xy, w, m, opt, p0, 0, best, have, nullptr);
-      if (s != Status::ok && s != Status::not_converged) last = s;
+  auto single = [&](const Mat3& R0, const Vec3& t0, int id, Pose* refined) {
+    Pose p0;
+    p0.R = R0;
+    p0.t = t0;
+    push_in_front(P, m, c, p0.R, p0.t);
+    const Status s = try_candidate(cam, P, xy, w, m, opt, p0, id, best, have, nullptr, refined);
+    if (s != Status::ok && s != Status::not_converged) last = s;
+    return s;
+  };
+  // 1. SQPnP (sqpnp.hpp): the global minimum of the depth-weighted algebraic error, refined by LM on
+  // the real (distorted) model.  Per-point covariances enter it as the scalar weights 2 / trace C_i.
+  const double* sw = w.w;
+  if (w.cov) {
+    for (std::int64_t i = 0; i < m; ++i) Q[i] = 2.0 / (w.cov[4 * i] + w.cov[4 * i + 3]);
+    sw = Q;
+  }
+  SqpnpResult sq;
+  const Status ssq = sqpnp(P, uv, sw, m, sq);
+  if (ssq == Status::ok) {
+    if (planar) {
+      run(sq.R[0], sq.t[0], 4);  // and its mirror (5)
     } else {
-      last = s0;
+      Pose r0;
+      const Status s = single(sq.R[0], sq.t[0], 4, &r0);
+      // another SQPnP minimum nearly as good: the refinement may rank them the other way
+      for (int k = 1; k < sq.n; ++k)
+        if (sq.cost[k] <= 2.0 * sq.cost[0] + 1e-300) single(sq.R[k], sq.t[k], 6, nullptr);
+      if (thin < 0.05 && (s == Status::ok || s == Status::not_converged)) {
+        // a nearly planar target keeps a nearly two-fold ambiguity: try the mirror too
+        Pose q;
+        planar_flip(r0, c, B.col(2), q);
+        single(q.R, q.t, 5, nullptr);
+      }
     }
-    const bool dlt_good = have && best.converged && s0 == Status::ok;
-    if (!dlt_good || thin < 0.05) {
-      if (init_planar(cam, P, uv, m, c, B, Q, R, t) == Status::ok) {
-        ru = nullptr;
-        run(R, t, 2);
+  } else {
+    last = ssq;
+  }
+  // 2. the linear starts, where SQPnP gave nothing that converged
+  if (!have || !best.converged) {
+    Mat3 R;
+    Vec3 t;
+    Status s0;
+    if (planar) {
+      s0 = init_planar(cam, P, uv, m, c, B, Q, R, t);
+      if (s0 == Status::ok) run(R, t, 0);
+      else last = s0;
+    } else {
+      s0 = init_dlt(P, uv, m, R, t);
+      if (s0 == Status::ok) single(R, t, 0, nullptr);
+      else last = s0;
+      const bool dlt_good = have && best.converged && s0 == Status::ok;
+      if (!dlt_good || thin < 0.05) {
+        if (init_planar(cam, P, uv, m, c, B, Q, R, t) == Status::ok) {
+          ru = nullptr;
+          run(R, t, 2);
+        }
       }
     }
   }
@@ -571,10 +624,13 @@ inline Status estimate_pose(const Camera& cam, const double* P, const double* xy
 // 1/sigma^2 or nullptr (unit); any non-finite value, or a weight <= 0, is Status::invalid_input, and
 // so is a result that is not finite (huge finite coordinates can overflow the projection or the cost).
 // (The PointNoise overload above takes per-point 2x2 covariances instead of weights: PointNoise::cov.)
-//   * planar target: the homography start and its mirror (the two-fold ambiguity);
-//   * general target: the DLT start; and, when the DLT fails or the points are nearly coplanar
-//     (smallest spread below 5 % of the largest), also the homography of the best-fit plane and
-//     its mirror;
+//   * every target: the SQPnP solution (sqpnp.hpp), refined on the real model; for a planar target
+//     also its mirror (the two-fold ambiguity), for a general one any other SQPnP minimum within
+//     twice the best's cost, and for a nearly coplanar one (smallest spread below 5 % of the
+//     largest) the mirror of the refined pose;
+//   * only when none of these converges, the linear starts as before: planar target, the
+//     homography start and its mirror; general target, the DLT start and, when the DLT fails or
+//     the points are nearly coplanar, the homography of the best-fit plane and its mirror;
 //   * every start is pushed in front of the camera first (push_in_front), so a start that puts a
 //     point behind the camera is repaired, not refused.
 // With `use_initial`, the caller's pose is refined alone (>= 3 points: refinement only).

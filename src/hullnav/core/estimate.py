@@ -1,13 +1,14 @@
 """Pose estimation from the selected points (numpy in, numpy out; the solver is in the C++ core).
 
-``estimate_pose(camera, points, image_xy)`` initialises without a guess (planar targets: a
-normalised DLT homography; general targets with >= 6 points: a normalised DLT of [R | t]) or from
-``initial``, then runs Levenberg–Marquardt on the paper's projection model with the analytic
-Jacobian.  See docs/validation.md.
+``estimate_pose(camera, points, image_xy)`` initialises without a guess by SQPnP, a globally
+optimal PnP solver (planar or not; the linear DLT/homography starts remain as fallbacks;
+docs/cold_start.md) or from ``initial``, then runs Levenberg–Marquardt on the paper's projection
+model with the analytic Jacobian.  See docs/validation.md.
 """
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
@@ -40,7 +41,11 @@ def check_correspondences(camera, points, image_xy, pixels: str = "centered") ->
     xy = real_array(image_xy, "image_xy")
     if xy.ndim != 2 or xy.shape != (len(pts), 2):
         raise InvalidInputError(f"image_xy must have shape ({len(pts)}, 2), got {xy.shape}")
-    if not np.isfinite(pts).all() or not np.isfinite(xy).all():
+    # one reduction each (a NaN or inf makes the sum non-finite; a finite sum proves every value
+    # finite); the elementwise test only when a sum is not finite (which huge finite values can do)
+    if not (math.isfinite(pts.sum()) and math.isfinite(xy.sum())) and (
+        not np.isfinite(pts).all() or not np.isfinite(xy).all()
+    ):
         raise InvalidInputError("points and image_xy must be finite (no NaN or inf)")
     return pts, to_centered(camera, xy, pixels)
 
@@ -62,9 +67,10 @@ def estimate_pose(
 ):
     """Estimate the pose from target points and their image points (Levenberg-Marquardt).
 
-    Without `initial` the best of several starts is refined (homography or DLT, the planar mirror,
-    the best-fit plane's homography for nearly planar targets; docs/cameras.md); with `initial`
-    only that pose is refined, and 3 correspondences suffice.
+    Without `initial` the SQPnP solution (a globally optimal PnP, planar or not) is refined, with
+    its planar mirror for planar and nearly planar targets; the linear starts (homography or DLT)
+    only where SQPnP gives no start that converges (docs/cold_start.md); with `initial` only that
+    pose is refined, and 3 correspondences suffice.
 
     Parameters
     ----------
