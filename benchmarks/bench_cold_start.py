@@ -10,7 +10,9 @@ Gaussian noise.  Both solvers get the same distorted pixels: hullnav in centred 
 camera's distortion in its model, cv2 in OpenCV pixels with K and the distortion coefficients.
 
 Per row: the median over the cases of each method's median time per call (the calls of the
-methods interleaved, ``--reps`` per case), the ratio hullnav / SQPnP; "SQPnP+LM" is
+methods interleaved, ``--reps`` per case) as CPU time of this process (``time.process_time``:
+robust to other processes taking the cores on a loaded machine; every thread counted) and, in
+brackets, as wall time; the ratio hullnav / SQPnP; "SQPnP+LM" is
 ``solvePnP(SQPNP)`` followed by ``cv2.solvePnPRefineLM`` (the fair comparison, since hullnav's
 result is refined).  "global" is how often each method's final pose reaches the global minimum of
 the reprojection cost (sum of squared pixel residuals on the distorted model): the lowest cost
@@ -111,17 +113,17 @@ def reference_cost(rng, cam, pts, xy, starts, n_random: int = 50) -> float:
     return best
 
 
-def median_time(fn, reps: int) -> float:
-    ts = []
-    for _ in range(reps):
-        t0 = time.perf_counter()
-        fn()
-        ts.append(time.perf_counter() - t0)
-    return float(np.median(ts))
+def timed(fn) -> tuple[float, float]:
+    """(wall, CPU) seconds of one call; the CPU time (this process, every thread) is what the
+    call itself used, unaffected by other processes taking the cores."""
+    w0, c0 = time.perf_counter(), time.process_time()
+    fn()
+    c1, w1 = time.process_time(), time.perf_counter()
+    return w1 - w0, c1 - c0
 
 
 def run_row(rng, cam, K, D, n, planar, cases, reps):
-    t_h, t_s, t_sl = [], [], []
+    t_h, t_s, t_sl = [], [], []  # per case: (median wall, median CPU)
     g_h = g_s = g_sl = 0
     used = 0
     for _ in range(cases):
@@ -153,12 +155,12 @@ def run_row(rng, cam, K, D, n, planar, cases, reps):
             # interleaved timing
             a, b, c = [], [], []
             for _ in range(reps):
-                a.append(median_time(ours, 1))
-                b.append(median_time(sqpnp, 1))
-                c.append(median_time(sqpnp_lm, 1))
-        t_h.append(np.median(a))
-        t_s.append(np.median(b))
-        t_sl.append(np.median(c))
+                a.append(timed(ours))
+                b.append(timed(sqpnp))
+                c.append(timed(sqpnp_lm))
+        t_h.append(np.median(a, axis=0))
+        t_s.append(np.median(b, axis=0))
+        t_sl.append(np.median(c, axis=0))
         used += 1
         p_s = cv2_pose(rv, tv) if ok else None
         p_sl = cv2_pose(rv2, tv2)
@@ -178,9 +180,9 @@ def run_row(rng, cam, K, D, n, planar, cases, reps):
         "n": n,
         "planar": planar,
         "cases": used,
-        "hullnav_us": 1e6 * float(np.median(t_h)),
-        "sqpnp_us": 1e6 * float(np.median(t_s)),
-        "sqpnp_lm_us": 1e6 * float(np.median(t_sl)),
+        "hullnav_us": 1e6 * np.median(t_h, axis=0),
+        "sqpnp_us": 1e6 * np.median(t_s, axis=0),
+        "sqpnp_lm_us": 1e6 * np.median(t_sl, axis=0),
         "global_hullnav": g_h / used,
         "global_sqpnp": g_s / used,
         "global_sqpnp_lm": g_sl / used,
@@ -202,6 +204,7 @@ def main() -> None:
     ns = [int(v) for v in args.ns.split(",")]
     print(f"# bench_cold_start: {args.cases} cases per row, {args.reps} interleaved reps per case, seed {args.seed}")
     print(f"# load average at start: {os.getloadavg()[0]:.2f} ({os.cpu_count()} cores); cv2 {cv2.__version__}")
+    print("# times: median over the cases of each case's median per call, CPU time (wall time in brackets)")
     print(
         "| target | n | hullnav (µs) | SQPnP (µs) | hullnav / SQPnP | SQPnP+LM (µs) | hullnav / (SQPnP+LM) "
         "| global: hullnav | SQPnP (+ LM from it) | SQPnP+LM |"
@@ -211,10 +214,11 @@ def main() -> None:
         for n in ns:
             rng = np.random.default_rng([args.seed, n, int(planar)])
             r = run_row(rng, cam, K, D, n, planar, args.cases, args.reps)
+            h, s, sl = r["hullnav_us"], r["sqpnp_us"], r["sqpnp_lm_us"]
             print(
-                f"| {'planar' if planar else 'non-planar'} | {n} | {r['hullnav_us']:.1f} | {r['sqpnp_us']:.1f} "
-                f"| {r['hullnav_us'] / r['sqpnp_us']:.2f} | {r['sqpnp_lm_us']:.1f} "
-                f"| {r['hullnav_us'] / r['sqpnp_lm_us']:.2f} | {100 * r['global_hullnav']:.0f} % "
+                f"| {'planar' if planar else 'non-planar'} | {n} | {h[1]:.0f} ({h[0]:.0f}) | {s[1]:.0f} ({s[0]:.0f}) "
+                f"| {h[1] / s[1]:.2f} ({h[0] / s[0]:.2f}) | {sl[1]:.0f} ({sl[0]:.0f}) "
+                f"| {h[1] / sl[1]:.2f} ({h[0] / sl[0]:.2f}) | {100 * r['global_hullnav']:.0f} % "
                 f"| {100 * r['global_sqpnp']:.0f} % | {100 * r['global_sqpnp_lm']:.0f} % |",
                 flush=True,
             )

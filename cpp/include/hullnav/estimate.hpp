@@ -319,9 +319,11 @@ inline Status normal_equations(const Camera& cam, const Mat3& R, const Vec3& t, 
   return Status::ok;
 }
 
-// Levenberg–Marquardt refinement from (R, t) in `out.pose`.  Each trial step is evaluated with its
-// normal equations in the same pass (normal_equations), so an accepted step costs one pass over
-// the points, not two.
+// Levenberg–Marquardt refinement from (R, t) in `out.pose`.  The first trial step of an iteration
+// is evaluated with its normal equations in the same pass (normal_equations: an accepted step then
+// costs one pass over the points, not two); after a rejection the trials cost only the cost
+// (reprojection_cost).  A rejected step whose predicted decrease is below the tolerance ends the
+// iteration: the start is a minimum to within rounding.
 inline Status refine_pose(const Camera& cam, const double* P, const double* xy, const PointNoise& w, std::int64_t m,
                           const EstimateOptions& opt, Estimate& out) {
   Mat3 R = out.pose.R;
@@ -334,7 +336,14 @@ inline Status refine_pose(const Camera& cam, const double* P, const double* xy, 
   double lambda = 1e-3;
   out.converged = false;
   int it = 0;
+  bool stale = false;  // A, g not yet evaluated at (R, t)
   for (; it < opt.max_iterations; ++it) {
+    if (stale) {
+      double c2;
+      s = normal_equations(cam, R, t, P, xy, w, m, A, g, c2);
+      if (s != Status::ok) return s;
+      stale = false;
+    }
     bool improved = false;
     for (int tries = 0; tries < 12 && !improved; ++tries) {
       Mat6 Ad = A;
@@ -348,20 +357,30 @@ inline Status refine_pose(const Camera& cam, const double* P, const double* xy, 
       double cn;
       Mat6 An;
       Vec6 gn;
-      if (normal_equations(cam, Rn, tn, P, xy, w, m, An, gn, cn) == Status::ok && cn <= cost) {
+      const bool fused = tries == 0;
+      const Status sn = fused ? normal_equations(cam, Rn, tn, P, xy, w, m, An, gn, cn)
+                              : reprojection_cost(cam, Rn, tn, P, xy, w, m, cn);
+      if (sn == Status::ok && cn <= cost) {
         const double dcost = cost - cn;
         const double step = dx.head<3>().norm() / (1.0 + t.norm()) + dx.tail<3>().norm();
         R = Rn;
         t = tn;
         cost = cn;
-        A = An;
-        g = gn;
+        if (fused) {
+          A = An;
+          g = gn;
+        } else {
+          stale = true;
+        }
         lambda = lambda * 0.2 > 1e-12 ? lambda * 0.2 : 1e-12;
         improved = true;
         if (step < opt.tolerance * 1e3 || dcost <= opt.tolerance * (cost + 1e-300)) {
           out.converged = true;
         }
       } else {
+        // the Gauss-Newton model's decrease for this step: 2 g.dx - dx^T A dx
+        const double pred = 2.0 * g.dot(dx) - dx.dot(A * dx);
+        if (pred <= opt.tolerance * (cost + 1e-300)) break;  // nothing left to gain: at a minimum
         lambda *= 10.0;
       }
     }

@@ -17,6 +17,11 @@
 // starts, and that a start from an eigenvector whose eigenvalue lambda_k satisfies 3 lambda_k >= the
 // best cost found so far cannot improve on it (|r|^2 = 3), which bounds the number of starts.
 //
+// Planar targets (the centred points' scatter of rank 2): the cost does not see the column of R
+// along the plane normal, so Omega's null space has 3 uninformative dimensions; the starts then
+// come from the 6x6 block of the two in-plane columns (nearest orthonormal pair + cross product,
+// bound |r'|^2 = 2), and the SQP runs on the full Omega as before (docs/cold_start.md).
+//
 // Each SQP step linearises the constraints h(r) = 0 (H(r) delta = -h(r)) and minimises
 // (r + delta)^T Omega (r + delta) on that affine set, by the null-space method: an orthonormal
 // basis Q of the row space of H (Gram-Schmidt) and one N of its null space (the tangent directions
@@ -186,7 +191,8 @@ inline void offer(const Problem& pb, const Vec9& r, SqpnpResult& out, double& be
   const Mat3 R = to_mat(r);
   const Vec3 tc = pb.T * r;
   if (!R.allFinite() || !tc.allFinite() || !in_front(pb, R, tc)) return;
-  const double cost = r.dot(pb.Omega * r);
+  const double c0 = r.dot(pb.Omega * r);
+  const double cost = c0 > 0.0 ? c0 : 0.0;  // PSD: a negative value is rounding
   for (int k = 0; k < out.n; ++k)
     if ((to_vec(out.R[k]) - r).squaredNorm() < 1e-8) {
       if (cost < out.cost[k]) {  // the same minimum reached more precisely
@@ -362,6 +368,52 @@ inline Status sqpnp(const double* P, const double* uv, const double* w, std::int
   pb.P = P;
   pb.m = m;
   if (!pb.Omega.allFinite() || !pb.T.allFinite()) return Status::invalid_input;
+  double best = INFINITY;
+  // A planar target (the centred points' scatter A0 of rank 2): in a frame whose third axis is the
+  // plane normal the cost does not see the third column of R, so Omega has a 3-dimensional null
+  // space that carries no information.  The search then starts from the eigenvectors of the 6x6
+  // block of the first two columns (the nearest orthonormal pair, completed by their cross
+  // product), with the bound |r'|^2 = 2: the same argument on the reduced problem.
+  Eigen::SelfAdjointEigenSolver<Mat3> ps(A0);
+  const Vec3 pev = ps.eigenvalues();
+  if (ps.info() == Eigen::Success && pev(2) > 0 && pev(0) <= 1e-12 * pev(2)) {
+    Mat3 Bp = ps.eigenvectors();  // columns: normal (smallest), then the in-plane axes
+    Bp.col(0).swap(Bp.col(2));    // in-plane, in-plane, normal
+    if (Bp.determinant() < 0) Bp.col(2) *= -1.0;
+    // r = G r~ with G = I_3 (x) Bp (R = R~ Bp^T, row by row)
+    Mat9 G = Mat9::Zero();
+    for (int b = 0; b < 3; ++b) G.block<3, 3>(3 * b, 3 * b) = Bp;
+    const Mat9 Ot = G.transpose() * pb.Omega * G;
+    const int idx[6] = {0, 1, 3, 4, 6, 7};
+    Eigen::Matrix<double, 6, 6> O6;
+    for (int a = 0; a < 6; ++a)
+      for (int b = 0; b < 6; ++b) O6(a, b) = Ot(idx[a], idx[b]);
+    Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es6(O6);
+    if (es6.info() != Eigen::Success) return Status::singular;
+    const Eigen::Matrix<double, 6, 1> lam = es6.eigenvalues();
+    if (!(lam(5) > 0.0)) return Status::singular;
+    int null = 0;
+    while (null < 6 && lam(null) <= opt.rank_tolerance * lam(5)) ++null;
+    if (null > 3) return Status::singular;
+    auto start6 = [&](const Eigen::Matrix<double, 6, 1>& e) {
+      for (int sgn = 1; sgn >= -1; sgn -= 2) {
+        Eigen::Matrix<double, 3, 2> F;
+        F << e(0), e(1), e(2), e(3), e(4), e(5);
+        F *= sgn * std::sqrt(2.0);
+        Eigen::JacobiSVD<Eigen::Matrix<double, 3, 2>> svd(F, Eigen::ComputeFullU | Eigen::ComputeFullV);
+        const Eigen::Matrix<double, 3, 2> F0 = svd.matrixU().leftCols<2>() * svd.matrixV().transpose();
+        Mat3 Rt;
+        Rt.col(0) = F0.col(0);
+        Rt.col(1) = F0.col(1);
+        Rt.col(2) = F0.col(0).cross(F0.col(1));
+        run_sqp(pb, opt, to_vec(Mat3(Rt * Bp.transpose())), out, best);
+      }
+    };
+    const int first = null > 0 ? null : 1;
+    for (int k = 0; k < first; ++k) start6(es6.eigenvectors().col(k));
+    for (int k = first; k < 6 && best > 2.0 * lam(k); ++k) start6(es6.eigenvectors().col(k));
+    return out.n > 0 ? Status::ok : Status::singular;
+  }
   Eigen::SelfAdjointEigenSolver<Mat9> es(pb.Omega);
   if (es.info() != Eigen::Success) return Status::singular;
   const Vec9 lam = es.eigenvalues();  // ascending
@@ -371,7 +423,6 @@ inline Status sqpnp(const double* P, const double* uv, const double* w, std::int
   while (null < 9 && lam(null) <= opt.rank_tolerance * lmax) ++null;
   if (null > 6) return Status::singular;
   const int first = null > 0 ? null : 1;
-  double best = INFINITY;
   for (int k = 0; k < first; ++k) starts_from(pb, opt, es.eigenvectors().col(k), out, best);
   // further eigenvectors while they might still hold a better minimum: any rotation r has
   // |r|^2 = 3, so one dominated by eigenvalues >= lam(k) costs >= 3 lam(k)
