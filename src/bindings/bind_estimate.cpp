@@ -171,8 +171,8 @@ void register_pose_estimate(nb::module_& m) {
               "The attitude chart of the covariance: the requested one, or 'rotvec' where the Euler chart is "
               "singular at the solution (gimbal lock).")
       .def_ro("candidate", &PyEstimate::candidate,
-              "Which start won: 0 DLT/homography, 1 its planar mirror, 2 plane-fit homography, 3 its mirror, "
-              "-1 the initial pose.")
+              "Which start won: 4 SQPnP, 5 its planar mirror, 6 another SQPnP minimum; the fallbacks 0 "
+              "DLT/homography, 1 its planar mirror, 2 plane-fit homography, 3 its mirror; -1 the initial pose.")
       .def_ro("rms_ratio", &PyEstimate::rms_ratio,
               "reprojection RMS / sigma_px (per-point sigma: RMS of the whitened residuals); about 1 for a "
               "consistent fit.")
