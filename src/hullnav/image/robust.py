@@ -401,8 +401,8 @@ def reject_outliers(
     from the principal point (``pixels="centered"``) or OpenCV pixels (``pixels="opencv"``).
     Hypotheses are P3P poses from three correspondences, scored on undistorted coordinates (the
     camera's distortion model); the consensus pose's residuals are in the real, distorted image.
-    ``min_inliers`` (default 6 for a planar target, every z = 0, else 8) is the least support a
-    consensus must have.
+    ``min_inliers`` (default 6: a P3P sample and three more, planar and general targets alike) is
+    the least support a consensus must have.
 
     A measured point outside the camera's invertible distortion domain (a pixel
     ``camera.undistort_points`` cannot invert: beyond the fold of the radial map or past the
